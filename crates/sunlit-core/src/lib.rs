@@ -1,0 +1,24 @@
+//! Sunlit's vocabulary: typed images, boxes, detections and frames.
+//!
+//! Every other crate speaks these types. This crate does no IO, prints nothing and
+//! depends on nothing heavier than `serde` and `thiserror`.
+//!
+//! ```
+//! use sunlit_core::{Image, DepthMm};
+//! let depth = Image::<DepthMm>::from_vec(2, 1, vec![1500, 0]).unwrap();
+//! assert_eq!(depth.get(0, 0), Some(1500));
+//! assert!(Image::<DepthMm>::from_vec(2, 2, vec![1, 2, 3]).is_err());
+//! ```
+
+mod error;
+mod frame;
+mod geometry;
+mod image;
+
+pub use error::CoreError;
+pub use frame::{Frame, Modality};
+pub use geometry::{BBox, Detection};
+pub use image::{DepthM, DepthMm, Gray8, GrayF32, Image, Ir16, Pixel, Rgb8};
+
+/// Result alias for this crate.
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;

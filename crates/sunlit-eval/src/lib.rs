@@ -1,0 +1,1 @@
+//! Annotations, matching, detection and tracking metrics, reports and plots.

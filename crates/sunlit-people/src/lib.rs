@@ -1,0 +1,1 @@
+//! Depth filter, 3D people, colour+IR fusion, tracking and the follow target.

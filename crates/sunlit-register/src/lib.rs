@@ -1,0 +1,1 @@
+//! Depth-to-colour registration, upsampling, denoising and point clouds.

@@ -1,0 +1,1 @@
+//! Sunlit: the pipeline wiring behind the `sunlit` command.
