@@ -1,1 +1,34 @@
-//! Pinhole + Brown-Conrady camera models, rigid transforms and calibration file formats (parsing only, no IO).
+//! Camera models and calibration for Sunlit.
+//!
+//! Code map:
+//! - [`Intrinsics`], [`Distortion`], [`CameraModel`]: pinhole + Brown–Conrady (k1, k2, p1, p2, k3); project / unproject.
+//! - [`RigidTransform`]: a rotation + translation named by direction (`color_from_depth` maps depth-camera points
+//!   into the colour camera's frame).
+//! - [`RgbdCalibration`]: the two cameras of a ToF + RGB rig, their relative pose and the depth shift.
+//! - `formats`: calibration file formats parsed from / written to strings (iai_kinect2, ROS CameraInfo, Azure Kinect,
+//!   Sunlit TOML). File access lives in `sunlit-io`.
+//!
+//! ```
+//! use sunlit_camera::{CameraModel, Intrinsics, Distortion};
+//! let k = Intrinsics::new(512, 424, 365.0, 365.0, 256.0, 212.0).unwrap();
+//! let cam = CameraModel::new(k, Distortion::default());
+//! let uv = cam.project([0.1, -0.2, 2.0]).unwrap();
+//! let p = cam.unproject(uv[0], uv[1], 2.0);
+//! assert!((p[0] - 0.1).abs() < 1e-9 && (p[1] + 0.2).abs() < 1e-9);
+//! ```
+
+mod error;
+mod model;
+mod transform;
+
+pub use error::CameraError;
+pub use model::{CameraModel, Distortion, Intrinsics, RgbdCalibration};
+pub use transform::RigidTransform;
+
+/// Result alias for this crate.
+pub type Result<T, E = CameraError> = std::result::Result<T, E>;
+
+/// A 3D point or vector, metres unless named otherwise.
+pub type Vec3 = [f64; 3];
+/// A row-major 3x3 matrix.
+pub type Mat3 = [[f64; 3]; 3];

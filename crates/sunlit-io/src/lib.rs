@@ -1,1 +1,24 @@
-//! Files, image codecs, recordings and devices for Sunlit: the only crate that touches the file system.
+//! Sunlit's file and device layer: the only crate that touches the file system.
+//!
+//! Code map:
+//! - `image_io`: PNG (8/16-bit) and JPEG read/write into typed images.
+//! - `calib`: calibration files by path (iai_kinect2 folders, ROS CameraInfo, Azure Kinect JSON, Sunlit TOML).
+//! - `model`: HOG model files by path.
+//! - `annotations`: ground-truth and prediction files by path.
+//! - `recording`: recording folders (read, pair streams by timestamp, write).
+//! - `cloud`: point-cloud files.
+//!
+//! Every error names the file (and the field or line where the format allows).
+
+mod error;
+pub use error::IoError;
+
+pub mod annotations;
+pub mod calib;
+pub mod cloud;
+pub mod image_io;
+pub mod model;
+pub mod recording;
+
+/// Result alias for this crate.
+pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -1,3 +1,45 @@
-fn main() -> anyhow::Result<()> {
-    Ok(())
+//! The `sunlit` command. Each subcommand lives in `cmd/<name>.rs` with its own `Args` and `run`.
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+/// RGB-D people detection and tracking that works outdoors.
+#[derive(Parser)]
+#[command(name = "sunlit", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the whole pipeline on a generated sample recording.
+    Demo(cmd::demo::Args),
+    /// Register depth to colour (and colour to depth), upsample, write a point cloud.
+    Register(cmd::register::Args),
+    /// Detect people in images with HOG + linear SVM (OpenCV-compatible).
+    Detect(cmd::detect::Args),
+    /// Score detections or tracks against ground truth.
+    Eval(cmd::eval::Args),
+    /// Run detection, depth filter, tracking and the follow target on a recording.
+    Run(cmd::run::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Demo(a) => cmd::demo::run(a),
+        Command::Register(a) => cmd::register::run(a),
+        Command::Detect(a) => cmd::detect::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Run(a) => cmd::run::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }

@@ -1,0 +1,5 @@
+pub mod demo;
+pub mod detect;
+pub mod eval;
+pub mod register;
+pub mod run;
