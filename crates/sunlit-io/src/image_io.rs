@@ -1,1 +1,263 @@
-//! See the crate docs.
+//! PNG (8/16-bit) and JPEG into typed images, and back.
+//!
+//! Decoding looks at the file's bytes, not its extension. A file whose bit depth or channel count does not match the
+//! requested type is an error naming the file, what was expected and what was found — 8-bit data is never silently
+//! widened into depth, and 16-bit depth is never silently narrowed. Writes are atomic (temporary file + rename), so a
+//! failed write leaves nothing half-written.
+
+use crate::{IoError, Result};
+use image::{DynamicImage, ImageFormat};
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+use sunlit_core::{DepthMm, Gray8, Image, Ir16, Pixel, Rgb8};
+
+fn describe(img: &DynamicImage) -> String {
+    format!("{:?} {}x{}", img.color(), img.width(), img.height())
+}
+
+fn decode_bytes(path: &Path, bytes: &[u8]) -> Result<DynamicImage> {
+    let format = image::guess_format(bytes).map_err(|e| IoError::Decode {
+        path: path.to_path_buf(),
+        reason: format!("unknown image format ({e})"),
+    })?;
+    if !matches!(format, ImageFormat::Png | ImageFormat::Jpeg) {
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            expected: "PNG or JPEG".into(),
+            found: format!("{format:?}"),
+        });
+    }
+    image::load_from_memory_with_format(bytes, format).map_err(|e| IoError::Decode {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Decodes an image file (PNG or JPEG).
+pub fn read_dynamic(path: &Path) -> Result<DynamicImage> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::fs(path, e))?;
+    decode_bytes(path, &bytes)
+}
+
+fn wrap<P: Pixel>(path: &Path, w: u32, h: u32, data: Vec<P::Channel>) -> Result<Image<P>> {
+    Image::from_vec(w as usize, h as usize, data).map_err(|source| IoError::Core { path: path.to_path_buf(), source })
+}
+
+/// Reads an 8-bit colour image (RGB; RGBA drops alpha; 8-bit grey is replicated to three channels).
+pub fn read_rgb8(path: &Path) -> Result<Image<Rgb8>> {
+    let img = read_dynamic(path)?;
+    match img {
+        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) | DynamicImage::ImageLuma8(_) | DynamicImage::ImageLumaA8(_) => {
+            let rgb = img.to_rgb8();
+            let (w, h) = rgb.dimensions();
+            wrap(path, w, h, rgb.into_raw())
+        }
+        other => Err(IoError::Format {
+            path: path.to_path_buf(),
+            expected: "8-bit RGB, RGBA or grey".into(),
+            found: describe(&other),
+        }),
+    }
+}
+
+/// Reads an 8-bit grey image (colour input is converted to luma, as `cv2.imread(..., IMREAD_GRAYSCALE)` users expect
+/// a grey image from any 8-bit file).
+pub fn read_gray8(path: &Path) -> Result<Image<Gray8>> {
+    let img = read_dynamic(path)?;
+    match img {
+        DynamicImage::ImageLuma8(g) => {
+            let (w, h) = g.dimensions();
+            wrap(path, w, h, g.into_raw())
+        }
+        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) | DynamicImage::ImageLumaA8(_) => {
+            let rgb = read_rgb8(path)?;
+            Ok(rgb.to_gray())
+        }
+        other => Err(IoError::Format {
+            path: path.to_path_buf(),
+            expected: "8-bit grey or colour".into(),
+            found: describe(&other),
+        }),
+    }
+}
+
+fn read_u16_single<P: Pixel<Channel = u16>>(path: &Path) -> Result<Image<P>> {
+    let img = read_dynamic(path)?;
+    match img {
+        DynamicImage::ImageLuma16(g) => {
+            let (w, h) = g.dimensions();
+            wrap(path, w, h, g.into_raw())
+        }
+        other => Err(IoError::Format {
+            path: path.to_path_buf(),
+            expected: format!("16-bit single-channel PNG ({})", P::NAME),
+            found: describe(&other),
+        }),
+    }
+}
+
+/// Reads depth in millimetres from a 16-bit single-channel PNG (0 = no measurement).
+pub fn read_depth_mm(path: &Path) -> Result<Image<DepthMm>> {
+    read_u16_single(path)
+}
+
+/// Reads a 16-bit infrared image from a 16-bit single-channel PNG.
+pub fn read_ir16(path: &Path) -> Result<Image<Ir16>> {
+    read_u16_single(path)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp: PathBuf = {
+        let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        name.push(format!(".tmp-{}", std::process::id()));
+        path.with_file_name(name)
+    };
+    std::fs::write(&tmp, bytes).map_err(|e| IoError::fs(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        IoError::fs(path, e)
+    })
+}
+
+fn encode(path: &Path, img: DynamicImage, format: ImageFormat) -> Result<Vec<u8>> {
+    let mut buf = Cursor::new(Vec::new());
+    img.write_to(&mut buf, format).map_err(|e| IoError::Encode { path: path.to_path_buf(), reason: e.to_string() })?;
+    Ok(buf.into_inner())
+}
+
+/// Something that can be written as PNG.
+pub trait PngImage {
+    /// Encodes to PNG bytes.
+    fn to_png(&self) -> Result<Vec<u8>>;
+}
+
+fn buffer_err(path: &str) -> IoError {
+    IoError::Encode { path: PathBuf::from(path), reason: "image buffer size mismatch".into() }
+}
+
+impl PngImage for Image<Gray8> {
+    fn to_png(&self) -> Result<Vec<u8>> {
+        let b = image::GrayImage::from_raw(self.width() as u32, self.height() as u32, self.as_slice().to_vec())
+            .ok_or_else(|| buffer_err("<gray8>"))?;
+        encode(Path::new("<png>"), DynamicImage::ImageLuma8(b), ImageFormat::Png)
+    }
+}
+
+impl PngImage for Image<Rgb8> {
+    fn to_png(&self) -> Result<Vec<u8>> {
+        let b = image::RgbImage::from_raw(self.width() as u32, self.height() as u32, self.as_slice().to_vec())
+            .ok_or_else(|| buffer_err("<rgb8>"))?;
+        encode(Path::new("<png>"), DynamicImage::ImageRgb8(b), ImageFormat::Png)
+    }
+}
+
+fn u16_png<P: Pixel<Channel = u16>>(img: &Image<P>) -> Result<Vec<u8>> {
+    let b = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+        img.width() as u32,
+        img.height() as u32,
+        img.as_slice().to_vec(),
+    )
+    .ok_or_else(|| buffer_err(P::NAME))?;
+    encode(Path::new("<png>"), DynamicImage::ImageLuma16(b), ImageFormat::Png)
+}
+
+impl PngImage for Image<DepthMm> {
+    fn to_png(&self) -> Result<Vec<u8>> {
+        u16_png(self)
+    }
+}
+
+impl PngImage for Image<Ir16> {
+    fn to_png(&self) -> Result<Vec<u8>> {
+        u16_png(self)
+    }
+}
+
+/// Writes a PNG atomically.
+pub fn write_png(path: &Path, img: &impl PngImage) -> Result<()> {
+    let bytes = img.to_png().map_err(|e| match e {
+        IoError::Encode { reason, .. } => IoError::Encode { path: path.to_path_buf(), reason },
+        other => other,
+    })?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes an RGB image as JPEG (quality 0–100) atomically.
+pub fn write_jpeg(path: &Path, img: &Image<Rgb8>, quality: u8) -> Result<()> {
+    let b = image::RgbImage::from_raw(img.width() as u32, img.height() as u32, img.as_slice().to_vec())
+        .ok_or_else(|| buffer_err("<rgb8>"))?;
+    let mut buf = Vec::new();
+    let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut buf, quality.clamp(1, 100));
+    DynamicImage::ImageRgb8(b)
+        .write_with_encoder(enc)
+        .map_err(|e| IoError::Encode { path: path.to_path_buf(), reason: e.to_string() })?;
+    write_atomic(path, &buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sunlit_testdata::TempDir;
+
+    #[test]
+    fn depth_png_round_trips_exactly() {
+        let dir = TempDir::new("png16");
+        let depth = Image::<DepthMm>::from_fn(7, 5, |x, y| (x * 9000 + y * 13) as u16);
+        let p = dir.path().join("d.png");
+        write_png(&p, &depth).unwrap();
+        assert_eq!(read_depth_mm(&p).unwrap(), depth);
+        // 16-bit data is not an 8-bit image
+        let e = read_rgb8(&p).unwrap_err().to_string();
+        assert!(e.contains("d.png") && e.contains("expected 8-bit"), "{e}");
+    }
+
+    #[test]
+    fn eight_bit_is_not_depth() {
+        let dir = TempDir::new("png8");
+        let g = Image::<Gray8>::from_fn(4, 3, |x, y| (x + 10 * y) as u8);
+        let p = dir.path().join("g.png");
+        write_png(&p, &g).unwrap();
+        assert_eq!(read_gray8(&p).unwrap(), g);
+        assert_eq!(read_rgb8(&p).unwrap().as_slice()[..3], [0, 0, 0]);
+        let e = read_depth_mm(&p).unwrap_err().to_string();
+        assert!(e.contains("g.png") && e.contains("16-bit single-channel PNG (depth_mm)") && e.contains("found L8 4x3"), "{e}");
+    }
+
+    #[test]
+    fn truncated_and_garbage_files_are_errors() {
+        let dir = TempDir::new("bad");
+        let g = Image::<Rgb8>::from_fn(16, 16, |x, _| x as u8);
+        let p = dir.path().join("c.png");
+        write_png(&p, &g).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let t = dir.path().join("truncated.png");
+        std::fs::write(&t, &bytes[..bytes.len() / 2]).unwrap();
+        let e = read_rgb8(&t).unwrap_err().to_string();
+        assert!(e.contains("truncated.png") && e.contains("cannot decode"), "{e}");
+        let z = dir.path().join("zero.png");
+        std::fs::write(&z, b"not an image at all").unwrap();
+        assert!(read_rgb8(&z).unwrap_err().to_string().contains("zero.png"));
+        let missing = dir.path().join("missing.png");
+        assert!(read_depth_mm(&missing).unwrap_err().to_string().contains("missing.png"));
+    }
+
+    #[test]
+    fn jpeg_round_trip_is_close() {
+        let dir = TempDir::new("jpg");
+        let c = Image::<Rgb8>::from_fn(32, 16, |_, _| 128);
+        let p = dir.path().join("c.jpg");
+        write_jpeg(&p, &c, 95).unwrap();
+        let back = read_rgb8(&p).unwrap();
+        assert_eq!(back.size(), (32, 16));
+        assert!(back.as_slice().iter().all(|&v| (v as i32 - 128).abs() <= 2));
+    }
+
+    #[test]
+    fn failed_write_leaves_nothing() {
+        let dir = TempDir::new("atomic");
+        let p = dir.path().join("no-such-dir").join("x.png");
+        assert!(write_png(&p, &Image::<Gray8>::new(2, 2)).is_err());
+        assert!(!p.exists());
+    }
+}
