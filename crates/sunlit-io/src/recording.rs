@@ -1,1 +1,378 @@
-//! See the crate docs.
+//! Recording folders: the format, a reader that pairs streams by timestamp, and a writer.
+//!
+//! ## Format
+//! ```text
+//! RECORDING/
+//!   color/<timestamp_ns>.png|.jpg   8-bit RGB (any size; Kinect v2: 1920x1080)
+//!   depth/<timestamp_ns>.png        16-bit grey, millimetres along the optical axis, 0 = no measurement
+//!   ir/<timestamp_ns>.png           16-bit grey infrared amplitude, same grid as depth
+//!   frames.csv                      optional: `stream,timestamp_ns,file` rows (header line first); when present it
+//!                                   replaces the directory listing, so files may have any names
+//!   calibration.toml | calib/       the rig's calibration in any format `sunlit_io::calib` reads
+//!                                   (Sunlit TOML, an iai_kinect2 folder, Azure Kinect calibration.json)
+//! ```
+//! Streams may run at different rates (the paper: colour ~10 fps, IR ~20 fps). [`Recording::pair`] walks a
+//! reference stream and attaches to each of its frames the nearest frame of every other stream within a tolerance;
+//! what could not be paired is counted in [`PairingStats`], never silently dropped.
+
+use crate::image_io::{read_depth_mm, read_ir16, read_rgb8, write_atomic, write_png, PngImage};
+use crate::{IoError, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use sunlit_core::Frame;
+
+/// One image stream of a recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stream {
+    Color,
+    Depth,
+    Ir,
+}
+
+impl Stream {
+    pub const ALL: [Stream; 3] = [Stream::Color, Stream::Depth, Stream::Ir];
+    /// Folder (and `frames.csv` stream) name.
+    pub fn dir_name(&self) -> &'static str {
+        match self {
+            Stream::Color => "color",
+            Stream::Depth => "depth",
+            Stream::Ir => "ir",
+        }
+    }
+    fn parse(s: &str) -> Option<Stream> {
+        match s.trim() {
+            "color" | "colour" | "rgb" => Some(Stream::Color),
+            "depth" => Some(Stream::Depth),
+            "ir" | "infrared" => Some(Stream::Ir),
+            _ => None,
+        }
+    }
+}
+
+/// One file of a stream.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StreamFrame {
+    pub timestamp_ns: u64,
+    pub path: PathBuf,
+}
+
+/// The files of one reference frame and its paired partners.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FramePlan {
+    /// 0-based index in the paired sequence.
+    pub index: usize,
+    pub timestamp_ns: u64,
+    pub color: Option<PathBuf>,
+    pub depth: Option<PathBuf>,
+    pub ir: Option<PathBuf>,
+}
+
+/// What pairing found.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PairingStats {
+    /// Frames of the reference stream.
+    pub reference_frames: usize,
+    /// Reference frames for which a wanted stream had no frame within the tolerance, per stream.
+    pub unpaired: BTreeMap<String, usize>,
+    /// Frames of other streams never used by any reference frame, per stream.
+    pub unused: BTreeMap<String, usize>,
+}
+
+/// An opened recording folder (nothing decoded yet).
+#[derive(Debug, Clone)]
+pub struct Recording {
+    pub root: PathBuf,
+    streams: BTreeMap<Stream, Vec<StreamFrame>>,
+    /// Entries that were skipped while listing (bad names, unknown streams), with the reason.
+    pub listing_warnings: Vec<String>,
+}
+
+fn is_image(p: &Path) -> bool {
+    matches!(
+        p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+        Some("png" | "jpg" | "jpeg")
+    )
+}
+
+impl Recording {
+    /// Opens `root`, listing `frames.csv` if present, else the stream folders. An unreadable folder, or one with no
+    /// frames in any stream, is an error.
+    pub fn open(root: &Path) -> Result<Self> {
+        let meta = std::fs::metadata(root).map_err(|e| IoError::fs(root, e))?;
+        if !meta.is_dir() {
+            return Err(IoError::Invalid { path: root.to_path_buf(), reason: "a recording is a folder".into() });
+        }
+        let mut rec = Recording { root: root.to_path_buf(), streams: BTreeMap::new(), listing_warnings: Vec::new() };
+        let csv = root.join("frames.csv");
+        if csv.exists() {
+            rec.list_csv(&csv)?;
+        } else {
+            for s in Stream::ALL {
+                let dir = root.join(s.dir_name());
+                if dir.is_dir() {
+                    rec.list_dir(s, &dir)?;
+                }
+            }
+        }
+        for v in rec.streams.values_mut() {
+            v.sort_by_key(|f| f.timestamp_ns);
+        }
+        rec.streams.retain(|_, v| !v.is_empty());
+        if rec.streams.is_empty() {
+            return Err(IoError::Invalid {
+                path: root.to_path_buf(),
+                reason: "no frames: expected color/, depth/ or ir/ with <timestamp_ns>.png files, or a frames.csv".into(),
+            });
+        }
+        Ok(rec)
+    }
+
+    fn list_dir(&mut self, s: Stream, dir: &Path) -> Result<()> {
+        let entries = std::fs::read_dir(dir).map_err(|e| IoError::fs(dir, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| IoError::fs(dir, e))?;
+            let path = entry.path();
+            if !is_image(&path) {
+                continue;
+            }
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            match stem.parse::<u64>() {
+                Ok(timestamp_ns) => self.streams.entry(s).or_default().push(StreamFrame { timestamp_ns, path }),
+                Err(_) => self
+                    .listing_warnings
+                    .push(format!("{}: name is not a timestamp in nanoseconds, skipped", path.display())),
+            }
+        }
+        Ok(())
+    }
+
+    fn list_csv(&mut self, csv: &Path) -> Result<()> {
+        let text = std::fs::read_to_string(csv).map_err(|e| IoError::fs(csv, e))?;
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') || (i == 0 && line.starts_with("stream")) {
+                continue;
+            }
+            let bad = |reason: String| IoError::Invalid { path: csv.to_path_buf(), reason: format!("line {}: {reason}", i + 1) };
+            let mut parts = line.splitn(3, ',');
+            let (Some(s), Some(t), Some(f)) = (parts.next(), parts.next(), parts.next()) else {
+                return Err(bad("expected `stream,timestamp_ns,file`".into()));
+            };
+            let stream = Stream::parse(s).ok_or_else(|| bad(format!("unknown stream `{s}` (color, depth, ir)")))?;
+            let timestamp_ns = t.trim().parse::<u64>().map_err(|_| bad(format!("timestamp_ns `{t}` is not an integer")))?;
+            let path = self.root.join(f.trim());
+            self.streams.entry(stream).or_default().push(StreamFrame { timestamp_ns, path });
+        }
+        Ok(())
+    }
+
+    /// Streams present, with their frame counts.
+    pub fn streams(&self) -> impl Iterator<Item = (Stream, usize)> + '_ {
+        self.streams.iter().map(|(s, v)| (*s, v.len()))
+    }
+
+    /// The frames of one stream, sorted by time.
+    pub fn stream(&self, s: Stream) -> &[StreamFrame] {
+        self.streams.get(&s).map(Vec::as_slice).unwrap_or(&[])
+    }
+
+    /// Pairs `wanted` streams around `reference` by nearest timestamp within `tolerance_ns`.
+    /// Each partner frame is used at most once per reference frame but may serve several reference frames
+    /// (a 10 fps colour stream serves a 20 fps IR stream only when within tolerance).
+    pub fn pair(&self, reference: Stream, wanted: &[Stream], tolerance_ns: u64) -> Result<(Vec<FramePlan>, PairingStats)> {
+        let refs = self.stream(reference);
+        if refs.is_empty() {
+            return Err(IoError::Invalid {
+                path: self.root.clone(),
+                reason: format!("reference stream `{}` has no frames", reference.dir_name()),
+            });
+        }
+        let mut stats = PairingStats { reference_frames: refs.len(), ..Default::default() };
+        let mut plans: Vec<FramePlan> = refs
+            .iter()
+            .enumerate()
+            .map(|(index, f)| FramePlan { index, timestamp_ns: f.timestamp_ns, color: None, depth: None, ir: None })
+            .collect();
+        for (plan, f) in plans.iter_mut().zip(refs) {
+            set(plan, reference, f.path.clone());
+        }
+        for &s in wanted.iter().filter(|&&s| s != reference) {
+            let frames = self.stream(s);
+            let mut used = vec![false; frames.len()];
+            let mut unpaired = 0;
+            for plan in plans.iter_mut() {
+                match nearest(frames, plan.timestamp_ns) {
+                    Some(j) if frames[j].timestamp_ns.abs_diff(plan.timestamp_ns) <= tolerance_ns => {
+                        used[j] = true;
+                        set(plan, s, frames[j].path.clone());
+                    }
+                    _ => unpaired += 1,
+                }
+            }
+            stats.unpaired.insert(s.dir_name().into(), unpaired);
+            stats.unused.insert(s.dir_name().into(), used.iter().filter(|u| !**u).count());
+        }
+        Ok((plans, stats))
+    }
+
+    /// Decodes the images of one planned frame. Any unreadable or undecodable file is an error naming the file
+    /// (the caller decides whether to skip the frame).
+    pub fn load(&self, plan: &FramePlan) -> Result<Frame> {
+        Ok(Frame {
+            index: plan.index,
+            timestamp_ns: plan.timestamp_ns,
+            color: plan.color.as_deref().map(read_rgb8).transpose()?,
+            depth_mm: plan.depth.as_deref().map(read_depth_mm).transpose()?,
+            ir: plan.ir.as_deref().map(read_ir16).transpose()?,
+        })
+    }
+}
+
+fn set(plan: &mut FramePlan, s: Stream, p: PathBuf) {
+    match s {
+        Stream::Color => plan.color = Some(p),
+        Stream::Depth => plan.depth = Some(p),
+        Stream::Ir => plan.ir = Some(p),
+    }
+}
+
+/// Index of the frame nearest in time (frames sorted by timestamp).
+fn nearest(frames: &[StreamFrame], t: u64) -> Option<usize> {
+    if frames.is_empty() {
+        return None;
+    }
+    let i = frames.partition_point(|f| f.timestamp_ns < t);
+    let mut best = None;
+    for j in [i.wrapping_sub(1), i] {
+        if let Some(f) = frames.get(j) {
+            let d = f.timestamp_ns.abs_diff(t);
+            if best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((j, d));
+            }
+        }
+    }
+    best.map(|(j, _)| j)
+}
+
+/// Writes a recording folder in the format above (PNG for every stream; 16-bit for depth and IR).
+pub struct RecordingWriter {
+    root: PathBuf,
+}
+
+impl RecordingWriter {
+    /// Creates `root` and its stream folders. An existing non-empty folder is an error (nothing is overwritten).
+    pub fn create(root: &Path) -> Result<Self> {
+        if root.exists() && std::fs::read_dir(root).map_err(|e| IoError::fs(root, e))?.next().is_some() {
+            return Err(IoError::Invalid { path: root.to_path_buf(), reason: "folder exists and is not empty".into() });
+        }
+        for s in Stream::ALL {
+            let d = root.join(s.dir_name());
+            std::fs::create_dir_all(&d).map_err(|e| IoError::fs(&d, e))?;
+        }
+        Ok(Self { root: root.to_path_buf() })
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Writes whichever streams the frame holds, each named by `timestamp_ns`.
+    pub fn write_frame(&mut self, frame: &Frame) -> Result<()> {
+        self.write_stream(Stream::Color, frame.timestamp_ns, frame.color.as_ref())?;
+        self.write_stream(Stream::Depth, frame.timestamp_ns, frame.depth_mm.as_ref())?;
+        self.write_stream(Stream::Ir, frame.timestamp_ns, frame.ir.as_ref())
+    }
+
+    /// Writes one image of one stream at `timestamp_ns` (for streams at their own rates).
+    pub fn write_stream(&mut self, s: Stream, timestamp_ns: u64, img: Option<&impl PngImage>) -> Result<()> {
+        if let Some(img) = img {
+            write_png(&self.root.join(s.dir_name()).join(format!("{timestamp_ns}.png")), img)?;
+        }
+        Ok(())
+    }
+
+    /// Writes an arbitrary file at the recording root (e.g. the calibration), atomically.
+    pub fn write_file(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
+        write_atomic(&self.root.join(name), bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sunlit_core::{DepthMm, Image, Ir16, Rgb8};
+    use sunlit_testdata::TempDir;
+
+    fn make(dir: &Path) {
+        let mut w = RecordingWriter::create(dir).unwrap();
+        // IR + depth at 20 fps (50 ms), colour at 10 fps offset by 3 ms
+        for k in 0..6u64 {
+            let t = 1_000_000_000 + k * 50_000_000;
+            let d = Image::<DepthMm>::filled(8, 6, 1000 + k as u16);
+            let ir = Image::<Ir16>::filled(8, 6, 300);
+            w.write_stream(Stream::Depth, t, Some(&d)).unwrap();
+            w.write_stream(Stream::Ir, t, Some(&ir)).unwrap();
+            if k % 2 == 0 {
+                w.write_stream(Stream::Color, t + 3_000_000, Some(&Image::<Rgb8>::filled(4, 3, 9))).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn pairs_streams_at_different_rates() {
+        let dir = TempDir::new("rec");
+        make(dir.path());
+        let rec = Recording::open(dir.path()).unwrap();
+        assert_eq!(rec.streams().collect::<Vec<_>>(), vec![(Stream::Color, 3), (Stream::Depth, 6), (Stream::Ir, 6)]);
+        let (plans, stats) = rec.pair(Stream::Ir, &[Stream::Depth, Stream::Color], 10_000_000).unwrap();
+        assert_eq!(plans.len(), 6);
+        assert_eq!(stats.unpaired["depth"], 0);
+        // colour at t+3ms pairs with IR frames 0, 2, 4; frames 1, 3, 5 are 47 ms away
+        assert_eq!(stats.unpaired["color"], 3);
+        assert_eq!(stats.unused["color"], 0);
+        assert!(plans[0].color.is_some() && plans[1].color.is_none());
+        let f = rec.load(&plans[2]).unwrap();
+        assert_eq!(f.depth_mm.unwrap().get(0, 0), Some(1002));
+        assert_eq!(f.color.unwrap().size(), (4, 3));
+        // a wider tolerance pairs every IR frame, reusing colour frames
+        let (_, stats) = rec.pair(Stream::Ir, &[Stream::Color], 60_000_000).unwrap();
+        assert_eq!(stats.unpaired["color"], 0);
+    }
+
+    #[test]
+    fn frames_csv_and_bad_names() {
+        let dir = TempDir::new("csv");
+        make(dir.path());
+        std::fs::write(dir.path().join("depth").join("notatime.png"), b"x").unwrap();
+        let rec = Recording::open(dir.path()).unwrap();
+        assert_eq!(rec.listing_warnings.len(), 1);
+        std::fs::write(dir.path().join("frames.csv"), "stream,timestamp_ns,file\ndepth,5,depth/1000000000.png\n").unwrap();
+        let rec = Recording::open(dir.path()).unwrap();
+        assert_eq!(rec.stream(Stream::Depth).len(), 1);
+        assert_eq!(rec.stream(Stream::Ir).len(), 0);
+        std::fs::write(dir.path().join("frames.csv"), "stream,timestamp_ns,file\nsonar,5,x.png\n").unwrap();
+        let e = Recording::open(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("frames.csv") && e.contains("line 2") && e.contains("sonar"), "{e}");
+    }
+
+    #[test]
+    fn empty_or_missing_recording_is_an_error() {
+        let dir = TempDir::new("empty");
+        let e = Recording::open(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("no frames"), "{e}");
+        assert!(Recording::open(&dir.path().join("nope")).is_err());
+        make(&dir.path().join("r"));
+        assert!(RecordingWriter::create(&dir.path().join("r")).is_err());
+    }
+
+    #[test]
+    fn corrupt_frame_names_the_file() {
+        let dir = TempDir::new("corrupt");
+        make(dir.path());
+        let rec = Recording::open(dir.path()).unwrap();
+        let (plans, _) = rec.pair(Stream::Depth, &[], 0).unwrap();
+        std::fs::write(plans[1].depth.as_ref().unwrap(), b"\x89PNG garbage").unwrap();
+        let e = rec.load(&plans[1]).unwrap_err().to_string();
+        assert!(e.contains("1050000000.png"), "{e}");
+    }
+}
