@@ -24,6 +24,10 @@ enum Command {
     Eval(cmd::eval::Args),
     /// Run detection, depth filter, tracking and the follow target on a recording.
     Run(cmd::run::Args),
+    /// Train a HOG + linear SVM detector with hard-negative mining.
+    Train(cmd::train::Args),
+    /// Score detector models on validation windows (DET curve, miss rate at 1e-4 FPPW).
+    EvaluateModel(cmd::evaluate_model::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -34,6 +38,8 @@ fn main() -> std::process::ExitCode {
         Command::Detect(a) => cmd::detect::run(a),
         Command::Eval(a) => cmd::eval::run(a),
         Command::Run(a) => cmd::run::run(a),
+        Command::Train(a) => cmd::train::run(a),
+        Command::EvaluateModel(a) => cmd::evaluate_model::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
