@@ -18,6 +18,7 @@
 //! ```
 
 mod error;
+pub mod formats;
 mod model;
 mod transform;
 

@@ -18,19 +18,35 @@ impl Intrinsics {
     /// Validates: positive size, finite positive focal lengths, finite principal point.
     pub fn new(width: usize, height: usize, fx: f64, fy: f64, cx: f64, cy: f64) -> Result<Self> {
         if width == 0 || height == 0 {
-            return Err(invalid("image size", format!("{width}x{height} has no pixels")));
+            return Err(invalid(
+                "image size",
+                format!("{width}x{height} has no pixels"),
+            ));
         }
         for (name, v) in [("fx", fx), ("fy", fy)] {
             if !v.is_finite() || v <= 0.0 {
-                return Err(invalid(name, format!("focal length must be finite and > 0, got {v}")));
+                return Err(invalid(
+                    name,
+                    format!("focal length must be finite and > 0, got {v}"),
+                ));
             }
         }
         for (name, v) in [("cx", cx), ("cy", cy)] {
             if !v.is_finite() {
-                return Err(invalid(name, format!("principal point must be finite, got {v}")));
+                return Err(invalid(
+                    name,
+                    format!("principal point must be finite, got {v}"),
+                ));
             }
         }
-        Ok(Self { width, height, fx, fy, cx, cy })
+        Ok(Self {
+            width,
+            height,
+            fx,
+            fy,
+            cx,
+            cy,
+        })
     }
 
     /// The same camera at another resolution (e.g. 1920x1080 → 960x540), scaling focal lengths and principal point
@@ -38,7 +54,14 @@ impl Intrinsics {
     pub fn scaled_to(&self, width: usize, height: usize) -> Result<Self> {
         let sx = width as f64 / self.width as f64;
         let sy = height as f64 / self.height as f64;
-        Self::new(width, height, self.fx * sx, self.fy * sy, (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5)
+        Self::new(
+            width,
+            height,
+            self.fx * sx,
+            self.fy * sy,
+            (self.cx + 0.5) * sx - 0.5,
+            (self.cy + 0.5) * sy - 0.5,
+        )
     }
 
     /// Fails unless an image of `width x height` matches this camera.
@@ -130,7 +153,10 @@ pub struct CameraModel {
 
 impl CameraModel {
     pub fn new(intrinsics: Intrinsics, distortion: Distortion) -> Self {
-        Self { intrinsics, distortion }
+        Self {
+            intrinsics,
+            distortion,
+        }
     }
 
     pub fn width(&self) -> usize {
@@ -144,6 +170,8 @@ impl CameraModel {
     /// The pixel may lie outside the image.
     #[inline]
     pub fn project(&self, p: Vec3) -> Option<[f64; 2]> {
+        // `!(z > 0)` also rejects NaN.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(p[2] > 0.0) {
             return None;
         }
@@ -156,7 +184,8 @@ impl CameraModel {
     #[inline]
     pub fn ray(&self, u: f64, v: f64) -> (f64, f64) {
         let k = &self.intrinsics;
-        self.distortion.undistort((u - k.cx) / k.fx, (v - k.cy) / k.fy)
+        self.distortion
+            .undistort((u - k.cx) / k.fx, (v - k.cy) / k.fy)
     }
 
     /// The point at depth `z` (along the optical axis) seen at pixel `(u, v)`.

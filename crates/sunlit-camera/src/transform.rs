@@ -24,7 +24,10 @@ impl Default for RigidTransform {
 
 impl RigidTransform {
     pub const fn identity() -> Self {
-        Self { rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], translation: [0.0; 3] }
+        Self {
+            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            translation: [0.0; 3],
+        }
     }
 
     /// A pure translation.
@@ -37,7 +40,12 @@ impl RigidTransform {
     /// Validates that `rotation` is orthonormal with determinant +1 (to 1e-4) and all values are finite.
     /// `field` names the source for the error message.
     pub fn new(rotation: Mat3, translation: Vec3, field: &str) -> Result<Self> {
-        if rotation.iter().flatten().chain(translation.iter()).any(|v| !v.is_finite()) {
+        if rotation
+            .iter()
+            .flatten()
+            .chain(translation.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(invalid(field, "non-finite value"));
         }
         let rt_r = mat_mul(&transpose(&rotation), &rotation);
@@ -45,20 +53,32 @@ impl RigidTransform {
             for (j, &v) in row.iter().enumerate() {
                 let want = if i == j { 1.0 } else { 0.0 };
                 if (v - want).abs() > 1e-4 {
-                    return Err(invalid(field, format!("rotation is not orthonormal (R^T R[{i}][{j}] = {v:.6})")));
+                    return Err(invalid(
+                        field,
+                        format!("rotation is not orthonormal (R^T R[{i}][{j}] = {v:.6})"),
+                    ));
                 }
             }
         }
         let det = det3(&rotation);
         if (det - 1.0).abs() > 1e-4 {
-            return Err(invalid(field, format!("rotation has determinant {det:.6}, expected +1")));
+            return Err(invalid(
+                field,
+                format!("rotation has determinant {det:.6}, expected +1"),
+            ));
         }
-        Ok(Self { rotation, translation })
+        Ok(Self {
+            rotation,
+            translation,
+        })
     }
 
     /// Rotation from a Rodrigues vector (axis * angle in radians).
     pub fn from_rodrigues(r: Vec3, translation: Vec3) -> Self {
-        Self { rotation: rodrigues(r), translation }
+        Self {
+            rotation: rodrigues(r),
+            translation,
+        }
     }
 
     pub fn rotation(&self) -> &Mat3 {
@@ -98,14 +118,20 @@ impl RigidTransform {
             -(rt[1][0] * t[0] + rt[1][1] * t[1] + rt[1][2] * t[2]),
             -(rt[2][0] * t[0] + rt[2][1] * t[1] + rt[2][2] * t[2]),
         ];
-        Self { rotation: rt, translation: ti }
+        Self {
+            rotation: rt,
+            translation: ti,
+        }
     }
 
     /// `a_from_c = self (a_from_b) ∘ b_from_c`.
     pub fn then(&self, b_from_c: &RigidTransform) -> Self {
         let rotation = mat_mul(&self.rotation, &b_from_c.rotation);
         let translation = self.apply(b_from_c.translation);
-        Self { rotation, translation }
+        Self {
+            rotation,
+            translation,
+        }
     }
 
     /// The paper's relative extrinsics: from world-to-camera poses of both cameras,
@@ -116,7 +142,11 @@ impl RigidTransform {
 }
 
 pub(crate) fn transpose(m: &Mat3) -> Mat3 {
-    [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]]
+    [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ]
 }
 
 pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
@@ -130,7 +160,8 @@ pub(crate) fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
 }
 
 pub(crate) fn det3(m: &Mat3) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -144,13 +175,26 @@ pub(crate) fn rodrigues(r: Vec3) -> Mat3 {
     let (s, c) = theta.sin_cos();
     let v = 1.0 - c;
     [
-        [c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s],
-        [k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s],
-        [k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v],
+        [
+            c + k[0] * k[0] * v,
+            k[0] * k[1] * v - k[2] * s,
+            k[0] * k[2] * v + k[1] * s,
+        ],
+        [
+            k[1] * k[0] * v + k[2] * s,
+            c + k[1] * k[1] * v,
+            k[1] * k[2] * v - k[0] * s,
+        ],
+        [
+            k[2] * k[0] * v - k[1] * s,
+            k[2] * k[1] * v + k[0] * s,
+            c + k[2] * k[2] * v,
+        ],
     ]
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
@@ -162,7 +206,12 @@ mod tests {
         let mirror = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let e = RigidTransform::new(mirror, [0.0; 3], "R").unwrap_err();
         assert!(e.to_string().contains("determinant"), "{e}");
-        let e = RigidTransform::new(RigidTransform::identity().rotation, [f64::NAN, 0.0, 0.0], "T").unwrap_err();
+        let e = RigidTransform::new(
+            RigidTransform::identity().rotation,
+            [f64::NAN, 0.0, 0.0],
+            "T",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("`T`"), "{e}");
     }
 
@@ -173,7 +222,11 @@ mod tests {
         let rel = RigidTransform::relative(&c, &d);
         // R_r = R_c R_d^T, T_r = T_c - R_r T_d
         let rr = mat_mul(c.rotation(), &transpose(d.rotation()));
-        let rtd = RigidTransform { rotation: rr, translation: [0.0; 3] }.apply(*d.translation());
+        let rtd = RigidTransform {
+            rotation: rr,
+            translation: [0.0; 3],
+        }
+        .apply(*d.translation());
         for i in 0..3 {
             assert!((rel.translation()[i] - (c.translation()[i] - rtd[i])).abs() < 1e-12);
             for j in 0..3 {
