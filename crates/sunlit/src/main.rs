@@ -28,6 +28,8 @@ enum Command {
     Train(cmd::train::Args),
     /// Score detector models on validation windows (DET curve, miss rate at 1e-4 FPPW).
     EvaluateModel(cmd::evaluate_model::Args),
+    /// Calibrate cameras from board images: intrinsics, stereo (IR to colour), depth offset.
+    Calibrate(cmd::calibrate::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -40,6 +42,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => cmd::run::run(a),
         Command::Train(a) => cmd::train::run(a),
         Command::EvaluateModel(a) => cmd::evaluate_model::run(a),
+        Command::Calibrate(a) => cmd::calibrate::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

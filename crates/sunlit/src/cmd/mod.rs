@@ -3,5 +3,6 @@ pub mod detect;
 pub mod eval;
 pub mod evaluate_model;
 pub mod register;
+pub mod calibrate;
 pub mod run;
 pub mod train;

@@ -1,0 +1,1 @@
+//! Calibrating ToF + RGB rigs from board images.
