@@ -1,0 +1,684 @@
+//! Depth → colour registration with precomputed ray tables, z-buffer, patch rasterisation and upsampling.
+
+use rayon::prelude::*;
+use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+use sunlit_core::{DepthMm, Gray8, Image, Ir16, Rgb8};
+
+use crate::error::option;
+use crate::spec::{Occlusion, RegisterSpec, Upsample};
+use crate::{RegisterError, Result};
+
+/// Empty z-buffer cell.
+const EMPTY: u32 = u32::MAX;
+/// Low bit of a z-buffer cell: the cell is covered by a patch across a depth edge (it hides what lies behind
+/// but has no depth of its own).
+const OCCLUDER: u32 = 1;
+/// Patches whose bounding box exceeds this many colour pixels are skipped (degenerate or wrapping geometry).
+const MAX_PATCH_PIXELS: usize = 1 << 14;
+
+/// A depth pixel projected into the colour image: pixel `(u, v)` and depth `z` (metres, colour frame); `z = 0` when
+/// the pixel has no measurement or does not land in front of the colour camera.
+#[derive(Debug, Clone, Copy, Default)]
+struct Proj {
+    u: f32,
+    v: f32,
+    z: f32,
+}
+
+/// Colour pixels seen by a depth pixel, and whether the colour camera sees it there.
+///
+/// Produced by [`Registration::color_on_depth`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColorOnDepth {
+    /// Colour sampled (bilinearly) at each depth pixel's projection; black where not valid.
+    pub color: Image<Rgb8>,
+    /// 255 where the depth pixel is measured, projects inside the colour image and is not hidden from the colour
+    /// camera by a nearer surface; 0 otherwise.
+    pub valid: Image<Gray8>,
+}
+
+/// Registration between the depth (ToF) camera and the colour camera of one rig.
+///
+/// Built once per calibration (it precomputes, for every depth pixel, the undistorted ray rotated into the colour
+/// frame), then applied per frame. A frame's depth point at raw value `d` is `z = (d + depth_shift_mm) / 1000` along
+/// that ray, so its colour-frame position is `z·a + t` and its colour pixel is the distorted projection of
+/// `(z·a + t) / (z·a_z + t_z)`: no matrix product per pixel.
+///
+/// Conventions are OpenCV's: pixel centres at integer coordinates, target pixel rounded to nearest, depth
+/// written as `(u16)(z·1000 + 0.5)`.
+///
+/// ```
+/// use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+/// use sunlit_core::{DepthMm, Image};
+/// use sunlit_register::{Registration, RegisterSpec, Upsample};
+///
+/// let depth_cam = CameraModel::new(Intrinsics::new(64, 48, 50.0, 50.0, 31.5, 23.5).unwrap(), Distortion::default());
+/// let color_cam = CameraModel::new(Intrinsics::new(128, 96, 100.0, 100.0, 63.5, 47.5).unwrap(), Distortion::default());
+/// let calib = RgbdCalibration {
+///     color: color_cam,
+///     depth: depth_cam,
+///     color_from_depth: RigidTransform::from_translation([-0.05, 0.0, 0.0]),
+///     depth_shift_mm: 0.0,
+/// };
+/// let mut reg = Registration::new(&calib, RegisterSpec::with_upsample(Upsample::Bilinear)).unwrap();
+/// let depth = Image::<DepthMm>::filled(64, 48, 2000);
+/// let on_color = reg.depth_to_color(&depth, None).unwrap();
+/// assert_eq!(on_color.size(), (128, 96));
+/// assert_eq!(on_color.get(64, 48), Some(2000));
+/// // a depth image of the wrong size is an error, not a panic
+/// assert!(reg.depth_to_color(&Image::<DepthMm>::new(10, 10), None).is_err());
+/// ```
+#[derive(Debug, Clone)]
+pub struct Registration {
+    calib: RgbdCalibration,
+    spec: RegisterSpec,
+    dw: usize,
+    dh: usize,
+    cw: usize,
+    ch: usize,
+    /// Per depth pixel: `R · (x, y, 1)` with `(x, y)` the undistorted normalised ray.
+    rays: Vec<[f32; 3]>,
+    /// Per depth pixel: the undistorted normalised ray `(x, y)` (point clouds, in the depth frame).
+    plain_rays: Vec<[f32; 2]>,
+    t: [f32; 3],
+    k: [f32; 4],
+    dist: Option<[f32; 5]>,
+    /// Points with a squared normalised radius beyond this are outside the colour image; not distorting them keeps
+    /// the distortion polynomial from folding far-away points back into the image.
+    r2_max: f32,
+    shift_mm: f32,
+    proj: Vec<Proj>,
+    zbuf: Vec<u32>,
+    /// Per colour pixel undistorted rays, built on first use by [`Registration::ir_on_color`].
+    color_rays: Option<Vec<[f32; 2]>>,
+}
+
+/// Checks every field of a calibration (its fields are public, so they may not have gone through the validating
+/// constructors).
+pub(crate) fn validate_calibration(calib: &RgbdCalibration) -> Result<()> {
+    for (name, cam) in [("color", &calib.color), ("depth", &calib.depth)] {
+        let k = &cam.intrinsics;
+        Intrinsics::new(k.width, k.height, k.fx, k.fy, k.cx, k.cy).map_err(|e| prefix(e, name))?;
+        Distortion::from_coeffs(&cam.distortion.coeffs(), &format!("{name}.distortion"))?;
+    }
+    let t = &calib.color_from_depth;
+    RigidTransform::new(*t.rotation(), *t.translation(), "color_from_depth")?;
+    if !calib.depth_shift_mm.is_finite() || calib.depth_shift_mm.abs() > 1000.0 {
+        return Err(sunlit_camera::CameraError::InvalidParameter {
+            field: "depth_shift_mm".into(),
+            reason: format!(
+                "must be finite and within ±1000 mm, got {}",
+                calib.depth_shift_mm
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+fn prefix(e: sunlit_camera::CameraError, name: &str) -> sunlit_camera::CameraError {
+    match e {
+        sunlit_camera::CameraError::InvalidParameter { field, reason } => {
+            sunlit_camera::CameraError::InvalidParameter {
+                field: format!("{name}.{field}"),
+                reason,
+            }
+        }
+        other => other,
+    }
+}
+
+/// Largest squared undistorted radius over the border of a camera's image.
+fn border_r2(cam: &CameraModel) -> f64 {
+    let (w, h) = (cam.width() as f64, cam.height() as f64);
+    let mut m: f64 = 0.0;
+    let n = 64;
+    for i in 0..=n {
+        let s = i as f64 / n as f64;
+        for (u, v) in [
+            (s * w - 0.5, -0.5),
+            (s * w - 0.5, h - 0.5),
+            (-0.5, s * h - 0.5),
+            (w - 0.5, s * h - 0.5),
+        ] {
+            let (x, y) = cam.ray(u, v);
+            m = m.max(x * x + y * y);
+        }
+    }
+    m
+}
+
+#[inline(always)]
+fn distort(d: &[f32; 5], x: f32, y: f32) -> (f32, f32) {
+    let [k1, k2, p1, p2, k3] = *d;
+    let r2 = x * x + y * y;
+    let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    let xy2 = 2.0 * x * y;
+    (
+        x * radial + p1 * xy2 + p2 * (r2 + 2.0 * x * x),
+        y * radial + p1 * (r2 + 2.0 * y * y) + p2 * xy2,
+    )
+}
+
+impl Registration {
+    /// Validates the calibration and precomputes the ray tables (about 5 MB for a 512x424 depth camera).
+    pub fn new(calib: &RgbdCalibration, spec: RegisterSpec) -> Result<Self> {
+        validate_calibration(calib)?;
+        let (dw, dh) = (calib.depth.width(), calib.depth.height());
+        let (cw, ch) = (calib.color.width(), calib.color.height());
+        let n = dw
+            .checked_mul(dh)
+            .ok_or_else(|| option("depth size", "overflows"))?;
+        let nc = cw
+            .checked_mul(ch)
+            .ok_or_else(|| option("color size", "overflows"))?;
+        if n > (1 << 26) || nc > (1 << 28) {
+            return Err(option(
+                "image size",
+                "camera images larger than 64 Mpx (depth) / 256 Mpx (colour)",
+            ));
+        }
+        let r = calib.color_from_depth.rotation();
+        let mut rays = Vec::with_capacity(n);
+        let mut plain_rays = Vec::with_capacity(n);
+        for v in 0..dh {
+            for u in 0..dw {
+                let (x, y) = calib.depth.ray(u as f64, v as f64);
+                plain_rays.push([x as f32, y as f32]);
+                let a = [
+                    r[0][0] * x + r[0][1] * y + r[0][2],
+                    r[1][0] * x + r[1][1] * y + r[1][2],
+                    r[2][0] * x + r[2][1] * y + r[2][2],
+                ];
+                rays.push([a[0] as f32, a[1] as f32, a[2] as f32]);
+            }
+        }
+        let t = calib.color_from_depth.translation();
+        let k = &calib.color.intrinsics;
+        let d = calib.color.distortion;
+        let dist = (!d.is_zero()).then(|| d.coeffs().map(|c| c as f32));
+        // Margin beyond the border so points just outside still round into the edge pixels correctly.
+        let r2_max = (border_r2(&calib.color) * 1.21) as f32;
+        Ok(Self {
+            calib: *calib,
+            spec,
+            dw,
+            dh,
+            cw,
+            ch,
+            rays,
+            plain_rays,
+            t: [t[0] as f32, t[1] as f32, t[2] as f32],
+            k: [k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32],
+            dist,
+            r2_max,
+            shift_mm: calib.depth_shift_mm as f32,
+            proj: vec![Proj::default(); n],
+            zbuf: Vec::new(),
+            color_rays: None,
+        })
+    }
+
+    pub fn calibration(&self) -> &RgbdCalibration {
+        &self.calib
+    }
+    pub fn spec(&self) -> &RegisterSpec {
+        &self.spec
+    }
+    /// `(width, height)` of the depth grid.
+    pub fn depth_size(&self) -> (usize, usize) {
+        (self.dw, self.dh)
+    }
+    /// `(width, height)` of the colour grid.
+    pub fn color_size(&self) -> (usize, usize) {
+        (self.cw, self.ch)
+    }
+    pub(crate) fn plain_rays(&self) -> &[[f32; 2]] {
+        &self.plain_rays
+    }
+    pub(crate) fn shift_mm(&self) -> f32 {
+        self.shift_mm
+    }
+
+    fn check_depth(&self, depth: &Image<DepthMm>) -> Result<()> {
+        self.calib.depth.intrinsics.check_image_size(
+            "depth image",
+            depth.width(),
+            depth.height(),
+        )?;
+        Ok(())
+    }
+
+    /// Registered depth at colour resolution (mm, 0 = none), using the spec's upsampling mode. `color` is needed
+    /// for [`Upsample::JointBilateral`] and ignored otherwise.
+    pub fn depth_to_color(
+        &mut self,
+        depth: &Image<DepthMm>,
+        color: Option<&Image<Rgb8>>,
+    ) -> Result<Image<DepthMm>> {
+        let mut out = Image::<DepthMm>::new(self.cw, self.ch);
+        self.depth_to_color_into(depth, color, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`Registration::depth_to_color`], writing into `out` (colour-sized), which avoids a 4 MB allocation per
+    /// frame.
+    pub fn depth_to_color_into(
+        &mut self,
+        depth: &Image<DepthMm>,
+        color: Option<&Image<Rgb8>>,
+        out: &mut Image<DepthMm>,
+    ) -> Result<()> {
+        self.check_depth(depth)?;
+        out.check_size("registered depth output", self.cw, self.ch)?;
+        let guide = match (self.spec.upsample(), color) {
+            (Upsample::JointBilateral, None) => return Err(RegisterError::MissingGuide),
+            (_, Some(c)) => {
+                self.calib.color.intrinsics.check_image_size(
+                    "color image",
+                    c.width(),
+                    c.height(),
+                )?;
+                Some(c)
+            }
+            (_, None) => None,
+        };
+        self.project_all(depth.as_slice());
+        let o = self.spec.opts;
+        match o.upsample {
+            Upsample::None => {
+                let buf = out.as_mut_slice();
+                buf.fill(0);
+                match o.occlusion {
+                    Occlusion::PixelZBuffer => self.splat_zbuffer(buf),
+                    Occlusion::Footprint => {
+                        self.rasterize(false);
+                        self.splat_visible(buf);
+                    }
+                }
+            }
+            Upsample::Nearest | Upsample::Bilinear => {
+                self.rasterize(o.upsample == Upsample::Nearest);
+                decode(&self.zbuf, out.as_mut_slice());
+            }
+            Upsample::JointBilateral => {
+                self.rasterize(false);
+                decode(&self.zbuf, out.as_mut_slice());
+                if let Some(g) = guide {
+                    crate::jbu::fill_holes(out, g, &self.spec)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Projects every depth pixel into the colour image.
+    fn project_all(&mut self, depth: &[u16]) {
+        let [fx, fy, cx, cy] = self.k;
+        let [tx, ty, tz] = self.t;
+        let shift = self.shift_mm;
+        let r2_max = self.r2_max;
+        let dist = self.dist;
+        // Single-threaded on purpose: it is memory-light and fast enough; callers may run frames in parallel.
+        for ((p, &raw), a) in self.proj.iter_mut().zip(depth).zip(&self.rays) {
+            {
+                let zd = (raw as f32 + shift) * 0.001;
+                let pz = a[2] * zd + tz;
+                if raw == 0 || !(zd > 0.0) || !(pz > 0.0) {
+                    *p = Proj::default();
+                    continue;
+                }
+                let inv = 1.0 / pz;
+                let x = (a[0] * zd + tx) * inv;
+                let y = (a[1] * zd + ty) * inv;
+                let (xd, yd) = match &dist {
+                    None => (x, y),
+                    Some(d) => {
+                        if x * x + y * y > r2_max {
+                            *p = Proj::default();
+                            continue;
+                        }
+                        distort(d, x, y)
+                    }
+                };
+                *p = Proj {
+                    u: fx * xd + cx,
+                    v: fy * yd + cy,
+                    z: pz,
+                };
+            }
+        }
+    }
+
+    /// Nearest colour pixel of a projection, if inside the image.
+    #[inline(always)]
+    fn target(&self, p: &Proj) -> Option<usize> {
+        let iu = p.u.round_ties_even();
+        let iv = p.v.round_ties_even();
+        if iu >= 0.0 && iv >= 0.0 && iu < self.cw as f32 && iv < self.ch as f32 {
+            Some(iv as usize * self.cw + iu as usize)
+        } else {
+            None
+        }
+    }
+
+    /// OpenCV's registration: one pixel per point, nearest depth wins.
+    fn splat_zbuffer(&self, out: &mut [u16]) {
+        for p in &self.proj {
+            if p.z <= 0.0 {
+                continue;
+            }
+            let Some(i) = self.target(p) else { continue };
+            let mm = p.z * 1000.0 + 0.5;
+            if !(mm >= 1.0 && mm < 65536.0) {
+                continue;
+            }
+            let z = mm as u16;
+            let o = &mut out[i];
+            if *o == 0 || z < *o {
+                *o = z;
+            }
+        }
+    }
+
+    /// One pixel per point, but only points not hidden by a nearer patch (after [`Self::rasterize`]).
+    fn splat_visible(&self, out: &mut [u16]) {
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
+        for p in &self.proj {
+            if p.z <= 0.0 {
+                continue;
+            }
+            let Some(i) = self.target(p) else { continue };
+            let c = self.zbuf[i];
+            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) * tol {
+                continue;
+            }
+            let mm = p.z * 1000.0 + 0.5;
+            if !(mm >= 1.0 && mm < 65536.0) {
+                continue;
+            }
+            let z = mm as u16;
+            let o = &mut out[i];
+            if *o == 0 || z < *o {
+                *o = z;
+            }
+        }
+    }
+
+    /// Rasterises the depth grid's triangles into the packed z-buffer: continuous patches carry their depth
+    /// (interpolated in 1/z, or the nearest vertex's), patches across a depth edge only occlude (flat, at their
+    /// nearest depth). Parallel over horizontal bands of the colour image.
+    fn rasterize(&mut self, nearest_vertex: bool) {
+        let nc = self.cw * self.ch;
+        if self.zbuf.len() != nc {
+            self.zbuf = vec![EMPTY; nc];
+        }
+        let (dw, dh, cw, ch) = (self.dw, self.dh, self.cw, self.ch);
+        // Colour rows touched by each strip of depth rows (y, y+1).
+        let spans: Vec<(f32, f32)> = (0..dh.saturating_sub(1))
+            .map(|y| {
+                let mut lo = f32::INFINITY;
+                let mut hi = f32::NEG_INFINITY;
+                for p in self.proj[y * dw..(y + 2) * dw].iter().filter(|p| p.z > 0.0) {
+                    lo = lo.min(p.v);
+                    hi = hi.max(p.v);
+                }
+                (lo, hi)
+            })
+            .collect();
+        let jump = 1.0 + self.spec.opts.max_jump as f32;
+        let proj = &self.proj;
+        let threads = rayon::current_num_threads().max(1);
+        let band_rows = ch.div_ceil(threads * 4).max(16);
+        self.zbuf
+            .par_chunks_mut(band_rows * cw)
+            .enumerate()
+            .for_each(|(b, band)| {
+                band.fill(EMPTY);
+                let v0 = b * band_rows;
+                let v1 = v0 + band.len() / cw;
+                let (bv0, bv1) = (v0 as f32 - 0.5, v1 as f32 - 0.5);
+                for (y, &(lo, hi)) in spans.iter().enumerate() {
+                    if hi < bv0 || lo > bv1 {
+                        continue;
+                    }
+                    let row = &proj[y * dw..(y + 2) * dw];
+                    for x in 0..dw - 1 {
+                        let (a, bq, c, d) = (&row[x], &row[x + 1], &row[x + dw], &row[x + dw + 1]);
+                        triangle(band, v0, v1, cw, [a, bq, c], jump, nearest_vertex);
+                        triangle(band, v0, v1, cw, [bq, d, c], jump, nearest_vertex);
+                    }
+                }
+            });
+    }
+
+    /// Colour sampled onto the depth grid, occlusion-aware: a depth pixel hidden from the colour camera by a
+    /// nearer surface gets no colour.
+    pub fn color_on_depth(
+        &mut self,
+        depth: &Image<DepthMm>,
+        color: &Image<Rgb8>,
+    ) -> Result<ColorOnDepth> {
+        self.check_depth(depth)?;
+        self.calib.color.intrinsics.check_image_size(
+            "color image",
+            color.width(),
+            color.height(),
+        )?;
+        self.project_all(depth.as_slice());
+        self.rasterize(false);
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
+        let mut out = Image::<Rgb8>::new(self.dw, self.dh);
+        let mut valid = Image::<Gray8>::new(self.dw, self.dh);
+        let src = color.as_slice();
+        let (cw, ch) = (self.cw, self.ch);
+        for (i, p) in self.proj.iter().enumerate() {
+            if p.z <= 0.0 {
+                continue;
+            }
+            let Some(t) = self.target(p) else { continue };
+            let c = self.zbuf[t];
+            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) * tol {
+                continue;
+            }
+            let Some(rgb) = bilinear_rgb(src, cw, ch, p.u, p.v) else {
+                continue;
+            };
+            out.as_mut_slice()[3 * i..3 * i + 3].copy_from_slice(&rgb);
+            valid.as_mut_slice()[i] = 255;
+        }
+        Ok(ColorOnDepth { color: out, valid })
+    }
+
+    /// IR (depth-camera grid) resampled onto the colour grid, through a registered depth image at colour
+    /// resolution (from [`Registration::depth_to_color`]): each colour pixel with depth is back-projected, moved into
+    /// the depth camera and the IR is sampled bilinearly there. Pixels without depth get 0.
+    pub fn ir_on_color(
+        &mut self,
+        registered_depth: &Image<DepthMm>,
+        ir: &Image<Ir16>,
+    ) -> Result<Image<Ir16>> {
+        self.calib.color.intrinsics.check_image_size(
+            "registered depth",
+            registered_depth.width(),
+            registered_depth.height(),
+        )?;
+        self.calib
+            .depth
+            .intrinsics
+            .check_image_size("IR image", ir.width(), ir.height())?;
+        let (cw, ch, dw, dh) = (self.cw, self.ch, self.dw, self.dh);
+        if self.color_rays.is_none() {
+            let cam = self.calib.color;
+            let rays: Vec<[f32; 2]> = (0..cw * ch)
+                .into_par_iter()
+                .map(|i| {
+                    let (x, y) = cam.ray((i % cw) as f64, (i / cw) as f64);
+                    [x as f32, y as f32]
+                })
+                .collect();
+            self.color_rays = Some(rays);
+        }
+        let rays = self.color_rays.as_deref().unwrap_or(&[]);
+        let depth_from_color = self.calib.color_from_depth.inverse();
+        let dcam = self.calib.depth;
+        let src = ir.as_slice();
+        let mut out = Image::<Ir16>::new(cw, ch);
+        out.as_mut_slice()
+            .par_chunks_mut(cw)
+            .enumerate()
+            .for_each(|(v, row)| {
+                for (u, o) in row.iter_mut().enumerate() {
+                    let i = v * cw + u;
+                    let z = registered_depth.as_slice()[i];
+                    if z == 0 {
+                        continue;
+                    }
+                    let Some(r) = rays.get(i) else { continue };
+                    let zm = z as f64 * 0.001;
+                    let p = depth_from_color.apply([r[0] as f64 * zm, r[1] as f64 * zm, zm]);
+                    let Some([ud, vd]) = dcam.project(p) else {
+                        continue;
+                    };
+                    if let Some(val) = bilinear_u16(src, dw, dh, ud as f32, vd as f32) {
+                        *o = val;
+                    }
+                }
+            });
+        Ok(out)
+    }
+}
+
+/// Registered depth (mm) from the packed z-buffer.
+fn decode(zbuf: &[u32], out: &mut [u16]) {
+    out.par_chunks_mut(1 << 16)
+        .zip(zbuf.par_chunks(1 << 16))
+        .for_each(|(o, z)| {
+            for (o, &c) in o.iter_mut().zip(z) {
+                *o = if c & OCCLUDER == 0 {
+                    let mm = f32::from_bits(c) * 1000.0 + 0.5;
+                    if mm < 65536.0 {
+                        mm as u16
+                    } else {
+                        0
+                    }
+                } else {
+                    0
+                };
+            }
+        });
+}
+
+#[inline(always)]
+fn triangle(
+    band: &mut [u32],
+    v0: usize,
+    v1: usize,
+    cw: usize,
+    t: [&Proj; 3],
+    jump: f32,
+    nearest_vertex: bool,
+) {
+    let [p0, p1, p2] = t;
+    if p0.z <= 0.0 || p1.z <= 0.0 || p2.z <= 0.0 {
+        return;
+    }
+    let zmin = p0.z.min(p1.z).min(p2.z);
+    let zmax = p0.z.max(p1.z).max(p2.z);
+    let continuous = zmax <= zmin * jump;
+    let umin = p0.u.min(p1.u).min(p2.u).ceil().max(0.0);
+    let umax = p0.u.max(p1.u).max(p2.u).floor().min(cw as f32 - 1.0);
+    let vmin = p0.v.min(p1.v).min(p2.v).ceil().max(v0 as f32);
+    let vmax = p0.v.max(p1.v).max(p2.v).floor().min(v1 as f32 - 1.0);
+    if umin > umax || vmin > vmax {
+        return;
+    }
+    let (x0, x1, y0, y1) = (umin as usize, umax as usize, vmin as usize, vmax as usize);
+    if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_PATCH_PIXELS {
+        return;
+    }
+    let (e1u, e1v) = (p1.u - p0.u, p1.v - p0.v);
+    let (e2u, e2v) = (p2.u - p0.u, p2.v - p0.v);
+    let area = e1u * e2v - e1v * e2u;
+    if area.abs() < 1e-12 {
+        return;
+    }
+    let inv_area = 1.0 / area;
+    let (iz0, iz1, iz2) = (1.0 / p0.z, 1.0 / p1.z, 1.0 / p2.z);
+    const EPS: f32 = -1e-5;
+    let flat = if continuous {
+        0
+    } else {
+        (zmin.to_bits() & !OCCLUDER) | OCCLUDER
+    };
+    for y in y0..=y1 {
+        let dv = y as f32 - p0.v;
+        let row = &mut band[(y - v0) * cw..(y - v0 + 1) * cw];
+        for x in x0..=x1 {
+            let du = x as f32 - p0.u;
+            let l1 = (du * e2v - dv * e2u) * inv_area;
+            let l2 = (e1u * dv - e1v * du) * inv_area;
+            let l0 = 1.0 - l1 - l2;
+            if l0 < EPS || l1 < EPS || l2 < EPS {
+                continue;
+            }
+            let packed = if continuous {
+                let z = if nearest_vertex {
+                    if l0 >= l1 && l0 >= l2 {
+                        p0.z
+                    } else if l1 >= l2 {
+                        p1.z
+                    } else {
+                        p2.z
+                    }
+                } else {
+                    1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2)
+                };
+                z.to_bits() & !OCCLUDER
+            } else {
+                flat
+            };
+            let c = &mut row[x];
+            if packed < *c {
+                *c = packed;
+            }
+        }
+    }
+}
+
+/// Bilinear colour at `(u, v)` (pixel centres at integers); `None` outside the image.
+#[inline]
+pub(crate) fn bilinear_rgb(src: &[u8], w: usize, h: usize, u: f32, v: f32) -> Option<[u8; 3]> {
+    if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f32 && v <= (h - 1) as f32) {
+        return None;
+    }
+    let x0 = (u as usize).min(w.saturating_sub(2));
+    let y0 = (v as usize).min(h.saturating_sub(2));
+    let (fx, fy) = (u - x0 as f32, v - y0 as f32);
+    let x1 = (x0 + 1).min(w - 1);
+    let y1 = (y0 + 1).min(h - 1);
+    let px = |x: usize, y: usize, c: usize| src[3 * (y * w + x) + c] as f32;
+    let mut o = [0u8; 3];
+    for (c, oc) in o.iter_mut().enumerate() {
+        let top = px(x0, y0, c) * (1.0 - fx) + px(x1, y0, c) * fx;
+        let bot = px(x0, y1, c) * (1.0 - fx) + px(x1, y1, c) * fx;
+        *oc = (top * (1.0 - fy) + bot * fy + 0.5).min(255.0) as u8;
+    }
+    Some(o)
+}
+
+#[inline]
+fn bilinear_u16(src: &[u16], w: usize, h: usize, u: f32, v: f32) -> Option<u16> {
+    if !(u >= 0.0 && v >= 0.0 && u <= (w - 1) as f32 && v <= (h - 1) as f32) {
+        return None;
+    }
+    let x0 = (u as usize).min(w.saturating_sub(2));
+    let y0 = (v as usize).min(h.saturating_sub(2));
+    let (fx, fy) = (u - x0 as f32, v - y0 as f32);
+    let x1 = (x0 + 1).min(w - 1);
+    let y1 = (y0 + 1).min(h - 1);
+    let px = |x: usize, y: usize| src[y * w + x] as f32;
+    let top = px(x0, y0) * (1.0 - fx) + px(x1, y0) * fx;
+    let bot = px(x0, y1) * (1.0 - fx) + px(x1, y1) * fx;
+    Some((top * (1.0 - fy) + bot * fy + 0.5).min(65535.0) as u16)
+}
