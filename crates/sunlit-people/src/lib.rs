@@ -1,1 +1,57 @@
-//! Depth filter, 3D people, colour+IR fusion, tracking and the follow target.
+//! From detections to people: the depth filter, people in 3D, colour + IR fusion, tracking and the follow target.
+//!
+//! No IO, nothing printed; every public input is checked and bad input is a [`PeopleError`], never a panic.
+//!
+//! Code map (per frame, in pipeline order):
+//! - [`depth_filter`](DepthFilter): the paper's rule and Sunlit's banded rule behind one [`DepthFilterSpec`];
+//!   a [`FilterOutcome`] with a [`RejectReason`] for every rejection.
+//! - [`locate`] → [`Person3d`]: torso point in the camera frame, ground position on a [`GroundPlane`] (from camera
+//!   height and tilt, or [`estimate_ground`] by seeded RANSAC on the depth), covariance from [`DepthNoise`].
+//! - [`LightingStats::measure`] → [`LightingCondition`] → [`ModalityWeights`]; [`map_box`] between the depth and
+//!   colour grids; [`fuse`] so a person seen in both modalities counts once.
+//! - [`Tracker`]: constant-velocity Kalman filters on the ground, gated Hungarian ([`assign`]) assignment.
+//! - [`FollowTarget`]: the person to follow, with a [`ColorHistogram`] appearance cue; a [`FollowState`] per frame.
+//!
+//! ```
+//! use sunlit_people::*;
+//! use sunlit_camera::{CameraModel, Distortion, Intrinsics};
+//! use sunlit_core::{BBox, DepthMm, Detection, Image};
+//! let cam = CameraModel::new(Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(), Distortion::default());
+//! let depth = Image::<DepthMm>::filled(512, 424, 3000);
+//! let ground = GroundPlane::from_height_tilt(1.0, 0.0).unwrap();
+//! let (filter, noise) = (DepthFilter::new(DepthFilterSpec::default()), DepthNoise::default());
+//! let mut tracker = Tracker::new(TrackerSpec::default());
+//! let mut follow = FollowTarget::new(FollowSpec::default());
+//! let det = Detection { window: BBox::new(200.0, 60.0, 104.0, 277.0), person: BBox::new(215.0, 100.0, 74.0, 207.0), score: 1.2 };
+//! let mut state = None;
+//! for frame in 0..3u64 {
+//!     let out = filter.apply(&det, &depth, &cam.intrinsics).unwrap();
+//!     let p = locate(&out, &cam, Some(&ground), &noise).unwrap();
+//!     let obs = Observation { ground_cov: p.ground_cov, camera_m: Some(p.camera_m), score: det.score,
+//!                             ..Observation::at(p.ground_m.unwrap(), det.person) };
+//!     let tracks = tracker.update(frame * 50_000_000, &[obs]).unwrap();
+//!     state = Some(follow.update(frame * 50_000_000, tracks));
+//! }
+//! assert_eq!(state.unwrap().status, FollowStatus::Following);
+//! ```
+
+mod appearance;
+mod assignment;
+mod depth_filter;
+mod error;
+mod follow;
+mod fusion;
+mod ground;
+mod lighting;
+mod rng;
+mod tracker;
+
+pub use appearance::{ColorHistogram, HISTOGRAM_BINS};
+pub use assignment::assign;
+pub use depth_filter::{DepthFilter, DepthFilterOptions, DepthFilterSpec, DepthRule, FilterOutcome, RejectReason, RuleName};
+pub use error::PeopleError;
+pub use follow::{FollowMode, FollowOptions, FollowSpec, FollowState, FollowStatus, FollowTarget};
+pub use fusion::{color_box_from_depth, depth_box_from_color, fuse, map_box, FusedPerson, FusionSpec, Located};
+pub use ground::{estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d};
+pub use lighting::{LightingCondition, LightingSpec, LightingStats, ModalityWeights};
+pub use tracker::{Observation, Track, TrackStatus, Tracker, TrackerOptions, TrackerSpec};

@@ -1,0 +1,237 @@
+//! Colour + IR: moving boxes between the two grids through depth, and counting a person seen by both once.
+//!
+//! Common frame: the ToF (depth/IR) camera's, where the depth and the ground plane live. Colour positions come over
+//! with `depth_from_color = color_from_depth⁻¹`.
+
+use crate::error::check_range;
+use crate::{assign, ModalityWeights, PeopleError, Person3d};
+use serde::{Deserialize, Serialize};
+use sunlit_camera::{CameraModel, RgbdCalibration, RigidTransform, Vec3};
+use sunlit_core::{BBox, Detection, Modality};
+
+/// Maps a box seen by camera `from` to camera `to`, treating the person as a plane facing the camera at depth
+/// `depth_m` (in `from`'s frame): the four corners are back-projected, moved by `to_from_from` and projected.
+/// `None` when the result is behind `to` or degenerate.
+pub fn map_box(b: &BBox, depth_m: f64, from: &CameraModel, to: &CameraModel, to_from_from: &RigidTransform) -> Option<BBox> {
+    if !(depth_m.is_finite() && depth_m > 0.0) || !b.is_valid() {
+        return None;
+    }
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for (u, v) in [(b.x, b.y), (b.right(), b.y), (b.x, b.bottom()), (b.right(), b.bottom())] {
+        let p = to_from_from.apply(from.unproject(u, v, depth_m));
+        let [pu, pv] = to.project(p)?;
+        x0 = x0.min(pu);
+        y0 = y0.min(pv);
+        x1 = x1.max(pu);
+        y1 = y1.max(pv);
+    }
+    let out = BBox::new(x0, y0, x1 - x0, y1 - y0);
+    out.is_valid().then_some(out)
+}
+
+/// A box on the depth/IR grid moved onto the colour grid (`color` may be the calibration's colour camera scaled to
+/// the detection resolution, e.g. 960x540).
+pub fn color_box_from_depth(b: &BBox, depth_m: f64, calib: &RgbdCalibration, color: &CameraModel) -> Option<BBox> {
+    map_box(b, depth_m, &calib.depth, color, &calib.color_from_depth)
+}
+
+/// A box on the colour grid moved onto the depth/IR grid; `depth_m` in the colour camera's frame.
+pub fn depth_box_from_color(b: &BBox, depth_m: f64, calib: &RgbdCalibration, color: &CameraModel) -> Option<BBox> {
+    map_box(b, depth_m, color, &calib.depth, &calib.color_from_depth.inverse())
+}
+
+/// A detection the depth filter kept, located in its own camera's frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Located {
+    pub detection: Detection,
+    pub person: Person3d,
+}
+
+/// Options for [`fuse`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FusionSpec {
+    /// Colour and IR detections closer than this in 3D are one person (metres).
+    pub max_distance_m: f64,
+}
+
+impl Default for FusionSpec {
+    fn default() -> Self {
+        Self { max_distance_m: 0.5 }
+    }
+}
+
+impl FusionSpec {
+    pub fn validated(self) -> Result<Self, PeopleError> {
+        check_range("fusion max_distance_m", self.max_distance_m, 0.0, 10.0)?;
+        Ok(self)
+    }
+}
+
+/// One person after fusion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FusedPerson {
+    /// Index into the IR list given to [`fuse`], if IR saw this person.
+    pub ir: Option<usize>,
+    /// Index into the colour list, if colour saw this person.
+    pub color: Option<usize>,
+    /// Torso point in the ToF camera's frame: the weighted mean of the sources (metres).
+    pub depth_frame_m: Vec3,
+    /// Confidence in 0..1: noisy-or of `weight · logistic(score)` over the sources.
+    pub confidence: f64,
+}
+
+impl FusedPerson {
+    /// The modality to take the image box from: IR when it saw the person (its grid is the depth grid).
+    pub fn primary(&self) -> Modality {
+        if self.ir.is_some() {
+            Modality::Ir
+        } else {
+            Modality::Color
+        }
+    }
+}
+
+fn logistic(s: f64) -> f64 {
+    1.0 / (1.0 + (-s).exp())
+}
+
+/// Fuses IR detections (located in the ToF frame) and colour detections (located in the colour frame) so a person
+/// seen by both counts once. Pairs closer than `max_distance_m` are matched by minimum total distance (Hungarian);
+/// a modality of weight 0 is dropped. Output order: matched and IR-only in IR order, then colour-only in colour order.
+///
+/// ```
+/// use sunlit_people::*;
+/// use sunlit_camera::RigidTransform;
+/// use sunlit_core::{BBox, Detection};
+/// let at = |x: f64| Located { detection: Detection { window: BBox::default(), person: BBox::default(), score: 1.0 },
+///     person: Person3d { camera_m: [x, 0.0, 3.0], camera_cov: [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-3]],
+///                        ground_m: None, ground_cov: None, sigma_z_m: 0.03 } };
+/// let color_from_depth = RigidTransform::from_translation([-0.05, 0.0, 0.0]);
+/// // IR sees people at x = 0 and 2 m; colour (5 cm to the right, so it sees them 5 cm left) sees the first only.
+/// let out = fuse(&[at(0.0), at(2.0)], &[at(-0.05)], &color_from_depth, ModalityWeights { color: 1.0, ir: 1.0 },
+///                &FusionSpec::default());
+/// assert_eq!(out.len(), 2);
+/// assert_eq!((out[0].ir, out[0].color), (Some(0), Some(0)));
+/// assert!(out[0].depth_frame_m[0].abs() < 1e-9 && out[0].confidence > out[1].confidence);
+/// ```
+pub fn fuse(
+    ir: &[Located],
+    color: &[Located],
+    color_from_depth: &RigidTransform,
+    weights: ModalityWeights,
+    spec: &FusionSpec,
+) -> Vec<FusedPerson> {
+    let depth_from_color = color_from_depth.inverse();
+    let ir: Vec<(usize, &Located)> = if weights.ir > 0.0 { ir.iter().enumerate().collect() } else { Vec::new() };
+    let color: Vec<(usize, &Located, Vec3)> = if weights.color > 0.0 {
+        color.iter().enumerate().map(|(i, l)| (i, l, depth_from_color.apply(l.person.camera_m))).collect()
+    } else {
+        Vec::new()
+    };
+    let mut costs = vec![f64::INFINITY; ir.len() * color.len()];
+    for (a, (_, l)) in ir.iter().enumerate() {
+        for (b, (_, _, p)) in color.iter().enumerate() {
+            let d = crate::ground::norm(crate::ground::sub(l.person.camera_m, *p));
+            if d <= spec.max_distance_m {
+                costs[a * color.len() + b] = d;
+            }
+        }
+    }
+    let pairs = assign(&costs, ir.len(), color.len()).unwrap_or_else(|_| vec![None; ir.len()]);
+    let mut color_used = vec![false; color.len()];
+    let mut out = Vec::with_capacity(ir.len() + color.len());
+    for (a, (ia, l)) in ir.iter().enumerate() {
+        let ci = pairs.get(a).copied().flatten();
+        let conf_ir = weights.ir * logistic(l.detection.score);
+        match ci.and_then(|b| color.get(b).map(|c| (b, c))) {
+            Some((b, (ic, lc, pc))) => {
+                color_used[b] = true;
+                // Precision-weighted by the modality weight (trace of the covariance as the variance).
+                let wi = weights.ir / trace(&l.person.camera_cov).max(1e-12);
+                let wc = weights.color / trace(&lc.person.camera_cov).max(1e-12);
+                let p = l.person.camera_m;
+                let m = [0, 1, 2].map(|k| (wi * p[k] + wc * pc[k]) / (wi + wc));
+                let conf_c = weights.color * logistic(lc.detection.score);
+                out.push(FusedPerson {
+                    ir: Some(*ia),
+                    color: Some(*ic),
+                    depth_frame_m: m,
+                    confidence: 1.0 - (1.0 - conf_ir) * (1.0 - conf_c),
+                });
+            }
+            None => out.push(FusedPerson { ir: Some(*ia), color: None, depth_frame_m: l.person.camera_m, confidence: conf_ir }),
+        }
+    }
+    for (b, (ic, lc, pc)) in color.iter().enumerate() {
+        if !color_used[b] {
+            out.push(FusedPerson {
+                ir: None,
+                color: Some(*ic),
+                depth_frame_m: *pc,
+                confidence: weights.color * logistic(lc.detection.score),
+            });
+        }
+    }
+    out
+}
+
+fn trace(c: &[[f64; 3]; 3]) -> f64 {
+    c[0][0] + c[1][1] + c[2][2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sunlit_camera::{Distortion, Intrinsics};
+
+    fn calib() -> RgbdCalibration {
+        RgbdCalibration {
+            color: CameraModel::new(Intrinsics::new(1920, 1080, 1060.0, 1060.0, 959.5, 539.5).unwrap(), Distortion::default()),
+            depth: CameraModel::new(Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(), Distortion::default()),
+            color_from_depth: RigidTransform::from_rodrigues([0.0, 0.01, 0.0], [-0.052, 0.0, 0.0]),
+            depth_shift_mm: 0.0,
+        }
+    }
+
+    #[test]
+    fn box_round_trips_between_grids() {
+        let c = calib();
+        let b = BBox::new(200.0, 100.0, 60.0, 150.0);
+        let z = 3.0;
+        let cb = color_box_from_depth(&b, z, &c, &c.color).unwrap();
+        // Scale: 1060/365 ≈ 2.9x larger on the colour grid.
+        assert!((cb.h / b.h - 1060.0 / 365.0).abs() < 0.02, "{cb:?}");
+        let zc = c.color_from_depth.apply(c.depth.unproject(b.x, b.y, z))[2];
+        let back = depth_box_from_color(&cb, zc, &c, &c.color).unwrap();
+        assert!(back.iou(&b) > 0.98, "{back:?}");
+        let half = c.color.intrinsics.scaled_to(960, 540).unwrap();
+        let hb = color_box_from_depth(&b, z, &c, &CameraModel::new(half, Distortion::default())).unwrap();
+        assert!((hb.h * 2.0 - cb.h).abs() < 0.01);
+        assert!(map_box(&b, -1.0, &c.depth, &c.color, &c.color_from_depth).is_none());
+    }
+
+    #[test]
+    fn weights_switch_modalities() {
+        let l = |x: f64, s: f64| Located {
+            detection: Detection { window: BBox::default(), person: BBox::default(), score: s },
+            person: Person3d {
+                camera_m: [x, 0.0, 4.0],
+                camera_cov: [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 1e-2]],
+                ground_m: None,
+                ground_cov: None,
+                sigma_z_m: 0.1,
+            },
+        };
+        let t = RigidTransform::identity();
+        let s = FusionSpec::default();
+        let both = ModalityWeights { color: 1.0, ir: 1.0 };
+        let out = fuse(&[l(0.0, 0.5), l(3.0, 0.5)], &[l(0.3, 2.0), l(3.2, 0.0), l(9.0, 1.0)], &t, both, &s);
+        assert_eq!(out.iter().map(|f| (f.ir, f.color)).collect::<Vec<_>>(), vec![(Some(0), Some(0)), (Some(1), Some(1)), (None, Some(2))]);
+        assert!((out[0].depth_frame_m[0] - 0.15).abs() < 1e-9);
+        let dark = fuse(&[l(0.0, 0.5)], &[l(0.3, 2.0), l(5.0, 2.0)], &t, ModalityWeights { color: 0.0, ir: 1.0 }, &s);
+        assert_eq!(dark.len(), 1);
+        assert_eq!(dark[0].color, None);
+        assert!((dark[0].confidence - logistic(0.5)).abs() < 1e-12);
+    }
+}
