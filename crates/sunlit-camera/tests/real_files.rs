@@ -139,3 +139,77 @@ fn opencv_sample_files_load() {
     let left = parse_yaml(&fs::read_to_string(dir.join("left_intrinsics.yml")).unwrap()).unwrap();
     assert!(matches!(left, sunlit_camera::formats::opencv::FsNode::Map(ref e) if !e.is_empty()));
 }
+
+#[test]
+fn azure_kinect_calibration_loads_at_the_sample_modes() {
+    use sunlit_camera::formats::azure::{parse_azure_kinect, parse_azure_kinect_raw};
+    let Some(path) = sunlit_testdata::shared("data/azure-kinect/calibration.json") else {
+        return;
+    };
+    let json = fs::read_to_string(path).unwrap();
+    let rig = parse_azure_kinect(&json, (1280, 720), (640, 576)).unwrap();
+    let (c, d) = (rig.color.intrinsics, rig.depth.intrinsics);
+    // Normalised 0.4927808940410614 x 1024 etc. (see the module docs for the mode arithmetic).
+    assert!((d.fx - 0.4927808940410614 * 1024.0).abs() < 1e-9, "{d:?}");
+    assert!(
+        (d.cx - (0.5129697918891907 * 1024.0 - 192.0 - 0.5)).abs() < 1e-9,
+        "{d:?}"
+    );
+    assert!(
+        (d.cy - (0.5169235467910767 * 1024.0 - 180.0 - 0.5)).abs() < 1e-9,
+        "{d:?}"
+    );
+    assert!(
+        (c.fx - 0.4779651165008545 * 1280.0).abs() < 1e-9
+            && (c.fy - 0.6374239325523376 * 960.0).abs() < 1e-9,
+        "{c:?}"
+    );
+    assert!(
+        (c.cy - (0.5066176056861877 * 960.0 - 120.0 - 0.5)).abs() < 1e-9,
+        "{c:?}"
+    );
+    assert!((c.fx / c.fy - 1.0).abs() < 0.01 && (d.fx / d.fy - 1.0).abs() < 0.01);
+    // p1 is the file's last parameter, p2 the one before.
+    assert_eq!(rig.depth.distortion.p1, 2.0557534298859537e-5);
+    assert_eq!(rig.depth.distortion.p2, -7.2104157879948616e-5);
+    let t = rig.color_from_depth.translation();
+    assert!(
+        (t[0] + 0.032083429396152496).abs() < 1e-12 && (t[2] - 0.003883692668750882).abs() < 1e-12,
+        "{t:?}"
+    );
+    let raw = parse_azure_kinect_raw(&json).unwrap();
+    let (cm, dm) = (
+        raw.color.mode((1280, 720)).unwrap(),
+        raw.depth.mode((640, 576)).unwrap(),
+    );
+    eprintln!(
+        "polynomial fit of the rational model: colour 720p max {:.4} px, depth NFOV max {:.4} px",
+        cm.fit_max_error_px, dm.fit_max_error_px
+    );
+    assert!(
+        dm.fit_max_error_px < 0.75 && cm.fit_max_error_px < 0.85,
+        "{} {}",
+        dm.fit_max_error_px,
+        cm.fit_max_error_px
+    );
+    assert_eq!(cm.model, rig.color);
+    for (size, what) in [((1920, 1080), "colour"), ((1000, 700), "colour")] {
+        let r = parse_azure_kinect(&json, size, (640, 576));
+        if what == "colour" && size.0 == 1000 {
+            let e = r.unwrap_err();
+            assert!(
+                e.to_string()
+                    .contains("calibration.json: colour image size"),
+                "{e}"
+            );
+        } else {
+            assert_eq!(r.unwrap().color.width(), 1920);
+        }
+    }
+    let e = parse_azure_kinect(&json, (1280, 720), (640, 480)).unwrap_err();
+    assert!(e.to_string().contains("depth image size"), "{e}");
+    // Each full-sensor and binned mode loads.
+    for size in [(320, 288), (512, 512), (1024, 1024)] {
+        assert_eq!(raw.depth.mode(size).unwrap().model.width(), size.0);
+    }
+}

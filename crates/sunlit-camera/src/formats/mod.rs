@@ -10,5 +10,6 @@
 //! Every parser fails with a [`crate::CameraError`] whose field names the file role and key, e.g.
 //! `calib_color.yaml: cameraMatrix`; none panics on any input.
 
+pub mod azure;
 pub mod iai;
 pub mod opencv;
