@@ -4,8 +4,8 @@
 use std::fs;
 use std::path::Path;
 
-use sunlit_camera::formats::iai;
 use sunlit_camera::formats::opencv::{parse_xml, parse_yaml};
+use sunlit_camera::formats::{iai, ros, sunlit};
 
 const SENSORS: [&str; 9] = [
     "001530565347",
@@ -91,6 +91,16 @@ fn all_nine_kinect2_sensors_load_and_round_trip() {
         )
         .unwrap();
         assert_eq!(back, cal, "{s}");
+        assert_eq!(
+            sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&cal)).unwrap(),
+            cal,
+            "{s}"
+        );
+        assert_eq!(
+            ros::parse_camera_info(&ros::write_camera_info(&cal.color, s)).unwrap(),
+            cal.color,
+            "{s}"
+        );
         // Our fundamental matrix agrees with the one kinect2_calibration wrote.
         let f_file = parse_yaml(&p)
             .unwrap()
@@ -193,6 +203,10 @@ fn azure_kinect_calibration_loads_at_the_sample_modes() {
         cm.fit_max_error_px
     );
     assert_eq!(cm.model, rig.color);
+    assert_eq!(
+        sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
+        rig
+    );
     for (size, what) in [((1920, 1080), "colour"), ((1000, 700), "colour")] {
         let r = parse_azure_kinect(&json, size, (640, 576));
         if what == "colour" && size.0 == 1000 {

@@ -491,6 +491,7 @@ fn solve3(a: &Mat3, b: &[f64; 3]) -> Option<[f64; 3]> {
 }
 
 #[cfg(test)]
+#[allow(clippy::excessive_precision)] // values copied from real files
 mod tests {
     use super::*;
 

@@ -13,3 +13,5 @@
 pub mod azure;
 pub mod iai;
 pub mod opencv;
+pub mod ros;
+pub mod sunlit;
