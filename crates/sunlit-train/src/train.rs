@@ -15,10 +15,13 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use sunlit_core::{Image, Rgb8};
 
+/// Loads image `i` of a set; `Err` is a reason to skip it.
+pub type LoadFn<'a> = dyn Fn(usize) -> std::result::Result<Image<Rgb8>, String> + Sync + 'a;
+
 /// A list of named images loaded on demand (the caller does the IO; a load error becomes a counted skip).
 pub struct ImageSet<'a> {
     pub names: Vec<String>,
-    pub load: &'a (dyn Fn(usize) -> std::result::Result<Image<Rgb8>, String> + Sync),
+    pub load: &'a LoadFn<'a>,
 }
 
 /// Progress events (the CLI draws them; this crate prints nothing).
@@ -353,7 +356,8 @@ pub fn train(
             name: format!("mining round {round}"),
             total: usable_neg.len(),
         });
-        let found: Vec<Result<Vec<(f64, Vec<f32>)>>> = usable_neg
+        type Mined = Result<Vec<(f64, Vec<f32>)>>;
+        let found: Vec<Mined> = usable_neg
             .par_iter()
             .map(|&i| {
                 let r = (negatives_set.load)(i)
