@@ -1,1 +1,168 @@
-//! See the crate docs.
+//! Calibration files by path: the format is recognised from the path, every error names the file.
+//!
+//! | path | format |
+//! |---|---|
+//! | a folder with `calib_color.yaml`, `calib_ir.yaml`, `calib_pose.yaml` (+ optional `calib_depth.yaml`) | iai_kinect2 |
+//! | a folder with `calibration.toml` | Sunlit TOML |
+//! | a folder with `calibration.json`, or a `.json` file | Azure Kinect factory calibration (needs the image sizes) |
+//! | a `.toml` file | Sunlit TOML |
+//!
+//! Image sizes: iai_kinect2 files carry none (Kinect v2 sizes are assumed unless [`SizeHint`] says otherwise);
+//! Azure Kinect files hold every sensor mode and need both sizes to pick one.
+
+use crate::{IoError, Result};
+use std::path::{Path, PathBuf};
+use sunlit_camera::formats::{azure, iai, sunlit as sunlit_toml};
+use sunlit_camera::RgbdCalibration;
+
+/// Image sizes `(width, height)` the calibration must be for, when known (e.g. from the first frames of a recording).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SizeHint {
+    pub color: Option<(usize, usize)>,
+    pub depth: Option<(usize, usize)>,
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))
+}
+
+fn camera_err(path: &Path) -> impl FnOnce(sunlit_camera::CameraError) -> IoError + '_ {
+    move |source| IoError::Camera { path: path.to_path_buf(), source }
+}
+
+/// Loads a rig calibration from a file or folder (see the table above).
+pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
+    let meta = std::fs::metadata(path).map_err(|e| IoError::fs(path, e))?;
+    if meta.is_dir() {
+        let color = path.join("calib_color.yaml");
+        if color.exists() {
+            return load_iai(path, hint);
+        }
+        for name in ["calibration.toml", "calibration.json"] {
+            let p = path.join(name);
+            if p.exists() {
+                return load_calibration(&p, hint);
+            }
+        }
+        return Err(IoError::Invalid {
+            path: path.to_path_buf(),
+            reason: "no calibration here: expected calib_color.yaml + calib_ir.yaml + calib_pose.yaml (iai_kinect2), calibration.toml (Sunlit) or calibration.json (Azure Kinect)".into(),
+        });
+    }
+    match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        Some("toml") => {
+            let c = sunlit_toml::parse_rgbd_toml(&read(path)?).map_err(camera_err(path))?;
+            check_hint(path, &c, hint)?;
+            Ok(c)
+        }
+        Some("json") => {
+            let (Some(color), Some(depth)) = (hint.color, hint.depth) else {
+                return Err(IoError::Invalid {
+                    path: path.to_path_buf(),
+                    reason: "an Azure Kinect calibration holds every sensor mode; the colour and depth image sizes are needed to pick one".into(),
+                });
+            };
+            azure::parse_azure_kinect(&read(path)?, color, depth).map_err(camera_err(path))
+        }
+        _ => Err(IoError::Invalid {
+            path: path.to_path_buf(),
+            reason: "unknown calibration file type: use an iai_kinect2 folder, a Sunlit .toml or an Azure Kinect .json".into(),
+        }),
+    }
+}
+
+fn check_hint(path: &Path, c: &RgbdCalibration, hint: SizeHint) -> Result<()> {
+    for (what, want, cam) in [("colour", hint.color, &c.color), ("depth", hint.depth, &c.depth)] {
+        if let Some((w, h)) = want {
+            cam.intrinsics.check_image_size(what, w, h).map_err(camera_err(path))?;
+        }
+    }
+    Ok(())
+}
+
+fn load_iai(dir: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
+    let p = |n: &str| -> PathBuf { dir.join(n) };
+    let color = read(&p("calib_color.yaml"))?;
+    let ir = read(&p("calib_ir.yaml"))?;
+    let pose = read(&p("calib_pose.yaml"))?;
+    let depth_path = p("calib_depth.yaml");
+    let depth = if depth_path.exists() { Some(read(&depth_path)?) } else { None };
+    iai::parse_kinect2_sized(
+        &color,
+        &ir,
+        &pose,
+        depth.as_deref(),
+        hint.color.unwrap_or(iai::KINECT2_COLOR_SIZE),
+        hint.depth.unwrap_or(iai::KINECT2_IR_SIZE),
+    )
+    .map_err(camera_err(dir))
+}
+
+/// Writes a rig calibration as Sunlit TOML, atomically.
+pub fn write_calibration_toml(path: &Path, c: &RgbdCalibration) -> Result<()> {
+    crate::image_io::write_atomic(path, sunlit_toml::write_rgbd_toml(c).as_bytes())
+}
+
+/// Writes a rig calibration as an iai_kinect2 folder (`calib_color.yaml`, `calib_ir.yaml`, `calib_pose.yaml`,
+/// `calib_depth.yaml`), each file atomically.
+pub fn write_calibration_iai(dir: &Path, c: &RgbdCalibration) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| IoError::fs(dir, e))?;
+    let w = crate::image_io::write_atomic;
+    w(&dir.join("calib_color.yaml"), iai::write_calib_camera(&c.color).as_bytes())?;
+    w(&dir.join("calib_ir.yaml"), iai::write_calib_camera(&c.depth).as_bytes())?;
+    w(&dir.join("calib_pose.yaml"), iai::write_calib_pose_full(c).as_bytes())?;
+    w(&dir.join("calib_depth.yaml"), iai::write_calib_depth(c.depth_shift_mm).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sunlit_testdata::{shared, TempDir};
+
+    #[test]
+    fn all_nine_kinect2_sensors_and_azure_load_by_path() {
+        let Some(root) = shared("data/kinect2-calib") else { return };
+        let mut n = 0;
+        for e in std::fs::read_dir(&root).unwrap() {
+            let d = e.unwrap().path();
+            if d.join("calib_color.yaml").exists() {
+                let c = load_calibration(&d, SizeHint::default()).unwrap();
+                assert_eq!(c.depth.width(), 512);
+                assert!((c.color_from_depth.translation()[0] + 0.055).abs() < 0.015);
+                n += 1;
+            }
+        }
+        assert_eq!(n, 9);
+        let Some(az) = shared("data/azure-kinect/calibration.json") else { return };
+        let e = load_calibration(&az, SizeHint::default()).unwrap_err().to_string();
+        assert!(e.contains("calibration.json") && e.contains("sizes"), "{e}");
+        let c = load_calibration(&az, SizeHint { color: Some((1280, 720)), depth: Some((640, 576)) }).unwrap();
+        assert_eq!(c.color.width(), 1280);
+    }
+
+    #[test]
+    fn toml_and_iai_round_trip_and_errors_name_the_file() {
+        let Some(root) = shared("data/kinect2-calib") else { return };
+        let first = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).find(|d| d.join("calib_color.yaml").exists()).unwrap();
+        let c = load_calibration(&first, SizeHint::default()).unwrap();
+        let dir = TempDir::new("calib");
+        let t = dir.path().join("rig.toml");
+        write_calibration_toml(&t, &c).unwrap();
+        assert_eq!(load_calibration(&t, SizeHint::default()).unwrap(), c);
+        let e = load_calibration(&t, SizeHint { color: Some((640, 480)), depth: None }).unwrap_err().to_string();
+        assert!(e.contains("rig.toml") && e.contains("640x480"), "{e}");
+        write_calibration_iai(&dir.path().join("iai"), &c).unwrap();
+        let back = load_calibration(&dir.path().join("iai"), SizeHint::default()).unwrap();
+        assert!((back.color.intrinsics.fx - c.color.intrinsics.fx).abs() < 1e-9);
+        // a broken key in one of the files names that file
+        let bad = dir.path().join("bad");
+        write_calibration_iai(&bad, &c).unwrap();
+        let text = std::fs::read_to_string(bad.join("calib_ir.yaml")).unwrap().replace("cameraMatrix", "cameraMatrx");
+        std::fs::write(bad.join("calib_ir.yaml"), text).unwrap();
+        let e = load_calibration(&bad, SizeHint::default()).unwrap_err().to_string();
+        assert!(e.contains("calib_ir.yaml") && e.contains("cameraMatrix"), "{e}");
+        assert!(load_calibration(&dir.path().join("nothing"), SizeHint::default()).is_err());
+        std::fs::create_dir_all(dir.path().join("empty")).unwrap();
+        assert!(load_calibration(&dir.path().join("empty"), SizeHint::default()).unwrap_err().to_string().contains("no calibration"));
+    }
+}
