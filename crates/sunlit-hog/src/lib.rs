@@ -6,18 +6,28 @@
 //! - `descriptor`: descriptor entry points (`compute_gray`, `block_map_rgb`, ...).
 //! - `model`: [`Model`] (weights, bias, window, person box); OpenCV YAML/XML and plain text; built-ins.
 //! - `storage`: tolerant OpenCV FileStorage YAML/XML leaf reader.
+//! - `resize`: OpenCV `INTER_LINEAR_EXACT` fixed-point bilinear resize (pyramid levels).
+//! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation.
+//! - `group`: groupRectangles, mean-shift, NMS.
 //! - `simd`: runtime AVX2 dispatch of the hot loops.
 //!
 //! Algorithm crate: no IO, prints nothing; every bad input is a [`HogError`].
 
 mod descriptor;
+mod detect;
 mod error;
 mod features;
+mod group;
 mod model;
 mod params;
+mod resize;
 mod simd;
 mod storage;
 
+pub use detect::{
+    pyramid_levels, Detector, DetectorSpec, DetectorSpecBuilder, Grouping, Level, RawHit, Roi,
+    ScoreMap,
+};
 pub use error::{HogError, Result};
 pub use features::BlockMap;
 pub use model::{default_person_box, Model};

@@ -300,7 +300,12 @@ impl Model {
     pub fn builtin(name: &str) -> Result<Self> {
         match name {
             "opencv-default" => Self::from_plain(DEFAULT_TXT, (64, 128)),
-            "opencv-daimler" => Self::from_plain(DAIMLER_TXT, (48, 96)),
+            "opencv-daimler" => {
+                let plain = Self::from_plain(DAIMLER_TXT, (48, 96))?;
+                let mut m = Self::new(HogParams::daimler(), plain.weights, plain.bias)?;
+                m.nlevels = plain.nlevels;
+                Ok(m)
+            }
             _ => Err(HogError::UnknownModel {
                 name: name.to_string(),
                 known: BUILTINS.join(", "),

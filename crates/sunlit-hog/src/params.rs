@@ -47,10 +47,12 @@ impl Default for HogParams {
 }
 
 impl HogParams {
-    /// OpenCV's Daimler geometry: `HOGDescriptor((48,96),(16,16),(8,8),(8,8),9)` (gamma on, as the built-in model expects).
+    /// OpenCV's Daimler set-up, `HOGDescriptor((48,96),(16,16),(8,8),(8,8),9)`: that full constructor leaves
+    /// gamma correction **off** in OpenCV 4.x (on in 5.x); the 4.x behaviour is what users of the model get.
     pub fn daimler() -> Self {
         Self {
             window: (48, 96),
+            gamma_correction: false,
             ..Self::default()
         }
     }

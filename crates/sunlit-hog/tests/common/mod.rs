@@ -51,3 +51,59 @@ pub fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f32::max)
 }
+
+/// Greedy one-to-one matching at IoU >= `min_iou`: (matched, ours, theirs).
+pub fn match_boxes(ours: &[[f64; 4]], theirs: &[[f64; 4]], min_iou: f64) -> (usize, usize, usize) {
+    use sunlit_core::BBox;
+    let b = |r: &[f64; 4]| BBox::new(r[0], r[1], r[2], r[3]);
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, o) in ours.iter().enumerate() {
+        for (j, t) in theirs.iter().enumerate() {
+            let iou = b(o).iou(&b(t));
+            if iou >= min_iou {
+                pairs.push((iou, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let (mut uo, mut ut) = (vec![false; ours.len()], vec![false; theirs.len()]);
+    let mut m = 0;
+    for (_, i, j) in pairs {
+        if !uo[i] && !ut[j] {
+            uo[i] = true;
+            ut[j] = true;
+            m += 1;
+        }
+    }
+    (m, ours.len(), theirs.len())
+}
+
+/// Running totals for the parity criterion: >= 95 % of the peer's boxes matched, <= 5 % extra.
+#[derive(Default)]
+pub struct Tally {
+    pub matched: usize,
+    pub ours: usize,
+    pub theirs: usize,
+}
+
+impl Tally {
+    pub fn add(&mut self, (m, o, t): (usize, usize, usize)) {
+        self.matched += m;
+        self.ours += o;
+        self.theirs += t;
+    }
+    pub fn recall(&self) -> f64 {
+        if self.theirs == 0 {
+            1.0
+        } else {
+            self.matched as f64 / self.theirs as f64
+        }
+    }
+    pub fn extra(&self) -> f64 {
+        if self.theirs == 0 {
+            self.ours as f64
+        } else {
+            (self.ours - self.matched) as f64 / self.theirs as f64
+        }
+    }
+}
