@@ -4,6 +4,7 @@
 //! - [`Intrinsics`], [`Distortion`], [`CameraModel`]: pinhole + Brown–Conrady (k1, k2, p1, p2, k3); project / unproject.
 //! - [`RigidTransform`]: a rotation + translation named by direction (`color_from_depth` maps depth-camera points
 //!   into the colour camera's frame).
+//! - [`UndistortMap`]: undistortion lookup tables and remapping of depth (nearest) and grey / RGB (bilinear).
 //! - [`RgbdCalibration`]: the two cameras of a ToF + RGB rig, their relative pose and the depth shift.
 //! - `formats`: calibration file formats parsed from / written to strings (iai_kinect2, ROS CameraInfo, Azure Kinect,
 //!   Sunlit TOML). File access lives in `sunlit-io`.
@@ -21,10 +22,12 @@ mod error;
 pub mod formats;
 mod model;
 mod transform;
+mod undistort;
 
 pub use error::CameraError;
 pub use model::{CameraModel, Distortion, Intrinsics, RgbdCalibration};
 pub use transform::RigidTransform;
+pub use undistort::UndistortMap;
 
 /// Result alias for this crate.
 pub type Result<T, E = CameraError> = std::result::Result<T, E>;

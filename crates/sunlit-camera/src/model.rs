@@ -119,28 +119,67 @@ impl Distortion {
         (xd, yd)
     }
 
-    /// Inverts [`Distortion::distort`] by fixed-point iteration (as OpenCV's `undistortPoints`, but iterated until the
-    /// residual is below 1e-12 or 50 steps).
+    /// Inverts [`Distortion::distort`]: damped Newton steps (analytic Jacobian) until the residual is below 1e-12.
+    /// OpenCV's fixed-point iteration stalls for strong lenses (a Kinect v2 IR lens, k3 = 0.75) outside the image,
+    /// where undistortion maps of a larger target sample; Newton converges there in a few steps.
     pub fn undistort(&self, xd: f64, yd: f64) -> (f64, f64) {
         if self.is_zero() {
             return (xd, yd);
         }
+        let residual = |x: f64, y: f64| {
+            let (a, b) = self.distort(x, y);
+            (a - xd, b - yd)
+        };
         let (mut x, mut y) = (xd, yd);
+        let (mut ex, mut ey) = residual(x, y);
         for _ in 0..50 {
-            let r2 = x * x + y * y;
-            let radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-            let dx = 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x);
-            let dy = self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y;
-            let nx = (xd - dx) / radial;
-            let ny = (yd - dy) / radial;
-            let done = (nx - x).abs() < 1e-12 && (ny - y).abs() < 1e-12;
-            x = nx;
-            y = ny;
-            if done {
+            let err = ex * ex + ey * ey;
+            if err.is_nan() || err <= 1e-24 {
+                break;
+            }
+            let [[a, b], [c, d]] = self.jacobian(x, y);
+            let det = a * d - b * c;
+            if !det.is_finite() || det == 0.0 {
+                break;
+            }
+            let dx = (d * ex - b * ey) / det;
+            let dy = (-c * ex + a * ey) / det;
+            // Halve the step until the residual shrinks (keeps Newton from jumping to another branch).
+            let mut step = 1.0;
+            let mut moved = false;
+            for _ in 0..30 {
+                let (nx, ny) = (x - step * dx, y - step * dy);
+                let (nex, ney) = residual(nx, ny);
+                if nex * nex + ney * ney < err {
+                    (x, y, ex, ey, moved) = (nx, ny, nex, ney, true);
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !moved {
                 break;
             }
         }
         (x, y)
+    }
+
+    /// `d(xd, yd) / d(x, y)` of [`Distortion::distort`].
+    #[inline]
+    fn jacobian(&self, x: f64, y: f64) -> [[f64; 2]; 2] {
+        let s = x * x + y * y;
+        let r = 1.0 + s * (self.k1 + s * (self.k2 + s * self.k3));
+        let dr = self.k1 + s * (2.0 * self.k2 + 3.0 * s * self.k3);
+        let cross = 2.0 * x * y * dr + 2.0 * self.p1 * x + 2.0 * self.p2 * y;
+        [
+            [
+                r + 2.0 * x * x * dr + 2.0 * self.p1 * y + 6.0 * self.p2 * x,
+                cross,
+            ],
+            [
+                cross,
+                r + 2.0 * y * y * dr + 6.0 * self.p1 * y + 2.0 * self.p2 * x,
+            ],
+        ]
     }
 }
 
@@ -164,6 +203,16 @@ impl CameraModel {
     }
     pub fn height(&self) -> usize {
         self.intrinsics.height
+    }
+
+    /// Fails with [`CameraError::ImageSize`] unless `image` has this camera's size; `what` names it.
+    pub fn check_image<P: sunlit_core::Pixel>(
+        &self,
+        what: &str,
+        image: &sunlit_core::Image<P>,
+    ) -> Result<()> {
+        self.intrinsics
+            .check_image_size(what, image.width(), image.height())
     }
 
     /// Pixel of a point in the camera frame (metres, +z forward); `None` behind the camera.
@@ -205,4 +254,104 @@ pub struct RgbdCalibration {
     pub color_from_depth: RigidTransform,
     /// Added to every raw depth value before use (iai_kinect2's `depthShift`, millimetres).
     pub depth_shift_mm: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Real lenses: Kinect v2 IR and colour (iai_kinect2 sensor 001530565347, 004429261047's strong IR) and a
+    /// wide-angle one like the Azure Kinect depth fit.
+    fn cameras() -> Vec<CameraModel> {
+        let cam = |w, h, fx, fy, cx, cy, d: [f64; 5]| {
+            CameraModel::new(
+                Intrinsics::new(w, h, fx, fy, cx, cy).unwrap(),
+                Distortion::from_coeffs(&d, "d").unwrap(),
+            )
+        };
+        vec![
+            cam(
+                512,
+                424,
+                364.967317,
+                365.517374,
+                257.188112,
+                210.766338,
+                [0.131306, -0.565426, -8.05206e-4, 8.97959e-4, 0.745149],
+            ),
+            cam(
+                1920,
+                1080,
+                1066.450706,
+                1065.640205,
+                947.653465,
+                539.703007,
+                [0.0773558, -0.1446208, 2.16418e-3, -5.87846e-5, 0.0659287],
+            ),
+            cam(
+                640,
+                576,
+                504.6,
+                504.7,
+                332.8,
+                324.3,
+                [-0.31516, 0.108653, 2.0558e-5, -7.2104e-5, -0.017837],
+            ),
+        ]
+    }
+
+    #[test]
+    fn bad_intrinsics_are_errors() {
+        assert!(Intrinsics::new(512, 424, 0.0, 365.0, 256.0, 212.0).is_err());
+        assert!(Intrinsics::new(512, 424, 365.0, f64::NAN, 256.0, 212.0).is_err());
+        assert!(Intrinsics::new(512, 424, 365.0, 365.0, f64::INFINITY, 212.0).is_err());
+        assert!(Intrinsics::new(0, 424, 365.0, 365.0, 256.0, 212.0).is_err());
+        assert!(Distortion::from_coeffs(&[0.1, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, 0.0], "D").is_err());
+        assert!(Distortion::from_coeffs(&[0.1, f64::NAN, 0.0, 0.0], "D").is_err());
+        let cam = cameras()[0];
+        let e = cam
+            .check_image(
+                "ir",
+                &sunlit_core::Image::<sunlit_core::Ir16>::new(640, 480),
+            )
+            .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("ir: image is 640x480 but the calibration is for 512x424"),
+            "{e}"
+        );
+        assert!(cam
+            .check_image(
+                "ir",
+                &sunlit_core::Image::<sunlit_core::Ir16>::new(512, 424)
+            )
+            .is_ok());
+        assert_eq!(cam.project([0.0, 0.0, -1.0]), None);
+        assert_eq!(cam.project([0.0, 0.0, f64::NAN]), None);
+    }
+
+    proptest! {
+        #[test]
+        fn unproject_then_project_returns_the_pixel(which in 0usize..3, fu in 0.0..1.0f64, fv in 0.0..1.0f64, z in 0.3..10.0f64) {
+            let cam = cameras()[which];
+            let (u, v) = (fu * (cam.width() - 1) as f64, fv * (cam.height() - 1) as f64);
+            let p = cam.unproject(u, v, z);
+            prop_assert!((p[2] - z).abs() < 1e-12);
+            let q = cam.project(p).unwrap();
+            prop_assert!((q[0] - u).abs() < 1e-6 && (q[1] - v).abs() < 1e-6, "({u}, {v}) -> {q:?}");
+        }
+
+        #[test]
+        fn distort_and_undistort_are_inverse_over_the_image(which in 0usize..3, fu in 0.0..1.0f64, fv in 0.0..1.0f64) {
+            let cam = cameras()[which];
+            let k = cam.intrinsics;
+            let (xd, yd) = ((fu * (k.width - 1) as f64 - k.cx) / k.fx, (fv * (k.height - 1) as f64 - k.cy) / k.fy);
+            let (x, y) = cam.distortion.undistort(xd, yd);
+            let (a, b) = cam.distortion.distort(x, y);
+            prop_assert!((a - xd).abs() < 1e-9 && (b - yd).abs() < 1e-9, "{which}: ({xd}, {yd}) -> ({x}, {y}) -> ({a}, {b})");
+            let (x2, y2) = cam.distortion.undistort(a, b);
+            prop_assert!((x2 - x).abs() < 1e-9 && (y2 - y).abs() < 1e-9);
+        }
+    }
 }

@@ -1,0 +1,125 @@
+//! Parity with OpenCV (test-time peer `cv2`): FileStorage reads what we write and we read what it writes;
+//! our undistortion map equals `initUndistortRectifyMap`.
+
+use std::fs;
+use std::process::Command;
+
+use sunlit_camera::formats::iai::{parse_calib_camera, write_calib_camera, KINECT2_IR_SIZE};
+use sunlit_camera::formats::opencv::{parse_xml, parse_yaml, FsNode};
+use sunlit_camera::UndistortMap;
+
+fn f32s(bytes: &[u8]) -> Vec<f32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+#[test]
+fn opencv_filestorage_and_undistort_map_agree() {
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+        return;
+    };
+    let Some(dir) = sunlit_testdata::shared("data/kinect2-calib/004429261047") else {
+        return;
+    };
+    let ir_text = fs::read_to_string(dir.join("calib_ir.yaml")).unwrap();
+    let ir = parse_calib_camera(&ir_text, "calib_ir.yaml", KINECT2_IR_SIZE).unwrap();
+    let tmp = sunlit_testdata::TempDir::new("camera-peer");
+    fs::write(tmp.path().join("ours.yaml"), write_calib_camera(&ir)).unwrap();
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/peers/opencv_filestorage.py"
+    );
+    let out = Command::new(py)
+        .arg(script)
+        .arg(tmp.path())
+        .arg("512")
+        .arg("424")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = String::from_utf8(out.stdout).unwrap();
+
+    // OpenCV read exactly our numbers.
+    let read: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let k: Vec<f64> = read["K"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let d: Vec<f64> = read["D"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let i = ir.intrinsics;
+    assert_eq!(k, vec![i.fx, 0.0, i.cx, 0.0, i.fy, i.cy, 0.0, 0.0, 1.0]);
+    assert_eq!(d, ir.distortion.coeffs().to_vec());
+
+    // We read what OpenCV wrote, YAML and XML alike.
+    for name in ["cv.yaml", "cv.xml"] {
+        let text = fs::read_to_string(tmp.path().join(name)).unwrap();
+        let root = if name.ends_with("xml") {
+            parse_xml(&text)
+        } else {
+            parse_yaml(&text)
+        }
+        .unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        if name == "cv.yaml" {
+            assert_eq!(
+                parse_calib_camera(&text, "calib_ir.yaml", KINECT2_IR_SIZE).unwrap(),
+                ir
+            );
+        }
+        assert_eq!(root.mat("cameraMatrix").unwrap().data, k, "{name}");
+        assert_eq!(root.str("name").unwrap(), "kinect2 ir", "{name}");
+        assert_eq!(root.i64("count").unwrap(), 7, "{name}");
+        assert_eq!(
+            root.f64("depthShift").unwrap(),
+            -23.750166734104035,
+            "{name}"
+        );
+        let floats = root.mat("floats").unwrap();
+        assert_eq!(
+            (floats.rows, floats.cols, floats.dt.as_str()),
+            (1, 3, "f"),
+            "{name}"
+        );
+        // OpenCV writes f32 with 8 significant digits: equal once read back as f32.
+        assert_eq!(
+            floats.data.iter().map(|&v| v as f32).collect::<Vec<_>>(),
+            vec![1.5f32, -2.25, 3e-5],
+            "{name}"
+        );
+        let nested = root.map("nested").unwrap();
+        assert_eq!(nested.i64("a").unwrap(), 1);
+        assert_eq!(
+            nested.seq("list").unwrap(),
+            &[FsNode::Int(1), FsNode::Int(2), FsNode::Int(3)],
+            "{name}"
+        );
+    }
+
+    // initUndistortRectifyMap(K, D, I, K, 512x424, CV_32FC1) vs ours.
+    let (mx, my) = (
+        f32s(&fs::read(tmp.path().join("mapx.f32")).unwrap()),
+        f32s(&fs::read(tmp.path().join("mapy.f32")).unwrap()),
+    );
+    let map = UndistortMap::new(&ir, &ir.intrinsics);
+    assert_eq!(mx.len(), map.map_x().len());
+    let worst = mx
+        .iter()
+        .zip(map.map_x())
+        .chain(my.iter().zip(map.map_y()))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    eprintln!("undistort map vs OpenCV initUndistortRectifyMap: max |diff| = {worst:.2e} px");
+    assert!(worst < 1e-3, "max map difference {worst} px");
+}
