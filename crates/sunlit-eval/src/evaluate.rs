@@ -170,6 +170,20 @@ fn condition_name(gt: &GroundTruth, c: &Option<String>) -> String {
     }
 }
 
+/// The modality a set's predictions come from: named in the file, else by a label `ir` / `color`.
+fn set_modality(set: &PredictionSet) -> Option<String> {
+    set.predictions
+        .modality()
+        .map(str::to_owned)
+        .or_else(|| matches!(set.label.as_str(), "ir" | "color").then(|| set.label.clone()))
+}
+
+/// Checks that every predicted frame refers to a ground-truth frame, once (cheap; lets a caller name the file
+/// an [`evaluate`] error would point into).
+pub fn check_frames(gt: &GroundTruth, set: &PredictionSet) -> Result<(), EvalError> {
+    align(gt, &set.predictions, set_modality(set).as_deref()).map(|_| ())
+}
+
 /// Evaluates every prediction set against `gt`. Errors name the prediction line of an unknown or repeated frame.
 pub fn evaluate(
     gt: &GroundTruth,
@@ -207,10 +221,7 @@ pub fn evaluate(
 
     let mut reports = Vec::with_capacity(sets.len());
     for set in sets {
-        let modality =
-            set.predictions.modality().map(str::to_owned).or_else(|| {
-                matches!(set.label.as_str(), "ir" | "color").then(|| set.label.clone())
-            });
+        let modality = set_modality(set);
         let aligned = align(gt, &set.predictions, modality.as_deref())?;
         let mut per_cond = vec![Counts::default(); rows.len()];
         let mut overall = Counts::default();

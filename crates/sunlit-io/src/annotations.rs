@@ -1,1 +1,81 @@
-//! See the crate docs.
+//! Ground-truth, prediction and condition files by path (formats: `sunlit_eval::annotations`, `FORMATS.md`).
+//!
+//! Errors name the file and, from the parser, the line: `gt.txt: line 3: negative or zero box size 10 x -4`.
+//!
+//! ```no_run
+//! let gt = sunlit_io::annotations::read_ground_truth("seq/gt/gt.txt".as_ref()).unwrap();
+//! let pred = sunlit_io::annotations::read_predictions("out/tracks.txt".as_ref()).unwrap();
+//! println!("{} frames, {} predicted frames", gt.frames.len(), pred.frames.len());
+//! ```
+
+use crate::{IoError, Result};
+use std::path::Path;
+use sunlit_eval::annotations::{self, ConditionRange, GroundTruth, Predictions};
+use sunlit_eval::EvalError;
+
+fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::fs(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count();
+        IoError::Invalid {
+            path: path.to_path_buf(),
+            reason: format!("line {line}: not UTF-8 text"),
+        }
+    })
+}
+
+fn parse<T>(path: &Path, f: impl FnOnce(&str) -> std::result::Result<T, EvalError>) -> Result<T> {
+    let text = read_text(path)?;
+    f(&text).map_err(|e| IoError::Invalid {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Ground truth in any supported format: MOTChallenge `gt.txt`, CVML XML, Sunlit GT JSON lines.
+pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
+    parse(path, annotations::parse_ground_truth)
+}
+
+/// Predictions in any supported format: `sunlit detect` / `sunlit run` JSON lines, MOT results, `tracks.txt`.
+pub fn read_predictions(path: &Path) -> Result<Predictions> {
+    parse(path, annotations::parse_predictions)
+}
+
+/// A conditions file: `first[-last] condition [illuminance_lux]` per line.
+pub fn read_conditions(path: &Path) -> Result<Vec<ConditionRange>> {
+    parse(path, annotations::parse_conditions)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_file_and_line() {
+        let dir =
+            std::env::temp_dir().join(format!("sunlit-io-annotations-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("gt.txt");
+        std::fs::write(&p, "1,1,0,0,10,20\n2,1,0,0,10,-4\n").unwrap();
+        let e = read_ground_truth(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("gt.txt") && e.contains("line 2") && e.contains("-4"),
+            "{e}"
+        );
+        std::fs::write(&p, b"1,1,0,0,10,20\n\xff\n").unwrap();
+        let e = read_predictions(&p).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("UTF-8"), "{e}");
+        let missing = dir.join("none.txt");
+        assert!(read_conditions(&missing)
+            .unwrap_err()
+            .to_string()
+            .contains("none.txt"));
+        std::fs::write(&p, "1-10 dark 2.5\n").unwrap();
+        assert_eq!(read_conditions(&p).unwrap()[0].last, 10);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
