@@ -1,9 +1,162 @@
-//! `sunlit eval`.
+//! `sunlit eval`: score detections or tracks against ground truth; print the paper's table, write reports/plots.
+
+use anyhow::{bail, Context};
+use std::path::{Path, PathBuf};
+use sunlit_eval::annotations::{GroundTruth, Predictions};
+use sunlit_eval::evaluate::{check_frames, evaluate, EvalReport, EvalSpec, PredictionSet};
+use sunlit_eval::matching::{MatchOn, MatchSpec};
+use sunlit_eval::plot::{self, PlotKind};
+use sunlit_eval::report;
 
 /// Options of `sunlit eval`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Ground truth: MOTChallenge gt.txt, CVML XML (PETS) or Sunlit GT JSON lines.
+    #[arg(long)]
+    pub gt: PathBuf,
+    /// A prediction file (repeatable): `sunlit detect` / `sunlit run` JSON lines, MOT results or tracks.txt.
+    #[arg(long)]
+    pub pred: Vec<PathBuf>,
+    /// Label of each --pred, in order (default: the file's modality, else its file stem).
+    #[arg(long)]
+    pub label: Vec<String>,
+    /// Colour predictions (shorthand for --pred FILE --label color; listed first).
+    #[arg(long)]
+    pub pred_color: Option<PathBuf>,
+    /// IR predictions (shorthand for --pred FILE --label ir; listed after colour).
+    #[arg(long)]
+    pub pred_ir: Option<PathBuf>,
+    /// IoU a prediction needs to find a person.
+    #[arg(long, default_value_t = 0.5)]
+    pub iou: f64,
+    /// Which predicted box to compare with the labels: `box` (person box) or `window` (detector window).
+    #[arg(long = "match", default_value = "box")]
+    pub match_on: String,
+    /// Count only predictions with at least this score in the frame metrics (curves use all).
+    #[arg(long)]
+    pub min_score: Option<f64>,
+    /// Conditions by frame range (`first[-last] condition [lux]` per line), for ground truth without them.
+    #[arg(long)]
+    pub conditions: Option<PathBuf>,
+    /// Folder for report.md, report.json and plots (SVG + PNG); created if missing.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
 
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`sunlit eval` is not implemented yet")
+fn default_label(path: &Path, preds: &Predictions) -> String {
+    preds
+        .modality()
+        .map(str::to_owned)
+        .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "predictions".into())
+}
+
+/// The prediction sets, each checked against the ground truth's frames so errors name their file.
+fn load_sets(args: &Args, gt: &GroundTruth) -> anyhow::Result<Vec<PredictionSet>> {
+    if args.label.len() > args.pred.len() {
+        bail!(
+            "{} --label given for {} --pred",
+            args.label.len(),
+            args.pred.len()
+        );
+    }
+    let mut sets = Vec::new();
+    for (path, fixed) in [(&args.pred_color, "color"), (&args.pred_ir, "ir")] {
+        if let Some(p) = path {
+            sets.push((
+                p,
+                PredictionSet::new(fixed, sunlit_io::annotations::read_predictions(p)?),
+            ));
+        }
+    }
+    for (k, p) in args.pred.iter().enumerate() {
+        let preds = sunlit_io::annotations::read_predictions(p)?;
+        let label = args
+            .label
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| default_label(p, &preds));
+        sets.push((p, PredictionSet::new(label, preds)));
+    }
+    if sets.is_empty() {
+        bail!("no predictions: give --pred FILE (or --pred-color / --pred-ir)");
+    }
+    for (p, set) in &sets {
+        check_frames(gt, set).with_context(|| format!("{}", p.display()))?;
+    }
+    let mut sets: Vec<PredictionSet> = sets.into_iter().map(|(_, s)| s).collect();
+    // labels name table columns and plot series: keep them distinct
+    for k in 1..sets.len() {
+        if sets[..k].iter().any(|s| s.label == sets[k].label) {
+            sets[k].label = format!("{}#{}", sets[k].label, k + 1);
+        }
+    }
+    Ok(sets)
+}
+
+/// Everything `--out` receives, rendered before anything is written.
+fn render_outputs(r: &EvalReport) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
+    let mut files = Vec::new();
+    let mut pngs = Vec::new();
+    for kind in PlotKind::ALL {
+        files.push((
+            format!("{}.svg", kind.name()),
+            plot::svg(r, kind)?.into_bytes(),
+        ));
+        files.push((format!("{}.png", kind.name()), plot::png(r, kind)?));
+        pngs.push(format!("{}.png", kind.name()));
+    }
+    let names: Vec<&str> = pngs.iter().map(String::as_str).collect();
+    files.push(("report.md".into(), report::markdown(r, &names).into_bytes()));
+    files.push(("report.json".into(), report::json(r)?.into_bytes()));
+    Ok(files)
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let on: MatchOn = args.match_on.parse()?;
+    let spec = EvalSpec::new(MatchSpec::new(args.iou, on)?, args.min_score)?;
+    let mut gt = sunlit_io::annotations::read_ground_truth(&args.gt)?;
+    if let Some(c) = &args.conditions {
+        gt.apply_conditions(&sunlit_io::annotations::read_conditions(c)?);
+    }
+    let sets = load_sets(args, &gt)?;
+    let r = evaluate(&gt, &sets, &spec)?;
+    print!("{}", report::table(&r));
+    for s in &r.sets {
+        let c = &s.overall;
+        let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |v| format!("{v:.3}"));
+        print!(
+            "{}: TP {} FP {} FN {}  precision {} recall {} F1 {}  AP {}  log-avg MR {}",
+            s.label,
+            c.tp,
+            c.fp,
+            c.fn_,
+            f(c.precision()),
+            f(c.recall()),
+            f(c.f1()),
+            f(s.curves.ap),
+            f(s.curves.lamr)
+        );
+        if let Some(m) = &s.tracking {
+            print!(
+                "  MOTA {:.3} MOTP {:.3} IDF1 {:.3} IDsw {} frag {}",
+                m.mota, m.motp, m.idf1, m.id_switches, m.fragmentations
+            );
+        }
+        println!();
+    }
+    let warnings = r.gt_warnings.len() + r.sets.iter().map(|s| s.warnings.len()).sum::<usize>();
+    if warnings > 0 {
+        eprintln!("warning: {warnings} line(s) skipped; listed in report.md");
+    }
+    if let Some(out) = &args.out {
+        let files = render_outputs(&r)?;
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("{}: cannot create folder", out.display()))?;
+        for (name, bytes) in &files {
+            sunlit_io::image_io::write_atomic(&out.join(name), bytes)?;
+        }
+        eprintln!("wrote {} files to {}", files.len(), out.display());
+    }
+    Ok(())
 }

@@ -1,0 +1,446 @@
+//! The per-frame pipeline behind `sunlit run`: detection on IR and/or colour, the depth filter, 3D people,
+//! fusion, tracking and the follow target. No file IO here: frames in, records out.
+//!
+//! Per frame:
+//! 1. depth is cleaned (range limits, flying pixels; `sunlit_register::denoise`);
+//! 2. the colour image's lighting is measured (`LightingStats`) and turned into modality weights;
+//! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG → depth filter on the depth grid;
+//!    colour: downscaled to the detection size → HOG → depth registered onto that grid → depth filter;
+//! 4. kept detections are located in 3D and on the ground, fused across modalities (a person seen by both
+//!    counts once), then tracked (Kalman + Hungarian) and the follow target is updated.
+//!
+//! Track boxes live on the depth grid for `--modality ir` and on the full-resolution colour grid otherwise.
+
+use serde::Serialize;
+use sunlit_camera::{CameraModel, RgbdCalibration};
+use sunlit_core::{BBox, DepthMm, Detection, Frame, Image, Modality, Rgb8};
+use sunlit_hog::{Detector, DetectorSpec, Model};
+
+// Until sunlit-hog's own IR mapping lands: percentile stretch + gamma.
+pub use ir_shim::{ir_to_gray8, IrMapping};
+use sunlit_people::{
+    color_box_from_depth, fuse, locate, DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome, FollowSpec, FollowState,
+    FollowTarget, FusionSpec, GroundPlane, LightingCondition, LightingSpec, LightingStats, Located, ModalityWeights,
+    Observation, Tracker, TrackerSpec,
+};
+use sunlit_register::{denoise, DenoiseSpec, RegisterSpec, Registration, Upsample};
+
+/// Which detectors run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ModalityChoice {
+    Ir,
+    Color,
+    Both,
+}
+
+/// Everything the pipeline needs to know, validated once.
+#[derive(Debug, Clone)]
+pub struct PipelineSpec {
+    pub modality: ModalityChoice,
+    /// Colour is detected at this size (the paper's colour path at 960x540 keeps it real-time).
+    pub color_detect_size: (usize, usize),
+    pub ir_mapping: IrMapping,
+    pub ir_detector: DetectorSpec,
+    pub color_detector: DetectorSpec,
+    pub depth_filter: DepthFilterSpec,
+    pub denoise: DenoiseSpec,
+    pub tracker: TrackerSpec,
+    pub follow: FollowSpec,
+    pub lighting: LightingSpec,
+    pub fusion: FusionSpec,
+    /// Camera height and tilt (radians, positive = looking down) of the ToF camera above the ground.
+    pub ground: GroundPlane,
+    pub noise: DepthNoise,
+    /// Apply the lighting weights (off = colour and IR always weigh 1).
+    pub adaptive_lighting: bool,
+}
+
+/// Errors that stop the pipeline (bad calibration or configuration); per-frame problems are reported in
+/// [`FrameResult::warnings`] instead.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    #[error("detector: {0}")]
+    Hog(#[from] sunlit_hog::HogError),
+    #[error("registration: {0}")]
+    Register(#[from] sunlit_register::RegisterError),
+    #[error("people: {0}")]
+    People(#[from] sunlit_people::PeopleError),
+    #[error("camera: {0}")]
+    Camera(#[from] sunlit_camera::CameraError),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full resolution).
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectionRecord {
+    pub modality: Modality,
+    pub window: [f64; 4],
+    #[serde(rename = "box")]
+    pub person: [f64; 4],
+    pub score: f64,
+    pub kept: bool,
+    pub reject_reason: Option<&'static str>,
+    pub torso_depth_m: Option<f64>,
+    pub height_m: Option<f64>,
+    pub track_id: Option<u64>,
+}
+
+/// One confirmed track in a frame.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackRecord {
+    pub id: u64,
+    pub bbox: [f64; 4],
+    pub score: f64,
+    /// Torso point in the ToF camera's frame (metres), when known.
+    pub camera_m: Option<[f64; 3]>,
+    pub ground_m: [f64; 2],
+    pub velocity_mps: [f64; 2],
+}
+
+/// The lighting measure of a frame.
+#[derive(Debug, Clone, Serialize)]
+pub struct LightingRecord {
+    pub stats: LightingStats,
+    pub condition: LightingCondition,
+    pub weights: ModalityWeights,
+}
+
+/// Everything the pipeline says about one frame.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameResult {
+    /// 1-based frame number (MOTChallenge convention).
+    pub frame: usize,
+    pub timestamp_ns: u64,
+    pub modality: ModalityChoice,
+    pub lighting: Option<LightingRecord>,
+    pub detections: Vec<DetectionRecord>,
+    pub tracks: Vec<TrackRecord>,
+    pub follow: FollowState,
+    /// Streams that were expected but missing or unusable in this frame (the frame still ran on the rest).
+    pub warnings: Vec<String>,
+}
+
+/// The pipeline with its state (tracker, follow target, temporal buffers).
+pub struct Pipeline {
+    spec: PipelineSpec,
+    calib: RgbdCalibration,
+    /// Colour camera at the detection size.
+    color_detect_cam: CameraModel,
+    ir_detector: Detector,
+    color_detector: Detector,
+    filter: DepthFilter,
+    registration: Option<Registration>,
+    registered: Image<DepthMm>,
+    tracker: Tracker,
+    follow: FollowTarget,
+}
+
+impl Pipeline {
+    /// Builds the pipeline for a rig. `model` is used for both modalities.
+    pub fn new(calib: RgbdCalibration, model: Model, spec: PipelineSpec) -> Result<Self, PipelineError> {
+        let (dw, dh) = spec.color_detect_size;
+        let k = calib.color.intrinsics.scaled_to(dw, dh)?;
+        let color_detect_cam = CameraModel::new(k, calib.color.distortion);
+        let registration = if spec.modality != ModalityChoice::Ir {
+            let rig = RgbdCalibration { color: color_detect_cam, ..calib };
+            Some(Registration::new(&rig, RegisterSpec::with_upsample(Upsample::Nearest))?)
+        } else {
+            None
+        };
+        Ok(Self {
+            ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
+            color_detector: Detector::new(model, spec.color_detector.clone())?,
+            filter: DepthFilter::new(spec.depth_filter),
+            registered: Image::new(dw, dh),
+            registration,
+            tracker: Tracker::new(spec.tracker.clone()),
+            follow: FollowTarget::new(spec.follow.clone()),
+            color_detect_cam,
+            calib,
+            spec,
+        })
+    }
+
+    pub fn spec(&self) -> &PipelineSpec {
+        &self.spec
+    }
+
+    /// Which grid track boxes are on.
+    pub fn track_grid(&self) -> &'static str {
+        if self.spec.modality == ModalityChoice::Ir {
+            "depth"
+        } else {
+            "color"
+        }
+    }
+
+    /// Runs one frame. Missing or wrong-size streams become warnings (that modality is skipped for the frame);
+    /// only internal errors are `Err`.
+    pub fn process(&mut self, frame: &Frame) -> Result<FrameResult, PipelineError> {
+        let mut warnings = Vec::new();
+        let want_ir = self.spec.modality != ModalityChoice::Color;
+        let want_color = self.spec.modality != ModalityChoice::Ir;
+        let dk = self.calib.depth.intrinsics;
+
+        // Depth: required by every path (the depth filter); checked against the calibration.
+        let depth = match &frame.depth_mm {
+            Some(d) if d.size() == (dk.width, dk.height) => {
+                let (clean, _) = denoise(d, frame.ir.as_ref().filter(|ir| ir.size() == d.size()), &self.spec.denoise)?;
+                Some(clean)
+            }
+            Some(d) => {
+                warnings.push(format!("depth is {}x{}, calibration says {}x{}: frame has no depth", d.width(), d.height(), dk.width, dk.height));
+                None
+            }
+            None => {
+                warnings.push("no depth frame".into());
+                None
+            }
+        };
+
+        let color = match (&frame.color, want_color || self.spec.adaptive_lighting) {
+            (Some(c), true) => {
+                let ck = &self.calib.color.intrinsics;
+                if c.size() == (ck.width, ck.height) {
+                    Some(c)
+                } else {
+                    warnings.push(format!("colour is {}x{}, calibration says {}x{}: colour skipped", c.width(), c.height(), ck.width, ck.height));
+                    None
+                }
+            }
+            (None, true) if want_color => {
+                warnings.push("no colour frame".into());
+                None
+            }
+            _ => None,
+        };
+
+        let lighting = match color {
+            Some(c) => {
+                let stats = LightingStats::measure(c)?;
+                let condition = self.spec.lighting.classify(&stats);
+                let weights = if self.spec.adaptive_lighting {
+                    self.spec.lighting.weights(condition)
+                } else {
+                    ModalityWeights { color: 1.0, ir: 1.0 }
+                };
+                Some(LightingRecord { stats, condition, weights })
+            }
+            None => None,
+        };
+        let weights = lighting.as_ref().map(|l| l.weights).unwrap_or(ModalityWeights { color: 1.0, ir: 1.0 });
+
+        let mut records = Vec::new();
+        let mut ir_located = Vec::new();
+        let mut ir_rec_idx = Vec::new();
+        if want_ir && weights.ir > 0.0 {
+            match (&frame.ir, &depth) {
+                (Some(ir), Some(depth)) if ir.size() == depth.size() => {
+                    let grey = ir_to_gray8(ir, &self.spec.ir_mapping);
+                    for det in self.ir_detector.detect_gray(&grey)? {
+                        let out = self.filter.apply(&det, depth, &dk)?;
+                        if let Some(p) = out.kept.then(|| locate(&out, &self.calib.depth, Some(&self.spec.ground), &self.spec.noise)).flatten() {
+                            ir_located.push(Located { detection: det, person: p });
+                            ir_rec_idx.push(records.len());
+                        }
+                        records.push(record(Modality::Ir, &det, &out, 1.0));
+                    }
+                }
+                (Some(_), Some(_)) => warnings.push("IR and depth sizes differ: IR skipped".into()),
+                (None, _) => warnings.push("no IR frame".into()),
+                (Some(_), None) => warnings.push("IR without depth: IR detections cannot be checked, skipped".into()),
+            }
+        }
+
+        let mut color_located = Vec::new();
+        let mut color_rec_idx = Vec::new();
+        let color_scale = self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
+        if want_color && weights.color > 0.0 {
+            if let (Some(c), Some(depth), Some(reg)) = (color, &depth, self.registration.as_mut()) {
+                let small = downscale_rgb(c, self.spec.color_detect_size);
+                reg.depth_to_color_into(depth, None, &mut self.registered)?;
+                let ck = self.color_detect_cam.intrinsics;
+                for det in self.color_detector.detect_rgb(&small)? {
+                    let out = self.filter.apply(&det, &self.registered, &ck)?;
+                    if let Some(p) = out.kept.then(|| locate(&out, &self.color_detect_cam, None, &self.spec.noise)).flatten() {
+                        color_located.push(Located { detection: det, person: p });
+                        color_rec_idx.push(records.len());
+                    }
+                    records.push(record(Modality::Color, &det, &out, color_scale));
+                }
+            }
+        }
+
+        // Fuse, then track on the ground.
+        let fused = fuse(&ir_located, &color_located, &self.calib.color_from_depth, weights, &self.spec.fusion);
+        let mut observations = Vec::with_capacity(fused.len());
+        let mut obs_records = Vec::with_capacity(fused.len());
+        for f in &fused {
+            let ground = self.spec.ground.to_ground(f.depth_frame_m);
+            // the box for MOT output, on the track grid
+            let bbox = match (self.spec.modality, f.ir, f.color) {
+                (ModalityChoice::Ir, Some(i), _) => ir_located[i].detection.person,
+                (_, _, Some(c)) => color_located[c].detection.person.scaled(color_scale),
+                (_, Some(i), None) => {
+                    let l = &ir_located[i];
+                    color_box_from_depth(&l.detection.person, l.person.camera_m[2], &self.calib, &self.calib.color).unwrap_or(l.detection.person)
+                }
+                _ => continue,
+            };
+            let appearance = color.and_then(|c| {
+                let b = if self.spec.modality == ModalityChoice::Ir { None } else { Some(bbox) };
+                b.and_then(|b| sunlit_people::ColorHistogram::from_torso(c, &b))
+            });
+            let cov = f.ir.and_then(|i| ir_located[i].person.ground_cov);
+            observations.push(Observation {
+                ground_cov: cov,
+                camera_m: Some(f.depth_frame_m),
+                score: f.confidence,
+                appearance,
+                ..Observation::at(ground, bbox)
+            });
+            obs_records.push(f.ir.map(|i| ir_rec_idx[i]).into_iter().chain(f.color.map(|c| color_rec_idx[c])).collect::<Vec<_>>());
+        }
+        let tracks = self.tracker.update(frame.timestamp_ns, &observations)?;
+        let mut track_records = Vec::new();
+        for t in tracks {
+            if let Some(o) = t.observation {
+                for &ri in obs_records.get(o).map(Vec::as_slice).unwrap_or(&[]) {
+                    records[ri].track_id = Some(t.id);
+                }
+            }
+            if t.status == sunlit_people::TrackStatus::Confirmed && t.updated {
+                track_records.push(TrackRecord {
+                    id: t.id,
+                    bbox: t.bbox.to_array(),
+                    score: t.score,
+                    camera_m: t.camera_m,
+                    ground_m: t.position_m,
+                    velocity_mps: t.velocity_mps,
+                });
+            }
+        }
+        let follow = self.follow.update(frame.timestamp_ns, tracks);
+        Ok(FrameResult {
+            frame: frame.index + 1,
+            timestamp_ns: frame.timestamp_ns,
+            modality: self.spec.modality,
+            lighting,
+            detections: records,
+            tracks: track_records,
+            follow,
+            warnings,
+        })
+    }
+}
+
+fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) -> DetectionRecord {
+    DetectionRecord {
+        modality,
+        window: det.window.scaled(scale).to_array(),
+        person: det.person.scaled(scale).to_array(),
+        score: det.score,
+        kept: out.kept,
+        reject_reason: out.reason.map(|r| r.as_str()),
+        torso_depth_m: out.torso_depth_m,
+        height_m: out.height_m,
+        track_id: None,
+    }
+}
+
+/// Colour at the detection size: a 2x2 box filter for exact halving (the Kinect v2 case), else bilinear.
+pub fn downscale_rgb(img: &Image<Rgb8>, size: (usize, usize)) -> Image<Rgb8> {
+    let (w, h) = img.size();
+    let (tw, th) = size;
+    if (tw, th) == (w, h) {
+        return img.clone();
+    }
+    let src = img.as_slice();
+    let mut out = vec![0u8; tw * th * 3];
+    if tw * 2 == w && th * 2 == h {
+        for (y, row) in out.chunks_exact_mut(tw * 3).enumerate() {
+            let r0 = &src[(2 * y) * w * 3..(2 * y + 1) * w * 3];
+            let r1 = &src[(2 * y + 1) * w * 3..(2 * y + 2) * w * 3];
+            for x in 0..tw {
+                for c in 0..3 {
+                    let i = 6 * x + c;
+                    let s = r0[i] as u16 + r0[i + 3] as u16 + r1[i] as u16 + r1[i + 3] as u16;
+                    row[3 * x + c] = ((s + 2) / 4) as u8;
+                }
+            }
+        }
+    } else {
+        let sx = w as f64 / tw as f64;
+        let sy = h as f64 / th as f64;
+        for y in 0..th {
+            let fy = ((y as f64 + 0.5) * sy - 0.5).clamp(0.0, (h - 1) as f64);
+            let (y0, ay) = (fy.floor() as usize, fy - fy.floor());
+            let y1 = (y0 + 1).min(h - 1);
+            for x in 0..tw {
+                let fx = ((x as f64 + 0.5) * sx - 0.5).clamp(0.0, (w - 1) as f64);
+                let (x0, ax) = (fx.floor() as usize, fx - fx.floor());
+                let x1 = (x0 + 1).min(w - 1);
+                for c in 0..3 {
+                    let p = |xx: usize, yy: usize| src[(yy * w + xx) * 3 + c] as f64;
+                    let v = (p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax) * (1.0 - ay) + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay;
+                    out[(y * tw + x) * 3 + c] = v.round() as u8;
+                }
+            }
+        }
+    }
+    Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th))
+}
+
+/// An image box as `[x, y, w, h]`.
+pub fn box_array(b: &BBox) -> [f64; 4] {
+    b.to_array()
+}
+
+mod ir_shim {
+    use sunlit_core::{Gray8, Image, Ir16};
+
+    /// 16-bit IR → 8-bit: values between the `low` and `high` percentiles stretched to 0..255, then gamma.
+    #[derive(Debug, Clone, Copy)]
+    pub struct IrMapping {
+        pub low_percentile: f64,
+        pub high_percentile: f64,
+        pub gamma: f64,
+    }
+
+    impl Default for IrMapping {
+        fn default() -> Self {
+            Self { low_percentile: 1.0, high_percentile: 99.5, gamma: 0.5 }
+        }
+    }
+
+    pub fn ir_to_gray8(ir: &Image<Ir16>, m: &IrMapping) -> Image<Gray8> {
+        let mut hist = vec![0u32; 65536];
+        for &v in ir.as_slice() {
+            hist[v as usize] += 1;
+        }
+        let n = ir.len().max(1) as f64;
+        let pick = |p: f64| {
+            let target = (p / 100.0 * n).ceil().max(1.0) as u64;
+            let mut acc = 0u64;
+            for (v, &c) in hist.iter().enumerate() {
+                acc += c as u64;
+                if acc >= target {
+                    return v as f64;
+                }
+            }
+            65535.0
+        };
+        let lo = pick(m.low_percentile);
+        let hi = pick(m.high_percentile).max(lo + 1.0);
+        let lut: Vec<u8> = (0..65536u32)
+            .map(|v| {
+                let t = ((v as f64 - lo) / (hi - lo)).clamp(0.0, 1.0);
+                (t.powf(m.gamma) * 255.0).round() as u8
+            })
+            .collect();
+        let data = ir.as_slice().iter().map(|&v| lut[v as usize]).collect();
+        Image::from_vec(ir.width(), ir.height(), data).unwrap_or_else(|_| Image::new(ir.width(), ir.height()))
+    }
+}
