@@ -202,17 +202,30 @@ fn split_fields(l: &str) -> Vec<&str> {
     }
 }
 
+/// Longest run of frame numbers a numbered file may span (gaps are filled with empty frames).
+pub const MAX_FRAME_SPAN: u64 = 10_000_000;
+
 /// Frames numbered in a file, sorted, with missing numbers between the first and the last filled in as empty
-/// frames (MOT files list only frames with somebody in them).
-fn fill_numbered(map: BTreeMap<u64, GtFrame>) -> Vec<GtFrame> {
-    let (Some(&first), Some(&last)) = (map.keys().next(), map.keys().next_back()) else {
-        return Vec::new();
+/// frames (MOT files list only frames with somebody in them). `last_line` is the line of the highest frame.
+fn fill_numbered(map: BTreeMap<u64, GtFrame>) -> Result<Vec<GtFrame>, EvalError> {
+    let (Some(&first), Some((&last, last_frame))) = (map.keys().next(), map.iter().next_back())
+    else {
+        return Ok(Vec::new());
     };
     let first = first.min(1);
+    if last - first > MAX_FRAME_SPAN {
+        return Err(EvalError::Field {
+            line: last_frame.line,
+            field: "frame",
+            reason: format!(
+                "frame {last} is more than {MAX_FRAME_SPAN} frames after frame {first}"
+            ),
+        });
+    }
     let mut map = map;
-    (first..=last)
+    Ok((first..=last)
         .map(|f| map.remove(&f).unwrap_or_else(|| GtFrame::numbered(f, 0)))
-        .collect()
+        .collect())
 }
 
 /// MOTChallenge `gt.txt`: `frame,id,left,top,w,h[,conf,class,visibility,...]` (commas or whitespace).
@@ -263,7 +276,7 @@ pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
     }
     Ok(GroundTruth {
         format: GtFormat::Mot,
-        frames: fill_numbered(frames),
+        frames: fill_numbered(frames)?,
         warnings: Vec::new(),
     })
 }
