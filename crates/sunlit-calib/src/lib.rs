@@ -3,6 +3,8 @@
 //! Code map:
 //! - [`BoardSpec`]: the target (chessboard inner corners, symmetric / asymmetric circle grids) and its points.
 //! - [`find_chessboard`] (`chess.rs`, sub-pixel refinement in `subpix.rs`): inner corners in OpenCV's order.
+//! - [`calibrate_intrinsics`] (`intrinsics.rs`, homographies / rotations in `geom.rs`, the optimiser in `lm.rs`):
+//!   Zhang's closed form then Levenberg–Marquardt over K, k1, k2, p1, p2, k3 and the board poses.
 //! - [`ir_to_gray8`]: percentile contrast stretch so 16-bit IR boards go through the 8-bit detectors.
 //! - [`synth`]: boards rendered through a known camera (tests, benchmarks).
 //!
@@ -11,14 +13,22 @@
 mod board;
 mod chess;
 mod error;
+mod geom;
 mod imgproc;
+mod intrinsics;
 mod ir;
+mod lm;
 mod subpix;
 pub mod synth;
 
 pub use board::{BoardKind, BoardSpec};
 pub use chess::{find_chessboard, ChessSpec};
 pub use error::CalibError;
+pub use geom::rotation_angle_deg;
+pub use intrinsics::{
+    calibrate_intrinsics, IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec, ParamStdDev,
+    ViewFit,
+};
 pub use ir::ir_to_gray8;
 
 /// Result alias for this crate.

@@ -51,3 +51,50 @@ fn images_without_a_board_say_board_not_found() {
         );
     }
 }
+
+fn detect_all(r: &common::Reference, prefix: &str) -> Vec<Vec<[f64; 2]>> {
+    r.json["mono"]["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| {
+            let name = n.as_str().unwrap().replace("left", prefix);
+            common::detect(&r.dir, &name).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn intrinsics_match_opencv_calibrate_camera() {
+    let Some(r) = common::reference() else { return };
+    let views = detect_all(&r, "left");
+    let spec = sunlit_calib::IntrinsicsSpec::new(sunlit_calib::IntrinsicsOptions {
+        fix_aspect_ratio: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let c = sunlit_calib::calibrate_intrinsics(&common::board(), &views, 640, 480, &spec).unwrap();
+    let k = common::mat3(&r.json["mono"]["K"]);
+    let want_rms = r.json["mono"]["rms"].as_f64().unwrap();
+    let i = c.camera.intrinsics;
+    let dfx = (i.fx / k[0][0] - 1.0) * 100.0;
+    let dfy = (i.fy / k[1][1] - 1.0) * 100.0;
+    let dc = (i.cx - k[0][2]).hypot(i.cy - k[1][2]);
+    eprintln!(
+        "ours fx {:.3} fy {:.3} cx {:.3} cy {:.3} dist {:?} rms {:.6} ({} iterations); OpenCV fx {:.3} cx {:.3} cy {:.3} rms {want_rms:.6}",
+        i.fx, i.fy, i.cx, i.cy, c.camera.distortion.coeffs(), c.rms_px, c.iterations, k[0][0], k[0][2], k[1][2]
+    );
+    eprintln!(
+        "fx {dfx:+.4}%, fy {dfy:+.4}%, principal point {dc:.3} px; std dev {:?}",
+        c.std_dev
+    );
+    assert!(dfx.abs() < 0.5 && dfy.abs() < 0.5, "fx {dfx}%, fy {dfy}%");
+    assert!(dc < 2.0, "principal point {dc} px from OpenCV's");
+    assert!(
+        c.rms_px <= want_rms + 1e-4,
+        "rms {} vs OpenCV {want_rms}",
+        c.rms_px
+    );
+    assert_eq!(c.views.len(), 13);
+    assert!(c.std_dev.fx > 0.0 && c.std_dev.fx < 5.0, "{:?}", c.std_dev);
+}

@@ -25,7 +25,7 @@ pub fn board() -> BoardSpec {
 }
 
 pub fn detect(dir: &std::path::Path, name: &str) -> sunlit_calib::Result<Vec<[f64; 2]>> {
-    let img = sunlit_io::image_io::read_gray8(&dir.join(name)).unwrap();
+    let img = read_gray8(&dir.join(name));
     find_chessboard(&img, &ChessSpec::new(board(), 11).unwrap())
 }
 
@@ -37,4 +37,11 @@ pub fn mat3(v: &serde_json::Value) -> [[f64; 3]; 3] {
         }
     }
     m
+}
+
+/// Decodes like `sunlit_io::image_io::read_gray8` (kept off sunlit-io so this crate's tests build on their own).
+pub fn read_gray8(path: &std::path::Path) -> sunlit_core::Image<sunlit_core::Gray8> {
+    let g = image::open(path).unwrap().to_luma8();
+    let (w, h) = g.dimensions();
+    sunlit_core::Image::from_vec(w as usize, h as usize, g.into_raw()).unwrap()
 }

@@ -1,0 +1,543 @@
+//! Zhang's method: homographies → closed-form K → Levenberg–Marquardt over K, distortion and board poses.
+use nalgebra::{DMatrix, Matrix3};
+use sunlit_camera::{CameraModel, Distortion, Intrinsics, RigidTransform};
+
+use crate::board::BoardSpec;
+use crate::error::invalid;
+use crate::geom::{homography, pose_from_homography, rodrigues_log, smallest_right_singular};
+use crate::{lm, CalibError, Result};
+
+/// Which camera parameters the optimisation may move (OpenCV's `CALIB_*` flags of the same names).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntrinsicsOptions {
+    /// `fy / fx` stays at 1 (`CALIB_FIX_ASPECT_RATIO` without an intrinsic guess).
+    pub fix_aspect_ratio: bool,
+    /// The principal point stays at the image centre.
+    pub fix_principal_point: bool,
+    /// p1 = p2 = 0.
+    pub zero_tangential: bool,
+    /// k3 = 0 (useful with few views or narrow lenses).
+    pub fix_k3: bool,
+    /// A view whose RMS exceeds this multiple of the median view RMS is flagged as an outlier.
+    pub outlier_factor: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for IntrinsicsOptions {
+    fn default() -> Self {
+        Self {
+            fix_aspect_ratio: false,
+            fix_principal_point: false,
+            zero_tangential: false,
+            fix_k3: false,
+            outlier_factor: 2.0,
+            max_iterations: 100,
+        }
+    }
+}
+
+/// Validated [`IntrinsicsOptions`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntrinsicsSpec {
+    o: IntrinsicsOptions,
+}
+
+impl IntrinsicsSpec {
+    pub fn new(o: IntrinsicsOptions) -> Result<Self> {
+        if !o.outlier_factor.is_finite() || o.outlier_factor <= 1.0 {
+            return Err(invalid(
+                "outlier factor",
+                format!("must be finite and > 1, got {}", o.outlier_factor),
+            ));
+        }
+        if !(1..=10_000).contains(&o.max_iterations) {
+            return Err(invalid(
+                "max iterations",
+                format!("must be 1..=10000, got {}", o.max_iterations),
+            ));
+        }
+        Ok(Self { o })
+    }
+    pub fn options(&self) -> &IntrinsicsOptions {
+        &self.o
+    }
+}
+
+/// One standard deviation of each camera parameter (0 for fixed ones), from the Jacobian at the optimum.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ParamStdDev {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub k1: f64,
+    pub k2: f64,
+    pub p1: f64,
+    pub p2: f64,
+    pub k3: f64,
+}
+
+/// How one view fits the calibrated camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewFit {
+    pub camera_from_board: RigidTransform,
+    /// RMS of the 2D reprojection error over the view's points, pixels.
+    pub rms_px: f64,
+    pub max_px: f64,
+    /// RMS above `outlier_factor` x the median view's.
+    pub outlier: bool,
+    /// The board points reprojected through the calibration, in detection order.
+    pub reprojected: Vec<[f64; 2]>,
+}
+
+/// Result of [`calibrate_intrinsics`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntrinsicsCalibration {
+    pub camera: CameraModel,
+    pub std_dev: ParamStdDev,
+    /// Per view, in input order.
+    pub views: Vec<ViewFit>,
+    /// RMS 2D reprojection error over all points (OpenCV's returned `rms`), pixels.
+    pub rms_px: f64,
+    pub iterations: usize,
+}
+
+pub(crate) const MIN_VIEWS: usize = 3;
+
+/// Parameter vector layout of one camera under a spec.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CamLayout {
+    pub o: IntrinsicsOptions,
+    pub cx0: f64,
+    pub cy0: f64,
+}
+
+impl CamLayout {
+    pub fn len(&self) -> usize {
+        1 + usize::from(!self.o.fix_aspect_ratio)
+            + 2 * usize::from(!self.o.fix_principal_point)
+            + 2
+            + 2 * usize::from(!self.o.zero_tangential)
+            + usize::from(!self.o.fix_k3)
+    }
+
+    pub fn pack(&self, k: &Intrinsics, d: &Distortion, out: &mut Vec<f64>) {
+        out.push(k.fx);
+        if !self.o.fix_aspect_ratio {
+            out.push(k.fy);
+        }
+        if !self.o.fix_principal_point {
+            out.extend([k.cx, k.cy]);
+        }
+        out.extend([d.k1, d.k2]);
+        if !self.o.zero_tangential {
+            out.extend([d.p1, d.p2]);
+        }
+        if !self.o.fix_k3 {
+            out.push(d.k3);
+        }
+    }
+
+    /// `[fx, fy, cx, cy]` and distortion.
+    pub fn unpack(&self, p: &[f64]) -> ([f64; 4], Distortion) {
+        let mut i = 0;
+        let mut next = || {
+            let v = p[i];
+            i += 1;
+            v
+        };
+        let fx = next();
+        let fy = if self.o.fix_aspect_ratio { fx } else { next() };
+        let (cx, cy) = if self.o.fix_principal_point {
+            (self.cx0, self.cy0)
+        } else {
+            (next(), next())
+        };
+        let (k1, k2) = (next(), next());
+        let (p1, p2) = if self.o.zero_tangential {
+            (0.0, 0.0)
+        } else {
+            (next(), next())
+        };
+        let k3 = if self.o.fix_k3 { 0.0 } else { next() };
+        ([fx, fy, cx, cy], Distortion { k1, k2, p1, p2, k3 })
+    }
+
+    /// Standard deviations from the covariance block starting at `off`.
+    pub fn std_dev(&self, cov: &DMatrix<f64>, off: usize) -> ParamStdDev {
+        let mut i = off;
+        let mut next = || {
+            let v = cov[(i, i)].max(0.0).sqrt();
+            i += 1;
+            v
+        };
+        let fx = next();
+        let fy = if self.o.fix_aspect_ratio { fx } else { next() };
+        let (cx, cy) = if self.o.fix_principal_point {
+            (0.0, 0.0)
+        } else {
+            (next(), next())
+        };
+        let (k1, k2) = (next(), next());
+        let (p1, p2) = if self.o.zero_tangential {
+            (0.0, 0.0)
+        } else {
+            (next(), next())
+        };
+        let k3 = if self.o.fix_k3 { 0.0 } else { next() };
+        ParamStdDev {
+            fx,
+            fy,
+            cx,
+            cy,
+            k1,
+            k2,
+            p1,
+            p2,
+            k3,
+        }
+    }
+}
+
+#[inline]
+pub(crate) fn project(
+    k: &[f64; 4],
+    d: &Distortion,
+    pose: &RigidTransform,
+    x: [f64; 3],
+) -> [f64; 2] {
+    let p = pose.apply(x);
+    // Behind the camera: a large but finite residual keeps the optimiser away.
+    let z = if p[2] > 1e-9 { p[2] } else { 1e-9 };
+    let (xd, yd) = d.distort(p[0] / z, p[1] / z);
+    [k[0] * xd + k[2], k[1] * yd + k[3]]
+}
+
+pub(crate) fn pose_params(t: &RigidTransform, out: &mut Vec<f64>) {
+    out.extend(rodrigues_log(t.rotation()));
+    out.extend(*t.translation());
+}
+
+pub(crate) fn pose_from(p: &[f64]) -> RigidTransform {
+    RigidTransform::from_rodrigues([p[0], p[1], p[2]], [p[3], p[4], p[5]])
+}
+
+/// Checks views, fits homographies and finds the closed-form camera and board poses.
+pub(crate) fn initialise(
+    board: &BoardSpec,
+    views: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+    o: &IntrinsicsOptions,
+) -> Result<(Intrinsics, Vec<RigidTransform>)> {
+    if views.len() < MIN_VIEWS {
+        return Err(CalibError::TooFewViews {
+            found: views.len(),
+            needed: MIN_VIEWS,
+        });
+    }
+    let obj = board.object_points();
+    let mut hs = Vec::with_capacity(views.len());
+    for (i, v) in views.iter().enumerate() {
+        if v.len() != obj.len() {
+            return Err(invalid(
+                "view points",
+                format!(
+                    "view {i} has {} points, the board has {}",
+                    v.len(),
+                    obj.len()
+                ),
+            ));
+        }
+        if v.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(invalid(
+                "view points",
+                format!("view {i} has non-finite points"),
+            ));
+        }
+        hs.push(homography(&obj, v).ok_or_else(|| CalibError::Degenerate {
+            reason: format!("view {i}: the board points do not span a plane"),
+        })?);
+    }
+    let (cx0, cy0) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
+    let s = width.max(height) as f64;
+    let degenerate = || {
+        CalibError::Degenerate {
+        reason: "the views do not determine the focal length: the boards are (nearly) parallel to each other or \
+                 to the image; capture the board tilted 20-45° about different axes"
+            .into(),
+    }
+    };
+    let zhang = if o.fix_principal_point {
+        None
+    } else {
+        zhang_closed_form(&hs, s, cx0, cy0)
+    };
+    let (mut fx, mut fy, cx, cy) = match zhang {
+        Some(k) if k[2] > 0.0 && k[2] < width as f64 && k[3] > 0.0 && k[3] < height as f64 => {
+            (k[0], k[1], k[2], k[3])
+        }
+        _ => {
+            let (fx, fy) =
+                focal_with_centre(&hs, cx0, cy0, o.fix_aspect_ratio).ok_or_else(degenerate)?;
+            (fx, fy, cx0, cy0)
+        }
+    };
+    if o.fix_aspect_ratio {
+        let f = (fx * fy).sqrt();
+        fx = f;
+        fy = f;
+    }
+    let (cx, cy) = if o.fix_principal_point {
+        (cx0, cy0)
+    } else {
+        (cx, cy)
+    };
+    let k = Intrinsics::new(width, height, fx, fy, cx, cy).map_err(|_| degenerate())?;
+    let km = Matrix3::new(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
+    let mut poses = Vec::with_capacity(hs.len());
+    for (i, h) in hs.iter().enumerate() {
+        poses.push(
+            pose_from_homography(h, &km).ok_or_else(|| CalibError::Degenerate {
+                reason: format!("view {i}: no board pose fits its homography"),
+            })?,
+        );
+    }
+    // Parallel boards leave the focal length unconstrained whatever the closed form returned.
+    let normal = |p: &RigidTransform| [p.rotation()[0][2], p.rotation()[1][2], p.rotation()[2][2]];
+    let mut max_angle: f64 = 0.0;
+    for a in &poses {
+        for b in &poses {
+            let (na, nb) = (normal(a), normal(b));
+            let c = (na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2]).clamp(-1.0, 1.0);
+            max_angle = max_angle.max(c.acos().to_degrees());
+        }
+    }
+    if max_angle < 5.0 {
+        return Err(CalibError::Degenerate {
+            reason: format!(
+                "all {} boards are parallel (normals within {max_angle:.1}°): capture the board tilted 20-45° \
+                 about different axes",
+                poses.len()
+            ),
+        });
+    }
+    Ok((k, poses))
+}
+
+/// Zhang's closed form from homographies, in coordinates scaled by `s` about the image centre; `[fx, fy, cx, cy]`.
+fn zhang_closed_form(hs: &[Matrix3<f64>], s: f64, c0x: f64, c0y: f64) -> Option<[f64; 4]> {
+    let t = Matrix3::new(
+        1.0 / s,
+        0.0,
+        -c0x / s,
+        0.0,
+        1.0 / s,
+        -c0y / s,
+        0.0,
+        0.0,
+        1.0,
+    );
+    let mut a = DMatrix::<f64>::zeros(2 * hs.len(), 6);
+    for (k, h) in hs.iter().enumerate() {
+        let h = t * h;
+        let v = |i: usize, j: usize| {
+            [
+                h[(0, i)] * h[(0, j)],
+                h[(0, i)] * h[(1, j)] + h[(1, i)] * h[(0, j)],
+                h[(1, i)] * h[(1, j)],
+                h[(2, i)] * h[(0, j)] + h[(0, i)] * h[(2, j)],
+                h[(2, i)] * h[(1, j)] + h[(1, i)] * h[(2, j)],
+                h[(2, i)] * h[(2, j)],
+            ]
+        };
+        let (v12, v11, v22) = (v(0, 1), v(0, 0), v(1, 1));
+        for c in 0..6 {
+            a[(2 * k, c)] = v12[c];
+            a[(2 * k + 1, c)] = v11[c] - v22[c];
+        }
+    }
+    let b = smallest_right_singular(&a)?;
+    let (b11, b12, b22, b13, b23, b33) = (b[0], b[1], b[2], b[3], b[4], b[5]);
+    let den = b11 * b22 - b12 * b12;
+    if den.abs() < 1e-300 || b11.abs() < 1e-300 {
+        return None;
+    }
+    let v0 = (b12 * b13 - b11 * b23) / den;
+    let lambda = b33 - (b13 * b13 + v0 * (b12 * b13 - b11 * b23)) / b11;
+    let alpha2 = lambda / b11;
+    let beta2 = lambda * b11 / den;
+    if !(alpha2 > 0.0 && beta2 > 0.0) {
+        return None;
+    }
+    let (alpha, beta) = (alpha2.sqrt(), beta2.sqrt());
+    let gamma = -b12 * alpha * alpha * beta / lambda;
+    let u0 = gamma * v0 / beta - b13 * alpha * alpha / lambda;
+    let k = [alpha * s, beta * s, u0 * s + c0x, v0 * s + c0y];
+    k.iter().all(|v| v.is_finite()).then_some(k)
+}
+
+/// Focal lengths with the principal point at the image centre (two constraints per view, linear in 1/f²).
+fn focal_with_centre(hs: &[Matrix3<f64>], cx: f64, cy: f64, same: bool) -> Option<(f64, f64)> {
+    let t = Matrix3::new(1.0, 0.0, -cx, 0.0, 1.0, -cy, 0.0, 0.0, 1.0);
+    let (mut m11, mut m12, mut m22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for h in hs {
+        let h = t * h;
+        let rows = [
+            (
+                h[(0, 0)] * h[(0, 1)],
+                h[(1, 0)] * h[(1, 1)],
+                -h[(2, 0)] * h[(2, 1)],
+            ),
+            (
+                h[(0, 0)].powi(2) - h[(0, 1)].powi(2),
+                h[(1, 0)].powi(2) - h[(1, 1)].powi(2),
+                -(h[(2, 0)].powi(2) - h[(2, 1)].powi(2)),
+            ),
+        ];
+        for (a, b, r) in rows {
+            // Each row normalised so views weigh alike.
+            let n = (a * a + b * b).sqrt().max(1e-300);
+            let (a, b, r) = (a / n, b / n, r / n);
+            m11 += a * a;
+            m12 += a * b;
+            m22 += b * b;
+            r1 += a * r;
+            r2 += b * r;
+        }
+    }
+    let (ia, ib) = if same {
+        let x = (r1 + r2) / (m11 + 2.0 * m12 + m22);
+        (x, x)
+    } else {
+        let det = m11 * m22 - m12 * m12;
+        if det.abs() < 1e-12 * (m11 * m22).abs().max(1e-300) {
+            return None;
+        }
+        ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+    };
+    (ia > 0.0 && ib > 0.0).then(|| (1.0 / ia.sqrt(), 1.0 / ib.sqrt()))
+}
+
+/// Calibrates one camera from board detections (`views[i]` in [`BoardSpec::object_points`] order) in images of
+/// `width x height`.
+///
+/// ```
+/// use sunlit_calib::{calibrate_intrinsics, BoardSpec, IntrinsicsOptions, IntrinsicsSpec};
+/// use sunlit_camera::{CameraModel, Distortion, Intrinsics, RigidTransform};
+/// let board = BoardSpec::chessboard(9, 6, 0.025).unwrap();
+/// let cam = CameraModel::new(Intrinsics::new(640, 480, 520.0, 520.0, 320.0, 240.0).unwrap(), Distortion::default());
+/// let views: Vec<Vec<[f64; 2]>> = [[0.3, 0.0, 0.0], [0.0, 0.35, 0.0], [-0.25, -0.2, 0.1], [0.1, -0.3, 0.0]]
+///     .iter()
+///     .map(|&r| {
+///         let pose = RigidTransform::from_rodrigues(r, [-0.1, -0.06, 0.45]);
+///         board.object_points().iter().map(|&p| cam.project(pose.apply(p)).unwrap()).collect()
+///     })
+///     .collect();
+/// let spec = IntrinsicsSpec::new(IntrinsicsOptions::default()).unwrap();
+/// let calib = calibrate_intrinsics(&board, &views, 640, 480, &spec).unwrap();
+/// assert!((calib.camera.intrinsics.fx - 520.0).abs() < 1e-3);
+/// assert!(calib.rms_px < 1e-4);
+/// ```
+pub fn calibrate_intrinsics(
+    board: &BoardSpec,
+    views: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+    spec: &IntrinsicsSpec,
+) -> Result<IntrinsicsCalibration> {
+    let o = spec.o;
+    let (k0, poses0) = initialise(board, views, width, height, &o)?;
+    let lay = CamLayout {
+        o,
+        cx0: k0.cx,
+        cy0: k0.cy,
+    };
+    let nk = lay.len();
+    let mut p0 = Vec::with_capacity(nk + 6 * views.len());
+    lay.pack(&k0, &Distortion::default(), &mut p0);
+    for pose in &poses0 {
+        pose_params(pose, &mut p0);
+    }
+    let obj = board.object_points();
+    let n = obj.len();
+    let m = 2 * n * views.len();
+    let residuals = |p: &[f64], out: &mut [f64]| {
+        let (k, d) = lay.unpack(&p[..nk]);
+        for (v, pts) in views.iter().enumerate() {
+            let pose = pose_from(&p[nk + 6 * v..nk + 6 * v + 6]);
+            for (j, (x, uv)) in obj.iter().zip(pts).enumerate() {
+                let q = project(&k, &d, &pose, *x);
+                out[2 * (v * n + j)] = q[0] - uv[0];
+                out[2 * (v * n + j) + 1] = q[1] - uv[1];
+            }
+        }
+    };
+    let res = lm::minimise(residuals, p0, m, o.max_iterations);
+    let (k, d) = lay.unpack(&res.params[..nk]);
+    let intr = Intrinsics::new(width, height, k[0], k[1], k[2], k[3]).map_err(|e| {
+        CalibError::Diverged {
+            reason: format!("{e}; check the board size and that every image shows the same board"),
+        }
+    })?;
+    let camera = CameraModel::new(intr, d);
+    let dof = m.saturating_sub(res.params.len()).max(1) as f64;
+    let sigma2 = res.cost / dof;
+    let std_dev = res
+        .jtj_inv
+        .as_ref()
+        .map(|inv| lay.std_dev(&(inv * sigma2), 0))
+        .unwrap_or_default();
+    let poses: Vec<RigidTransform> = (0..views.len())
+        .map(|v| pose_from(&res.params[nk + 6 * v..nk + 6 * v + 6]))
+        .collect();
+    let views_fit = fit_views(&k, &d, &poses, &obj, views, o.outlier_factor);
+    let total: f64 = views_fit
+        .iter()
+        .map(|v| v.rms_px * v.rms_px * n as f64)
+        .sum();
+    Ok(IntrinsicsCalibration {
+        camera,
+        std_dev,
+        views: views_fit,
+        rms_px: (total / (n * views.len()) as f64).sqrt(),
+        iterations: res.iterations,
+    })
+}
+
+pub(crate) fn fit_views(
+    k: &[f64; 4],
+    d: &Distortion,
+    poses: &[RigidTransform],
+    obj: &[[f64; 3]],
+    views: &[Vec<[f64; 2]>],
+    outlier_factor: f64,
+) -> Vec<ViewFit> {
+    let mut fits: Vec<ViewFit> = poses
+        .iter()
+        .zip(views)
+        .map(|(pose, pts)| {
+            let reprojected: Vec<[f64; 2]> = obj.iter().map(|x| project(k, d, pose, *x)).collect();
+            let errs: Vec<f64> = reprojected
+                .iter()
+                .zip(pts)
+                .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                .collect();
+            let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len().max(1) as f64).sqrt();
+            ViewFit {
+                camera_from_board: *pose,
+                rms_px: rms,
+                max_px: errs.iter().copied().fold(0.0, f64::max),
+                outlier: false,
+                reprojected,
+            }
+        })
+        .collect();
+    let mut rms: Vec<f64> = fits.iter().map(|f| f.rms_px).collect();
+    rms.sort_by(f64::total_cmp);
+    let median = rms.get(rms.len() / 2).copied().unwrap_or(0.0);
+    for f in &mut fits {
+        f.outlier = f.rms_px > outlier_factor * median;
+    }
+    fits
+}
