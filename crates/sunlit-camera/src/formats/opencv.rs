@@ -318,36 +318,44 @@ fn logical_lines(text: &str) -> Result<Vec<Line>> {
     Ok(out)
 }
 
+/// A quote only opens a quoted scalar at the start of a token (`a"b` is a plain scalar).
+fn opens_quote(c: char, prev: Option<char>) -> bool {
+    (c == '"' || c == '\'')
+        && prev.is_none_or(|p| matches!(p, ' ' | '\t' | '[' | '{' | ',' | ':' | '-'))
+}
+
 fn strip_comment(s: &str) -> &str {
     let mut quote: Option<char> = None;
-    let mut prev_space = true;
+    let mut prev: Option<char> = None;
     for (i, c) in s.char_indices() {
         match quote {
             Some(q) if c == q => quote = None,
             Some(_) => {}
-            None if c == '"' || c == '\'' => quote = Some(c),
-            None if c == '#' && prev_space => return &s[..i],
+            None if opens_quote(c, prev) => quote = Some(c),
+            None if c == '#' && prev.is_none_or(|p| p == ' ' || p == '\t') => return &s[..i],
             None => {}
         }
-        prev_space = c == ' ' || c == '\t';
+        prev = Some(c);
     }
     s
 }
 
 fn bracket_balance(s: &str) -> i64 {
     let mut quote: Option<char> = None;
+    let mut prev: Option<char> = None;
     let mut depth = 0i64;
     for c in s.chars() {
         match quote {
             Some(q) if c == q => quote = None,
             Some(_) => {}
+            None if opens_quote(c, prev) => quote = Some(c),
             None => match c {
-                '"' => quote = Some(c),
                 '[' | '{' => depth += 1,
                 ']' | '}' => depth -= 1,
                 _ => {}
             },
         }
+        prev = Some(c);
     }
     depth
 }
@@ -358,23 +366,34 @@ fn is_seq_item(text: &str) -> bool {
 
 /// Splits `key: value` (value may be empty); `None` if the line is not a map entry.
 fn split_key(text: &str) -> Option<(String, &str)> {
-    if text.starts_with(['[', '{']) {
+    if text.starts_with(['[', '{', '!']) {
         return None;
     }
-    if let Some(q) = text.chars().next().filter(|c| *c == '"' || *c == '\'') {
-        let end = text[1..].find(q)? + 1;
-        let rest = text[end + 1..].trim_start();
+    if let Some(q) = text.bytes().next().filter(|c| *c == b'"' || *c == b'\'') {
+        // A quoted key, escapes and all.
+        let mut f = Flow {
+            s: text.as_bytes(),
+            text,
+            i: 0,
+            line: 0,
+            flow: 0,
+        };
+        let Ok(FsNode::Str(key)) = f.quoted(q) else {
+            return None;
+        };
+        let rest = text[f.i..].trim_start();
         let value = rest.strip_prefix(':')?;
         if !(value.is_empty() || value.starts_with(' ')) {
             return None;
         }
-        return Some((text[1..end].to_string(), value.trim()));
+        return Some((key, value.trim()));
     }
     let bytes = text.as_bytes();
     for (i, &b) in bytes.iter().enumerate() {
         if b == b':' && (i + 1 == bytes.len() || bytes[i + 1] == b' ' || bytes[i + 1] == b'\t') {
             let key = text[..i].trim_end();
-            if key.is_empty() {
+            // `[a: b]`-like text is a flow value, not a key.
+            if key.is_empty() || key.contains(['[', ']', '{', '}']) {
                 return None;
             }
             return Some((key.to_string(), text[i + 1..].trim()));
@@ -617,6 +636,17 @@ impl Flow<'_> {
             return Err(perr(self.line, "nesting too deep"));
         }
         self.ws();
+        if self.s.get(self.i) == Some(&b'!') {
+            let rest = &self.text[self.i..];
+            let (tag, after) = strip_tag(rest);
+            self.i += rest.len() - after.len();
+            self.ws();
+            let v = match self.s.get(self.i) {
+                None | Some(b',' | b']' | b'}') => FsNode::None,
+                _ => self.value(depth + 1)?,
+            };
+            return apply_tag(tag, v, self.line, "-");
+        }
         match self.s.get(self.i) {
             Some(b'[') => {
                 self.i += 1;
@@ -673,16 +703,10 @@ impl Flow<'_> {
                     }
                     self.i += 1;
                     self.ws();
-                    let rest = &self.text[self.i..];
-                    let (tag, _) = strip_tag(rest);
-                    if let Some(t) = tag {
-                        self.i += t.len() + if rest.starts_with("!<") { 2 } else { 0 };
-                    }
                     let v = match self.s.get(self.i) {
                         Some(b',') | Some(b'}') => FsNode::None,
                         _ => self.value(depth + 1)?,
                     };
-                    let v = apply_tag(tag, v, self.line, &key)?;
                     entries.push((key, v));
                     self.ws();
                     match self.s.get(self.i) {
@@ -1040,6 +1064,7 @@ pub fn write_yaml(root: &FsNode) -> String {
     let mut out = String::from("%YAML:1.0\n---\n");
     match root {
         FsNode::Map(entries) => write_entries(&mut out, entries, 0),
+        FsNode::None => {}
         other => {
             write_inline(&mut out, other);
             out.push('\n');
@@ -1065,7 +1090,9 @@ fn write_value(out: &mut String, v: &FsNode, indent: usize) {
             out.push_str(" !!opencv-matrix\n");
             out.push_str(&format!(
                 "{pad}rows: {}\n{pad}cols: {}\n{pad}dt: {}\n{pad}data: [ ",
-                m.rows, m.cols, m.dt
+                m.rows,
+                m.cols,
+                yaml_str(&m.dt)
             ));
             for (i, x) in m.data.iter().enumerate() {
                 if i > 0 {
@@ -1142,7 +1169,16 @@ fn write_inline(out: &mut String, v: &FsNode) {
             }
             out.push_str(" }");
         }
-        FsNode::Mat(_) => out.push_str("{ }"),
+        FsNode::Mat(m) => {
+            let data: Vec<String> = m.data.iter().map(|x| real(*x)).collect();
+            out.push_str(&format!(
+                "!!opencv-matrix {{ rows: {}, cols: {}, dt: {}, data: [ {} ] }}",
+                m.rows,
+                m.cols,
+                yaml_str(&m.dt),
+                data.join(", ")
+            ));
+        }
     }
 }
 
@@ -1311,5 +1347,21 @@ mod tests {
         let back = parse_yaml(&text).unwrap();
         assert_eq!(back.get("e"), Some(&FsNode::Str(String::new())), "{text}");
         assert_eq!(back, root, "{text}");
+        let m = FsNode::Mat(FsMat {
+            rows: 1,
+            cols: 2,
+            dt: "3".into(),
+            data: vec![1.0; 6],
+        });
+        for root in [
+            m.clone(),
+            FsNode::Seq(vec![m.clone(), FsNode::Map(vec![("k".into(), m.clone())])]),
+            FsNode::Int(5),
+        ] {
+            let text = write_yaml(&root);
+            assert_eq!(parse_yaml(&text).unwrap(), root, "{text}");
+        }
+        let map = FsNode::Map(vec![("m".into(), m)]);
+        assert_eq!(parse_yaml(&write_yaml(&map)).unwrap(), map);
     }
 }

@@ -1,0 +1,320 @@
+//! Stable stand-in for the cargo-fuzz targets in `fuzz/`: every calibration parser is fed mutated real files
+//! (and writer output, so it also runs on a fresh clone) and must return `Ok` or `Err`, never panic. Whatever
+//! parses must survive a write → parse round trip unchanged.
+//!
+//! `SUNLIT_FUZZ_ITERS` (default 3000 per seed) runs it longer.
+
+use std::fs;
+
+use sunlit_camera::formats::{azure, iai, opencv, ros, sunlit};
+use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+
+/// xorshift64*: deterministic, so a failure names a reproducible case.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+const TOKENS: &[&[u8]] = &[
+    b"[",
+    b"]",
+    b"{",
+    b"}",
+    b":",
+    b": ",
+    b"- ",
+    b"\n",
+    b"\n   ",
+    b" ",
+    b"\"",
+    b"'",
+    b"#",
+    b",",
+    b"!!opencv-matrix",
+    b"<",
+    b">",
+    b"</",
+    b"/>",
+    b"<_>",
+    b"&amp;",
+    b"0",
+    b"-1",
+    b"1e308",
+    b"1e999",
+    b".Nan",
+    b".Inf",
+    b"nan",
+    b"inf",
+    b"99999999999999999999",
+    b"rows: 0",
+    b"cols: 9999999",
+    b"dt: 3d",
+    b"%YAML:1.0\n",
+    b"---",
+    b"\t",
+    b"\\",
+    b"\xc3\xa9",
+    b"= ",
+    b"[[",
+    b"true",
+    b"null",
+];
+
+fn mutate(rng: &mut Rng, seed: &[u8]) -> String {
+    let mut b = seed.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let at = rng.below(b.len() + 1);
+        match rng.below(7) {
+            0 => b.truncate(at),
+            1 if !b.is_empty() => {
+                let i = at.min(b.len() - 1);
+                b[i] = rng.next() as u8;
+            }
+            2 => {
+                let t = TOKENS[rng.below(TOKENS.len())];
+                b.splice(at..at, t.iter().copied());
+            }
+            3 => {
+                let end = (at + rng.below(40)).min(b.len());
+                b.drain(at..end);
+            }
+            4 => {
+                // Duplicate a chunk (repeated keys, deeper nesting).
+                let end = (at + rng.below(200)).min(b.len());
+                let chunk = b[at..end].to_vec();
+                let to = rng.below(b.len() + 1);
+                b.splice(to..to, chunk);
+            }
+            5 => {
+                let t = TOKENS[rng.below(TOKENS.len())];
+                let end = (at + t.len()).min(b.len());
+                b.splice(at..end, t.iter().copied());
+            }
+            _ => {
+                let n = rng.below(300);
+                let c = *b"[{-"[rng.below(3)].to_le_bytes().first().unwrap_or(&b'[');
+                b.splice(at..at, std::iter::repeat_n(c, n));
+            }
+        }
+    }
+    String::from_utf8_lossy(&b).into_owned()
+}
+
+fn iters() -> usize {
+    std::env::var("SUNLIT_FUZZ_ITERS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3000)
+}
+
+/// Runs `body` on `iters()` mutations of every seed.
+fn fuzz(name: &str, seeds: &[String], body: impl FnMut(&str)) {
+    fuzz_n(name, seeds, iters(), body)
+}
+
+fn fuzz_n(name: &str, seeds: &[String], iters: usize, mut body: impl FnMut(&str)) {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
+    let start = std::time::Instant::now();
+    let mut n = 0;
+    for seed in seeds {
+        body(seed);
+        for _ in 0..iters {
+            body(&mutate(&mut rng, seed.as_bytes()));
+            n += 1;
+        }
+    }
+    eprintln!(
+        "fuzz {name}: {n} inputs in {:.2} s",
+        start.elapsed().as_secs_f64()
+    );
+}
+
+fn rig() -> RgbdCalibration {
+    let cam = |w, h, f: f64, k1| {
+        CameraModel::new(
+            Intrinsics::new(
+                w,
+                h,
+                f,
+                f * 1.001,
+                w as f64 / 2.0 - 0.3,
+                h as f64 / 2.0 + 0.2,
+            )
+            .unwrap(),
+            Distortion {
+                k1,
+                k2: -0.1,
+                p1: 1e-3,
+                p2: -2e-4,
+                k3: 0.05,
+            },
+        )
+    };
+    RgbdCalibration {
+        color: cam(1920, 1080, 1066.0, 0.07),
+        depth: cam(512, 424, 365.0, 0.13),
+        color_from_depth: RigidTransform::from_rodrigues(
+            [0.001, 0.003, -0.007],
+            [-0.052, 0.0007, -0.007],
+        ),
+        depth_shift_mm: -23.75,
+    }
+}
+
+fn shared_files(rel: &[&str]) -> Vec<String> {
+    rel.iter()
+        .filter_map(|r| sunlit_testdata::shared(r))
+        .filter_map(|p| fs::read_to_string(p).ok())
+        .collect()
+}
+
+#[test]
+fn fuzz_opencv_yaml_and_xml() {
+    let mut seeds = vec![
+        iai::write_calib_camera(&rig().color),
+        iai::write_calib_pose_full(&rig()),
+    ];
+    seeds.extend(shared_files(&[
+        "data/kinect2-calib/001530565347/calib_color.yaml",
+        "data/opencv-samples/intrinsics.yml",
+        "data/opencv-samples/left_intrinsics.yml",
+    ]));
+    fuzz("opencv yaml", &seeds, |s| {
+        if let Ok(node) = opencv::parse_yaml(s) {
+            let text = opencv::write_yaml(&node);
+            let back = opencv::parse_yaml(&text)
+                .unwrap_or_else(|e| panic!("re-read failed: {e}\ninput:\n{s}\nwritten:\n{text}"));
+            // NaN != NaN: compare the text instead.
+            assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
+        }
+    });
+    let mut xml = vec!["<?xml version=\"1.0\"?>\n<opencv_storage>\n<K type_id=\"opencv-matrix\"><rows>1</rows><cols>2</cols><dt>d</dt><data>1. 2.</data></K>\n<l><_>1</_><_><a>\"x y\"</a></_></l><w>64 128</w></opencv_storage>\n".to_string()];
+    xml.extend(shared_files(&["data/opencv-samples/stereo_calib.xml"]));
+    fuzz("opencv xml", &xml, |s| {
+        let _ = opencv::parse_xml(s);
+    });
+}
+
+#[test]
+fn fuzz_iai_kinect2() {
+    let r = rig();
+    let mut seeds = vec![
+        iai::write_calib_camera(&r.depth),
+        iai::write_calib_pose_full(&r),
+        iai::write_calib_depth(-23.75),
+    ];
+    let dir = "data/kinect2-calib/004429261047";
+    seeds.extend(shared_files(&[
+        &format!("{dir}/calib_ir.yaml"),
+        &format!("{dir}/calib_pose.yaml"),
+        &format!("{dir}/calib_depth.yaml"),
+    ]));
+    let (color, ir, pose, depth) = (
+        iai::write_calib_camera(&r.color),
+        iai::write_calib_camera(&r.depth),
+        iai::write_calib_pose(&r.color_from_depth),
+        iai::write_calib_depth(r.depth_shift_mm),
+    );
+    fuzz("iai_kinect2", &seeds, |s| {
+        if let Ok(cam) = iai::parse_calib_camera(s, "calib_ir.yaml", iai::KINECT2_IR_SIZE) {
+            assert_eq!(
+                iai::parse_calib_camera(
+                    &iai::write_calib_camera(&cam),
+                    "calib_ir.yaml",
+                    iai::KINECT2_IR_SIZE
+                )
+                .unwrap(),
+                cam
+            );
+        }
+        if let Ok(pose) = iai::parse_calib_pose(s) {
+            assert_eq!(
+                iai::parse_calib_pose(&iai::write_calib_pose(&pose)).unwrap(),
+                pose
+            );
+        }
+        if let Ok(shift) = iai::parse_calib_depth(s) {
+            assert_eq!(
+                iai::parse_calib_depth(&iai::write_calib_depth(shift)).unwrap(),
+                shift
+            );
+        }
+        let _ = iai::parse_kinect2(&color, s, &pose, Some(&depth));
+        let _ = iai::parse_kinect2(s, &ir, s, None);
+    });
+}
+
+#[test]
+fn fuzz_ros_camera_info() {
+    let r = rig();
+    let seeds = vec![
+        ros::write_camera_info(&r.color, "rgb"),
+        ros::write_camera_info(&r.depth, "a \"quoted\" name"),
+    ];
+    fuzz("ros camera_info", &seeds, |s| {
+        if let Ok(cam) = ros::parse_camera_info(s) {
+            assert_eq!(
+                ros::parse_camera_info(&ros::write_camera_info(&cam, "x")).unwrap(),
+                cam,
+                "input:\n{s}"
+            );
+        }
+    });
+}
+
+#[test]
+fn fuzz_azure_kinect_json() {
+    let seeds = shared_files(&["data/azure-kinect/calibration.json"]);
+    let seeds = if seeds.is_empty() {
+        vec!["{\"CalibrationInformation\": {\"Cameras\": []}}".to_string()]
+    } else {
+        seeds
+    };
+    // Each successful parse fits the rational lens model (~1.5 ms): fewer iterations.
+    fuzz_n("azure kinect json", &seeds, iters() / 6, |s| {
+        if let Ok(rig) = azure::parse_azure_kinect(s, (1280, 720), (640, 576)) {
+            assert_eq!(
+                sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
+                rig
+            );
+        }
+        if let Ok(raw) = azure::parse_azure_kinect_raw(s) {
+            let _ = raw.depth.mode((320, 288));
+            let _ = raw.color.mode((4096, 3072));
+        }
+    });
+}
+
+#[test]
+fn fuzz_sunlit_toml() {
+    let r = rig();
+    let seeds = vec![
+        sunlit::write_rgbd_toml(&r),
+        sunlit::write_camera_toml(&r.color),
+    ];
+    fuzz("sunlit toml", &seeds, |s| {
+        if let Ok(c) = sunlit::parse_rgbd_toml(s) {
+            assert_eq!(
+                sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&c)).unwrap(),
+                c,
+                "input:\n{s}"
+            );
+        }
+        if let Ok(c) = sunlit::parse_camera_toml(s) {
+            assert_eq!(
+                sunlit::parse_camera_toml(&sunlit::write_camera_toml(&c)).unwrap(),
+                c,
+                "input:\n{s}"
+            );
+        }
+    });
+}
