@@ -19,9 +19,7 @@ fn train_err(path: &Path) -> impl FnOnce(sunlit_train::TrainError) -> IoError + 
 
 /// Names accepted by [`load_model`] besides paths.
 pub fn builtin_names() -> Vec<&'static str> {
-    let mut v: Vec<&'static str> = Model::builtin_names().to_vec();
-    v.extend(sunlit_train::builtin::NAMES);
-    v
+    Model::builtin_names().to_vec()
 }
 
 /// Loads a model by built-in name or path.
@@ -29,9 +27,6 @@ pub fn load_model(name_or_path: &str) -> Result<Model> {
     let name_path = Path::new(name_or_path);
     if Model::builtin_names().contains(&name_or_path) {
         return Model::builtin(name_or_path).map_err(hog_err(name_path));
-    }
-    if let Some(m) = sunlit_train::builtin::model(name_or_path).map_err(train_err(name_path))? {
-        return m.to_hog_model().map_err(train_err(name_path));
     }
     let path = name_path;
     if !path.exists() {
