@@ -12,6 +12,8 @@ use crate::spec::RegisterSpec;
 use crate::Result;
 
 const BLOCK: usize = 8;
+/// The best sample must be within two range sigmas of the pixel's colour.
+const MIN_COLOR_WEIGHT: f32 = 0.135;
 
 /// Fills holes of `depth` (colour resolution) in place, guided by `guide` (same size).
 pub(crate) fn fill_holes(
@@ -72,7 +74,7 @@ pub(crate) fn fill_holes(
                 let p = 3 * (y * w + x);
                 let (pr, pg, pb) = (g[p] as i32, g[p + 1] as i32, g[p + 2] as i32);
                 cand.clear();
-                let mut best = (0u16, 0.0f32);
+                let mut best = (0u16, 0.0f32, 0.0f32);
                 for qy in ylo..=yhi {
                     let wrow = ((qy as isize - y as isize + r) as usize) * side;
                     for qx in xlo..=xhi {
@@ -84,15 +86,17 @@ pub(crate) fn fill_holes(
                         let d = (g[q] as i32 - pr).abs()
                             + (g[q + 1] as i32 - pg).abs()
                             + (g[q + 2] as i32 - pb).abs();
-                        let wt =
-                            ws[wrow + (qx as isize - x as isize + r) as usize] * wr[d as usize];
+                        let wc = wr[d as usize];
+                        let wt = ws[wrow + (qx as isize - x as isize + r) as usize] * wc;
                         if wt > best.1 {
-                            best = (z, wt);
+                            best = (z, wt, wc);
                         }
                         cand.push((z, wt));
                     }
                 }
-                if best.1 < 1e-6 {
+                // No sample looks like this pixel (e.g. a parallax shadow wider than the window): leave the
+                // hole rather than paste a neighbouring object's depth into it.
+                if best.2 < MIN_COLOR_WEIGHT {
                     continue;
                 }
                 let zb = best.0 as f32;

@@ -23,6 +23,47 @@ struct Proj {
     u: f32,
     v: f32,
     z: f32,
+    /// Depth in the depth camera's frame (metres).
+    zd: f32,
+}
+
+/// Projection of depth-camera points given as (rotated ray, depth) into the colour image.
+#[derive(Debug, Clone, Copy)]
+struct Projector {
+    k: [f32; 4],
+    t: [f32; 3],
+    dist: Option<[f32; 5]>,
+    r2_max: f32,
+}
+
+impl Projector {
+    #[inline(always)]
+    fn project(&self, a: &[f32; 3], zd: f32) -> Proj {
+        let [fx, fy, cx, cy] = self.k;
+        let [tx, ty, tz] = self.t;
+        let pz = a[2] * zd + tz;
+        if !(zd > 0.0) || !(pz > 0.0) {
+            return Proj::default();
+        }
+        let inv = 1.0 / pz;
+        let x = (a[0] * zd + tx) * inv;
+        let y = (a[1] * zd + ty) * inv;
+        let (xd, yd) = match &self.dist {
+            None => (x, y),
+            Some(d) => {
+                if x * x + y * y > self.r2_max {
+                    return Proj::default();
+                }
+                distort(d, x, y)
+            }
+        };
+        Proj {
+            u: fx * xd + cx,
+            v: fy * yd + cy,
+            z: pz,
+            zd,
+        }
+    }
 }
 
 /// Colour pixels seen by a depth pixel, and whether the colour camera sees it there.
@@ -312,41 +353,26 @@ impl Registration {
         Ok(())
     }
 
+    fn projector(&self) -> Projector {
+        Projector {
+            k: self.k,
+            t: self.t,
+            dist: self.dist,
+            r2_max: self.r2_max,
+        }
+    }
+
     /// Projects every depth pixel into the colour image.
     fn project_all(&mut self, depth: &[u16]) {
-        let [fx, fy, cx, cy] = self.k;
-        let [tx, ty, tz] = self.t;
+        let pr = self.projector();
         let shift = self.shift_mm;
-        let r2_max = self.r2_max;
-        let dist = self.dist;
-        // Single-threaded on purpose: it is memory-light and fast enough; callers may run frames in parallel.
+        // Single-threaded on purpose: it is memory-light and fast; callers may run frames in parallel.
         for ((p, &raw), a) in self.proj.iter_mut().zip(depth).zip(&self.rays) {
-            {
-                let zd = (raw as f32 + shift) * 0.001;
-                let pz = a[2] * zd + tz;
-                if raw == 0 || !(zd > 0.0) || !(pz > 0.0) {
-                    *p = Proj::default();
-                    continue;
-                }
-                let inv = 1.0 / pz;
-                let x = (a[0] * zd + tx) * inv;
-                let y = (a[1] * zd + ty) * inv;
-                let (xd, yd) = match &dist {
-                    None => (x, y),
-                    Some(d) => {
-                        if x * x + y * y > r2_max {
-                            *p = Proj::default();
-                            continue;
-                        }
-                        distort(d, x, y)
-                    }
-                };
-                *p = Proj {
-                    u: fx * xd + cx,
-                    v: fy * yd + cy,
-                    z: pz,
-                };
-            }
+            *p = if raw == 0 {
+                Proj::default()
+            } else {
+                pr.project(a, (raw as f32 + shift) * 0.001)
+            };
         }
     }
 
@@ -423,11 +449,15 @@ impl Registration {
                     lo = lo.min(p.v);
                     hi = hi.max(p.v);
                 }
-                (lo, hi)
+                // Occluders across edges are moved to the nearer depth, which shifts them by parallax: margin.
+                (lo - 16.0, hi + 16.0)
             })
             .collect();
         let jump = 1.0 + self.spec.opts.max_jump as f32;
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
         let proj = &self.proj;
+        let rays = &self.rays;
+        let pr = self.projector();
         let threads = rayon::current_num_threads().max(1);
         let band_rows = ch.div_ceil(threads * 4).max(16);
         self.zbuf
@@ -442,11 +472,18 @@ impl Registration {
                     if hi < bv0 || lo > bv1 {
                         continue;
                     }
-                    let row = &proj[y * dw..(y + 2) * dw];
                     for x in 0..dw - 1 {
-                        let (a, bq, c, d) = (&row[x], &row[x + 1], &row[x + dw], &row[x + dw + 1]);
-                        triangle(band, v0, v1, cw, [a, bq, c], jump, nearest_vertex);
-                        triangle(band, v0, v1, cw, [bq, d, c], jump, nearest_vertex);
+                        let i = y * dw + x;
+                        let (a, b, c, d) = (i, i + 1, i + dw, i + dw + 1);
+                        let ctx = Ctx {
+                            proj,
+                            rays,
+                            pr: &pr,
+                            jump,
+                            tol,
+                            nearest_vertex,
+                        };
+                        ctx.quad(band, v0, v1, cw, [a, b, c, d]);
                     }
                 }
             });
@@ -569,23 +606,141 @@ fn decode(zbuf: &[u32], out: &mut [u16]) {
         });
 }
 
+/// What rasterising one triangle of the depth grid needs.
+struct Ctx<'a> {
+    proj: &'a [Proj],
+    rays: &'a [[f32; 3]],
+    pr: &'a Projector,
+    jump: f32,
+    /// 1 + occlusion tolerance.
+    tol: f32,
+    nearest_vertex: bool,
+}
+
+impl Ctx<'_> {
+    /// One cell of the depth grid: corners `[a, b, c, d]` = (x, y), (x+1, y), (x, y+1), (x+1, y+1), split into the
+    /// triangles (a, b, c) and (b, d, c).
+    #[inline(always)]
+    fn quad(&self, band: &mut [u32], v0: usize, v1: usize, cw: usize, idx: [usize; 4]) {
+        const TRIS: [[usize; 3]; 2] = [[0, 1, 2], [1, 3, 2]];
+        let q = idx.map(|i| self.proj[i]);
+        let (mut zmin, mut zmax, mut near, mut valid) = (f32::INFINITY, 0.0f32, q[0], 0);
+        for p in &q {
+            if p.z > 0.0 {
+                valid += 1;
+                zmax = zmax.max(p.z);
+                if p.z < zmin {
+                    zmin = p.z;
+                    near = *p;
+                }
+            }
+        }
+        if valid < 3 {
+            return;
+        }
+        // Continuous triangles are surface patches.
+        for t in TRIS {
+            let [p0, p1, p2] = t.map(|k| &q[k]);
+            if p0.z <= 0.0 || p1.z <= 0.0 || p2.z <= 0.0 {
+                continue;
+            }
+            let lo = p0.z.min(p1.z).min(p2.z);
+            let hi = p0.z.max(p1.z).max(p2.z);
+            if hi <= lo * self.jump {
+                raster(
+                    band,
+                    v0,
+                    v1,
+                    cw,
+                    [p0, p1, p2],
+                    true,
+                    self.nearest_vertex,
+                    lo,
+                );
+            }
+        }
+        if zmax <= zmin * self.jump && valid == 4 {
+            return;
+        }
+        // Across a depth edge (or next to a missing measurement) the nearer surface ends somewhere inside the cell,
+        // at a depth between its nearest corner's and the far side's: a far corner's ray may hold that surface
+        // anywhere from the nearest depth to its own, so the occluder is the convex hull of the corners at their
+        // own positions and of the far / missing corners' rays taken at the nearest depth. It hides what lies
+        // behind the edge on either side, corners included, and shares the near corners with the patches beside
+        // it (no cracks).
+        let far = zmin * self.jump;
+        let mut pts = [Proj::default(); 8];
+        let mut n = 0;
+        for k in 0..4 {
+            if q[k].z > 0.0 {
+                pts[n] = q[k];
+                n += 1;
+            }
+            if !(q[k].z > 0.0 && q[k].z <= far) {
+                let p = self.pr.project(&self.rays[idx[k]], near.zd);
+                if p.z > 0.0 {
+                    pts[n] = p;
+                    n += 1;
+                }
+            }
+        }
+        // Held back by the occlusion tolerance, so the cell's own continuous patches (a little behind its nearest
+        // corner) still win over it.
+        let zo = zmin * self.tol;
+        let mut hull = [Proj::default(); 9];
+        let m = convex_hull(&mut pts[..n], &mut hull);
+        for k in 1..m.saturating_sub(1) {
+            raster(
+                band,
+                v0,
+                v1,
+                cw,
+                [&hull[0], &hull[k], &hull[k + 1]],
+                false,
+                false,
+                zo,
+            );
+        }
+    }
+}
+
+/// Convex hull (Andrew's monotone chain) of `pts` in (u, v), counter-clockwise, into `out`; returns its length.
+fn convex_hull(pts: &mut [Proj], out: &mut [Proj; 9]) -> usize {
+    pts.sort_unstable_by(|a, b| a.u.total_cmp(&b.u).then(a.v.total_cmp(&b.v)));
+    let cross =
+        |o: &Proj, a: &Proj, b: &Proj| (a.u - o.u) * (b.v - o.v) - (a.v - o.v) * (b.u - o.u);
+    let mut k = 0;
+    for p in pts.iter() {
+        while k >= 2 && cross(&out[k - 2], &out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = *p;
+        k += 1;
+    }
+    let lower = k + 1;
+    for p in pts.iter().rev().skip(1) {
+        while k >= lower && cross(&out[k - 2], &out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = *p;
+        k += 1;
+    }
+    k.saturating_sub(1)
+}
+
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn triangle(
+fn raster(
     band: &mut [u32],
     v0: usize,
     v1: usize,
     cw: usize,
     t: [&Proj; 3],
-    jump: f32,
+    continuous: bool,
     nearest_vertex: bool,
+    zmin: f32,
 ) {
     let [p0, p1, p2] = t;
-    if p0.z <= 0.0 || p1.z <= 0.0 || p2.z <= 0.0 {
-        return;
-    }
-    let zmin = p0.z.min(p1.z).min(p2.z);
-    let zmax = p0.z.max(p1.z).max(p2.z);
-    let continuous = zmax <= zmin * jump;
     let umin = p0.u.min(p1.u).min(p2.u).ceil().max(0.0);
     let umax = p0.u.max(p1.u).max(p2.u).floor().min(cw as f32 - 1.0);
     let vmin = p0.v.min(p1.v).min(p2.v).ceil().max(v0 as f32);

@@ -1,0 +1,289 @@
+//! Parity with OpenCV's `cv2.rgbd.registerDepth` (a test-time peer) in OpenCV mode (no upsampling, per-pixel
+//! z-buffer): on synthetic frames and on the real Azure Kinect frame. See PARITY.md.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+use sunlit_core::{DepthMm, Image};
+use sunlit_register::synth::{render_rig, Scene};
+use sunlit_register::{RegisterSpec, Registration};
+
+/// Runs the peer script; `None` when the peers are not installed (skip note printed by sunlit_testdata).
+fn opencv_register(calib: &RgbdCalibration, depth: &Image<DepthMm>) -> Option<Image<DepthMm>> {
+    let py = sunlit_testdata::peer_python(&["cv2", "numpy"])?;
+    let dir = sunlit_testdata::TempDir::new("register-parity");
+    let (k, c) = (&calib.depth.intrinsics, &calib.color.intrinsics);
+    let r = calib.color_from_depth.rotation();
+    let t = calib.color_from_depth.translation();
+    let rt = [
+        r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1], r[2][0], r[2][1],
+        r[2][2], t[2], 0.0, 0.0, 0.0, 1.0,
+    ];
+    let params = serde_json::json!({
+        "depth_w": k.width, "depth_h": k.height, "color_w": c.width, "color_h": c.height,
+        "k_depth": [k.fx, k.fy, k.cx, k.cy], "k_color": [c.fx, c.fy, c.cx, c.cy],
+        "dist_color": calib.color.distortion.coeffs(), "rt": rt,
+    });
+    let pj = dir.path().join("params.json");
+    std::fs::write(&pj, params.to_string()).unwrap();
+    let din = dir.path().join("depth.u16");
+    let bytes: Vec<u8> = depth
+        .as_slice()
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    std::fs::write(&din, bytes).unwrap();
+    let dout = dir.path().join("out.u16");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/register_depth.py");
+    let o = Command::new(py)
+        .arg(script)
+        .arg(&pj)
+        .arg(&din)
+        .arg(&dout)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "peer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let raw = std::fs::read(&dout).unwrap();
+    let v: Vec<u16> = raw
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .collect();
+    Some(Image::from_vec(c.width, c.height, v).unwrap())
+}
+
+struct Parity {
+    same_valid: f64,
+    both: usize,
+    max_diff: u16,
+    over_1mm: usize,
+    only_ours: usize,
+    only_peer: usize,
+}
+
+fn compare(ours: &Image<DepthMm>, peer: &Image<DepthMm>, skip: Option<(usize, usize)>) -> Parity {
+    let w = ours.width();
+    let (mut same, mut n, mut both, mut max_diff, mut over, mut only_ours, mut only_peer) =
+        (0, 0, 0, 0, 0, 0, 0);
+    for (i, (&a, &b)) in ours.as_slice().iter().zip(peer.as_slice()).enumerate() {
+        if skip == Some((i % w, i / w)) {
+            continue;
+        }
+        n += 1;
+        if (a != 0) == (b != 0) {
+            same += 1;
+        } else if a != 0 {
+            only_ours += 1;
+        } else {
+            only_peer += 1;
+        }
+        if a != 0 && b != 0 {
+            both += 1;
+            let d = a.abs_diff(b);
+            max_diff = max_diff.max(d);
+            over += (d > 1) as usize;
+        }
+    }
+    Parity {
+        same_valid: same as f64 / n as f64,
+        both,
+        max_diff,
+        over_1mm: over,
+        only_ours,
+        only_peer,
+    }
+}
+
+fn assert_parity(name: &str, p: &Parity) {
+    eprintln!(
+        "{name}: same valid set {:.5} % (only ours {}, only OpenCV {}), both valid {}, max |diff| {} mm, > 1 mm: {}",
+        p.same_valid * 100.0,
+        p.only_ours,
+        p.only_peer,
+        p.both,
+        p.max_diff,
+        p.over_1mm
+    );
+    assert!(
+        p.same_valid >= 0.999,
+        "{name}: same valid set on only {:.5} %",
+        p.same_valid * 100.0
+    );
+    assert_eq!(
+        p.over_1mm, 0,
+        "{name}: depth differs by more than 1 mm (max {})",
+        p.max_diff
+    );
+    assert!(p.both > 1000, "{name}: too few pixels compared");
+}
+
+/// registerDepth does not undistort depth and has no depth shift: compare on such a rig.
+fn opencv_rig(color_distortion: bool, t: [f64; 3]) -> RgbdCalibration {
+    let mut c = common::kinect2_like();
+    c.depth.distortion = Distortion::default();
+    c.depth_shift_mm = 0.0;
+    if !color_distortion {
+        c.color.distortion = Distortion::default();
+    }
+    c.color_from_depth = RigidTransform::from_rodrigues([0.002, -0.003, 0.001], t);
+    c
+}
+
+fn synthetic_case(name: &str, calib: &RgbdCalibration) -> Option<(Image<DepthMm>, Image<DepthMm>)> {
+    let scene = Scene::person_in_front_of_wall(2.0, 4.0);
+    let frame = render_rig(&scene, calib, &RigidTransform::identity()).unwrap();
+    let peer = opencv_register(calib, &frame.depth)?;
+    let ours = Registration::new(calib, RegisterSpec::opencv())
+        .unwrap()
+        .depth_to_color(&frame.depth, None)
+        .unwrap();
+    eprintln!("{name}");
+    Some((ours, peer))
+}
+
+#[test]
+fn synthetic_frames_match_register_depth() {
+    for (name, dist) in [
+        ("synthetic, no colour distortion", false),
+        ("synthetic, colour distortion", true),
+    ] {
+        let calib = opencv_rig(dist, [-0.052, 0.0005, 0.0]);
+        let Some((ours, peer)) = synthetic_case(name, &calib) else {
+            return;
+        };
+        assert_parity(name, &compare(&ours, &peer, None));
+    }
+}
+
+/// With t_z != 0 OpenCV writes a spurious depth t_z at the projection of the camera centre (its zero-filled
+/// temporary cloud); we do not. The pixel is found, checked to be exactly that, and excluded from the comparison.
+#[test]
+fn register_depth_quirk_with_tz_is_documented_not_copied() {
+    let calib = opencv_rig(false, [0.01, 0.0, 0.05]);
+    let Some((ours, peer)) = synthetic_case("synthetic, t = (0.01, 0, 0.05)", &calib) else {
+        return;
+    };
+    let c = &calib.color.intrinsics;
+    // Where a zero point lands: K · t / t_z.
+    let t = calib.color_from_depth.translation();
+    let (u, v) = (
+        (c.fx * t[0] / t[2] + c.cx).round() as usize,
+        (c.fy * t[1] / t[2] + c.cy).round() as usize,
+    );
+    let spurious = peer.get(u, v).unwrap();
+    eprintln!(
+        "OpenCV quirk: pixel ({u}, {v}) = {spurious} mm (ours {})",
+        ours.get(u, v).unwrap()
+    );
+    assert_eq!(spurious, 50, "OpenCV writes t_z = 50 mm there");
+    assert_ne!(ours.get(u, v), Some(50));
+    assert_parity("synthetic with t_z", &compare(&ours, &peer, Some((u, v))));
+}
+
+/// The real Azure Kinect frame (NFOV unbinned 640x576 → colour 1280x720).
+#[test]
+fn azure_kinect_frame_matches_register_depth() {
+    let Some(dir) = sunlit_testdata::shared("data/azure-kinect") else {
+        return;
+    };
+    let depth = image::open(dir.join("depth_0.png")).unwrap().into_luma16();
+    let (w, h) = depth.dimensions();
+    let depth = Image::<DepthMm>::from_vec(w as usize, h as usize, depth.into_raw()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
+            .unwrap();
+    let calib = azure_rig(&json, (1280, 720), (w as usize, h as usize));
+    let Some(peer) = opencv_register(&calib, &depth) else {
+        return;
+    };
+    let ours = Registration::new(&calib, RegisterSpec::opencv())
+        .unwrap()
+        .depth_to_color(&depth, None)
+        .unwrap();
+    assert_parity("Azure Kinect real frame", &compare(&ours, &peer, None));
+}
+
+/// A rig from the Azure Kinect factory calibration, for parity only (both sides get the same numbers): pinhole
+/// from the normalised intrinsics of the native sensor with the mode's centred crop / 16:9 scale and the factory
+/// extrinsics. Lens distortion is off on both sides: the Azure colour lens uses the rational model (k4..k6 ≈ 1.4
+/// in the denominator), which Brown–Conrady k1..k3 alone cannot stand in for, and registerDepth has no depth
+/// distortion. The synthetic cases cover colour distortion.
+fn azure_rig(
+    json: &serde_json::Value,
+    color: (usize, usize),
+    depth: (usize, usize),
+) -> RgbdCalibration {
+    let cams = json["CalibrationInformation"]["Cameras"]
+        .as_array()
+        .unwrap();
+    let find = |purpose: &str| {
+        cams.iter()
+            .find(|c| c["Purpose"].as_str() == Some(purpose))
+            .unwrap()
+    };
+    let params = |c: &serde_json::Value| -> Vec<f64> {
+        c["Intrinsics"]["ModelParameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (d, c) = (
+        find("CALIBRATION_CameraPurposeDepth"),
+        find("CALIBRATION_CameraPurposePhotoVideo"),
+    );
+    let (pd, pc) = (params(d), params(c));
+    // Depth NFOV unbinned: the 1024x1024 native image cropped to 640x576 around its centre.
+    let (dw, dh) = depth;
+    let kd = Intrinsics::new(
+        dw,
+        dh,
+        pd[2] * 1024.0,
+        pd[3] * 1024.0,
+        pd[0] * 1024.0 - 0.5 - (1024.0 - dw as f64) / 2.0,
+        pd[1] * 1024.0 - 0.5 - (1024.0 - dh as f64) / 2.0,
+    )
+    .unwrap();
+    // Colour 16:9 modes: the 4096x3072 native image cropped to 4096x2304, scaled to the output width.
+    let (cw, ch) = color;
+    let s = cw as f64 / 4096.0;
+    let kc = Intrinsics::new(
+        cw,
+        ch,
+        pc[2] * 4096.0 * s,
+        pc[3] * 3072.0 * s,
+        (pc[0] * 4096.0 - 0.5) * s,
+        (pc[1] * 3072.0 - 0.5 - (3072.0 - 2304.0) / 2.0) * s,
+    )
+    .unwrap();
+    let rot: Vec<f64> = c["Rt"]["Rotation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let tr: Vec<f64> = c["Rt"]["Translation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let r = [
+        [rot[0], rot[1], rot[2]],
+        [rot[3], rot[4], rot[5]],
+        [rot[6], rot[7], rot[8]],
+    ];
+    RgbdCalibration {
+        color: CameraModel::new(kc, Distortion::default()),
+        depth: CameraModel::new(kd, Distortion::default()),
+        color_from_depth: RigidTransform::new(r, [tr[0], tr[1], tr[2]], "Rt").unwrap(),
+        depth_shift_mm: 0.0,
+    }
+}
