@@ -8,7 +8,7 @@ use crate::group::{cv_round, group_meanshift, group_rectangles, nms, Hit, Rect};
 use crate::model::Model;
 use crate::params::gcd;
 use crate::resize::resize_u8;
-use crate::simd::dot;
+use crate::simd::{dot, dot4};
 
 /// How raw multi-scale hits become detections.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -492,8 +492,32 @@ impl Detector {
             .par_chunks_mut(nx.max(1))
             .enumerate()
             .for_each(|(j, out)| {
-                for (i, o) in out.iter_mut().enumerate() {
-                    let (gx, gy) = (i * wsx, j * wsy);
+                let gy = j * wsy;
+                let mut i = 0;
+                // Four neighbouring windows at a time share every weight load.
+                while bsx == 1 && i + 4 <= out.len() {
+                    let mut s = [bias; 4];
+                    for by in 0..nby {
+                        let brow = map.row(gy + by * bsy);
+                        let w = &self.rows[by * row_len..(by + 1) * row_len];
+                        let off = [
+                            i * wsx * l,
+                            (i + 1) * wsx * l,
+                            (i + 2) * wsx * l,
+                            (i + 3) * wsx * l,
+                        ];
+                        let d = dot4(w, brow, off);
+                        for k in 0..4 {
+                            s[k] += d[k] as f64;
+                        }
+                    }
+                    for k in 0..4 {
+                        out[i + k] = s[k] as f32;
+                    }
+                    i += 4;
+                }
+                for (i, o) in out.iter_mut().enumerate().skip(i) {
+                    let gx = i * wsx;
                     let mut s = bias;
                     for by in 0..nby {
                         let brow = map.row(gy + by * bsy);

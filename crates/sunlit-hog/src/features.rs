@@ -157,8 +157,8 @@ fn bin_row_impl(
     nbins: i32,
     g0: &mut [f32],
     g1: &mut [f32],
-    q0: &mut [u8],
-    q1: &mut [u8],
+    q0: &mut [u32],
+    q1: &mut [u32],
 ) {
     let n = dx
         .len()
@@ -192,11 +192,148 @@ fn bin_row_impl(
         let h1 = if h + 1 >= nbins { 0 } else { h + 1 };
         g0[k] = mag * (1.0 - frac);
         g1[k] = mag * frac;
-        q0[k] = h as u8;
-        q1[k] = h1 as u8;
+        q0[k] = h as u32;
+        q1[k] = h1 as u32;
     }
 }
-dispatch!(fn bin_row(dx: &[f32], dy: &[f32], angle_scale: f32, nbins: i32, g0: &mut [f32], g1: &mut [f32], q0: &mut [u8], q1: &mut [u8]) -> () = bin_row_impl);
+/// Magnitude and two-bin orientation split of one row (explicit AVX2 when available).
+#[allow(clippy::too_many_arguments)]
+fn bin_row(
+    dx: &[f32],
+    dy: &[f32],
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    let n = dx
+        .len()
+        .min(dy.len())
+        .min(g0.len())
+        .min(g1.len())
+        .min(q0.len())
+        .min(q1.len());
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::simd::has_avx2() {
+            // SAFETY: AVX2/FMA present (checked); the kernel touches indices < n - n % 8 of slices of length >= n.
+            unsafe {
+                bin_row_avx2(
+                    &dx[..n],
+                    &dy[..n],
+                    angle_scale,
+                    nbins,
+                    &mut g0[..n],
+                    &mut g1[..n],
+                    &mut q0[..n],
+                    &mut q1[..n],
+                )
+            };
+            done = n - n % 8;
+        }
+    }
+    bin_row_impl(
+        &dx[done..n],
+        &dy[done..n],
+        angle_scale,
+        nbins,
+        &mut g0[done..n],
+        &mut g1[done..n],
+        &mut q0[done..n],
+        &mut q1[done..n],
+    );
+}
+
+/// The AVX2 form of [`bin_row_impl`] on whole groups of 8 pixels (same operations, same order).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn bin_row_avx2(
+    dx: &[f32],
+    dy: &[f32],
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let n8 = dx.len() - dx.len() % 8;
+    let sign = _mm256_set1_ps(-0.0);
+    let eps = _mm256_set1_ps(f64::EPSILON as f32);
+    let (p1, p3, p5, p7) = (
+        _mm256_set1_ps(P1),
+        _mm256_set1_ps(P3),
+        _mm256_set1_ps(P5),
+        _mm256_set1_ps(P7),
+    );
+    let (c90, c180, c360) = (
+        _mm256_set1_ps(90.0),
+        _mm256_set1_ps(180.0),
+        _mm256_set1_ps(360.0),
+    );
+    let zero = _mm256_setzero_ps();
+    let one = _mm256_set1_ps(1.0);
+    let deg2rad = _mm256_set1_ps(DEG2RAD);
+    let ascale = _mm256_set1_ps(angle_scale);
+    let half = _mm256_set1_ps(0.5);
+    let nb = _mm256_set1_epi32(nbins);
+    let izero = _mm256_setzero_si256();
+    let nbm1 = _mm256_set1_epi32(nbins - 1);
+    let mut k = 0;
+    while k < n8 {
+        let x = _mm256_loadu_ps(dx.as_ptr().add(k));
+        let y = _mm256_loadu_ps(dy.as_ptr().add(k));
+        let ax = _mm256_andnot_ps(sign, x);
+        let ay = _mm256_andnot_ps(sign, y);
+        let mag = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)));
+        let c = _mm256_div_ps(
+            _mm256_min_ps(ax, ay),
+            _mm256_add_ps(_mm256_max_ps(ax, ay), eps),
+        );
+        let c2 = _mm256_mul_ps(c, c);
+        let mut a = _mm256_add_ps(_mm256_mul_ps(p7, c2), p5);
+        a = _mm256_add_ps(_mm256_mul_ps(a, c2), p3);
+        a = _mm256_add_ps(_mm256_mul_ps(a, c2), p1);
+        a = _mm256_mul_ps(a, c);
+        a = _mm256_blendv_ps(
+            a,
+            _mm256_sub_ps(c90, a),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(ax, ay),
+        );
+        a = _mm256_blendv_ps(
+            a,
+            _mm256_sub_ps(c180, a),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero),
+        );
+        a = _mm256_blendv_ps(
+            a,
+            _mm256_sub_ps(c360, a),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(y, zero),
+        );
+        let t = _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(a, deg2rad), ascale), half);
+        let f = _mm256_floor_ps(t);
+        let frac = _mm256_sub_ps(t, f);
+        let mut h = _mm256_cvttps_epi32(f);
+        h = _mm256_add_epi32(h, _mm256_and_si256(_mm256_cmpgt_epi32(izero, h), nb));
+        h = _mm256_sub_epi32(h, _mm256_andnot_si256(_mm256_cmpgt_epi32(nb, h), nb));
+        h = _mm256_min_epi32(_mm256_max_epi32(h, izero), nbm1);
+        let h1 = _mm256_add_epi32(h, _mm256_set1_epi32(1));
+        let h1 = _mm256_and_si256(h1, _mm256_cmpgt_epi32(nb, h1));
+        _mm256_storeu_ps(
+            g0.as_mut_ptr().add(k),
+            _mm256_mul_ps(mag, _mm256_sub_ps(one, frac)),
+        );
+        _mm256_storeu_ps(g1.as_mut_ptr().add(k), _mm256_mul_ps(mag, frac));
+        _mm256_storeu_si256(q0.as_mut_ptr().add(k) as *mut __m256i, h);
+        _mm256_storeu_si256(q1.as_mut_ptr().add(k) as *mut __m256i, h1);
+        k += 8;
+    }
+}
 
 /// Per pixel of a colour row keep the (dx, dy) of the channel with the largest squared magnitude, with
 /// OpenCV's tie rules: its SIMD path (columns below `simd_end`) lets B win ties, its scalar tail lets R win.
@@ -243,43 +380,45 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
 }
 dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_rgb_impl);
 
-/// Horizontal pass: for every block column, the tap-weighted orientation histogram of each cell column.
+/// Horizontal pass for one row: every pixel adds its two weighted orientation votes to each (block column,
+/// cell column) it belongs to. `taps` is CSR: pixel `x` owns `entries[starts[x]..starts[x + 1]]`, each
+/// `(offset of that block column's cell histogram in h, weight)`. Even and odd pixels accumulate into
+/// separate buffers so neighbours voting for the same bin do not wait on each other's store.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn scatter_row_impl(
-    spec: &HogSpec,
-    step_x: usize,
-    nbx: usize,
+    starts: &[u32],
+    entries: &[(u32, f32)],
     g0: &[f32],
     g1: &[f32],
-    q0: &[u8],
-    q1: &[u8],
+    q0: &[u32],
+    q1: &[u32],
     h: &mut [f32],
+    h_odd: &mut [f32],
 ) {
-    let nbins = spec.params.nbins;
-    let stride = spec.ncells.0 * nbins;
     h.fill(0.0);
-    for bx in 0..nbx {
-        let base = bx * step_x;
-        let Some(hb) = h.get_mut(bx * stride..(bx + 1) * stride) else {
-            return;
-        };
-        for &(t, c, w) in &spec.taps_x {
-            let p = base + t;
-            let (Some(&a0), Some(&a1), Some(&b0), Some(&b1)) =
-                (g0.get(p), g1.get(p), q0.get(p), q1.get(p))
-            else {
-                continue;
-            };
-            let o = c * nbins;
-            if let Some(v) = hb.get_mut(o + b0 as usize) {
-                *v += a0 * w;
-            }
-            if let Some(v) = hb.get_mut(o + b1 as usize) {
-                *v += a1 * w;
-            }
+    h_odd.fill(0.0);
+    let n = g0
+        .len()
+        .min(g1.len())
+        .min(q0.len())
+        .min(q1.len())
+        .min(starts.len().saturating_sub(1));
+    for x in 0..n {
+        let (a0, a1, b0, b1) = (g0[x], g1[x], q0[x] as usize, q1[x] as usize);
+        let (s, e) = (starts[x] as usize, starts[x + 1] as usize);
+        let dst: &mut [f32] = if x & 1 == 0 { h } else { h_odd };
+        for &(off, w) in &entries[s..e] {
+            let off = off as usize;
+            dst[off + b0] += a0 * w;
+            dst[off + b1] += a1 * w;
         }
     }
+    for (a, b) in h.iter_mut().zip(h_odd.iter()) {
+        *a += *b;
+    }
 }
+dispatch!(fn scatter_row(starts: &[u32], entries: &[(u32, f32)], g0: &[f32], g1: &[f32], q0: &[u32], q1: &[u32], h: &mut [f32], h_odd: &mut [f32]) -> () = scatter_row_impl);
 
 /// `acc += w * row`, vectorised.
 #[inline(always)]
@@ -314,48 +453,95 @@ pub(crate) fn l2hys(h: &mut [f32], thr: f32) {
     }
 }
 
-/// Per-row scratch for the gradient stage.
+/// Per-row-chunk scratch for the gradient stage: LUT'd source rows (a ring of 3 per channel) and per-pixel votes.
 struct RowScratch {
+    ring: Vec<Vec<f32>>,
+    ring_y: [isize; 3],
     d: [Vec<f32>; 6],
     g0: Vec<f32>,
     g1: Vec<f32>,
-    q0: Vec<u8>,
-    q1: Vec<u8>,
+    q0: Vec<u32>,
+    q1: Vec<u32>,
+    h_odd: Vec<f32>,
 }
 
 impl RowScratch {
-    fn new(w: usize) -> Self {
+    fn new(w: usize, nch: usize, hlen: usize) -> Self {
         Self {
+            ring: vec![vec![0f32; w + 2]; 3 * nch],
+            ring_y: [isize::MIN; 3],
             d: std::array::from_fn(|_| vec![0f32; w]),
             g0: vec![0f32; w],
             g1: vec![0f32; w],
-            q0: vec![0u8; w],
-            q1: vec![0u8; w],
+            q0: vec![0u32; w],
+            q1: vec![0u32; w],
+            h_odd: vec![0f32; hlen],
         }
     }
 }
 
-/// Central differences of LUT values for one region row of one channel.
-#[allow(clippy::too_many_arguments)]
+/// `out[k] = lut[row[xm[k] * nch + c]]` for each channel: one source row through the gamma table, once.
 #[inline(always)]
-fn diff_row(
-    lut: &[f32; 256],
-    prev: &[u8],
-    cur: &[u8],
-    next: &[u8],
-    xm: &[usize],
-    ch: usize,
-    nch: usize,
-    dx: &mut [f32],
-    dy: &mut [f32],
-) {
-    let w = dx.len();
-    for k in 0..w {
-        let (l, c, r) = (xm[k] * nch + ch, xm[k + 1] * nch + ch, xm[k + 2] * nch + ch);
-        dx[k] = lut[cur[r] as usize] - lut[cur[l] as usize];
-        dy[k] = lut[next[c] as usize] - lut[prev[c] as usize];
+fn lut_row(lut: &[f32; 256], row: &[u8], xm: &[usize], nch: usize, out: &mut [Vec<f32>]) {
+    for (c, plane) in out.iter_mut().enumerate().take(nch) {
+        for (o, &x) in plane.iter_mut().zip(xm) {
+            *o = lut[row[x * nch + c] as usize];
+        }
     }
 }
+
+/// Central differences of one channel: `dx[k] = cur[k+2] - cur[k]`, `dy[k] = next[k+1] - prev[k+1]`.
+#[inline(always)]
+fn diff_impl(prev: &[f32], cur: &[f32], next: &[f32], dx: &mut [f32], dy: &mut [f32]) {
+    let n = dx
+        .len()
+        .min(dy.len())
+        .min(cur.len().saturating_sub(2))
+        .min(prev.len().saturating_sub(1))
+        .min(next.len().saturating_sub(1));
+    let (c0, c2) = (&cur[..n], &cur[2..n + 2]);
+    let (p1, n1) = (&prev[1..n + 1], &next[1..n + 1]);
+    for k in 0..n {
+        dx[k] = c2[k] - c0[k];
+        dy[k] = n1[k] - p1[k];
+    }
+}
+dispatch!(fn diff(prev: &[f32], cur: &[f32], next: &[f32], dx: &mut [f32], dy: &mut [f32]) -> () = diff_impl);
+
+/// CSR vote targets of every region column: which (block column, cell column) histograms pixel x feeds.
+fn column_taps(
+    spec: &HogSpec,
+    width: usize,
+    step_x: usize,
+    nbx: usize,
+) -> (Vec<u32>, Vec<(u32, f32)>) {
+    let nbins = spec.params.nbins;
+    let ncx = spec.ncells.0;
+    let bw = spec.params.block.0;
+    let mut starts = Vec::with_capacity(width + 1);
+    let mut entries = Vec::new();
+    for x in 0..width {
+        starts.push(entries.len() as u32);
+        // Block columns bx with bx*step <= x < bx*step + bw.
+        let hi = (x / step_x).min(nbx.saturating_sub(1));
+        let lo = (x + 1).saturating_sub(bw).div_ceil(step_x);
+        for bx in lo..=hi {
+            let j = x - bx * step_x;
+            if j >= bw {
+                continue;
+            }
+            for &(t, c, w) in &spec.taps_x {
+                if t == j {
+                    entries.push((((bx * ncx + c) * nbins) as u32, w));
+                }
+            }
+        }
+    }
+    starts.push(entries.len() as u32);
+    (starts, entries)
+}
+
+const ROWS_PER_TASK: usize = 8;
 
 /// Computes the block map of `region` of a `width x height` image.
 pub(crate) fn block_map(
@@ -393,7 +579,8 @@ pub(crate) fn block_map(
     let xm: Vec<usize> = (0..region.w + 2)
         .map(|k| reflect101(region.x0 - 1 + k as isize, width))
         .collect();
-    let rows = nby * step.1 - step.1 + bh; // only rows some block uses
+    let (starts, entries) = column_taps(spec, region.w, step.0, nbx);
+    let rows = (nby - 1) * step.1 + bh; // only rows some block uses
     let row_stride = width * nch;
     let img_row = |y: isize| {
         let r = reflect101(y, height);
@@ -401,20 +588,44 @@ pub(crate) fn block_map(
     };
     let simd_end = region.w - region.w % 4;
     let mut hbuf = vec![0f32; rows * hlen];
-    hbuf.par_chunks_mut(hlen * 8)
+    hbuf.par_chunks_mut(hlen * ROWS_PER_TASK)
         .enumerate()
         .for_each(|(chunk, hs)| {
-            let mut s = RowScratch::new(region.w);
+            let mut s = RowScratch::new(region.w, nch, hlen);
             for (i, h) in hs.chunks_mut(hlen).enumerate() {
-                let y = region.y0 + (chunk * 8 + i) as isize;
-                let (prev, cur, next) = (img_row(y - 1), img_row(y), img_row(y + 1));
-                let [d0, d1, d2, d3, d4, d5] = &mut s.d;
-                if nch == 1 {
-                    diff_row(&spec.lut, prev, cur, next, &xm, 0, 1, d0, d1);
-                } else {
-                    diff_row(&spec.lut, prev, cur, next, &xm, 0, 3, d0, d1);
-                    diff_row(&spec.lut, prev, cur, next, &xm, 1, 3, d2, d3);
-                    diff_row(&spec.lut, prev, cur, next, &xm, 2, 3, d4, d5);
+                let y = region.y0 + (chunk * ROWS_PER_TASK + i) as isize;
+                // Ring slots hold source rows y-1, y, y+1 (slot = row mod 3), each converted once.
+                for yy in [y - 1, y, y + 1] {
+                    let slot = yy.rem_euclid(3) as usize;
+                    if s.ring_y[slot] != yy {
+                        lut_row(
+                            &spec.lut,
+                            img_row(yy),
+                            &xm,
+                            nch,
+                            &mut s.ring[slot * nch..(slot + 1) * nch],
+                        );
+                        s.ring_y[slot] = yy;
+                    }
+                }
+                let (sp, sc, sn) = (
+                    (y - 1).rem_euclid(3) as usize,
+                    y.rem_euclid(3) as usize,
+                    (y + 1).rem_euclid(3) as usize,
+                );
+                for c in 0..nch {
+                    let [dx, dy] = &mut s.d[2 * c..2 * c + 2] else {
+                        continue;
+                    };
+                    diff(
+                        &s.ring[sp * nch + c],
+                        &s.ring[sc * nch + c],
+                        &s.ring[sn * nch + c],
+                        dx,
+                        dy,
+                    );
+                }
+                if nch == 3 {
                     select_rgb(&mut s.d, simd_end);
                 }
                 bin_row(
@@ -427,7 +638,16 @@ pub(crate) fn block_map(
                     &mut s.q0,
                     &mut s.q1,
                 );
-                scatter(spec, step.0, nbx, &s.g0, &s.g1, &s.q0, &s.q1, h);
+                scatter_row(
+                    &starts,
+                    &entries,
+                    &s.g0,
+                    &s.g1,
+                    &s.q0,
+                    &s.q1,
+                    h,
+                    &mut s.h_odd,
+                );
             }
         });
     let l = spec.block_len;
@@ -469,20 +689,6 @@ pub(crate) fn block_map(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn scatter(
-    spec: &HogSpec,
-    step_x: usize,
-    nbx: usize,
-    g0: &[f32],
-    g1: &[f32],
-    q0: &[u8],
-    q1: &[u8],
-    h: &mut [f32],
-) {
-    scatter_row_impl(spec, step_x, nbx, g0, g1, q0, q1, h)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -498,7 +704,8 @@ mod tests {
     #[test]
     fn binning_of_known_angles() {
         // dx=1, dy=0 -> 0 deg -> a = -0.5 -> bins 8 and 0, half each.
-        let (mut g0, mut g1, mut q0, mut q1) = (vec![0.0; 2], vec![0.0; 2], vec![0; 2], vec![0; 2]);
+        let (mut g0, mut g1, mut q0, mut q1) =
+            (vec![0.0; 2], vec![0.0; 2], vec![0u32; 2], vec![0u32; 2]);
         bin_row(
             &[1.0, 0.0],
             &[0.0, 2.0],
@@ -514,6 +721,55 @@ mod tests {
         // 90 deg -> 4.5 - 0.5 = 4.0 -> all in bin 4.
         assert_eq!(q0[1], 4);
         assert!((g0[1] - 2.0).abs() < 1e-4, "{}", g0[1]);
+    }
+
+    #[test]
+    fn simd_binning_equals_scalar() {
+        let n = 203;
+        let dx: Vec<f32> = (0..n)
+            .map(|i| ((i * 37 % 29) as f32 - 14.0) * 0.7)
+            .collect();
+        let dy: Vec<f32> = (0..n)
+            .map(|i| ((i * 11 % 23) as f32 - 11.0) * 0.9)
+            .collect();
+        let run = |simd: bool| {
+            let (mut g0, mut g1, mut q0, mut q1) =
+                (vec![0f32; n], vec![0f32; n], vec![0u32; n], vec![0u32; n]);
+            if simd {
+                bin_row(
+                    &dx,
+                    &dy,
+                    9.0 / std::f32::consts::PI,
+                    9,
+                    &mut g0,
+                    &mut g1,
+                    &mut q0,
+                    &mut q1,
+                );
+            } else {
+                bin_row_impl(
+                    &dx,
+                    &dy,
+                    9.0 / std::f32::consts::PI,
+                    9,
+                    &mut g0,
+                    &mut g1,
+                    &mut q0,
+                    &mut q1,
+                );
+            }
+            (g0, g1, q0, q1)
+        };
+        let (a, b) = (run(true), run(false));
+        assert_eq!(a.2, b.2);
+        assert_eq!(a.3, b.3);
+        let d =
+            a.0.iter()
+                .zip(&b.0)
+                .chain(a.1.iter().zip(&b.1))
+                .map(|(x, y)| (x - y).abs())
+                .fold(0f32, f32::max);
+        assert!(d < 1e-5, "{d}");
     }
 
     #[test]

@@ -50,7 +50,30 @@ pub(crate) fn taps(src: usize, dst: usize) -> Vec<Tap> {
         .collect()
 }
 
-/// Resizes an interleaved 8-bit image with `ch` channels from `sw x sh` to `dw x dh`.
+/// Vertical blend of two source rows (exact 16-bit: weights sum to 256).
+#[inline(always)]
+fn vline_impl(r0: &[u8], r1: &[u8], w0: u16, w1: u16, out: &mut [u16]) {
+    for ((o, &a), &b) in out.iter_mut().zip(r0).zip(r1) {
+        *o = a as u16 * w0 + b as u16 * w1;
+    }
+}
+crate::simd::dispatch!(fn vline(r0: &[u8], r1: &[u8], w0: u16, w1: u16, out: &mut [u16]) -> () = vline_impl);
+
+/// Horizontal blend of the vertical result, rounded from 16 fractional bits.
+#[inline(always)]
+fn hline<const CH: usize>(v: &[u16], tx: &[Tap], out: &mut [u8]) {
+    for (o, t) in out.chunks_exact_mut(CH).zip(tx) {
+        let (a, b) = (&v[t.i0 * CH..t.i0 * CH + CH], &v[t.i1 * CH..t.i1 * CH + CH]);
+        for c in 0..CH {
+            o[c] = ((a[c] as u32 * t.w0 + b[c] as u32 * t.w1 + (1 << 15)) >> 16) as u8;
+        }
+    }
+}
+
+/// Resizes an interleaved 8-bit image with `ch` (1 or 3) channels from `sw x sh` to `dw x dh`.
+///
+/// OpenCV interpolates horizontally first, then vertically, rounding once at the end. All intermediate
+/// values are exact integers, so blending vertically first (contiguous, vectorisable) gives the same bits.
 pub(crate) fn resize_u8(
     src: &[u8],
     sw: usize,
@@ -63,45 +86,20 @@ pub(crate) fn resize_u8(
     let ty = taps(sh, dh);
     let row_len = dw * ch;
     let mut out = vec![0u8; row_len * dh];
-    if row_len == 0 || sw == 0 || sh == 0 {
+    if row_len == 0 || sw == 0 || sh == 0 || src.len() < sw * sh * ch {
         return out;
     }
-    let hline = |y: usize, buf: &mut [u32]| {
-        let row = &src[y * sw * ch..(y + 1) * sw * ch];
-        for (x, t) in tx.iter().enumerate() {
-            for c in 0..ch {
-                buf[x * ch + c] =
-                    row[t.i0 * ch + c] as u32 * t.w0 + row[t.i1 * ch + c] as u32 * t.w1;
-            }
-        }
-    };
-    out.par_chunks_mut(row_len * 16)
+    let srow = |y: usize| &src[y * sw * ch..(y + 1) * sw * ch];
+    out.par_chunks_mut(row_len * 8)
         .enumerate()
         .for_each(|(chunk, rows)| {
-            // Cache the two most recent horizontal lines: consecutive output rows mostly share source rows.
-            let mut cache: [(usize, Vec<u32>); 2] = [
-                (usize::MAX, vec![0; row_len]),
-                (usize::MAX, vec![0; row_len]),
-            ];
+            let mut v = vec![0u16; sw * ch];
             for (k, orow) in rows.chunks_mut(row_len).enumerate() {
-                let t = ty[chunk * 16 + k];
-                let mut get = |y: usize, keep: usize| {
-                    if cache[0].0 == y {
-                        return 0;
-                    }
-                    if cache[1].0 == y {
-                        return 1;
-                    }
-                    let s = if cache[0].0 == keep { 1 } else { 0 };
-                    hline(y, &mut cache[s].1);
-                    cache[s].0 = y;
-                    s
-                };
-                let s0 = get(t.i0, t.i1);
-                let s1 = get(t.i1, t.i0);
-                let (a, b) = (&cache[s0].1, &cache[s1].1);
-                for ((o, &p), &q) in orow.iter_mut().zip(a.iter()).zip(b.iter()) {
-                    *o = ((p * t.w0 + q * t.w1 + (1 << 15)) >> 16) as u8;
+                let t = ty[chunk * 8 + k];
+                vline(srow(t.i0), srow(t.i1), t.w0 as u16, t.w1 as u16, &mut v);
+                match ch {
+                    1 => hline::<1>(&v, &tx, orow),
+                    _ => hline::<3>(&v, &tx, orow),
                 }
             }
         });

@@ -50,8 +50,16 @@ pub(crate) fn dot_impl(a: &[f32], b: &[f32]) -> f32 {
             acc[i] += x[i] * y[i];
         }
     }
-    let mut tail = 0f32;
-    for (x, y) in ra.iter().zip(rb) {
+    let mut t4 = [0f32; 4];
+    let (qa, qb) = (ra.chunks_exact(4), rb.chunks_exact(4));
+    let (ta, tb) = (qa.remainder(), qb.remainder());
+    for (x, y) in qa.zip(qb) {
+        for i in 0..4 {
+            t4[i] += x[i] * y[i];
+        }
+    }
+    let mut tail = (t4[0] + t4[1]) + (t4[2] + t4[3]);
+    for (x, y) in ta.iter().zip(tb) {
         tail += x * y;
     }
     let mut s8 = [0f32; 8];
@@ -76,4 +84,97 @@ mod tests {
         assert!((super::dot(&a, &b) as f64 - naive).abs() < 1e-4);
         assert_eq!(super::dot(&a[..3], &b), super::dot_impl(&a[..3], &b[..3]));
     }
+}
+
+/// Four dot products of `w` with `a[k][off[k]..]`, sharing each load of `w` (register blocking).
+#[inline(always)]
+pub(crate) fn dot4_impl(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
+    let n = w.len();
+    if off.iter().any(|&o| o + n > a.len()) {
+        return [0.0; 4];
+    }
+    let s: [&[f32]; 4] = [
+        &a[off[0]..off[0] + n],
+        &a[off[1]..off[1] + n],
+        &a[off[2]..off[2] + n],
+        &a[off[3]..off[3] + n],
+    ];
+    let mut acc = [[0f32; 8]; 4];
+    let n8 = n - n % 8;
+    let mut k = 0;
+    while k < n8 {
+        let wk = &w[k..k + 8];
+        for (acc_i, si) in acc.iter_mut().zip(&s) {
+            let x = &si[k..k + 8];
+            for l in 0..8 {
+                acc_i[l] += x[l] * wk[l];
+            }
+        }
+        k += 8;
+    }
+    let mut out = [0f32; 4];
+    for i in 0..4 {
+        let a = &acc[i];
+        let mut t = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+        for j in n8..n {
+            t += s[i][j] * w[j];
+        }
+        out[i] = t;
+    }
+    out
+}
+
+/// Four dot products of `w` with windows of `a` at offsets `off` (all must fit; zeros otherwise).
+pub(crate) fn dot4(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if has_avx2() && off.iter().all(|&o| o + w.len() <= a.len()) {
+            // SAFETY: AVX2 and FMA are present (checked) and every load stays inside `w` and `a` (checked).
+            return unsafe { dot4_avx2(w, a, off) };
+        }
+    }
+    dot4_impl(w, a, off)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn dot4_avx2(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let n = w.len();
+    let n8 = n - n % 8;
+    let wp = w.as_ptr();
+    let ap = a.as_ptr();
+    let p = [
+        ap.add(off[0]),
+        ap.add(off[1]),
+        ap.add(off[2]),
+        ap.add(off[3]),
+    ];
+    let (mut c0, mut c1, mut c2, mut c3) = (
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+    );
+    let mut k = 0;
+    while k < n8 {
+        let wk = _mm256_loadu_ps(wp.add(k));
+        c0 = _mm256_fmadd_ps(_mm256_loadu_ps(p[0].add(k)), wk, c0);
+        c1 = _mm256_fmadd_ps(_mm256_loadu_ps(p[1].add(k)), wk, c1);
+        c2 = _mm256_fmadd_ps(_mm256_loadu_ps(p[2].add(k)), wk, c2);
+        c3 = _mm256_fmadd_ps(_mm256_loadu_ps(p[3].add(k)), wk, c3);
+        k += 8;
+    }
+    let mut out = [0f32; 4];
+    for (i, c) in [c0, c1, c2, c3].into_iter().enumerate() {
+        let mut lanes = [0f32; 8];
+        _mm256_storeu_ps(lanes.as_mut_ptr(), c);
+        let mut t = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
+            + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
+        for j in n8..n {
+            t += *p[i].add(j) * *wp.add(j);
+        }
+        out[i] = t;
+    }
+    out
 }
