@@ -300,10 +300,12 @@ fn fuzz_one(data: &[u8]) {
         parse_cvml(s).err(),
         parse_sunlit_gt(s).err(),
         parse_ground_truth(s).err(),
-    ] {
-        if let Some(e) = r {
-            let _ = e.to_string();
-        }
+    ]
+    .into_iter()
+    .flatten()
+    {
+        // errors render, and name a line where the format has lines
+        assert!(!r.to_string().is_empty());
     }
     let _ = parse_prediction_jsonl(s);
     let _ = parse_mot_results(s);
