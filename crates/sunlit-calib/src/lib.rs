@@ -5,6 +5,7 @@
 //! - [`find_chessboard`] (`chess.rs`, sub-pixel refinement in `subpix.rs`): inner corners in OpenCV's order.
 //! - [`calibrate_intrinsics`] (`intrinsics.rs`, homographies / rotations in `geom.rs`, the optimiser in `lm.rs`):
 //!   Zhang's closed form then Levenberg–Marquardt over K, k1, k2, p1, p2, k3 and the board poses.
+//! - [`calibrate_stereo`]: both cameras, their relative pose (`b_from_a`) and the board poses refined jointly.
 //! - [`ir_to_gray8`]: percentile contrast stretch so 16-bit IR boards go through the 8-bit detectors.
 //! - [`synth`]: boards rendered through a known camera (tests, benchmarks).
 //!
@@ -18,6 +19,7 @@ mod imgproc;
 mod intrinsics;
 mod ir;
 mod lm;
+mod stereo;
 mod subpix;
 pub mod synth;
 
@@ -30,6 +32,7 @@ pub use intrinsics::{
     ViewFit,
 };
 pub use ir::ir_to_gray8;
+pub use stereo::{calibrate_stereo, StereoCalibration, StereoSpec};
 
 /// Result alias for this crate.
 pub type Result<T, E = CalibError> = std::result::Result<T, E>;

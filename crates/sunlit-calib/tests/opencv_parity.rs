@@ -98,3 +98,105 @@ fn intrinsics_match_opencv_calibrate_camera() {
     assert_eq!(c.views.len(), 13);
     assert!(c.std_dev.fx > 0.0 && c.std_dev.fx < 5.0, "{:?}", c.std_dev);
 }
+
+fn stereo(r: &common::Reference, fix_intrinsics: bool) -> sunlit_calib::StereoCalibration {
+    let left = detect_all(r, "left");
+    let right = detect_all(r, "right");
+    let intrinsics = sunlit_calib::IntrinsicsSpec::new(sunlit_calib::IntrinsicsOptions {
+        fix_aspect_ratio: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let spec = sunlit_calib::StereoSpec {
+        intrinsics,
+        fix_intrinsics,
+    };
+    sunlit_calib::calibrate_stereo(
+        &common::board(),
+        &left,
+        &right,
+        (640, 480),
+        (640, 480),
+        &spec,
+    )
+    .unwrap()
+}
+
+fn baseline(t: &[f64]) -> f64 {
+    (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
+}
+
+/// The reference ran stereoCalibrate with the rational model (k4..k6) and SAME_FOCAL_LENGTH, which Sunlit's
+/// 5-coefficient camera cannot express. The baseline agrees; the rotation about the x axis trades off against the
+/// two principal points' cy and differs by ~0.9° — OpenCV itself lands 0.67-0.95° from it with 5 coefficients
+/// (see `stereo_matches_opencv_with_the_same_model`).
+#[test]
+fn stereo_baseline_matches_opencv_reference() {
+    let Some(r) = common::reference() else { return };
+    let s = stereo(&r, false);
+    let st = &r.json["stereo"];
+    let want_r = common::mat3(&st["R"]);
+    let t: Vec<f64> = st["T"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let want_baseline = baseline(&t);
+    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &want_r);
+    let db = (s.baseline_m() / want_baseline - 1.0) * 100.0;
+    eprintln!(
+        "joint: baseline {:.5} m vs OpenCV reference {want_baseline:.5} m ({db:+.3}%), rotation {angle:.3}° from \
+         the rational-model reference, rms {:.4}, b_from_a std (rad, m) {:?}",
+        s.baseline_m(),
+        s.rms_px,
+        s.b_from_a_std
+    );
+    assert!(db.abs() < 0.5, "baseline off by {db}%");
+    assert!(angle < 1.5, "rotation off by {angle}°");
+    assert!(s.b_from_a_std[0] > 0.0 && s.b_from_a_std[0] < 0.01);
+}
+
+#[test]
+fn stereo_matches_opencv_with_the_same_model() {
+    let Some(r) = common::reference() else { return };
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+        return;
+    };
+    let names: Vec<String> = r.json["mono"]["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/stereo_same_model.py");
+    let out = std::process::Command::new(py)
+        .arg(script)
+        .arg(&r.dir)
+        .args(&names)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cv: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = stereo(&r, true);
+    let t: Vec<f64> = cv["T"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&cv["R"]));
+    let db = (s.baseline_m() / baseline(&t) - 1.0) * 100.0;
+    eprintln!(
+        "fixed intrinsics: baseline {:.5} m vs OpenCV {:.5} m ({db:+.4}%), rotation {angle:.4}° apart",
+        s.baseline_m(),
+        baseline(&t)
+    );
+    assert!(db.abs() < 0.5, "baseline off by {db}%");
+    assert!(angle < 0.1, "rotation off by {angle}°");
+}
