@@ -177,6 +177,97 @@ fn shared_files(rel: &[&str]) -> Vec<String> {
         .collect()
 }
 
+fn yaml_body(s: &str) {
+    if let Ok(node) = opencv::parse_yaml(s) {
+        let text = opencv::write_yaml(&node);
+        let back = opencv::parse_yaml(&text)
+            .unwrap_or_else(|e| panic!("re-read failed: {e}\ninput:\n{s}\nwritten:\n{text}"));
+        // NaN != NaN: compare the text instead.
+        assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
+    }
+}
+
+fn iai_body(s: &str) {
+    let size = iai::KINECT2_IR_SIZE;
+    if let Ok(cam) = iai::parse_calib_camera(s, "calib_ir.yaml", size) {
+        assert_eq!(
+            iai::parse_calib_camera(&iai::write_calib_camera(&cam), "calib_ir.yaml", size).unwrap(),
+            cam
+        );
+    }
+    if let Ok(pose) = iai::parse_calib_pose(s) {
+        assert_eq!(
+            iai::parse_calib_pose(&iai::write_calib_pose(&pose)).unwrap(),
+            pose
+        );
+    }
+    if let Ok(shift) = iai::parse_calib_depth(s) {
+        assert_eq!(
+            iai::parse_calib_depth(&iai::write_calib_depth(shift)).unwrap(),
+            shift
+        );
+    }
+}
+
+fn ros_body(s: &str) {
+    if let Ok(cam) = ros::parse_camera_info(s) {
+        assert_eq!(
+            ros::parse_camera_info(&ros::write_camera_info(&cam, "x")).unwrap(),
+            cam,
+            "input:\n{s}"
+        );
+    }
+}
+
+fn azure_body(s: &str) {
+    if let Ok(rig) = azure::parse_azure_kinect(s, (1280, 720), (640, 576)) {
+        assert_eq!(
+            sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
+            rig
+        );
+    }
+    if let Ok(raw) = azure::parse_azure_kinect_raw(s) {
+        let _ = raw.depth.mode((320, 288));
+        let _ = raw.color.mode((4096, 3072));
+    }
+}
+
+fn toml_body(s: &str) {
+    if let Ok(c) = sunlit::parse_rgbd_toml(s) {
+        assert_eq!(
+            sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&c)).unwrap(),
+            c,
+            "input:\n{s}"
+        );
+    }
+    if let Ok(c) = sunlit::parse_camera_toml(s) {
+        assert_eq!(
+            sunlit::parse_camera_toml(&sunlit::write_camera_toml(&c)).unwrap(),
+            c,
+            "input:\n{s}"
+        );
+    }
+}
+
+/// Inputs libFuzzer found (`tests/fuzz_regressions/<target>-<what>`), replayed through every parser body.
+#[test]
+fn fuzz_regressions() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fuzz_regressions");
+    let mut n = 0;
+    for entry in fs::read_dir(dir).unwrap() {
+        let bytes = fs::read(entry.unwrap().path()).unwrap();
+        let s = String::from_utf8_lossy(&bytes);
+        yaml_body(&s);
+        iai_body(&s);
+        let _ = opencv::parse_xml(&s);
+        ros_body(&s);
+        azure_body(&s);
+        toml_body(&s);
+        n += 1;
+    }
+    assert!(n >= 1);
+}
+
 #[test]
 fn fuzz_opencv_yaml_and_xml() {
     let mut seeds = vec![
@@ -188,15 +279,7 @@ fn fuzz_opencv_yaml_and_xml() {
         "data/opencv-samples/intrinsics.yml",
         "data/opencv-samples/left_intrinsics.yml",
     ]));
-    fuzz("opencv yaml", &seeds, |s| {
-        if let Ok(node) = opencv::parse_yaml(s) {
-            let text = opencv::write_yaml(&node);
-            let back = opencv::parse_yaml(&text)
-                .unwrap_or_else(|e| panic!("re-read failed: {e}\ninput:\n{s}\nwritten:\n{text}"));
-            // NaN != NaN: compare the text instead.
-            assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
-        }
-    });
+    fuzz("opencv yaml", &seeds, yaml_body);
     let mut xml = vec!["<?xml version=\"1.0\"?>\n<opencv_storage>\n<K type_id=\"opencv-matrix\"><rows>1</rows><cols>2</cols><dt>d</dt><data>1. 2.</data></K>\n<l><_>1</_><_><a>\"x y\"</a></_></l><w>64 128</w></opencv_storage>\n".to_string()];
     xml.extend(shared_files(&["data/opencv-samples/stereo_calib.xml"]));
     fuzz("opencv xml", &xml, |s| {
@@ -225,29 +308,7 @@ fn fuzz_iai_kinect2() {
         iai::write_calib_depth(r.depth_shift_mm),
     );
     fuzz("iai_kinect2", &seeds, |s| {
-        if let Ok(cam) = iai::parse_calib_camera(s, "calib_ir.yaml", iai::KINECT2_IR_SIZE) {
-            assert_eq!(
-                iai::parse_calib_camera(
-                    &iai::write_calib_camera(&cam),
-                    "calib_ir.yaml",
-                    iai::KINECT2_IR_SIZE
-                )
-                .unwrap(),
-                cam
-            );
-        }
-        if let Ok(pose) = iai::parse_calib_pose(s) {
-            assert_eq!(
-                iai::parse_calib_pose(&iai::write_calib_pose(&pose)).unwrap(),
-                pose
-            );
-        }
-        if let Ok(shift) = iai::parse_calib_depth(s) {
-            assert_eq!(
-                iai::parse_calib_depth(&iai::write_calib_depth(shift)).unwrap(),
-                shift
-            );
-        }
+        iai_body(s);
         let _ = iai::parse_kinect2(&color, s, &pose, Some(&depth));
         let _ = iai::parse_kinect2(s, &ir, s, None);
     });
@@ -260,15 +321,7 @@ fn fuzz_ros_camera_info() {
         ros::write_camera_info(&r.color, "rgb"),
         ros::write_camera_info(&r.depth, "a \"quoted\" name"),
     ];
-    fuzz("ros camera_info", &seeds, |s| {
-        if let Ok(cam) = ros::parse_camera_info(s) {
-            assert_eq!(
-                ros::parse_camera_info(&ros::write_camera_info(&cam, "x")).unwrap(),
-                cam,
-                "input:\n{s}"
-            );
-        }
-    });
+    fuzz("ros camera_info", &seeds, ros_body);
 }
 
 #[test]
@@ -280,18 +333,7 @@ fn fuzz_azure_kinect_json() {
         seeds
     };
     // Each successful parse fits the rational lens model (~1.5 ms): fewer iterations.
-    fuzz_n("azure kinect json", &seeds, iters() / 6, |s| {
-        if let Ok(rig) = azure::parse_azure_kinect(s, (1280, 720), (640, 576)) {
-            assert_eq!(
-                sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
-                rig
-            );
-        }
-        if let Ok(raw) = azure::parse_azure_kinect_raw(s) {
-            let _ = raw.depth.mode((320, 288));
-            let _ = raw.color.mode((4096, 3072));
-        }
-    });
+    fuzz_n("azure kinect json", &seeds, iters() / 6, azure_body);
 }
 
 #[test]
@@ -301,20 +343,5 @@ fn fuzz_sunlit_toml() {
         sunlit::write_rgbd_toml(&r),
         sunlit::write_camera_toml(&r.color),
     ];
-    fuzz("sunlit toml", &seeds, |s| {
-        if let Ok(c) = sunlit::parse_rgbd_toml(s) {
-            assert_eq!(
-                sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&c)).unwrap(),
-                c,
-                "input:\n{s}"
-            );
-        }
-        if let Ok(c) = sunlit::parse_camera_toml(s) {
-            assert_eq!(
-                sunlit::parse_camera_toml(&sunlit::write_camera_toml(&c)).unwrap(),
-                c,
-                "input:\n{s}"
-            );
-        }
-    });
+    fuzz("sunlit toml", &seeds, toml_body);
 }

@@ -1143,7 +1143,8 @@ fn write_value(out: &mut String, v: &FsNode, indent: usize) {
 
 fn write_inline(out: &mut String, v: &FsNode) {
     match v {
-        FsNode::None => {}
+        // Inside a flow collection an empty item must stay visible (`[ 1, , ]` would lose it).
+        FsNode::None => out.push('~'),
         FsNode::Int(i) => out.push_str(&i.to_string()),
         FsNode::Real(x) => out.push_str(&real(*x)),
         FsNode::Str(s) => out.push_str(&yaml_str(s)),
