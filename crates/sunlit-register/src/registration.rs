@@ -8,6 +8,10 @@ use crate::error::option;
 use crate::spec::{Occlusion, RegisterSpec, Upsample};
 use crate::{RegisterError, Result};
 
+/// Float type of the projection: f64 costs little here (the loop is scalar) and keeps the rounding to the target
+/// pixel in step with OpenCV's double-precision transform.
+type F = f64;
+
 /// Empty z-buffer cell.
 const EMPTY: u32 = u32::MAX;
 /// Low bit of a z-buffer cell: the cell is covered by a patch across a depth edge (it hides what lies behind
@@ -20,25 +24,25 @@ const MAX_PATCH_PIXELS: usize = 1 << 14;
 /// the pixel has no measurement or does not land in front of the colour camera.
 #[derive(Debug, Clone, Copy, Default)]
 struct Proj {
-    u: f32,
-    v: f32,
-    z: f32,
+    u: F,
+    v: F,
+    z: F,
     /// Depth in the depth camera's frame (metres).
-    zd: f32,
+    zd: F,
 }
 
 /// Projection of depth-camera points given as (rotated ray, depth) into the colour image.
 #[derive(Debug, Clone, Copy)]
 struct Projector {
-    k: [f32; 4],
-    t: [f32; 3],
-    dist: Option<[f32; 5]>,
-    r2_max: f32,
+    k: [F; 4],
+    t: [F; 3],
+    dist: Option<[F; 5]>,
+    r2_max: F,
 }
 
 impl Projector {
     #[inline(always)]
-    fn project(&self, a: &[f32; 3], zd: f32) -> Proj {
+    fn project(&self, a: &[F; 3], zd: F) -> Proj {
         let [fx, fy, cx, cy] = self.k;
         let [tx, ty, tz] = self.t;
         let pz = a[2] * zd + tz;
@@ -118,15 +122,15 @@ pub struct Registration {
     cw: usize,
     ch: usize,
     /// Per depth pixel: `R · (x, y, 1)` with `(x, y)` the undistorted normalised ray.
-    rays: Vec<[f32; 3]>,
+    rays: Vec<[F; 3]>,
     /// Per depth pixel: the undistorted normalised ray `(x, y)` (point clouds, in the depth frame).
     plain_rays: Vec<[f32; 2]>,
-    t: [f32; 3],
-    k: [f32; 4],
-    dist: Option<[f32; 5]>,
+    t: [F; 3],
+    k: [F; 4],
+    dist: Option<[F; 5]>,
     /// Points with a squared normalised radius beyond this are outside the colour image; not distorting them keeps
     /// the distortion polynomial from folding far-away points back into the image.
-    r2_max: f32,
+    r2_max: F,
     shift_mm: f32,
     proj: Vec<Proj>,
     zbuf: Vec<u32>,
@@ -190,7 +194,7 @@ fn border_r2(cam: &CameraModel) -> f64 {
 }
 
 #[inline(always)]
-fn distort(d: &[f32; 5], x: f32, y: f32) -> (f32, f32) {
+fn distort(d: &[F; 5], x: F, y: F) -> (F, F) {
     let [k1, k2, p1, p2, k3] = *d;
     let r2 = x * x + y * y;
     let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
@@ -231,15 +235,15 @@ impl Registration {
                     r[1][0] * x + r[1][1] * y + r[1][2],
                     r[2][0] * x + r[2][1] * y + r[2][2],
                 ];
-                rays.push([a[0] as f32, a[1] as f32, a[2] as f32]);
+                rays.push(a);
             }
         }
         let t = calib.color_from_depth.translation();
         let k = &calib.color.intrinsics;
         let d = calib.color.distortion;
-        let dist = (!d.is_zero()).then(|| d.coeffs().map(|c| c as f32));
+        let dist = (!d.is_zero()).then(|| d.coeffs());
         // Margin beyond the border so points just outside still round into the edge pixels correctly.
-        let r2_max = (border_r2(&calib.color) * 1.21) as f32;
+        let r2_max = border_r2(&calib.color) * 1.21;
         Ok(Self {
             calib: *calib,
             spec,
@@ -249,8 +253,8 @@ impl Registration {
             ch,
             rays,
             plain_rays,
-            t: [t[0] as f32, t[1] as f32, t[2] as f32],
-            k: [k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32],
+            t: *t,
+            k: [k.fx, k.fy, k.cx, k.cy],
             dist,
             r2_max,
             shift_mm: calib.depth_shift_mm as f32,
@@ -371,7 +375,7 @@ impl Registration {
             *p = if raw == 0 {
                 Proj::default()
             } else {
-                pr.project(a, (raw as f32 + shift) * 0.001)
+                pr.project(a, (raw as F + shift as F) * 0.001)
             };
         }
     }
@@ -381,7 +385,7 @@ impl Registration {
     fn target(&self, p: &Proj) -> Option<usize> {
         let iu = p.u.round_ties_even();
         let iv = p.v.round_ties_even();
-        if iu >= 0.0 && iv >= 0.0 && iu < self.cw as f32 && iv < self.ch as f32 {
+        if iu >= 0.0 && iv >= 0.0 && iu < self.cw as F && iv < self.ch as F {
             Some(iv as usize * self.cw + iu as usize)
         } else {
             None
@@ -409,14 +413,14 @@ impl Registration {
 
     /// One pixel per point, but only points not hidden by a nearer patch (after [`Self::rasterize`]).
     fn splat_visible(&self, out: &mut [u16]) {
-        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance;
         for p in &self.proj {
             if p.z <= 0.0 {
                 continue;
             }
             let Some(i) = self.target(p) else { continue };
             let c = self.zbuf[i];
-            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) * tol {
+            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) as F * tol {
                 continue;
             }
             let mm = p.z * 1000.0 + 0.5;
@@ -441,10 +445,10 @@ impl Registration {
         }
         let (dw, dh, cw, ch) = (self.dw, self.dh, self.cw, self.ch);
         // Colour rows touched by each strip of depth rows (y, y+1).
-        let spans: Vec<(f32, f32)> = (0..dh.saturating_sub(1))
+        let spans: Vec<(F, F)> = (0..dh.saturating_sub(1))
             .map(|y| {
-                let mut lo = f32::INFINITY;
-                let mut hi = f32::NEG_INFINITY;
+                let mut lo = F::INFINITY;
+                let mut hi = F::NEG_INFINITY;
                 for p in self.proj[y * dw..(y + 2) * dw].iter().filter(|p| p.z > 0.0) {
                     lo = lo.min(p.v);
                     hi = hi.max(p.v);
@@ -453,8 +457,8 @@ impl Registration {
                 (lo - 16.0, hi + 16.0)
             })
             .collect();
-        let jump = 1.0 + self.spec.opts.max_jump as f32;
-        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
+        let jump = 1.0 + self.spec.opts.max_jump;
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance;
         let proj = &self.proj;
         let rays = &self.rays;
         let pr = self.projector();
@@ -467,7 +471,7 @@ impl Registration {
                 band.fill(EMPTY);
                 let v0 = b * band_rows;
                 let v1 = v0 + band.len() / cw;
-                let (bv0, bv1) = (v0 as f32 - 0.5, v1 as f32 - 0.5);
+                let (bv0, bv1) = (v0 as F - 0.5, v1 as F - 0.5);
                 for (y, &(lo, hi)) in spans.iter().enumerate() {
                     if hi < bv0 || lo > bv1 {
                         continue;
@@ -504,7 +508,7 @@ impl Registration {
         )?;
         self.project_all(depth.as_slice());
         self.rasterize(false);
-        let tol = 1.0 + self.spec.opts.occlusion_tolerance as f32;
+        let tol = 1.0 + self.spec.opts.occlusion_tolerance;
         let mut out = Image::<Rgb8>::new(self.dw, self.dh);
         let mut valid = Image::<Gray8>::new(self.dw, self.dh);
         let src = color.as_slice();
@@ -515,10 +519,10 @@ impl Registration {
             }
             let Some(t) = self.target(p) else { continue };
             let c = self.zbuf[t];
-            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) * tol {
+            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) as F * tol {
                 continue;
             }
-            let Some(rgb) = bilinear_rgb(src, cw, ch, p.u, p.v) else {
+            let Some(rgb) = bilinear_rgb(src, cw, ch, p.u as f32, p.v as f32) else {
                 continue;
             };
             out.as_mut_slice()[3 * i..3 * i + 3].copy_from_slice(&rgb);
@@ -609,11 +613,11 @@ fn decode(zbuf: &[u32], out: &mut [u16]) {
 /// What rasterising one triangle of the depth grid needs.
 struct Ctx<'a> {
     proj: &'a [Proj],
-    rays: &'a [[f32; 3]],
+    rays: &'a [[F; 3]],
     pr: &'a Projector,
-    jump: f32,
+    jump: F,
     /// 1 + occlusion tolerance.
-    tol: f32,
+    tol: F,
     nearest_vertex: bool,
 }
 
@@ -624,7 +628,7 @@ impl Ctx<'_> {
     fn quad(&self, band: &mut [u32], v0: usize, v1: usize, cw: usize, idx: [usize; 4]) {
         const TRIS: [[usize; 3]; 2] = [[0, 1, 2], [1, 3, 2]];
         let q = idx.map(|i| self.proj[i]);
-        let (mut zmin, mut zmax, mut near, mut valid) = (f32::INFINITY, 0.0f32, q[0], 0);
+        let (mut zmin, mut zmax, mut near, mut valid) = (F::INFINITY, 0.0 as F, q[0], 0);
         for p in &q {
             if p.z > 0.0 {
                 valid += 1;
@@ -677,7 +681,7 @@ impl Ctx<'_> {
                 n += 1;
             }
             if !(q[k].z > 0.0 && q[k].z <= far) {
-                let p = self.pr.project(&self.rays[idx[k]], near.zd);
+                let p = self.pr.project(&self.rays[idx[k]], near.zd as F);
                 if p.z > 0.0 {
                     pts[n] = p;
                     n += 1;
@@ -738,13 +742,13 @@ fn raster(
     t: [&Proj; 3],
     continuous: bool,
     nearest_vertex: bool,
-    zmin: f32,
+    zmin: F,
 ) {
     let [p0, p1, p2] = t;
     let umin = p0.u.min(p1.u).min(p2.u).ceil().max(0.0);
-    let umax = p0.u.max(p1.u).max(p2.u).floor().min(cw as f32 - 1.0);
-    let vmin = p0.v.min(p1.v).min(p2.v).ceil().max(v0 as f32);
-    let vmax = p0.v.max(p1.v).max(p2.v).floor().min(v1 as f32 - 1.0);
+    let umax = p0.u.max(p1.u).max(p2.u).floor().min(cw as F - 1.0);
+    let vmin = p0.v.min(p1.v).min(p2.v).ceil().max(v0 as F);
+    let vmax = p0.v.max(p1.v).max(p2.v).floor().min(v1 as F - 1.0);
     if umin > umax || vmin > vmax {
         return;
     }
@@ -760,17 +764,17 @@ fn raster(
     }
     let inv_area = 1.0 / area;
     let (iz0, iz1, iz2) = (1.0 / p0.z, 1.0 / p1.z, 1.0 / p2.z);
-    const EPS: f32 = -1e-5;
+    const EPS: F = -1e-5;
     let flat = if continuous {
         0
     } else {
-        (zmin.to_bits() & !OCCLUDER) | OCCLUDER
+        ((zmin as f32).to_bits() & !OCCLUDER) | OCCLUDER
     };
     for y in y0..=y1 {
-        let dv = y as f32 - p0.v;
+        let dv = y as F - p0.v;
         let row = &mut band[(y - v0) * cw..(y - v0 + 1) * cw];
         for x in x0..=x1 {
-            let du = x as f32 - p0.u;
+            let du = x as F - p0.u;
             let l1 = (du * e2v - dv * e2u) * inv_area;
             let l2 = (e1u * dv - e1v * du) * inv_area;
             let l0 = 1.0 - l1 - l2;
@@ -789,7 +793,7 @@ fn raster(
                 } else {
                     1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2)
                 };
-                z.to_bits() & !OCCLUDER
+                (z as f32).to_bits() & !OCCLUDER
             } else {
                 flat
             };
