@@ -25,7 +25,11 @@ pub struct ColorHistogram {
 }
 
 fn bin_of(p: [u8; 3]) -> usize {
-    let (r, g, b) = (p[0] as f64 / 255.0, p[1] as f64 / 255.0, p[2] as f64 / 255.0);
+    let (r, g, b) = (
+        p[0] as f64 / 255.0,
+        p[1] as f64 / 255.0,
+        p[2] as f64 / 255.0,
+    );
     let max = r.max(g).max(b);
     let min = r.min(g).min(b);
     let c = max - min;
@@ -71,17 +75,24 @@ impl ColorHistogram {
             return None;
         }
         let s: f64 = raw.iter().sum();
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return None;
         }
-        Some(Self { bins: raw.map(|v| v / s) })
+        Some(Self {
+            bins: raw.map(|v| v / s),
+        })
     }
 
     /// Histogram of the torso of a person box on `image`: the middle half of its width, from 20% to 50% of its
     /// height (the shirt, below the head and above the belt). At most ~1,000 pixels are sampled. `None` when the
     /// region is outside the image.
     pub fn from_torso(image: &Image<Rgb8>, person: &BBox) -> Option<Self> {
-        let region = BBox::new(person.x + 0.25 * person.w, person.y + 0.2 * person.h, 0.5 * person.w, 0.3 * person.h);
+        let region = BBox::new(
+            person.x + 0.25 * person.w,
+            person.y + 0.2 * person.h,
+            0.5 * person.w,
+            0.3 * person.h,
+        );
         Self::from_region(image, &region)
     }
 
@@ -92,7 +103,10 @@ impl ColorHistogram {
         }
         let r = region.clip(image.width() as f64, image.height() as f64)?;
         let (x0, y0) = (r.x.floor() as usize, r.y.floor() as usize);
-        let (x1, y1) = ((r.right().ceil() as usize).min(image.width()), (r.bottom().ceil() as usize).min(image.height()));
+        let (x1, y1) = (
+            (r.right().ceil() as usize).min(image.width()),
+            (r.bottom().ceil() as usize).min(image.height()),
+        );
         let area = (x1.saturating_sub(x0)) * (y1.saturating_sub(y0));
         let step = ((area as f64 / 1000.0).sqrt().ceil() as usize).max(1);
         let data = image.as_slice();
@@ -113,7 +127,12 @@ impl ColorHistogram {
     /// Bhattacharyya distance `sqrt(1 − Σ sqrt(p q))`, 0 = identical, 1 = disjoint (OpenCV's HISTCMP_BHATTACHARYYA
     /// for normalised histograms).
     pub fn bhattacharyya(&self, other: &ColorHistogram) -> f64 {
-        let bc: f64 = self.bins.iter().zip(&other.bins).map(|(p, q)| (p * q).sqrt()).sum();
+        let bc: f64 = self
+            .bins
+            .iter()
+            .zip(&other.bins)
+            .map(|(p, q)| (p * q).sqrt())
+            .sum();
         (1.0 - bc).max(0.0).sqrt()
     }
 
@@ -143,7 +162,20 @@ mod tests {
     #[test]
     fn torso_region_and_blend() {
         // Left half red, right half blue; a box over the left half sees red only.
-        let img = Image::<Rgb8>::from_vec(100, 100, (0..100 * 100).flat_map(|i| if i % 100 < 50 { [220, 10, 10] } else { [10, 10, 220] }).collect()).unwrap();
+        let img = Image::<Rgb8>::from_vec(
+            100,
+            100,
+            (0..100 * 100)
+                .flat_map(|i| {
+                    if i % 100 < 50 {
+                        [220, 10, 10]
+                    } else {
+                        [10, 10, 220]
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
         let h = ColorHistogram::from_torso(&img, &BBox::new(0.0, 0.0, 40.0, 100.0)).unwrap();
         assert_eq!(h.bins()[1], 1.0);
         let mixed = ColorHistogram::from_region(&img, &BBox::new(0.0, 0.0, 100.0, 100.0)).unwrap();

@@ -21,19 +21,33 @@ pub fn assign(costs: &[f64], rows: usize, cols: usize) -> Result<Vec<Option<usiz
         .checked_mul(cols)
         .ok_or_else(|| input("assignment size", format!("{rows}x{cols} overflows")))?;
     if costs.len() != expected {
-        return Err(input("assignment costs", format!("{} values for a {rows}x{cols} matrix", costs.len())));
+        return Err(input(
+            "assignment costs",
+            format!("{} values for a {rows}x{cols} matrix", costs.len()),
+        ));
     }
     if rows == 0 || cols == 0 {
         return Ok(vec![None; rows]);
     }
     // Forbidden pairs get a cost larger than any all-allowed assignment, so they are used only when a row has no
     // allowed column left; they are dropped from the result afterwards.
-    let max_abs = costs.iter().filter(|c| c.is_finite()).fold(0.0f64, |m, c| m.max(c.abs()));
+    let max_abs = costs
+        .iter()
+        .filter(|c| c.is_finite())
+        .fold(0.0f64, |m, c| m.max(c.abs()));
     let big = (max_abs + 1.0) * (rows.max(cols) as f64 + 1.0) * 2.0;
     let transpose = rows > cols;
-    let (n, m) = if transpose { (cols, rows) } else { (rows, cols) };
+    let (n, m) = if transpose {
+        (cols, rows)
+    } else {
+        (rows, cols)
+    };
     let at = |i: usize, j: usize| -> f64 {
-        let c = if transpose { costs[j * cols + i] } else { costs[i * cols + j] };
+        let c = if transpose {
+            costs[j * cols + i]
+        } else {
+            costs[i * cols + j]
+        };
         if c.is_finite() {
             c
         } else {
@@ -52,7 +66,11 @@ pub fn assign(costs: &[f64], rows: usize, cols: usize) -> Result<Vec<Option<usiz
 }
 
 /// Core for `n <= m`: returns the column of every row.
-fn hungarian(n: usize, m: usize, a: impl Fn(usize, usize) -> f64) -> Result<Vec<usize>, PeopleError> {
+fn hungarian(
+    n: usize,
+    m: usize,
+    a: impl Fn(usize, usize) -> f64,
+) -> Result<Vec<usize>, PeopleError> {
     let inf = f64::INFINITY;
     let mut u = vec![0.0; n + 1];
     let mut v = vec![0.0; m + 1];
@@ -83,7 +101,10 @@ fn hungarian(n: usize, m: usize, a: impl Fn(usize, usize) -> f64) -> Result<Vec<
                 }
             }
             if j1 == 0 {
-                return Err(input("assignment costs", "no augmenting column found (non-finite potentials)"));
+                return Err(input(
+                    "assignment costs",
+                    "no augmenting column found (non-finite potentials)",
+                ));
             }
             for j in 0..=m {
                 if used[j] {
@@ -122,7 +143,10 @@ mod tests {
     use proptest::prelude::*;
 
     fn total(c: &[f64], cols: usize, a: &[Option<usize>]) -> f64 {
-        a.iter().enumerate().filter_map(|(i, j)| j.map(|j| c[i * cols + j])).sum()
+        a.iter()
+            .enumerate()
+            .filter_map(|(i, j)| j.map(|j| c[i * cols + j]))
+            .sum()
     }
 
     /// Best total over all injective maps of rows into columns (small sizes only).
@@ -144,7 +168,10 @@ mod tests {
         if rows <= cols {
             rec(c, rows, cols, 0, &mut vec![false; cols])
         } else {
-            let t: Vec<f64> = (0..cols).flat_map(|j| (0..rows).map(move |i| (i, j))).map(|(i, j)| c[i * cols + j]).collect();
+            let t: Vec<f64> = (0..cols)
+                .flat_map(|j| (0..rows).map(move |i| (i, j)))
+                .map(|(i, j)| c[i * cols + j])
+                .collect();
             rec(&t, cols, rows, 0, &mut vec![false; rows])
         }
     }

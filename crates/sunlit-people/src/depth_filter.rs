@@ -46,10 +46,18 @@ impl RejectReason {
 #[serde(tag = "rule", rename_all = "snake_case")]
 pub enum DepthRule {
     /// The paper's rule: mean of the valid torso pixels, accept `|H − target| ≤ tolerance · target`.
-    Paper { target_height_m: f64, tolerance: f64 },
+    Paper {
+        target_height_m: f64,
+        tolerance: f64,
+    },
     /// Sunlit's rule: median of the valid torso pixels, accept `min ≤ H ≤ max`, require a share of valid pixels and
     /// a torso depth no further than `max_range_m`.
-    Band { min_height_m: f64, max_height_m: f64, min_valid_share: f64, max_range_m: f64 },
+    Band {
+        min_height_m: f64,
+        max_height_m: f64,
+        min_valid_share: f64,
+        max_range_m: f64,
+    },
 }
 
 /// Options for the depth filter, as read from a config file or the command line; validate with
@@ -112,7 +120,14 @@ pub struct DepthFilterSpec {
 
 impl Default for DepthFilterSpec {
     fn default() -> Self {
-        Self { rule: DepthRule::Band { min_height_m: 1.0, max_height_m: 2.1, min_valid_share: 0.25, max_range_m: 8.0 } }
+        Self {
+            rule: DepthRule::Band {
+                min_height_m: 1.0,
+                max_height_m: 2.1,
+                min_valid_share: 0.25,
+                max_range_m: 8.0,
+            },
+        }
     }
 }
 
@@ -120,7 +135,12 @@ impl DepthFilterSpec {
     /// Validates options into a spec.
     pub fn new(o: &DepthFilterOptions) -> Result<Self, PeopleError> {
         match o.rule {
-            RuleName::Band => Self::band(o.min_height_m, o.max_height_m, o.min_valid_share, o.max_range_m),
+            RuleName::Band => Self::band(
+                o.min_height_m,
+                o.max_height_m,
+                o.min_valid_share,
+                o.max_range_m,
+            ),
             RuleName::Paper => Self::paper(o.target_height_m, o.tolerance),
         }
     }
@@ -129,20 +149,40 @@ impl DepthFilterSpec {
     pub fn paper(target_height_m: f64, tolerance: f64) -> Result<Self, PeopleError> {
         check_range("target_height_m", target_height_m, 0.1, 5.0)?;
         check_range("tolerance", tolerance, 0.0, 0.99)?;
-        Ok(Self { rule: DepthRule::Paper { target_height_m, tolerance } })
+        Ok(Self {
+            rule: DepthRule::Paper {
+                target_height_m,
+                tolerance,
+            },
+        })
     }
 
     /// Sunlit's rule: accept heights in `[min_height_m, max_height_m]` with at least `min_valid_share` of the torso
     /// carrying depth, no further than `max_range_m`.
-    pub fn band(min_height_m: f64, max_height_m: f64, min_valid_share: f64, max_range_m: f64) -> Result<Self, PeopleError> {
+    pub fn band(
+        min_height_m: f64,
+        max_height_m: f64,
+        min_valid_share: f64,
+        max_range_m: f64,
+    ) -> Result<Self, PeopleError> {
         check_range("min_height_m", min_height_m, 0.1, 5.0)?;
         check_range("max_height_m", max_height_m, 0.1, 5.0)?;
         if min_height_m >= max_height_m {
-            return Err(spec("min_height_m", format!("{min_height_m} must be below max_height_m {max_height_m}")));
+            return Err(spec(
+                "min_height_m",
+                format!("{min_height_m} must be below max_height_m {max_height_m}"),
+            ));
         }
         check_range("min_valid_share", min_valid_share, 0.0, 1.0)?;
         check_range("max_range_m", max_range_m, 0.1, 65.0)?;
-        Ok(Self { rule: DepthRule::Band { min_height_m, max_height_m, min_valid_share, max_range_m } })
+        Ok(Self {
+            rule: DepthRule::Band {
+                min_height_m,
+                max_height_m,
+                min_valid_share,
+                max_range_m,
+            },
+        })
     }
 
     pub fn rule(&self) -> DepthRule {
@@ -210,10 +250,18 @@ impl DepthFilter {
         depth: &Image<DepthMm>,
         intrinsics: &Intrinsics,
     ) -> Result<FilterOutcome, PeopleError> {
-        check_image("depth for the depth filter", depth, intrinsics.width, intrinsics.height)?;
+        check_image(
+            "depth for the depth filter",
+            depth,
+            intrinsics.width,
+            intrinsics.height,
+        )?;
         let b = detection.person;
         if !b.is_valid() {
-            return Err(input("detection box", format!("{b:?} is not a finite box with positive size")));
+            return Err(input(
+                "detection box",
+                format!("{b:?} is not a finite box with positive size"),
+            ));
         }
         let (patch, centre) = torso_patch(&b, depth.width(), depth.height());
         let mut values = Vec::new();
@@ -230,9 +278,15 @@ impl DepthFilter {
                 }
             }
         }
-        let valid_share = if total == 0 { 0.0 } else { values.len() as f64 / total as f64 };
+        let valid_share = if total == 0 {
+            0.0
+        } else {
+            values.len() as f64 / total as f64
+        };
         let torso_patch = match patch {
-            Some([x0, y0, x1, y1]) => BBox::new(x0 as f64, y0 as f64, (x1 - x0) as f64, (y1 - y0) as f64),
+            Some([x0, y0, x1, y1]) => {
+                BBox::new(x0 as f64, y0 as f64, (x1 - x0) as f64, (y1 - y0) as f64)
+            }
             None => BBox::new(centre[0], centre[1], 0.0, 0.0),
         };
         let mut out = FilterOutcome {
@@ -249,14 +303,19 @@ impl DepthFilter {
             return Ok(out);
         }
         let z = match self.spec.rule {
-            DepthRule::Paper { .. } => values.iter().map(|&d| d as f64).sum::<f64>() / values.len() as f64 / 1000.0,
+            DepthRule::Paper { .. } => {
+                values.iter().map(|&d| d as f64).sum::<f64>() / values.len() as f64 / 1000.0
+            }
             DepthRule::Band { .. } => median_mm(&mut values) / 1000.0,
         };
         let h = z * b.h / intrinsics.fy;
         out.torso_depth_m = Some(z);
         out.height_m = Some(h);
         out.reason = match self.spec.rule {
-            DepthRule::Paper { target_height_m, tolerance } => {
+            DepthRule::Paper {
+                target_height_m,
+                tolerance,
+            } => {
                 if h < target_height_m * (1.0 - tolerance) {
                     Some(RejectReason::TooSmall)
                 } else if h > target_height_m * (1.0 + tolerance) {
@@ -265,7 +324,12 @@ impl DepthFilter {
                     None
                 }
             }
-            DepthRule::Band { min_height_m, max_height_m, min_valid_share, max_range_m } => {
+            DepthRule::Band {
+                min_height_m,
+                max_height_m,
+                min_valid_share,
+                max_range_m,
+            } => {
                 if valid_share < min_valid_share {
                     Some(RejectReason::NoDepth)
                 } else if z > max_range_m {
@@ -301,7 +365,10 @@ pub(crate) fn torso_patch(b: &BBox, width: usize, height: usize) -> (Option<[usi
     if x1 <= x0 || y1 <= y0 {
         return (None, centre);
     }
-    (Some([x0 as usize, y0 as usize, x1 as usize, y1 as usize]), centre)
+    (
+        Some([x0 as usize, y0 as usize, x1 as usize, y1 as usize]),
+        centre,
+    )
 }
 
 /// Median (mean of the two middle values for an even count). `values` must not be empty.
@@ -332,8 +399,14 @@ mod tests {
         assert_eq!(p, Some([136, 80, 144, 100]));
         assert_eq!(c, [139.5, 89.5]);
         // A tiny box still gets one pixel; one outside the image gets none.
-        assert_eq!(torso_patch(&BBox::new(10.0, 10.0, 3.0, 5.0), 512, 424).0, Some([11, 11, 12, 12]));
-        assert_eq!(torso_patch(&BBox::new(600.0, 10.0, 30.0, 50.0), 512, 424).0, None);
+        assert_eq!(
+            torso_patch(&BBox::new(10.0, 10.0, 3.0, 5.0), 512, 424).0,
+            Some([11, 11, 12, 12])
+        );
+        assert_eq!(
+            torso_patch(&BBox::new(600.0, 10.0, 30.0, 50.0), 512, 424).0,
+            None
+        );
     }
 
     #[test]
@@ -346,19 +419,35 @@ mod tests {
     #[test]
     fn reasons() {
         let f = DepthFilter::new(DepthFilterSpec::default());
-        let det = |h: f64| Detection { window: BBox::new(0.0, 0.0, 1.0, 1.0), person: BBox::new(200.0, 50.0, h * 0.4, h), score: 0.0 };
+        let det = |h: f64| Detection {
+            window: BBox::new(0.0, 0.0, 1.0, 1.0),
+            person: BBox::new(200.0, 50.0, h * 0.4, h),
+            score: 0.0,
+        };
         let far = Image::<DepthMm>::filled(512, 424, 9000);
-        assert_eq!(f.apply(&det(70.0), &far, &k()).unwrap().reason, Some(RejectReason::TooFar));
+        assert_eq!(
+            f.apply(&det(70.0), &far, &k()).unwrap().reason,
+            Some(RejectReason::TooFar)
+        );
         let near = Image::<DepthMm>::filled(512, 424, 2000);
         // 2 m: 1.0..2.1 m is 182.5..383 px.
-        assert_eq!(f.apply(&det(150.0), &near, &k()).unwrap().reason, Some(RejectReason::TooSmall));
+        assert_eq!(
+            f.apply(&det(150.0), &near, &k()).unwrap().reason,
+            Some(RejectReason::TooSmall)
+        );
         assert_eq!(f.apply(&det(200.0), &near, &k()).unwrap().reason, None);
         assert!(f.apply(&det(390.0), &near, &k()).unwrap().reason == Some(RejectReason::TooTall));
         let none = Image::<DepthMm>::new(512, 424);
         let o = f.apply(&det(200.0), &none, &k()).unwrap();
-        assert_eq!((o.reason, o.valid_share, o.torso_depth_m), (Some(RejectReason::NoDepth), 0.0, None));
+        assert_eq!(
+            (o.reason, o.valid_share, o.torso_depth_m),
+            (Some(RejectReason::NoDepth), 0.0, None)
+        );
         assert!(f.apply(&det(200.0), &Image::new(10, 10), &k()).is_err());
-        let nan = Detection { person: BBox::new(f64::NAN, 0.0, 1.0, 1.0), ..det(1.0) };
+        let nan = Detection {
+            person: BBox::new(f64::NAN, 0.0, 1.0, 1.0),
+            ..det(1.0)
+        };
         assert!(f.apply(&nan, &near, &k()).is_err());
     }
 
@@ -369,24 +458,47 @@ mod tests {
         let depth = Image::<DepthMm>::from_fn(512, 424, |x, _| if x < 249 { 6000 } else { 2000 });
         let band = DepthFilter::new(DepthFilterSpec::default());
         let paper = DepthFilter::new(DepthFilterSpec::paper(2.5, 0.1).unwrap());
-        let det = Detection { window: b, person: b, score: 0.0 };
+        let det = Detection {
+            window: b,
+            person: b,
+            score: 0.0,
+        };
         let ob = band.apply(&det, &depth, &k()).unwrap();
         assert_eq!(ob.torso_depth_m, Some(2.0));
         let op = paper.apply(&det, &depth, &k()).unwrap();
         assert!((op.torso_depth_m.unwrap() - 3.6).abs() < 1e-9, "{op:?}");
         let shares = DepthFilterSpec::band(1.0, 2.1, 0.8, 8.0).unwrap();
         let holes = Image::<DepthMm>::from_fn(512, 424, |x, _| if x % 2 == 0 { 0 } else { 2000 });
-        assert_eq!(DepthFilter::new(shares).apply(&det, &holes, &k()).unwrap().reason, Some(RejectReason::NoDepth));
+        assert_eq!(
+            DepthFilter::new(shares)
+                .apply(&det, &holes, &k())
+                .unwrap()
+                .reason,
+            Some(RejectReason::NoDepth)
+        );
     }
 
     #[test]
     fn options_round_trip_through_serde() {
-        let o: DepthFilterOptions = serde_json::from_str(r#"{"rule":"paper","target_height_m":1.8}"#).unwrap();
+        let o: DepthFilterOptions =
+            serde_json::from_str(r#"{"rule":"paper","target_height_m":1.8}"#).unwrap();
         let s = DepthFilterSpec::new(&o).unwrap();
-        assert_eq!(s.rule(), DepthRule::Paper { target_height_m: 1.8, tolerance: 0.1 });
-        let bad = DepthFilterOptions { min_valid_share: f64::NAN, ..Default::default() };
+        assert_eq!(
+            s.rule(),
+            DepthRule::Paper {
+                target_height_m: 1.8,
+                tolerance: 0.1
+            }
+        );
+        let bad = DepthFilterOptions {
+            min_valid_share: f64::NAN,
+            ..Default::default()
+        };
         let e = DepthFilterSpec::new(&bad).unwrap_err();
         assert!(e.to_string().contains("min_valid_share"), "{e}");
-        assert_eq!(serde_json::to_string(&RejectReason::TooSmall).unwrap(), "\"too_small\"");
+        assert_eq!(
+            serde_json::to_string(&RejectReason::TooSmall).unwrap(),
+            "\"too_small\""
+        );
     }
 }

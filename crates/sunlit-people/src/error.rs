@@ -27,17 +27,31 @@ pub enum PeopleError {
 }
 
 pub(crate) fn spec(field: &'static str, reason: impl Into<String>) -> PeopleError {
-    PeopleError::InvalidSpec { field, reason: reason.into() }
+    PeopleError::InvalidSpec {
+        field,
+        reason: reason.into(),
+    }
 }
 
 pub(crate) fn input(field: &'static str, reason: impl Into<String>) -> PeopleError {
-    PeopleError::InvalidInput { field, reason: reason.into() }
+    PeopleError::InvalidInput {
+        field,
+        reason: reason.into(),
+    }
 }
 
 /// Checks that `value` is finite and inside `[lo, hi]`.
-pub(crate) fn check_range(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<f64, PeopleError> {
+pub(crate) fn check_range(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, PeopleError> {
     if !value.is_finite() || value < lo || value > hi {
-        return Err(spec(field, format!("must be finite and in [{lo}, {hi}], got {value}")));
+        return Err(spec(
+            field,
+            format!("must be finite and in [{lo}, {hi}], got {value}"),
+        ));
     }
     Ok(value)
 }

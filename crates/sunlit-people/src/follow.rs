@@ -178,7 +178,10 @@ impl FollowTarget {
     /// Advances with the tracker's confirmed tracks of the frame at `timestamp_ns`.
     pub fn update(&mut self, timestamp_ns: u64, tracks: &[Track]) -> FollowState {
         let o = *self.spec.options();
-        let visible: Vec<&Track> = tracks.iter().filter(|t| t.status == TrackStatus::Confirmed && t.updated).collect();
+        let visible: Vec<&Track> = tracks
+            .iter()
+            .filter(|t| t.status == TrackStatus::Confirmed && t.updated)
+            .collect();
         let mut state = FollowState {
             timestamp_ns,
             status: FollowStatus::Searching,
@@ -190,7 +193,10 @@ impl FollowTarget {
         };
         if let Some(mut tg) = self.target {
             let unseen_s = timestamp_ns.saturating_sub(tg.last_seen_ns) as f64 * 1e-9;
-            let predicted = [tg.position[0] + tg.velocity[0] * unseen_s, tg.position[1] + tg.velocity[1] * unseen_s];
+            let predicted = [
+                tg.position[0] + tg.velocity[0] * unseen_s,
+                tg.position[1] + tg.velocity[1] * unseen_s,
+            ];
             let model = tg.model;
             let looks = |t: &Track| match (&model, &t.appearance) {
                 (Some(m), Some(a)) => Some(m.bhattacharyya(a)),
@@ -205,9 +211,13 @@ impl FollowTarget {
                         let better = visible
                             .iter()
                             .copied()
-                            .filter(|c| c.id != t.id && dist(c.position_m, predicted) <= o.max_gate_m)
+                            .filter(|c| {
+                                c.id != t.id && dist(c.position_m, predicted) <= o.max_gate_m
+                            })
                             .filter_map(|c| looks(c).map(|d| (d, c)))
-                            .filter(|(d, _)| *d <= o.appearance_threshold && *d + o.switch_margin < d_own)
+                            .filter(|(d, _)| {
+                                *d <= o.appearance_threshold && *d + o.switch_margin < d_own
+                            })
                             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
                         if let Some((_, c)) = better {
                             chosen = Some(c);
@@ -217,8 +227,11 @@ impl FollowTarget {
                 chosen
             } else {
                 let gate = (o.gate_m + o.gate_growth_mps * unseen_s).min(o.max_gate_m);
-                let in_gate: Vec<&Track> =
-                    visible.iter().copied().filter(|c| dist(c.position_m, predicted) <= gate).collect();
+                let in_gate: Vec<&Track> = visible
+                    .iter()
+                    .copied()
+                    .filter(|c| dist(c.position_m, predicted) <= gate)
+                    .collect();
                 let with_app: Vec<(f64, &Track)> = in_gate
                     .iter()
                     .copied()
@@ -242,7 +255,9 @@ impl FollowTarget {
             };
             if let Some(t) = chosen {
                 let appearance_distance = looks(t);
-                let clear = visible.iter().all(|c| c.id == t.id || c.bbox.intersection(&t.bbox) <= 0.0);
+                let clear = visible
+                    .iter()
+                    .all(|c| c.id == t.id || c.bbox.intersection(&t.bbox) <= 0.0);
                 if clear {
                     match (&mut tg.model, &t.appearance) {
                         (Some(m), Some(a)) => m.blend(a, o.appearance_alpha),
@@ -264,8 +279,11 @@ impl FollowTarget {
             }
             if unseen_s <= o.max_occluded_s {
                 // Prefer the tracker's own prediction while it still coasts the track.
-                let coasting = tracks.iter().find(|t| t.id == tg.track_id && t.status == TrackStatus::Confirmed);
-                let (p, v) = coasting.map_or((predicted, tg.velocity), |t| (t.position_m, t.velocity_mps));
+                let coasting = tracks
+                    .iter()
+                    .find(|t| t.id == tg.track_id && t.status == TrackStatus::Confirmed);
+                let (p, v) =
+                    coasting.map_or((predicted, tg.velocity), |t| (t.position_m, t.velocity_mps));
                 state.status = FollowStatus::Occluded;
                 state.track_id = Some(tg.track_id);
                 state.position_m = Some(p);
@@ -285,7 +303,9 @@ impl FollowTarget {
         // Searching: lock by mode.
         let pick = match o.mode {
             FollowMode::Nearest => visible.iter().copied().min_by(|a, b| {
-                dist(a.position_m, [0.0, 0.0]).total_cmp(&dist(b.position_m, [0.0, 0.0])).then(a.id.cmp(&b.id))
+                dist(a.position_m, [0.0, 0.0])
+                    .total_cmp(&dist(b.position_m, [0.0, 0.0]))
+                    .then(a.id.cmp(&b.id))
             }),
             FollowMode::Track(id) => visible.iter().copied().find(|t| t.id == id),
         };
@@ -339,14 +359,38 @@ mod tests {
     fn states_through_occlusion_loss_and_search() {
         let mut f = FollowTarget::new(FollowSpec::default());
         assert_eq!(f.update(0, &[]).status, FollowStatus::Searching);
-        let s = f.update(S, &[track(3, 0.0, 4.0, RED, true), track(2, 1.0, 2.0, BLUE, true)]);
-        assert_eq!((s.status, s.track_id, s.people_in_view), (FollowStatus::Following, Some(2), 2));
-        let s = f.update(2 * S, &[track(3, 0.0, 4.0, RED, true), track(2, 1.0, 2.0, BLUE, false)]);
+        let s = f.update(
+            S,
+            &[
+                track(3, 0.0, 4.0, RED, true),
+                track(2, 1.0, 2.0, BLUE, true),
+            ],
+        );
+        assert_eq!(
+            (s.status, s.track_id, s.people_in_view),
+            (FollowStatus::Following, Some(2), 2)
+        );
+        let s = f.update(
+            2 * S,
+            &[
+                track(3, 0.0, 4.0, RED, true),
+                track(2, 1.0, 2.0, BLUE, false),
+            ],
+        );
         assert_eq!((s.status, s.track_id), (FollowStatus::Occluded, Some(2)));
         let s = f.update(5 * S, &[track(3, 0.0, 4.0, RED, true)]);
-        assert_eq!((s.status, s.position_m, s.velocity_mps), (FollowStatus::Lost, Some([1.0, 2.0]), None));
+        assert_eq!(
+            (s.status, s.position_m, s.velocity_mps),
+            (FollowStatus::Lost, Some([1.0, 2.0]), None)
+        );
         // Back after 6 s as a new track, far from where it was lost but looking the same: re-acquired.
-        let s = f.update(7 * S, &[track(3, 0.0, 4.0, RED, true), track(9, 2.5, 3.0, BLUE, true)]);
+        let s = f.update(
+            7 * S,
+            &[
+                track(3, 0.0, 4.0, RED, true),
+                track(9, 2.5, 3.0, BLUE, true),
+            ],
+        );
         assert_eq!((s.status, s.track_id), (FollowStatus::Following, Some(9)));
         // Gone for more than 10 s: searching, and the nearest person (the red one) is locked instead.
         let s = f.update(18 * S, &[track(3, 0.0, 4.0, RED, true)]);
@@ -355,19 +399,48 @@ mod tests {
 
     #[test]
     fn appearance_overrules_swapped_ids() {
-        let mut f = FollowTarget::new(FollowSpec::new(FollowOptions { mode: FollowMode::Track(1), ..Default::default() }).unwrap());
-        assert_eq!(f.update(0, &[track(2, 0.5, 3.0, RED, true)]).status, FollowStatus::Searching);
-        let s = f.update(S, &[track(1, 0.0, 3.0, BLUE, true), track(2, 0.5, 3.0, RED, true)]);
+        let mut f = FollowTarget::new(
+            FollowSpec::new(FollowOptions {
+                mode: FollowMode::Track(1),
+                ..Default::default()
+            })
+            .unwrap(),
+        );
+        assert_eq!(
+            f.update(0, &[track(2, 0.5, 3.0, RED, true)]).status,
+            FollowStatus::Searching
+        );
+        let s = f.update(
+            S,
+            &[
+                track(1, 0.0, 3.0, BLUE, true),
+                track(2, 0.5, 3.0, RED, true),
+            ],
+        );
         assert_eq!(s.track_id, Some(1));
         // The tracker swapped the ids in a crossing: id 1 is now red.
-        let s = f.update(2 * S, &[track(1, 0.3, 3.0, RED, true), track(2, 0.2, 3.0, BLUE, true)]);
+        let s = f.update(
+            2 * S,
+            &[
+                track(1, 0.3, 3.0, RED, true),
+                track(2, 0.2, 3.0, BLUE, true),
+            ],
+        );
         assert_eq!((s.status, s.track_id), (FollowStatus::Following, Some(2)));
         assert_eq!(s.appearance_distance, Some(0.0));
     }
 
     #[test]
     fn spec_checks() {
-        assert!(FollowSpec::new(FollowOptions { max_lost_s: 1.0, ..Default::default() }).is_err());
-        assert!(FollowSpec::new(FollowOptions { appearance_threshold: 2.0, ..Default::default() }).is_err());
+        assert!(FollowSpec::new(FollowOptions {
+            max_lost_s: 1.0,
+            ..Default::default()
+        })
+        .is_err());
+        assert!(FollowSpec::new(FollowOptions {
+            appearance_threshold: 2.0,
+            ..Default::default()
+        })
+        .is_err());
     }
 }

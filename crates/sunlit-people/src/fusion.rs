@@ -12,12 +12,28 @@ use sunlit_core::{BBox, Detection, Modality};
 /// Maps a box seen by camera `from` to camera `to`, treating the person as a plane facing the camera at depth
 /// `depth_m` (in `from`'s frame): the four corners are back-projected, moved by `to_from_from` and projected.
 /// `None` when the result is behind `to` or degenerate.
-pub fn map_box(b: &BBox, depth_m: f64, from: &CameraModel, to: &CameraModel, to_from_from: &RigidTransform) -> Option<BBox> {
-    if !(depth_m.is_finite() && depth_m > 0.0) || !b.is_valid() {
+pub fn map_box(
+    b: &BBox,
+    depth_m: f64,
+    from: &CameraModel,
+    to: &CameraModel,
+    to_from_from: &RigidTransform,
+) -> Option<BBox> {
+    if !(depth_m.is_finite() && depth_m > 0.0 && b.is_valid()) {
         return None;
     }
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for (u, v) in [(b.x, b.y), (b.right(), b.y), (b.x, b.bottom()), (b.right(), b.bottom())] {
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (u, v) in [
+        (b.x, b.y),
+        (b.right(), b.y),
+        (b.x, b.bottom()),
+        (b.right(), b.bottom()),
+    ] {
         let p = to_from_from.apply(from.unproject(u, v, depth_m));
         let [pu, pv] = to.project(p)?;
         x0 = x0.min(pu);
@@ -31,13 +47,29 @@ pub fn map_box(b: &BBox, depth_m: f64, from: &CameraModel, to: &CameraModel, to_
 
 /// A box on the depth/IR grid moved onto the colour grid (`color` may be the calibration's colour camera scaled to
 /// the detection resolution, e.g. 960x540).
-pub fn color_box_from_depth(b: &BBox, depth_m: f64, calib: &RgbdCalibration, color: &CameraModel) -> Option<BBox> {
+pub fn color_box_from_depth(
+    b: &BBox,
+    depth_m: f64,
+    calib: &RgbdCalibration,
+    color: &CameraModel,
+) -> Option<BBox> {
     map_box(b, depth_m, &calib.depth, color, &calib.color_from_depth)
 }
 
 /// A box on the colour grid moved onto the depth/IR grid; `depth_m` in the colour camera's frame.
-pub fn depth_box_from_color(b: &BBox, depth_m: f64, calib: &RgbdCalibration, color: &CameraModel) -> Option<BBox> {
-    map_box(b, depth_m, color, &calib.depth, &calib.color_from_depth.inverse())
+pub fn depth_box_from_color(
+    b: &BBox,
+    depth_m: f64,
+    calib: &RgbdCalibration,
+    color: &CameraModel,
+) -> Option<BBox> {
+    map_box(
+        b,
+        depth_m,
+        color,
+        &calib.depth,
+        &calib.color_from_depth.inverse(),
+    )
 }
 
 /// A detection the depth filter kept, located in its own camera's frame.
@@ -57,7 +89,9 @@ pub struct FusionSpec {
 
 impl Default for FusionSpec {
     fn default() -> Self {
-        Self { max_distance_m: 0.5 }
+        Self {
+            max_distance_m: 0.5,
+        }
     }
 }
 
@@ -123,9 +157,17 @@ pub fn fuse(
     spec: &FusionSpec,
 ) -> Vec<FusedPerson> {
     let depth_from_color = color_from_depth.inverse();
-    let ir: Vec<(usize, &Located)> = if weights.ir > 0.0 { ir.iter().enumerate().collect() } else { Vec::new() };
+    let ir: Vec<(usize, &Located)> = if weights.ir > 0.0 {
+        ir.iter().enumerate().collect()
+    } else {
+        Vec::new()
+    };
     let color: Vec<(usize, &Located, Vec3)> = if weights.color > 0.0 {
-        color.iter().enumerate().map(|(i, l)| (i, l, depth_from_color.apply(l.person.camera_m))).collect()
+        color
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (i, l, depth_from_color.apply(l.person.camera_m)))
+            .collect()
     } else {
         Vec::new()
     };
@@ -160,7 +202,12 @@ pub fn fuse(
                     confidence: 1.0 - (1.0 - conf_ir) * (1.0 - conf_c),
                 });
             }
-            None => out.push(FusedPerson { ir: Some(*ia), color: None, depth_frame_m: l.person.camera_m, confidence: conf_ir }),
+            None => out.push(FusedPerson {
+                ir: Some(*ia),
+                color: None,
+                depth_frame_m: l.person.camera_m,
+                confidence: conf_ir,
+            }),
         }
     }
     for (b, (ic, lc, pc)) in color.iter().enumerate() {
@@ -187,8 +234,14 @@ mod tests {
 
     fn calib() -> RgbdCalibration {
         RgbdCalibration {
-            color: CameraModel::new(Intrinsics::new(1920, 1080, 1060.0, 1060.0, 959.5, 539.5).unwrap(), Distortion::default()),
-            depth: CameraModel::new(Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(), Distortion::default()),
+            color: CameraModel::new(
+                Intrinsics::new(1920, 1080, 1060.0, 1060.0, 959.5, 539.5).unwrap(),
+                Distortion::default(),
+            ),
+            depth: CameraModel::new(
+                Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(),
+                Distortion::default(),
+            ),
             color_from_depth: RigidTransform::from_rodrigues([0.0, 0.01, 0.0], [-0.052, 0.0, 0.0]),
             depth_shift_mm: 0.0,
         }
@@ -206,7 +259,8 @@ mod tests {
         let back = depth_box_from_color(&cb, zc, &c, &c.color).unwrap();
         assert!(back.iou(&b) > 0.98, "{back:?}");
         let half = c.color.intrinsics.scaled_to(960, 540).unwrap();
-        let hb = color_box_from_depth(&b, z, &c, &CameraModel::new(half, Distortion::default())).unwrap();
+        let hb = color_box_from_depth(&b, z, &c, &CameraModel::new(half, Distortion::default()))
+            .unwrap();
         assert!((hb.h * 2.0 - cb.h).abs() < 0.01);
         assert!(map_box(&b, -1.0, &c.depth, &c.color, &c.color_from_depth).is_none());
     }
@@ -214,7 +268,11 @@ mod tests {
     #[test]
     fn weights_switch_modalities() {
         let l = |x: f64, s: f64| Located {
-            detection: Detection { window: BBox::default(), person: BBox::default(), score: s },
+            detection: Detection {
+                window: BBox::default(),
+                person: BBox::default(),
+                score: s,
+            },
             person: Person3d {
                 camera_m: [x, 0.0, 4.0],
                 camera_cov: [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 1e-2]],
@@ -225,11 +283,32 @@ mod tests {
         };
         let t = RigidTransform::identity();
         let s = FusionSpec::default();
-        let both = ModalityWeights { color: 1.0, ir: 1.0 };
-        let out = fuse(&[l(0.0, 0.5), l(3.0, 0.5)], &[l(0.3, 2.0), l(3.2, 0.0), l(9.0, 1.0)], &t, both, &s);
-        assert_eq!(out.iter().map(|f| (f.ir, f.color)).collect::<Vec<_>>(), vec![(Some(0), Some(0)), (Some(1), Some(1)), (None, Some(2))]);
+        let both = ModalityWeights {
+            color: 1.0,
+            ir: 1.0,
+        };
+        let out = fuse(
+            &[l(0.0, 0.5), l(3.0, 0.5)],
+            &[l(0.3, 2.0), l(3.2, 0.0), l(9.0, 1.0)],
+            &t,
+            both,
+            &s,
+        );
+        assert_eq!(
+            out.iter().map(|f| (f.ir, f.color)).collect::<Vec<_>>(),
+            vec![(Some(0), Some(0)), (Some(1), Some(1)), (None, Some(2))]
+        );
         assert!((out[0].depth_frame_m[0] - 0.15).abs() < 1e-9);
-        let dark = fuse(&[l(0.0, 0.5)], &[l(0.3, 2.0), l(5.0, 2.0)], &t, ModalityWeights { color: 0.0, ir: 1.0 }, &s);
+        let dark = fuse(
+            &[l(0.0, 0.5)],
+            &[l(0.3, 2.0), l(5.0, 2.0)],
+            &t,
+            ModalityWeights {
+                color: 0.0,
+                ir: 1.0,
+            },
+            &s,
+        );
         assert_eq!(dark.len(), 1);
         assert_eq!(dark[0].color, None);
         assert!((dark[0].confidence - logistic(0.5)).abs() < 1e-12);

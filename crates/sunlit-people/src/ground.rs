@@ -26,7 +26,11 @@ pub struct DepthNoise {
 
 impl Default for DepthNoise {
     fn default() -> Self {
-        Self { a_m: 0.004, b_per_m: 0.0025, pixel_sigma: 3.0 }
+        Self {
+            a_m: 0.004,
+            b_per_m: 0.0025,
+            pixel_sigma: 3.0,
+        }
     }
 }
 
@@ -36,7 +40,11 @@ impl DepthNoise {
         check_range("depth noise a", a_m, 0.0, 1.0)?;
         check_range("depth noise b", b_per_m, 0.0, 1.0)?;
         check_range("pixel sigma", pixel_sigma, 0.0, 100.0)?;
-        Ok(Self { a_m, b_per_m, pixel_sigma })
+        Ok(Self {
+            a_m,
+            b_per_m,
+            pixel_sigma,
+        })
     }
     /// `σ_z` at depth `z` metres.
     pub fn sigma_z(&self, z: f64) -> f64 {
@@ -71,7 +79,12 @@ impl GroundPlane {
     /// down; |tilt| < 85°), no roll.
     pub fn from_height_tilt(height_m: f64, tilt_rad: f64) -> Result<Self, PeopleError> {
         check_range("camera height", height_m, 0.01, 100.0)?;
-        check_range("camera tilt", tilt_rad, -85f64.to_radians(), 85f64.to_radians())?;
+        check_range(
+            "camera tilt",
+            tilt_rad,
+            -85f64.to_radians(),
+            85f64.to_radians(),
+        )?;
         Self::from_normal_height([0.0, -tilt_rad.cos(), -tilt_rad.sin()], height_m)
     }
 
@@ -80,18 +93,29 @@ impl GroundPlane {
         check_range("camera height", height_m, 1e-3, 1e3)?;
         let len = norm(normal);
         if !len.is_finite() || len < 1e-9 {
-            return Err(spec("ground normal", format!("{normal:?} has no direction")));
+            return Err(spec(
+                "ground normal",
+                format!("{normal:?} has no direction"),
+            ));
         }
         let n = scale(normal, 1.0 / len);
         // Ground x: the camera's x axis flattened onto the plane; must not be (nearly) the normal itself.
         let ex = sub([1.0, 0.0, 0.0], scale(n, n[0]));
         let lx = norm(ex);
         if lx < 1e-3 {
-            return Err(spec("ground normal", "the camera's x axis is perpendicular to the ground (rolled 90°)"));
+            return Err(spec(
+                "ground normal",
+                "the camera's x axis is perpendicular to the ground (rolled 90°)",
+            ));
         }
         let axis_x = scale(ex, 1.0 / lx);
         let axis_z = cross(n, axis_x);
-        Ok(Self { normal: n, height_m, axis_x, axis_z })
+        Ok(Self {
+            normal: n,
+            height_m,
+            axis_x,
+            axis_z,
+        })
     }
 
     /// Up normal (unit, camera frame).
@@ -117,7 +141,10 @@ impl GroundPlane {
     /// The camera-frame point `height` above ground position `g`.
     pub fn from_ground(&self, g: [f64; 2], height: f64) -> Vec3 {
         let foot = scale(self.normal, -self.height_m);
-        add(add(foot, scale(self.axis_x, g[0])), add(scale(self.axis_z, g[1]), scale(self.normal, height)))
+        add(
+            add(foot, scale(self.axis_x, g[0])),
+            add(scale(self.axis_z, g[1]), scale(self.normal, height)),
+        )
     }
     /// A camera-frame covariance seen on the ground axes (2x2).
     pub fn project_cov(&self, c: &[[f64; 3]; 3]) -> [[f64; 2]; 2] {
@@ -191,7 +218,12 @@ pub fn estimate_ground(
     noise: &DepthNoise,
     s: &GroundFitSpec,
 ) -> Result<GroundFit, PeopleError> {
-    check_image("depth for the ground fit", depth, camera.width(), camera.height())?;
+    check_image(
+        "depth for the ground fit",
+        depth,
+        camera.width(),
+        camera.height(),
+    )?;
     if s.stride == 0 || s.iterations == 0 {
         return Err(spec("ground fit", "stride and iterations must be > 0"));
     }
@@ -211,35 +243,57 @@ pub fn estimate_ground(
         }
     }
     if pts.len() < 3 {
-        return Err(PeopleError::NoGroundPlane { reason: format!("only {} points with depth", pts.len()) });
+        return Err(PeopleError::NoGroundPlane {
+            reason: format!("only {} points with depth", pts.len()),
+        });
     }
     let min_cos = s.max_tilt_deg.to_radians().cos();
-    let tol: Vec<f64> = pts.iter().map(|p| s.inlier_m + 2.0 * noise.sigma_z(p[2])).collect();
+    let tol: Vec<f64> = pts
+        .iter()
+        .map(|p| s.inlier_m + 2.0 * noise.sigma_z(p[2]))
+        .collect();
     let mut rng = SplitMix64::new(s.seed);
     let mut best: Option<(usize, Vec3, f64)> = None;
     for _ in 0..s.iterations {
         let i = rng.below(pts.len());
         let j = rng.below(pts.len());
         let k = rng.below(pts.len());
-        let Some((n, h)) = plane_through(pts[i], pts[j], pts[k]) else { continue };
+        let Some((n, h)) = plane_through(pts[i], pts[j], pts[k]) else {
+            continue;
+        };
         if -n[1] < min_cos || h <= 0.0 {
             continue;
         }
-        let count = pts.iter().zip(&tol).filter(|(p, t)| (dot(n, **p) + h).abs() <= **t).count();
+        let count = pts
+            .iter()
+            .zip(&tol)
+            .filter(|(p, t)| (dot(n, **p) + h).abs() <= **t)
+            .count();
         if best.is_none_or(|(c, _, _)| count > c) {
             best = Some((count, n, h));
         }
     }
     let Some((_, n, h)) = best else {
-        return Err(PeopleError::NoGroundPlane { reason: "no candidate plane below the camera faces up".into() });
+        return Err(PeopleError::NoGroundPlane {
+            reason: "no candidate plane below the camera faces up".into(),
+        });
     };
     // Two refits: least squares on the inliers of the current plane.
     let (mut n, mut h) = (n, h);
     let mut inl: Vec<(Vec3, f64)> = Vec::new();
     for _ in 0..3 {
-        inl = pts.iter().zip(&tol).filter(|(p, t)| (dot(n, **p) + h).abs() <= **t).map(|(p, t)| (*p, 1.0 / (t * t))).collect();
+        inl = pts
+            .iter()
+            .zip(&tol)
+            .filter(|(p, t)| (dot(n, **p) + h).abs() <= **t)
+            .map(|(p, t)| (*p, 1.0 / (t * t)))
+            .collect();
         if let Some((n2, h2)) = fit_plane(&inl) {
-            let (n2, h2) = if n2[1] > 0.0 { (scale(n2, -1.0), -h2) } else { (n2, h2) };
+            let (n2, h2) = if n2[1] > 0.0 {
+                (scale(n2, -1.0), -h2)
+            } else {
+                (n2, h2)
+            };
             if h2 > 0.0 && -n2[1] >= min_cos {
                 n = n2;
                 h = h2;
@@ -248,12 +302,27 @@ pub fn estimate_ground(
     }
     if (inl.len() as f64) < s.min_inlier_share * pts.len() as f64 || inl.len() < 3 {
         return Err(PeopleError::NoGroundPlane {
-            reason: format!("best plane holds {} of {} points, below the required share {}", inl.len(), pts.len(), s.min_inlier_share),
+            reason: format!(
+                "best plane holds {} of {} points, below the required share {}",
+                inl.len(),
+                pts.len(),
+                s.min_inlier_share
+            ),
         });
     }
-    let rms_m = (inl.iter().map(|(p, _)| (dot(n, *p) + h).powi(2)).sum::<f64>() / inl.len() as f64).sqrt();
+    let rms_m = (inl
+        .iter()
+        .map(|(p, _)| (dot(n, *p) + h).powi(2))
+        .sum::<f64>()
+        / inl.len() as f64)
+        .sqrt();
     let plane = GroundPlane::from_normal_height(n, h)?;
-    Ok(GroundFit { plane, inliers: inl.len(), points: pts.len(), rms_m })
+    Ok(GroundFit {
+        plane,
+        inliers: inl.len(),
+        points: pts.len(),
+        rms_m,
+    })
 }
 
 /// A person located in 3D.
@@ -325,7 +394,7 @@ pub fn locate(
 fn plane_through(a: Vec3, b: Vec3, c: Vec3) -> Option<(Vec3, f64)> {
     let n = cross(sub(b, a), sub(c, a));
     let l = norm(n);
-    if !(l > 1e-9) {
+    if l.is_nan() || l <= 1e-9 {
         return None;
     }
     let n = scale(n, 1.0 / l);
@@ -341,7 +410,7 @@ fn fit_plane(pts: &[(Vec3, f64)]) -> Option<(Vec3, f64)> {
         return None;
     }
     let wsum: f64 = pts.iter().map(|(_, w)| w).sum();
-    if !(wsum > 0.0) {
+    if wsum.is_nan() || wsum <= 0.0 {
         return None;
     }
     let mut c = [0.0; 3];
@@ -380,17 +449,15 @@ fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> Option<Vec3> {
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
             // a <- Jᵀ a J with the rotation in the (p, q) plane.
-            for k in 0..3 {
-                let akp = a[k][p];
-                let akq = a[k][q];
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
+            for row in a.iter_mut() {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
             }
+            let (rp, rq) = (a[p], a[q]);
             for k in 0..3 {
-                let apk = a[p][k];
-                let aqk = a[q][k];
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
+                a[p][k] = c * rp[k] - s * rq[k];
+                a[q][k] = s * rp[k] + c * rq[k];
             }
             for row in v.iter_mut() {
                 let vp = row[p];
@@ -403,7 +470,7 @@ fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> Option<Vec3> {
     let i = (0..3).min_by(|&i, &j| a[i][i].total_cmp(&a[j][j]))?;
     let e = [v[0][i], v[1][i], v[2][i]];
     let l = norm(e);
-    if !(l > 0.0) || !l.is_finite() {
+    if !l.is_finite() || l <= 0.0 {
         return None;
     }
     Some(scale(e, 1.0 / l))
@@ -413,7 +480,11 @@ pub(crate) fn dot(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 pub(crate) fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 pub(crate) fn sub(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -430,11 +501,17 @@ pub(crate) fn norm(a: Vec3) -> f64 {
 
 /// Rejects non-finite or non-positive-definite 2x2 covariances.
 pub(crate) fn check_cov2(field: &'static str, c: &[[f64; 2]; 2]) -> Result<(), PeopleError> {
-    let ok = c.iter().flatten().all(|v| v.is_finite()) && c[0][0] > 0.0 && c[1][1] > 0.0 && c[0][0] * c[1][1] - c[0][1] * c[1][0] > 0.0;
+    let ok = c.iter().flatten().all(|v| v.is_finite())
+        && c[0][0] > 0.0
+        && c[1][1] > 0.0
+        && c[0][0] * c[1][1] - c[0][1] * c[1][0] > 0.0;
     if ok {
         Ok(())
     } else {
-        Err(input(field, format!("{c:?} is not a finite positive-definite covariance")))
+        Err(input(
+            field,
+            format!("{c:?} is not a finite positive-definite covariance"),
+        ))
     }
 }
 
@@ -445,7 +522,10 @@ mod tests {
     use sunlit_camera::{Distortion, Intrinsics};
 
     fn cam() -> CameraModel {
-        CameraModel::new(Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(), Distortion::default())
+        CameraModel::new(
+            Intrinsics::new(512, 424, 365.0, 365.0, 255.5, 211.5).unwrap(),
+            Distortion::default(),
+        )
     }
 
     /// Depth of a floor `h` below a camera tilted down by `tilt`, a wall at `wall` m; 0 where neither is seen.
@@ -456,7 +536,11 @@ mod tests {
             let (rx, ry) = c.ray(x as f64, y as f64);
             let r = [rx, ry, 1.0];
             let along = dot(g.normal(), r); // n·(t r) + h = 0 → t = −h / (n·r)
-            let t_floor = if along < -1e-9 { -h / along } else { f64::INFINITY };
+            let t_floor = if along < -1e-9 {
+                -h / along
+            } else {
+                f64::INFINITY
+            };
             let t = t_floor.min(wall);
             if t < 10.0 {
                 (t * 1000.0).round() as u16
@@ -469,19 +553,45 @@ mod tests {
     #[test]
     fn ransac_recovers_height_and_tilt() {
         let depth = floor_scene(1.1, 12f64.to_radians(), 6.0);
-        let fit = estimate_ground(&depth, &cam(), &DepthNoise::default(), &GroundFitSpec::default()).unwrap();
+        let fit = estimate_ground(
+            &depth,
+            &cam(),
+            &DepthNoise::default(),
+            &GroundFitSpec::default(),
+        )
+        .unwrap();
         assert!((fit.plane.camera_height_m() - 1.1).abs() < 0.01, "{fit:?}");
-        assert!((fit.plane.tilt_rad().to_degrees() - 12.0).abs() < 0.3, "{fit:?}");
+        assert!(
+            (fit.plane.tilt_rad().to_degrees() - 12.0).abs() < 0.3,
+            "{fit:?}"
+        );
         assert!(fit.inliers * 4 > fit.points, "{fit:?}");
-        let again = estimate_ground(&depth, &cam(), &DepthNoise::default(), &GroundFitSpec::default()).unwrap();
+        let again = estimate_ground(
+            &depth,
+            &cam(),
+            &DepthNoise::default(),
+            &GroundFitSpec::default(),
+        )
+        .unwrap();
         assert_eq!(fit, again);
         // A wall only: no ground.
         let wall = Image::<DepthMm>::filled(512, 424, 3000);
         assert!(matches!(
-            estimate_ground(&wall, &cam(), &DepthNoise::default(), &GroundFitSpec::default()),
+            estimate_ground(
+                &wall,
+                &cam(),
+                &DepthNoise::default(),
+                &GroundFitSpec::default()
+            ),
             Err(PeopleError::NoGroundPlane { .. })
         ));
-        assert!(estimate_ground(&Image::new(3, 3), &cam(), &DepthNoise::default(), &GroundFitSpec::default()).is_err());
+        assert!(estimate_ground(
+            &Image::new(3, 3),
+            &cam(),
+            &DepthNoise::default(),
+            &GroundFitSpec::default()
+        )
+        .is_err());
     }
 
     #[test]
@@ -504,7 +614,16 @@ mod tests {
         assert!(cb[1][1] > 10.0 * ca[1][1] && cb[0][0] > ca[0][0]);
         // Forward variance at 6 m is dominated by σ_z(6) = 0.094 m.
         assert!((cb[1][1].sqrt() - 0.094).abs() < 0.005, "{cb:?}");
-        assert!(locate(&FilterOutcome { torso_depth_m: None, ..mk(1.0) }, &cam(), None, &n).is_none());
+        assert!(locate(
+            &FilterOutcome {
+                torso_depth_m: None,
+                ..mk(1.0)
+            },
+            &cam(),
+            None,
+            &n
+        )
+        .is_none());
     }
 
     proptest! {

@@ -35,6 +35,9 @@
 //! assert_eq!(state.unwrap().status, FollowStatus::Following);
 //! ```
 
+// Small fixed-size matrix code (2x2, 3x3, 4x4) reads better with indices than with iterator chains.
+#![allow(clippy::needless_range_loop)]
+
 mod appearance;
 mod assignment;
 mod depth_filter;
@@ -48,10 +51,17 @@ mod tracker;
 
 pub use appearance::{ColorHistogram, HISTOGRAM_BINS};
 pub use assignment::assign;
-pub use depth_filter::{DepthFilter, DepthFilterOptions, DepthFilterSpec, DepthRule, FilterOutcome, RejectReason, RuleName};
+pub use depth_filter::{
+    DepthFilter, DepthFilterOptions, DepthFilterSpec, DepthRule, FilterOutcome, RejectReason,
+    RuleName,
+};
 pub use error::PeopleError;
 pub use follow::{FollowMode, FollowOptions, FollowSpec, FollowState, FollowStatus, FollowTarget};
-pub use fusion::{color_box_from_depth, depth_box_from_color, fuse, map_box, FusedPerson, FusionSpec, Located};
-pub use ground::{estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d};
+pub use fusion::{
+    color_box_from_depth, depth_box_from_color, fuse, map_box, FusedPerson, FusionSpec, Located,
+};
+pub use ground::{
+    estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d,
+};
 pub use lighting::{LightingCondition, LightingSpec, LightingStats, ModalityWeights};
 pub use tracker::{Observation, Track, TrackStatus, Tracker, TrackerOptions, TrackerSpec};

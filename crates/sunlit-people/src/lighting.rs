@@ -57,7 +57,9 @@ impl LightingStats {
                 dark += usize::from(l <= 5);
                 if x >= 1 && y >= 1 && x + 1 < w && y + 1 < h {
                     // Immerkær's mask [1 -2 1; -2 4 -2; 1 -2 1]: blind to linear gradients, so it sees noise.
-                    let v = at(x - 1, y - 1) - 2 * at(x, y - 1) + at(x + 1, y - 1) - 2 * at(x - 1, y) + 4 * l
+                    let v = at(x - 1, y - 1) - 2 * at(x, y - 1) + at(x + 1, y - 1)
+                        - 2 * at(x - 1, y)
+                        + 4 * l
                         - 2 * at(x + 1, y)
                         + at(x - 1, y + 1)
                         - 2 * at(x, y + 1)
@@ -68,8 +70,11 @@ impl LightingStats {
             }
         }
         let nf = n.max(1) as f64;
-        let noise_sigma =
-            if lap_n == 0 { 0.0 } else { (std::f64::consts::PI / 2.0).sqrt() / 6.0 * lap_sum as f64 / lap_n as f64 };
+        let noise_sigma = if lap_n == 0 {
+            0.0
+        } else {
+            (std::f64::consts::PI / 2.0).sqrt() / 6.0 * lap_sum as f64 / lap_n as f64
+        };
         Ok(Self {
             mean_luminance: sum as f64 / nf,
             saturated_share: sat as f64 / nf,
@@ -158,7 +163,9 @@ impl LightingSpec {
     pub fn classify(&self, s: &LightingStats) -> LightingCondition {
         if s.mean_luminance < self.dark_mean || s.dark_share > self.dark_share {
             LightingCondition::Dark
-        } else if s.saturated_share > self.overexposed_share || s.mean_luminance > self.overexposed_mean {
+        } else if s.saturated_share > self.overexposed_share
+            || s.mean_luminance > self.overexposed_mean
+        {
             LightingCondition::Overexposed
         } else if s.saturated_share > self.glare_share {
             LightingCondition::Glare
@@ -186,7 +193,9 @@ mod tests {
         // Sum of 12 uniforms ≈ normal; seeded LCG keeps the test deterministic.
         let mut s = 12345u64;
         let mut u = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut data = Vec::with_capacity(w * h * 3);
@@ -202,11 +211,19 @@ mod tests {
     fn noise_estimate_is_close() {
         for sigma in [2.0, 8.0] {
             let s = LightingStats::measure(&lcg_noise(320, 240, 120.0, sigma)).unwrap();
-            assert!((s.noise_sigma - sigma).abs() < 0.15 * sigma + 0.3, "{sigma}: {s:?}");
+            assert!(
+                (s.noise_sigma - sigma).abs() < 0.15 * sigma + 0.3,
+                "{sigma}: {s:?}"
+            );
             assert!((s.mean_luminance - 120.0).abs() < 1.0);
         }
         // A smooth ramp has (almost) no noise.
-        let ramp = Image::<Rgb8>::from_vec(256, 8, (0..256 * 8).flat_map(|i| [(i % 256) as u8; 3]).collect()).unwrap();
+        let ramp = Image::<Rgb8>::from_vec(
+            256,
+            8,
+            (0..256 * 8).flat_map(|i| [(i % 256) as u8; 3]).collect(),
+        )
+        .unwrap();
         assert!(LightingStats::measure(&ramp).unwrap().noise_sigma < 0.5);
     }
 
@@ -214,16 +231,46 @@ mod tests {
     fn conditions_and_weights() {
         let spec = LightingSpec::default().validated().unwrap();
         // Half the frame blown out by the sun, half normal.
-        let half = Image::<Rgb8>::from_vec(200, 100, (0..200 * 100).flat_map(|i| if i % 200 < 100 { [255u8; 3] } else { [90; 3] }).collect()).unwrap();
+        let half = Image::<Rgb8>::from_vec(
+            200,
+            100,
+            (0..200 * 100)
+                .flat_map(|i| if i % 200 < 100 { [255u8; 3] } else { [90; 3] })
+                .collect(),
+        )
+        .unwrap();
         let s = LightingStats::measure(&half).unwrap();
         assert!((s.saturated_share - 0.5).abs() < 0.02, "{s:?}");
         assert_eq!(spec.classify(&s), LightingCondition::Overexposed);
         assert_eq!(spec.weights(LightingCondition::Overexposed).color, 0.0);
-        let some = Image::<Rgb8>::from_vec(200, 100, (0..200 * 100).flat_map(|i| if i % 200 < 10 { [255u8; 3] } else { [90; 3] }).collect()).unwrap();
-        assert_eq!(spec.classify(&LightingStats::measure(&some).unwrap()), LightingCondition::Glare);
-        assert_eq!(spec.classify(&LightingStats::measure(&Image::filled(50, 50, 128)).unwrap()), LightingCondition::Normal);
+        let some = Image::<Rgb8>::from_vec(
+            200,
+            100,
+            (0..200 * 100)
+                .flat_map(|i| if i % 200 < 10 { [255u8; 3] } else { [90; 3] })
+                .collect(),
+        )
+        .unwrap();
+        assert_eq!(
+            spec.classify(&LightingStats::measure(&some).unwrap()),
+            LightingCondition::Glare
+        );
+        assert_eq!(
+            spec.classify(&LightingStats::measure(&Image::filled(50, 50, 128)).unwrap()),
+            LightingCondition::Normal
+        );
         assert!(LightingStats::measure(&Image::new(0, 0)).is_err());
-        assert!(LightingSpec { glare_share: 0.5, ..spec }.validated().is_err());
-        assert!(LightingSpec { dark_mean: f64::NAN, ..spec }.validated().is_err());
+        assert!(LightingSpec {
+            glare_share: 0.5,
+            ..spec
+        }
+        .validated()
+        .is_err());
+        assert!(LightingSpec {
+            dark_mean: f64::NAN,
+            ..spec
+        }
+        .validated()
+        .is_err());
     }
 }

@@ -28,7 +28,14 @@ pub struct Observation {
 impl Observation {
     /// An observation at a ground position with an image box and nothing else.
     pub fn at(ground_m: [f64; 2], bbox: BBox) -> Self {
-        Self { ground_m, ground_cov: None, bbox, score: 1.0, camera_m: None, appearance: None }
+        Self {
+            ground_m,
+            ground_cov: None,
+            bbox,
+            score: 1.0,
+            camera_m: None,
+            appearance: None,
+        }
     }
 }
 
@@ -36,7 +43,8 @@ impl Observation {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerOptions {
-    /// White-noise acceleration σ of the constant-velocity model (m/s²). Walking people turn and stop: ~1.
+    /// White-noise acceleration σ of the constant-velocity model (m/s²). Walking people start, stop and turn at
+    /// about 1–2 m/s²; 2 kept ids through turns in the simulation where 1 did not.
     pub accel_sigma: f64,
     /// Measurement σ when an observation has no covariance (metres).
     pub measurement_sigma_m: f64,
@@ -46,6 +54,8 @@ pub struct TrackerOptions {
     pub gate_chi2: f64,
     /// Added to the cost per unit of Bhattacharyya distance when both sides have a histogram (0 = position only).
     pub appearance_weight: f64,
+    /// Pairs whose histograms are further apart than this (Bhattacharyya) are never assigned (1 = no gate).
+    pub appearance_gate: f64,
     /// Hits before a track is confirmed and given an id.
     pub min_hits: u32,
     /// Misses a tentative track survives.
@@ -59,29 +69,24 @@ pub struct TrackerOptions {
 impl Default for TrackerOptions {
     fn default() -> Self {
         Self {
-            accel_sigma: 1.0,
+            accel_sigma: 2.0,
             measurement_sigma_m: 0.15,
             initial_speed_sigma: 1.5,
             gate_chi2: 9.21,
             appearance_weight: 4.0,
+            appearance_gate: 0.6,
             min_hits: 3,
             tentative_max_misses: 1,
-            max_coast_s: 1.5,
+            max_coast_s: 3.0,
             appearance_alpha: 0.2,
         }
     }
 }
 
 /// A validated tracker configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct TrackerSpec {
     o: TrackerOptions,
-}
-
-impl Default for TrackerSpec {
-    fn default() -> Self {
-        Self { o: TrackerOptions::default() }
-    }
 }
 
 impl TrackerSpec {
@@ -91,6 +96,7 @@ impl TrackerSpec {
         check_range("initial_speed_sigma", o.initial_speed_sigma, 1e-6, 100.0)?;
         check_range("gate_chi2", o.gate_chi2, 1e-6, 1e6)?;
         check_range("appearance_weight", o.appearance_weight, 0.0, 1e6)?;
+        check_range("appearance_gate", o.appearance_gate, 0.0, 1.0)?;
         check_range("max_coast_s", o.max_coast_s, 0.0, 3600.0)?;
         check_range("appearance_alpha", o.appearance_alpha, 0.0, 1.0)?;
         if o.min_hits == 0 {
@@ -153,7 +159,7 @@ pub struct Track {
 ///     let tracks = t.update(k * 100_000_000, &[Observation::at([x, 3.0], BBox::new(0.0, 0.0, 10.0, 30.0))]).unwrap();
 ///     assert_eq!(tracks.len(), if k >= 2 { 1 } else { 0 }); // confirmed on the 3rd hit
 /// }
-/// let tr = &t.tracks()[0];
+/// let tr = &t.confirmed_tracks()[0];
 /// assert_eq!(tr.id, 1);
 /// assert!((tr.velocity_mps[0] - 1.0).abs() < 0.2);
 /// ```
@@ -170,7 +176,13 @@ type M4 = [[f64; 4]; 4];
 
 impl Tracker {
     pub fn new(spec: TrackerSpec) -> Self {
-        Self { spec, tracks: Vec::new(), confirmed: Vec::new(), next_id: 1, last_ns: None }
+        Self {
+            spec,
+            tracks: Vec::new(),
+            confirmed: Vec::new(),
+            next_id: 1,
+            last_ns: None,
+        }
     }
 
     /// All live tracks, tentative ones included, in birth order.
@@ -179,31 +191,46 @@ impl Tracker {
     }
 
     /// The confirmed tracks after the latest update (as returned by [`Tracker::update`]).
-    pub fn tracks(&self) -> &[Track] {
+    pub fn confirmed_tracks(&self) -> &[Track] {
         &self.confirmed
     }
 
     /// Advances to `timestamp_ns` and assigns this frame's observations. Returns the confirmed tracks, coasting ones
     /// included (`updated == false`; for MOT output keep the `updated` ones). Errors for a timestamp before the
     /// previous one or a non-finite / non-positive-definite observation; the tracker is unchanged then.
-    pub fn update(&mut self, timestamp_ns: u64, observations: &[Observation]) -> Result<&[Track], PeopleError> {
+    pub fn update(
+        &mut self,
+        timestamp_ns: u64,
+        observations: &[Observation],
+    ) -> Result<&[Track], PeopleError> {
         if let Some(prev) = self.last_ns {
             if timestamp_ns < prev {
-                return Err(PeopleError::TimestampBackwards { previous_ns: prev, timestamp_ns });
+                return Err(PeopleError::TimestampBackwards {
+                    previous_ns: prev,
+                    timestamp_ns,
+                });
             }
         }
         let o = *self.spec.options();
-        let default_r = [[o.measurement_sigma_m.powi(2), 0.0], [0.0, o.measurement_sigma_m.powi(2)]];
+        let default_r = [
+            [o.measurement_sigma_m.powi(2), 0.0],
+            [0.0, o.measurement_sigma_m.powi(2)],
+        ];
         let mut rs = Vec::with_capacity(observations.len());
         for ob in observations {
             if !(ob.ground_m[0].is_finite() && ob.ground_m[1].is_finite()) {
-                return Err(input("observation ground_m", format!("{:?} is not finite", ob.ground_m)));
+                return Err(input(
+                    "observation ground_m",
+                    format!("{:?} is not finite", ob.ground_m),
+                ));
             }
             let r = ob.ground_cov.unwrap_or(default_r);
             check_cov2("observation ground_cov", &r)?;
             rs.push(r);
         }
-        let dt = self.last_ns.map_or(0.0, |p| (timestamp_ns - p) as f64 * 1e-9);
+        let dt = self
+            .last_ns
+            .map_or(0.0, |p| (timestamp_ns - p) as f64 * 1e-9);
         self.last_ns = Some(timestamp_ns);
 
         for t in &mut self.tracks {
@@ -214,7 +241,9 @@ impl Tracker {
         // Stage 1: confirmed tracks take their observations first; stage 2: tentative tracks share the rest.
         let mut taken = vec![false; observations.len()];
         for stage in [TrackStatus::Confirmed, TrackStatus::Tentative] {
-            let rows: Vec<usize> = (0..self.tracks.len()).filter(|&i| self.tracks[i].status == stage).collect();
+            let rows: Vec<usize> = (0..self.tracks.len())
+                .filter(|&i| self.tracks[i].status == stage)
+                .collect();
             let cols: Vec<usize> = (0..observations.len()).filter(|&j| !taken[j]).collect();
             if rows.is_empty() || cols.is_empty() {
                 continue;
@@ -230,7 +259,14 @@ impl Tracker {
                 if let Some(b) = *p {
                     let (i, j) = (rows[a], cols[b]);
                     taken[j] = true;
-                    correct(&mut self.tracks[i], &observations[j], &rs[j], j, timestamp_ns, &o);
+                    correct(
+                        &mut self.tracks[i],
+                        &observations[j],
+                        &rs[j],
+                        j,
+                        timestamp_ns,
+                        &o,
+                    );
                 }
             }
         }
@@ -250,7 +286,9 @@ impl Tracker {
                 t.misses += 1;
                 match t.status {
                     TrackStatus::Tentative => t.misses <= o.tentative_max_misses,
-                    TrackStatus::Confirmed => (timestamp_ns - t.last_seen_ns) as f64 * 1e-9 <= o.max_coast_s,
+                    TrackStatus::Confirmed => {
+                        (timestamp_ns - t.last_seen_ns) as f64 * 1e-9 <= o.max_coast_s
+                    }
                 }
             }
         });
@@ -265,7 +303,12 @@ impl Tracker {
                 self.tracks.push(t);
             }
         }
-        self.confirmed = self.tracks.iter().filter(|t| t.status == TrackStatus::Confirmed).copied().collect();
+        self.confirmed = self
+            .tracks
+            .iter()
+            .filter(|t| t.status == TrackStatus::Confirmed)
+            .copied()
+            .collect();
         Ok(&self.confirmed)
     }
 }
@@ -335,36 +378,66 @@ fn predict(t: &mut Track, dt: f64, accel_sigma: f64) {
     t.covariance = n;
 }
 
-/// Innovation `y`, its covariance `S` and `S⁻¹` (None when singular).
-fn innovation(t: &Track, ob: &Observation, r: &[[f64; 2]; 2]) -> Option<([f64; 2], [[f64; 2]; 2], [[f64; 2]; 2])> {
+/// Innovation `y`, its covariance `S` and `S⁻¹`.
+type Innovation = ([f64; 2], [[f64; 2]; 2], [[f64; 2]; 2]);
+
+/// The innovation of `ob` against `t` (None when `S` is singular).
+fn innovation(t: &Track, ob: &Observation, r: &[[f64; 2]; 2]) -> Option<Innovation> {
     let p = &t.covariance;
-    let y = [ob.ground_m[0] - t.position_m[0], ob.ground_m[1] - t.position_m[1]];
-    let s = [[p[0][0] + r[0][0], p[0][1] + r[0][1]], [p[1][0] + r[1][0], p[1][1] + r[1][1]]];
+    let y = [
+        ob.ground_m[0] - t.position_m[0],
+        ob.ground_m[1] - t.position_m[1],
+    ];
+    let s = [
+        [p[0][0] + r[0][0], p[0][1] + r[0][1]],
+        [p[1][0] + r[1][0], p[1][1] + r[1][1]],
+    ];
     let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
-    if !(det > 0.0) || !det.is_finite() {
+    if !det.is_finite() || det <= 0.0 {
         return None;
     }
-    let si = [[s[1][1] / det, -s[0][1] / det], [-s[1][0] / det, s[0][0] / det]];
+    let si = [
+        [s[1][1] / det, -s[0][1] / det],
+        [-s[1][0] / det, s[0][0] / det],
+    ];
     Some((y, s, si))
 }
 
 fn cost(t: &Track, ob: &Observation, r: &[[f64; 2]; 2], o: &TrackerOptions) -> f64 {
-    let Some((y, s, si)) = innovation(t, ob, r) else { return f64::INFINITY };
-    let d2 = y[0] * (si[0][0] * y[0] + si[0][1] * y[1]) + y[1] * (si[1][0] * y[0] + si[1][1] * y[1]);
-    if !(d2 <= o.gate_chi2) {
+    let Some((y, s, si)) = innovation(t, ob, r) else {
+        return f64::INFINITY;
+    };
+    let d2 =
+        y[0] * (si[0][0] * y[0] + si[0][1] * y[1]) + y[1] * (si[1][0] * y[0] + si[1][1] * y[1]);
+    if d2.is_nan() || d2 > o.gate_chi2 {
         return f64::INFINITY;
     }
     // Negative log-likelihood (up to a constant): a tight track wins a tie against a vague one.
     let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
     let app = match (&t.appearance, &ob.appearance) {
-        (Some(a), Some(b)) => o.appearance_weight * a.bhattacharyya(b),
+        (Some(a), Some(b)) => {
+            let d = a.bhattacharyya(b);
+            if d > o.appearance_gate {
+                return f64::INFINITY;
+            }
+            o.appearance_weight * d
+        }
         _ => 0.0,
     };
     d2 + det.ln() + app
 }
 
-fn correct(t: &mut Track, ob: &Observation, r: &[[f64; 2]; 2], j: usize, ns: u64, o: &TrackerOptions) {
-    let Some((y, _, si)) = innovation(t, ob, r) else { return };
+fn correct(
+    t: &mut Track,
+    ob: &Observation,
+    r: &[[f64; 2]; 2],
+    j: usize,
+    ns: u64,
+    o: &TrackerOptions,
+) {
+    let Some((y, _, si)) = innovation(t, ob, r) else {
+        return;
+    };
     let p = t.covariance;
     // K = P Hᵀ S⁻¹ (4x2); H picks the position.
     let mut k = [[0.0; 2]; 4];
@@ -420,9 +493,13 @@ mod tests {
     fn keeps_id_through_a_short_occlusion_and_dies_after() {
         let mut t = Tracker::new(TrackerSpec::default());
         let mut ids = Vec::new();
-        for k in 0..40u64 {
+        for k in 0..60u64 {
             let x = 0.1 * k as f64;
-            let obs = if (10..18).contains(&k) || k >= 23 { vec![] } else { vec![ob(x, 4.0)] };
+            let obs = if (10..18).contains(&k) || k >= 23 {
+                vec![]
+            } else {
+                vec![ob(x, 4.0)]
+            };
             let tr = t.update(k * MS100, &obs).unwrap();
             ids.push(tr.iter().map(|t| t.id).collect::<Vec<_>>());
         }
@@ -430,7 +507,8 @@ mod tests {
         assert_eq!(ids[15], vec![1]); // coasting through the 0.8 s gap
         assert_eq!(ids[20], vec![1]); // re-found after it
         assert_eq!(ids[22], vec![1]);
-        assert_eq!(ids[39], Vec::<u64>::new()); // died 1.5 s after the last hit
+        assert_eq!(ids[50], vec![1]); // still coasting 2.8 s after the last hit
+        assert_eq!(ids[59], Vec::<u64>::new()); // died 3 s after it
         assert_eq!(t.all_tracks().len(), 0);
     }
 
@@ -439,24 +517,42 @@ mod tests {
         let mut t = Tracker::new(TrackerSpec::default());
         for k in 0..30u64 {
             let s = 0.1 * k as f64;
-            t.update(k * MS100, &[ob(-1.5 + s, 3.0), ob(1.5 - s, 5.0)]).unwrap();
+            t.update(k * MS100, &[ob(-1.5 + s, 3.0), ob(1.5 - s, 5.0)])
+                .unwrap();
         }
-        let tr = t.tracks();
+        let tr = t.confirmed_tracks();
         assert_eq!(tr.len(), 2);
         let a = tr.iter().find(|t| t.id == 1).unwrap();
-        assert!((a.position_m[1] - 3.0).abs() < 0.05 && (a.velocity_mps[0] - 1.0).abs() < 0.1, "{a:?}");
+        assert!(
+            (a.position_m[1] - 3.0).abs() < 0.05 && (a.velocity_mps[0] - 1.0).abs() < 0.1,
+            "{a:?}"
+        );
     }
 
     #[test]
     fn errors_leave_state_alone() {
         let mut t = Tracker::new(TrackerSpec::default());
         t.update(5 * MS100, &[ob(0.0, 2.0)]).unwrap();
-        assert!(matches!(t.update(MS100, &[]), Err(PeopleError::TimestampBackwards { .. })));
+        assert!(matches!(
+            t.update(MS100, &[]),
+            Err(PeopleError::TimestampBackwards { .. })
+        ));
         assert!(t.update(6 * MS100, &[ob(f64::NAN, 2.0)]).is_err());
-        let bad = Observation { ground_cov: Some([[0.0, 0.0], [0.0, 1.0]]), ..ob(0.0, 2.0) };
+        let bad = Observation {
+            ground_cov: Some([[0.0, 0.0], [0.0, 1.0]]),
+            ..ob(0.0, 2.0)
+        };
         assert!(t.update(6 * MS100, &[bad]).is_err());
         assert_eq!(t.all_tracks()[0].hits, 1);
-        assert!(TrackerSpec::new(TrackerOptions { min_hits: 0, ..Default::default() }).is_err());
-        assert!(TrackerSpec::new(TrackerOptions { gate_chi2: f64::NAN, ..Default::default() }).is_err());
+        assert!(TrackerSpec::new(TrackerOptions {
+            min_hits: 0,
+            ..Default::default()
+        })
+        .is_err());
+        assert!(TrackerSpec::new(TrackerOptions {
+            gate_chi2: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
     }
 }
