@@ -381,44 +381,87 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
 dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_rgb_impl);
 
 /// Horizontal pass for one row: every pixel adds its two weighted orientation votes to each (block column,
-/// cell column) it belongs to. `taps` is CSR: pixel `x` owns `entries[starts[x]..starts[x + 1]]`, each
-/// `(offset of that block column's cell histogram in h, weight)`. Even and odd pixels accumulate into
-/// separate buffers so neighbours voting for the same bin do not wait on each other's store.
-#[inline(always)]
+/// cell column) histogram it belongs to. `starts`/`entries` are CSR: pixel `x` owns
+/// `entries[starts[x]..starts[x + 1]]`, each `(offset of that cell histogram in h, weight)`.
+///
+/// Cell histograms have one spare bin (`nbins + 1` slots) so the second vote always lands right after the
+/// first (the wrap-around vote goes to the spare slot and is folded into bin 0 afterwards): one 2-lane
+/// read-modify-write per tap instead of two. Four copies (by `x % 4`) keep neighbouring pixels that vote
+/// for the same bin from waiting on each other's store.
 #[allow(clippy::too_many_arguments)]
-fn scatter_row_impl(
+fn scatter_row(
     starts: &[u32],
     entries: &[(u32, f32)],
+    nbins: usize,
     g0: &[f32],
     g1: &[f32],
     q0: &[u32],
-    q1: &[u32],
     h: &mut [f32],
-    h_odd: &mut [f32],
+    copies: &mut [f32],
 ) {
-    h.fill(0.0);
-    h_odd.fill(0.0);
+    let hlen = h.len();
     let n = g0
         .len()
         .min(g1.len())
         .min(q0.len())
-        .min(q1.len())
         .min(starts.len().saturating_sub(1));
-    for x in 0..n {
-        let (a0, a1, b0, b1) = (g0[x], g1[x], q0[x] as usize, q1[x] as usize);
-        let (s, e) = (starts[x] as usize, starts[x + 1] as usize);
-        let dst: &mut [f32] = if x & 1 == 0 { h } else { h_odd };
-        for &(off, w) in &entries[s..e] {
-            let off = off as usize;
-            dst[off + b0] += a0 * w;
-            dst[off + b1] += a1 * w;
+    copies.fill(0.0);
+    let ok = copies.len() == 4 * hlen
+        && q0[..n].iter().all(|&b| (b as usize) < nbins)
+        && entries.iter().all(|&(o, _)| o as usize + nbins < hlen)
+        && starts[..=n].iter().all(|&s| s as usize <= entries.len());
+    if !ok {
+        h.fill(0.0);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: every write is at `copy * hlen + off + b0 (+1)` with off + nbins < hlen and b0 < nbins
+    // (checked above), inside `copies` (4 * hlen); CSR ranges are inside `entries` (checked above).
+    unsafe {
+        use std::arch::x86_64::*;
+        let base = copies.as_mut_ptr();
+        for x in 0..n {
+            let ab = _mm_setr_ps(g0[x], g1[x], 0.0, 0.0);
+            let dst = base.add((x & 3) * hlen + q0[x] as usize);
+            let (s, e) = (starts[x] as usize, starts[x + 1] as usize);
+            for &(off, w) in entries.get_unchecked(s..e) {
+                let p = dst.add(off as usize) as *mut f64;
+                let cur = _mm_castpd_ps(_mm_load_sd(p));
+                _mm_store_sd(
+                    p,
+                    _mm_castps_pd(_mm_add_ps(cur, _mm_mul_ps(ab, _mm_set1_ps(w)))),
+                );
+            }
         }
     }
-    for (a, b) in h.iter_mut().zip(h_odd.iter()) {
-        *a += *b;
+    #[cfg(not(target_arch = "x86_64"))]
+    for x in 0..n {
+        let (a0, a1, b0) = (g0[x], g1[x], q0[x] as usize);
+        let c = (x & 3) * hlen;
+        for &(off, w) in &entries[starts[x] as usize..starts[x + 1] as usize] {
+            let o = c + off as usize + b0;
+            copies[o] += a0 * w;
+            copies[o + 1] += a1 * w;
+        }
+    }
+    sum4(copies, h);
+    for cell in h.chunks_exact_mut(nbins + 1) {
+        cell[0] += cell[nbins];
+        cell[nbins] = 0.0;
     }
 }
-dispatch!(fn scatter_row(starts: &[u32], entries: &[(u32, f32)], g0: &[f32], g1: &[f32], q0: &[u32], q1: &[u32], h: &mut [f32], h_odd: &mut [f32]) -> () = scatter_row_impl);
+
+#[inline(always)]
+fn sum4_impl(copies: &[f32], h: &mut [f32]) {
+    let n = h.len();
+    let (c0, rest) = copies.split_at(n);
+    let (c1, rest) = rest.split_at(n);
+    let (c2, c3) = rest.split_at(n);
+    for i in 0..n.min(c3.len()) {
+        h[i] = (c0[i] + c1[i]) + (c2[i] + c3[i]);
+    }
+}
+dispatch!(fn sum4(copies: &[f32], h: &mut [f32]) -> () = sum4_impl);
 
 /// `acc += w * row`, vectorised.
 #[inline(always)]
@@ -462,7 +505,7 @@ struct RowScratch {
     g1: Vec<f32>,
     q0: Vec<u32>,
     q1: Vec<u32>,
-    h_odd: Vec<f32>,
+    copies: Vec<f32>,
 }
 
 impl RowScratch {
@@ -475,19 +518,70 @@ impl RowScratch {
             g1: vec![0f32; w],
             q0: vec![0u32; w],
             q1: vec![0u32; w],
-            h_odd: vec![0f32; hlen],
+            copies: vec![0f32; 4 * hlen],
         }
     }
 }
 
-/// `out[k] = lut[row[xm[k] * nch + c]]` for each channel: one source row through the gamma table, once.
+/// `out[c][k] = lut[row[xm[k] * nch + c]]`: one source row through the gamma table, once. `xm` is the
+/// identity plus `first` on `inner` (the interior, no reflection), where the index load is skipped.
 #[inline(always)]
-fn lut_row(lut: &[f32; 256], row: &[u8], xm: &[usize], nch: usize, out: &mut [Vec<f32>]) {
-    for (c, plane) in out.iter_mut().enumerate().take(nch) {
-        for (o, &x) in plane.iter_mut().zip(xm) {
-            *o = lut[row[x * nch + c] as usize];
+fn lut_row(
+    lut: &[f32; 256],
+    row: &[u8],
+    xm: &[usize],
+    inner: (usize, usize, usize),
+    nch: usize,
+    out: &mut [Vec<f32>],
+) {
+    let (k0, k1, first) = inner;
+    let w = xm.len();
+    let put = |k: usize, x: usize, out: &mut [Vec<f32>]| {
+        for (c, plane) in out.iter_mut().enumerate().take(nch) {
+            plane[k] = lut[row[x * nch + c] as usize];
+        }
+    };
+    for k in (0..k0.min(w)).chain(k1.min(w)..w) {
+        put(k, xm[k], out);
+    }
+    if k1 <= w && k0 < k1 && (first + (k1 - k0)) * nch <= row.len() {
+        let src = &row[first * nch..(first + (k1 - k0)) * nch];
+        if nch == 3 {
+            if let [p0, p1, p2] = out {
+                for (((px, a), b), c) in src
+                    .chunks_exact(3)
+                    .zip(&mut p0[k0..k1])
+                    .zip(&mut p1[k0..k1])
+                    .zip(&mut p2[k0..k1])
+                {
+                    *a = lut[px[0] as usize];
+                    *b = lut[px[1] as usize];
+                    *c = lut[px[2] as usize];
+                }
+            }
+        } else if let Some(p0) = out.first_mut() {
+            for (a, &v) in p0[k0..k1].iter_mut().zip(src) {
+                *a = lut[v as usize];
+            }
         }
     }
+}
+
+/// The longest run of `xm` that is the identity shifted: `(k0, k1, xm[k0])`.
+fn inner_run(xm: &[usize]) -> (usize, usize, usize) {
+    let mut best = (0, 0, 0);
+    let mut k = 0;
+    while k < xm.len() {
+        let mut e = k + 1;
+        while e < xm.len() && xm[e] == xm[e - 1] + 1 {
+            e += 1;
+        }
+        if e - k > best.1 - best.0 {
+            best = (k, e, xm[k]);
+        }
+        k = e;
+    }
+    best
 }
 
 /// Central differences of one channel: `dx[k] = cur[k+2] - cur[k]`, `dy[k] = next[k+1] - prev[k+1]`.
@@ -532,7 +626,7 @@ fn column_taps(
             }
             for &(t, c, w) in &spec.taps_x {
                 if t == j {
-                    entries.push((((bx * ncx + c) * nbins) as u32, w));
+                    entries.push((((bx * ncx + c) * (nbins + 1)) as u32, w));
                 }
             }
         }
@@ -575,11 +669,12 @@ pub(crate) fn block_map(
     let nbx = (region.w - bw) / step.0 + 1;
     let nby = (region.h - bh) / step.1 + 1;
     let nbins = spec.params.nbins;
-    let hlen = nbx * spec.ncells.0 * nbins;
+    let hlen = nbx * spec.ncells.0 * (nbins + 1); // one spare bin per cell, see scatter_row
     let xm: Vec<usize> = (0..region.w + 2)
         .map(|k| reflect101(region.x0 - 1 + k as isize, width))
         .collect();
     let (starts, entries) = column_taps(spec, region.w, step.0, nbx);
+    let inner = inner_run(&xm);
     let rows = (nby - 1) * step.1 + bh; // only rows some block uses
     let row_stride = width * nch;
     let img_row = |y: isize| {
@@ -602,6 +697,7 @@ pub(crate) fn block_map(
                             &spec.lut,
                             img_row(yy),
                             &xm,
+                            inner,
                             nch,
                             &mut s.ring[slot * nch..(slot + 1) * nch],
                         );
@@ -641,12 +737,12 @@ pub(crate) fn block_map(
                 scatter_row(
                     &starts,
                     &entries,
+                    nbins,
                     &s.g0,
                     &s.g1,
                     &s.q0,
-                    &s.q1,
                     h,
-                    &mut s.h_odd,
+                    &mut s.copies,
                 );
             }
         });
@@ -670,7 +766,7 @@ pub(crate) fn block_map(
             for (bx, block) in orow.chunks_mut(l).enumerate() {
                 for cx in 0..ncx {
                     for cy in 0..ncy {
-                        let src = cy * hlen + (bx * ncx + cx) * nbins;
+                        let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
                         let dst = (cx * ncy + cy) * nbins;
                         block[dst..dst + nbins].copy_from_slice(&acc[src..src + nbins]);
                     }
