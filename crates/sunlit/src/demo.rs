@@ -129,7 +129,7 @@ fn add_figure(scene: &mut Scene, f: &Figure, at: [f64; 2]) {
     capsule(0.0, 0.80, 1.47, 0.17, f.shirt, 0.8);
     capsule(-0.23, 0.82, 1.45, 0.055, f.shirt, 0.8);
     capsule(0.23, 0.82, 1.45, 0.055, f.shirt, 0.8);
-    capsule(0.0, 1.47, 1.53, 0.05, skin, 0.7);
+    capsule(0.0, 1.44, 1.56, 0.05, skin, 0.7);
     capsule(0.0, 1.52, 1.75, 0.10, skin, 0.7);
 }
 

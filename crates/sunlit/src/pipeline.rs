@@ -200,7 +200,7 @@ impl Pipeline {
             }
         };
 
-        let color = match (&frame.color, want_color || self.spec.adaptive_lighting) {
+        let color = match (&frame.color, want_color) {
             (Some(c), true) => {
                 let ck = &self.calib.color.intrinsics;
                 if c.size() == (ck.width, ck.height) {

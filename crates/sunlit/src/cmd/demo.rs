@@ -13,10 +13,10 @@ pub struct Args {
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Depth / IR frame rate of the generated recording (colour runs at half of it, as in the paper).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 15.0)]
     pub fps: f64,
     /// Colour resolution of the generated recording, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1920x1080")]
+    #[arg(long, default_value = "960x540")]
     pub color_size: String,
     /// Only generate the recording, do not run the pipeline.
     #[arg(long)]
@@ -183,6 +183,12 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
             .iter()
             .flat_map(|f| f.boxes.iter().map(move |b| sunlit_eval::mot::TrackBox { frame: f.frame.unwrap_or(0), id: b.track_id.unwrap_or(0), bbox: b.bbox }))
             .collect();
+        // only the frames the run processed (a colour-only run skips ToF frames without colour)
+        let processed: std::collections::BTreeSet<u64> = std::fs::read_to_string(out.join(run).join("detections.jsonl"))?
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok()?["frame"].as_u64())
+            .collect();
+        let gt_boxes: Vec<_> = gt_boxes.into_iter().filter(|b| processed.contains(&b.frame)).collect();
         let m = sunlit_eval::mot::evaluate_tracks(&gt_boxes, &hyp, 0.5);
         // follow: frames where the followed track's box is on the worker (GT id 1)
         let follow = std::fs::read_to_string(out.join(run).join("follow.csv"))?;

@@ -68,31 +68,57 @@ pub(crate) struct Candidate {
 /// Resolves a built-in name or a model file.
 pub(crate) fn resolve_model(spec: &str) -> anyhow::Result<Candidate> {
     if let Some(m) = sunlit_train::builtin::model(spec)? {
-        return Ok(Candidate { name: spec.into(), params: m.hog.clone(), svm: m.svm(), sunlit: Some(m) });
+        return Ok(Candidate {
+            name: spec.into(),
+            params: m.hog.clone(),
+            svm: m.svm(),
+            sunlit: Some(m),
+        });
     }
     if sunlit_hog::Model::builtin_names().contains(&spec) {
         let m = sunlit_hog::Model::builtin(spec)?;
         return Ok(Candidate {
             name: spec.into(),
             params: m.params().clone(),
-            svm: LinearSvm { weights: m.weights().to_vec(), bias: m.bias() },
+            svm: LinearSvm {
+                weights: m.weights().to_vec(),
+                bias: m.bias(),
+            },
             sunlit: None,
         });
     }
     let path = Path::new(spec);
-    let text = std::fs::read_to_string(path).with_context(|| format!("model `{spec}`: not a built-in and not a readable file"))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("model `{spec}`: not a built-in and not a readable file"))?;
     let name = file_name(path);
     if text.trim_start().starts_with('{') {
-        let m = SunlitModel::from_json(&text).with_context(|| format!("model file {}", path.display()))?;
-        return Ok(Candidate { name, params: m.hog.clone(), svm: m.svm(), sunlit: Some(m) });
+        let m = SunlitModel::from_json(&text)
+            .with_context(|| format!("model file {}", path.display()))?;
+        return Ok(Candidate {
+            name,
+            params: m.hog.clone(),
+            svm: m.svm(),
+            sunlit: Some(m),
+        });
     }
-    let m = if text.contains("opencv") || text.trim_start().starts_with('<') || text.trim_start().starts_with('%') {
+    let m = if text.contains("opencv")
+        || text.trim_start().starts_with('<')
+        || text.trim_start().starts_with('%')
+    {
         sunlit_hog::Model::from_opencv(&text)
     } else {
         sunlit_hog::Model::from_plain(&text, (64, 128))
     }
     .with_context(|| format!("model file {}", path.display()))?;
-    Ok(Candidate { name, params: m.params().clone(), svm: LinearSvm { weights: m.weights().to_vec(), bias: m.bias() }, sunlit: None })
+    Ok(Candidate {
+        name,
+        params: m.params().clone(),
+        svm: LinearSvm {
+            weights: m.weights().to_vec(),
+            bias: m.bias(),
+        },
+        sunlit: None,
+    })
 }
 
 /// One model's results.
@@ -113,22 +139,40 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let pos = list_images(&args.pos)?;
     let neg = list_images(&args.neg)?;
-    let models = args.models.iter().map(|m| resolve_model(m)).collect::<anyhow::Result<Vec<_>>>()?;
+    let models = args
+        .models
+        .iter()
+        .map(|m| resolve_model(m))
+        .collect::<anyhow::Result<Vec<_>>>()?;
 
     // Held-out data: as recorded by the trainer, else a fresh split with the given seed.
     let split_model = match &args.split_from {
         Some(s) => resolve_model(s)?.sunlit,
-        None => models.iter().find_map(|m| m.sunlit.clone().filter(|s| s.training.is_some())),
+        None => models
+            .iter()
+            .find_map(|m| m.sunlit.clone().filter(|s| s.training.is_some())),
     };
     let pos_names: Vec<String> = pos.iter().map(|p| file_name(p)).collect();
     let neg_names: Vec<String> = neg.iter().map(|p| file_name(p)).collect();
     let mut held = match split_model.and_then(|m| m.training) {
         Some(t) => {
-            let ps: BTreeSet<&str> = t.validation_positive_sources.iter().map(String::as_str).collect();
-            let ns: BTreeSet<&str> = t.validation_negative_images.iter().map(String::as_str).collect();
+            let ps: BTreeSet<&str> = t
+                .validation_positive_sources
+                .iter()
+                .map(String::as_str)
+                .collect();
+            let ns: BTreeSet<&str> = t
+                .validation_negative_images
+                .iter()
+                .map(String::as_str)
+                .collect();
             HeldOut {
-                positives: (0..pos_names.len()).filter(|&i| ps.contains(source_key(&pos_names[i]))).collect(),
-                negatives: (0..neg_names.len()).filter(|&i| ns.contains(neg_names[i].as_str())).collect(),
+                positives: (0..pos_names.len())
+                    .filter(|&i| ps.contains(source_key(&pos_names[i])))
+                    .collect(),
+                negatives: (0..neg_names.len())
+                    .filter(|&i| ns.contains(neg_names[i].as_str()))
+                    .collect(),
             }
         }
         None => split_sets(&pos_names, &neg_names, args.validation, args.seed)?.1,
@@ -143,14 +187,24 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let pl = |i: usize| load(&pos[i]);
     let nl = |i: usize| load(&neg[i]);
-    let ps = ImageSet { names: pos_names.clone(), load: &pl };
-    let ns = ImageSet { names: neg_names.clone(), load: &nl };
+    let ps = ImageSet {
+        names: pos_names.clone(),
+        load: &pl,
+    };
+    let ns = ImageSet {
+        names: neg_names.clone(),
+        load: &nl,
+    };
 
     // Whole images: same scenes for every model.
     let scenes = if args.people_per_image > 0 {
         let crops: Vec<_> = held.positives.iter().filter_map(|&i| pl(i).ok()).collect();
         let bgs: Vec<_> = held.negatives.iter().filter_map(|&i| nl(i).ok()).collect();
-        let o = SceneOptions { people_per_image: args.people_per_image, seed: args.seed, ..SceneOptions::default() };
+        let o = SceneOptions {
+            people_per_image: args.people_per_image,
+            seed: args.seed,
+            ..SceneOptions::default()
+        };
         compose_scenes(&bgs, &crops, (64, 128), &o)?
     } else {
         Vec::new()
@@ -169,7 +223,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let images = if scenes.is_empty() {
             None
         } else {
-            progress(sunlit_train::train::Progress::Stage { name: format!("detecting ({})", m.name), total: scenes.len() });
+            progress(sunlit_train::train::Progress::Stage {
+                name: format!("detecting ({})", m.name),
+                total: scenes.len(),
+            });
             let mut score = ImageScore::default();
             for s in &scenes {
                 let found = features.detect(&s.image, &m.svm)?;
@@ -191,7 +248,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     pb.finish_and_clear();
 
-    let pct = |v: Option<f64>| v.map(|v| format!("{:.1}%", v * 100.0)).unwrap_or_else(|| "n/a".into());
+    let pct = |v: Option<f64>| {
+        v.map(|v| format!("{:.1}%", v * 100.0))
+            .unwrap_or_else(|| "n/a".into())
+    };
     println!(
         "held out: {} positive crops, {} negative images; {} scenes with {} people",
         held.positives.len(),
@@ -199,10 +259,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         scenes.len(),
         scenes.iter().map(|s| s.truth.len()).sum::<usize>()
     );
-    println!("{:<24} {:>8} {:>10} {:>10} {:>6} {:>6} {:>6} {:>7} {:>7} {:>7}", "model", "windows", "miss@1e-4", "miss@1e-3", "TP", "FP", "FN", "prec", "recall", "F1");
+    println!(
+        "{:<24} {:>8} {:>10} {:>10} {:>6} {:>6} {:>6} {:>7} {:>7} {:>7}",
+        "model", "windows", "miss@1e-4", "miss@1e-3", "TP", "FP", "FN", "prec", "recall", "F1"
+    );
     for r in &rows {
         let (tp, fp, fnn, p, rc, f1) = match r.images {
-            Some(s) => (s.true_positives.to_string(), s.false_positives.to_string(), s.false_negatives.to_string(), format!("{:.3}", s.precision), format!("{:.3}", s.recall), format!("{:.3}", s.f1)),
+            Some(s) => (
+                s.true_positives.to_string(),
+                s.false_positives.to_string(),
+                s.false_negatives.to_string(),
+                format!("{:.3}", s.precision),
+                format!("{:.3}", s.recall),
+                format!("{:.3}", s.f1),
+            ),
             None => Default::default(),
         };
         println!(

@@ -156,6 +156,8 @@ pub struct Summary {
     pub frames_processed: usize,
     pub frames_skipped: usize,
     pub skipped: Vec<String>,
+    /// ToF frames not processed by a colour-only run because no colour image was paired with them.
+    pub frames_without_color: usize,
     pub warnings: BTreeMap<String, usize>,
     pub pairing: PairingStats,
     pub detections: usize,
@@ -357,7 +359,15 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         ModalityChoice::Ir => vec![Stream::Depth, Stream::Ir, Stream::Color],
         ModalityChoice::Color | ModalityChoice::Both => vec![Stream::Depth, Stream::Ir, Stream::Color],
     };
-    let (plans, pairing) = rec.pair(reference, &wanted, (args.tolerance_ms * 1e6) as u64)?;
+    let (mut plans, pairing) = rec.pair(reference, &wanted, (args.tolerance_ms * 1e6) as u64)?;
+    // Colour-only runs at the colour rate: ToF frames without a colour partner are not processed (counted).
+    let mut without_color = 0;
+    if args.modality == ModalityChoice::Color {
+        let before = plans.len();
+        plans.retain(|p| p.color.is_some());
+        without_color = before - plans.len();
+        anyhow::ensure!(!plans.is_empty(), "{}: no frame has a colour image within {} ms of a depth frame", args.recording.display(), args.tolerance_ms);
+    }
     // sizes for the calibration check come from the first frame that decodes
     let first = plans.iter().find_map(|p| rec.load(p).ok()).context("no frame of the recording could be decoded")?;
     let hint = SizeHint { color: first.color.as_ref().map(|c| c.size()), depth: first.depth_mm.as_ref().or(None).map(|d| d.size()).or(first.ir.as_ref().map(|i| i.size())) };
@@ -406,6 +416,7 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         frames_processed: 0,
         frames_skipped: 0,
         skipped: Vec::new(),
+        frames_without_color: without_color,
         warnings: BTreeMap::new(),
         pairing,
         detections: 0,

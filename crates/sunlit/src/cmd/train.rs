@@ -75,8 +75,14 @@ pub enum LossArg {
 }
 
 pub(crate) fn parse_window(s: &str) -> Result<(usize, usize), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected WIDTHxHEIGHT, got `{s}`"))?;
-    let p = |v: &str| v.trim().parse::<usize>().map_err(|e| format!("`{v}` in `{s}`: {e}"));
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got `{s}`"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|e| format!("`{v}` in `{s}`: {e}"))
+    };
     let (w, h) = (p(w)?, p(h)?);
     if w == 0 || h == 0 || w % 8 != 0 || h % 8 != 0 {
         return Err(format!("window {w}x{h} must be positive multiples of 8"));
@@ -86,11 +92,17 @@ pub(crate) fn parse_window(s: &str) -> Result<(usize, usize), String> {
 
 /// PNG/JPEG files of `dir`, sorted by name. An unreadable or empty folder is an error naming it.
 pub(crate) fn list_images(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let entries = std::fs::read_dir(dir).with_context(|| format!("cannot read folder {}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot read folder {}", dir.display()))?;
     let mut files = Vec::new();
     for e in entries {
-        let p = e.with_context(|| format!("cannot list {}", dir.display()))?.path();
-        let ext = p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let p = e
+            .with_context(|| format!("cannot list {}", dir.display()))?
+            .path();
+        let ext = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
         if p.is_file() && matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg")) {
             files.push(p);
         }
@@ -103,7 +115,9 @@ pub(crate) fn list_images(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 pub(crate) fn file_name(p: &Path) -> String {
-    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 pub(crate) fn load(p: &Path) -> Result<Image<Rgb8>, String> {
@@ -120,7 +134,11 @@ pub(crate) fn spread<T: Clone>(v: &[T], n: Option<usize>) -> Vec<T> {
 
 /// A progress callback drawing one bar per stage (or nothing).
 pub(crate) fn progress_bar(quiet: bool) -> (ProgressBar, impl Fn(Progress) + Sync) {
-    let pb = if quiet { ProgressBar::hidden() } else { ProgressBar::new(0) };
+    let pb = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0)
+    };
     pb.set_style(
         ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed_precise}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -146,14 +164,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         pos.truncate(n);
     }
     let neg = spread(&list_images(&args.neg)?, args.limit_neg);
-    let params = HogParams { window: args.window, ..HogParams::default() };
+    let params = HogParams {
+        window: args.window,
+        ..HogParams::default()
+    };
     let features = HogFeatures::new(&params, args.scale_step)?;
     let loss = match args.loss {
         LossArg::Hinge => Loss::Hinge,
         LossArg::SquaredHinge => Loss::SquaredHinge,
     };
     let spec = TrainOptions {
-        svm: SvmOptions { loss, c: args.c, ..SvmOptions::default() },
+        svm: SvmOptions {
+            loss,
+            c: args.c,
+            ..SvmOptions::default()
+        },
         rounds: args.rounds,
         negatives_per_image: args.negatives_per_image,
         validation_fraction: args.validation,
@@ -164,15 +189,30 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     .validate()?;
     let pl = |i: usize| load(&pos[i]);
     let nl = |i: usize| load(&neg[i]);
-    let ps = ImageSet { names: pos.iter().map(|p| file_name(p)).collect(), load: &pl };
-    let ns = ImageSet { names: neg.iter().map(|p| file_name(p)).collect(), load: &nl };
-    let data = format!("positives: {} ({} files); negatives: {} ({} files)", args.pos.display(), pos.len(), args.neg.display(), neg.len());
+    let ps = ImageSet {
+        names: pos.iter().map(|p| file_name(p)).collect(),
+        load: &pl,
+    };
+    let ns = ImageSet {
+        names: neg.iter().map(|p| file_name(p)).collect(),
+        load: &nl,
+    };
+    let data = format!(
+        "positives: {} ({} files); negatives: {} ({} files)",
+        args.pos.display(),
+        pos.len(),
+        args.neg.display(),
+        neg.len()
+    );
     let (pb, progress) = progress_bar(args.quiet);
     let outcome = train(&features, &ps, &ns, &spec, &data, &progress)?;
     pb.finish_and_clear();
 
     let name = args.name.clone().unwrap_or_else(|| {
-        args.out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sunlit-model".into())
+        args.out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sunlit-model".into())
     });
     let t = outcome.metadata.clone();
     let model = SunlitModel::from_svm(&name, params, &outcome.svm, Some(outcome.metadata))?;
@@ -180,7 +220,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(y) = &args.opencv_yaml {
         sunlit_io::image_io::write_atomic(y, model.to_hog_model()?.to_opencv_yaml().as_bytes())?;
     }
-    let pct = |v: Option<f64>| v.map(|v| format!("{:.1}%", v * 100.0)).unwrap_or_else(|| "n/a".into());
+    let pct = |v: Option<f64>| {
+        v.map(|v| format!("{:.1}%", v * 100.0))
+            .unwrap_or_else(|| "n/a".into())
+    };
     println!(
         "trained {name}: {} positive windows ({} crops, {} sources), {} random + {:?} hard negatives from {} images; {} skipped",
         t.train.positive_windows,
@@ -191,7 +234,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         t.train.negative_images,
         t.train.skipped.len() + t.validation_data.skipped.len()
     );
-    for s in t.train.skipped.iter().chain(&t.validation_data.skipped).take(10) {
+    for s in t
+        .train
+        .skipped
+        .iter()
+        .chain(&t.validation_data.skipped)
+        .take(10)
+    {
         println!("  skipped {s}");
     }
     println!(
@@ -201,7 +250,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         pct(t.validation.miss_rate_at_1e_4_fppw),
         pct(t.validation.miss_rate_at_1e_3_fppw)
     );
-    println!("wrote {} in {:.1} s", args.out.display(), start.elapsed().as_secs_f64());
+    println!(
+        "wrote {} in {:.1} s",
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
