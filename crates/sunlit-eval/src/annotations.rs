@@ -337,6 +337,7 @@ pub fn parse_sunlit_gt(text: &str) -> Result<GroundTruth, EvalError> {
         let key = (
             raw.frame,
             raw.image.as_deref().map(image_key).map(str::to_owned),
+            raw.modality.clone(),
         );
         if !seen.insert(key.clone()) {
             return Err(EvalError::DuplicateFrame {

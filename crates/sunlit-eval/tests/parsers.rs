@@ -216,6 +216,9 @@ fn bad_input_names_the_line() {
         parse_sunlit_gt("{\"frame\":1}\n{\"frame\":1}").unwrap_err(),
         EvalError::DuplicateFrame { line: 2, .. }
     ));
+    // the same frame labelled on both cameras is fine
+    let both = "{\"frame\":1,\"modality\":\"ir\"}\n{\"frame\":1,\"modality\":\"color\"}";
+    assert_eq!(parse_sunlit_gt(both).unwrap().frames.len(), 2);
     assert!(matches!(
         parse_prediction_jsonl("{\"detections\":[]}").unwrap_err(),
         EvalError::Field { field: "frame", .. }
