@@ -117,3 +117,21 @@ impl HogSpec {
         self.compute_all(&self.block_map_rgb(img, (0, 0), step)?)
     }
 }
+
+/// OpenCV's `resize(..., INTER_LINEAR_EXACT)` for grey images (bit-exact; what the detector's pyramid uses).
+///
+/// ```
+/// use sunlit_core::{Image, Gray8};
+/// let img = Image::<Gray8>::from_fn(4, 2, |x, _| (x * 10) as u8);
+/// assert_eq!(sunlit_hog::resize_linear_exact_gray(&img, 2, 1).as_slice(), &[5, 25]);
+/// ```
+pub fn resize_linear_exact_gray(img: &Image<Gray8>, width: usize, height: usize) -> Image<Gray8> {
+    let d = crate::resize::resize_u8(img.as_slice(), img.width(), img.height(), 1, width, height);
+    Image::from_vec(width, height, d).unwrap_or_else(|_| Image::new(width, height))
+}
+
+/// As [`resize_linear_exact_gray`] for colour.
+pub fn resize_linear_exact_rgb(img: &Image<Rgb8>, width: usize, height: usize) -> Image<Rgb8> {
+    let d = crate::resize::resize_u8(img.as_slice(), img.width(), img.height(), 3, width, height);
+    Image::from_vec(width, height, d).unwrap_or_else(|_| Image::new(width, height))
+}

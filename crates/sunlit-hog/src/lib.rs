@@ -9,6 +9,7 @@
 //! - `resize`: OpenCV `INTER_LINEAR_EXACT` fixed-point bilinear resize (pyramid levels).
 //! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation.
 //! - `group`: groupRectangles, mean-shift, NMS.
+//! - `ir`: [`IrMapping`] and [`ir_to_gray8`]: 16-bit infrared to 8-bit grey (percentiles + gamma).
 //! - `simd`: runtime AVX2 dispatch of the hot loops.
 //!
 //! Algorithm crate: no IO, prints nothing; every bad input is a [`HogError`].
@@ -18,17 +19,20 @@ mod detect;
 mod error;
 mod features;
 mod group;
+mod ir;
 mod model;
 mod params;
 mod resize;
 mod simd;
 mod storage;
 
+pub use descriptor::{resize_linear_exact_gray, resize_linear_exact_rgb};
 pub use detect::{
     pyramid_levels, Detector, DetectorSpec, DetectorSpecBuilder, Grouping, Level, RawHit, Roi,
     ScoreMap,
 };
 pub use error::{HogError, Result};
 pub use features::BlockMap;
+pub use ir::{ir_to_gray8, IrMapping, IrRange};
 pub use model::{default_person_box, Model};
 pub use params::{HogParams, HogSpec};
