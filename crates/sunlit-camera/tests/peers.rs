@@ -123,3 +123,63 @@ fn opencv_filestorage_and_undistort_map_agree() {
     eprintln!("undistort map vs OpenCV initUndistortRectifyMap: max |diff| = {worst:.2e} px");
     assert!(worst < 1e-3, "max map difference {worst} px");
 }
+
+/// The Azure Kinect conventions (mode crop offsets, extrinsics direction) put depth edges on colour edges in the
+/// real frame better than the plausible wrong ones.
+#[test]
+fn azure_kinect_calibration_aligns_depth_edges_with_colour_edges() {
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+        return;
+    };
+    let Some(dir) = sunlit_testdata::shared("data/azure-kinect") else {
+        return;
+    };
+    let json = fs::read_to_string(dir.join("calibration.json")).unwrap();
+    let rig =
+        sunlit_camera::formats::azure::parse_azure_kinect(&json, (1280, 720), (640, 576)).unwrap();
+    let cam = |c: &sunlit_camera::CameraModel| {
+        let (k, d) = (c.intrinsics, c.distortion);
+        serde_json::json!([k.fx, k.fy, k.cx, k.cy, d.k1, d.k2, d.p1, d.p2, d.k3])
+    };
+    let r = rig.color_from_depth.rotation();
+    let cal = serde_json::json!({
+        "depth": cam(&rig.depth), "color": cam(&rig.color),
+        "R": r.iter().flatten().collect::<Vec<_>>(), "t": rig.color_from_depth.translation(),
+    });
+    let tmp = sunlit_testdata::TempDir::new("azure-align");
+    let cal_path = tmp.path().join("cal.json");
+    fs::write(&cal_path, cal.to_string()).unwrap();
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/peers/azure_alignment.py"
+    );
+    let out = Command::new(py)
+        .arg(script)
+        .arg(&dir)
+        .arg(&cal_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let scores: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    eprintln!("depth-edge on colour-edge scores: {scores}");
+    let ours = scores["sunlit"].as_f64().unwrap();
+    assert!(scores["edge_pixels"].as_u64().unwrap() > 50, "{scores}");
+    for wrong in [
+        "depth crop y 224 (centred)",
+        "colour not cropped",
+        "extrinsics inverted",
+    ] {
+        let s = scores[wrong].as_f64().unwrap();
+        assert!(ours > 2.0 * s, "{wrong}: {s} vs ours {ours}");
+    }
+    // Along x ours is the local optimum (8 px either way scores lower). Not along y: the frame's depth edges are
+    // two horizontal lines (rows 344 and 374) facing several parallel colour edges, so y has several peaks.
+    for shifted in ["colour x -8 px", "colour x +8 px"] {
+        let s = scores[shifted].as_f64().unwrap();
+        assert!(ours > s, "{shifted}: {s} vs ours {ours}");
+    }
+}
