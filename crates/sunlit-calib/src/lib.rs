@@ -6,6 +6,8 @@
 //! - [`calibrate_intrinsics`] (`intrinsics.rs`, homographies / rotations in `geom.rs`, the optimiser in `lm.rs`):
 //!   Zhang's closed form then Levenberg–Marquardt over K, k1, k2, p1, p2, k3 and the board poses.
 //! - [`calibrate_stereo`]: both cameras, their relative pose (`b_from_a`) and the board poses refined jointly.
+//! - [`depth_offset`]: iai_kinect2's `depthShift` from board poses and the depth measured on the board, with the
+//!   error against distance.
 //! - [`ir_to_gray8`]: percentile contrast stretch so 16-bit IR boards go through the 8-bit detectors.
 //! - [`synth`]: boards rendered through a known camera (tests, benchmarks).
 //!
@@ -13,6 +15,7 @@
 
 mod board;
 mod chess;
+mod depth;
 mod error;
 mod geom;
 mod imgproc;
@@ -25,6 +28,7 @@ pub mod synth;
 
 pub use board::{BoardKind, BoardSpec};
 pub use chess::{find_chessboard, ChessSpec};
+pub use depth::{depth_offset, DepthErrorBin, DepthOffsetReport};
 pub use error::CalibError;
 pub use geom::rotation_angle_deg;
 pub use intrinsics::{

@@ -1,0 +1,355 @@
+//! Boards rendered through a known camera: detection accuracy, intrinsics recovery, depth offset, bad input.
+use sunlit_calib::synth::{render_board, Gauss};
+use sunlit_calib::{
+    calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, BoardSpec, CalibError,
+    ChessSpec, IntrinsicsOptions, IntrinsicsSpec, StereoSpec,
+};
+use sunlit_camera::{CameraModel, Distortion, Intrinsics, RigidTransform};
+use sunlit_core::{DepthMm, Image};
+
+fn board() -> BoardSpec {
+    BoardSpec::chessboard(9, 6, 0.04).unwrap()
+}
+
+fn camera(d: Distortion) -> CameraModel {
+    CameraModel::new(
+        Intrinsics::new(1280, 720, 1000.0, 1004.0, 641.3, 358.2).unwrap(),
+        d,
+    )
+}
+
+/// Varied tilts and distances, keeping every corner 40 px inside the image.
+fn poses(cam: &CameraModel, n: usize) -> Vec<RigidTransform> {
+    let b = board();
+    let obj = b.object_points();
+    let centre = [0.16, 0.1, 0.0];
+    let mut out = Vec::new();
+    let mut k = 0usize;
+    while out.len() < n && k < 500 {
+        let f = k as f64;
+        k += 1;
+        let r = [
+            0.6 * (f * 1.3).sin(),
+            0.6 * (f * 0.7).cos(),
+            0.3 * (f * 2.1).sin(),
+        ];
+        let z = 0.55 + 0.35 * ((f * 0.37) % 1.0);
+        let rot = RigidTransform::from_rodrigues(r, [0.0; 3]);
+        let rc = rot.apply(centre);
+        let target = [0.1 * (f * 1.7).sin() * z, 0.06 * (f * 1.1).cos() * z, z];
+        let pose = RigidTransform::from_rodrigues(
+            r,
+            [target[0] - rc[0], target[1] - rc[1], target[2] - rc[2]],
+        );
+        let inside = obj.iter().all(|&p| {
+            cam.project(pose.apply(p))
+                .is_some_and(|uv| uv[0] > 40.0 && uv[1] > 40.0 && uv[0] < 1240.0 && uv[1] < 680.0)
+        });
+        if inside {
+            out.push(pose);
+        }
+    }
+    out
+}
+
+fn project_all(
+    cam: &CameraModel,
+    poses: &[RigidTransform],
+    noise: f64,
+    seed: u64,
+) -> Vec<Vec<[f64; 2]>> {
+    let mut g = Gauss::new(seed);
+    let obj = board().object_points();
+    poses
+        .iter()
+        .map(|p| {
+            obj.iter()
+                .map(|&x| {
+                    let uv = cam.project(p.apply(x)).unwrap();
+                    [uv[0] + noise * g.normal(), uv[1] + noise * g.normal()]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn levels() -> [Distortion; 3] {
+    [
+        Distortion::default(),
+        Distortion {
+            k1: -0.12,
+            k2: 0.05,
+            p1: 0.0008,
+            p2: -0.0005,
+            k3: 0.0,
+        },
+        Distortion {
+            k1: -0.3,
+            k2: 0.12,
+            p1: -0.001,
+            p2: 0.0015,
+            k3: -0.02,
+        },
+    ]
+}
+
+#[test]
+fn focal_lengths_recovered_within_a_fifth_of_a_percent_at_several_distortion_levels() {
+    let spec = IntrinsicsSpec::new(IntrinsicsOptions::default()).unwrap();
+    for (level, d) in levels().into_iter().enumerate() {
+        let cam = camera(d);
+        let ps = poses(&cam, 20);
+        assert_eq!(ps.len(), 20);
+        let views = project_all(&cam, &ps, 0.2, 7 + level as u64);
+        let c = calibrate_intrinsics(&board(), &views, 1280, 720, &spec).unwrap();
+        let (got, want) = (c.camera.intrinsics, cam.intrinsics);
+        let rel = [
+            (got.fx / want.fx - 1.0).abs(),
+            (got.fy / want.fy - 1.0).abs(),
+            (got.cx / want.cx - 1.0).abs(),
+            (got.cy / want.cy - 1.0).abs(),
+        ];
+        let dg = c.camera.distortion.coeffs();
+        let dw = d.coeffs();
+        let sd = c.std_dev;
+        let sds = [sd.k1, sd.k2, sd.p1, sd.p2, sd.k3];
+        let z: Vec<f64> = (0..5).map(|i| (dg[i] - dw[i]) / sds[i]).collect();
+        eprintln!(
+            "level {level}: rel. error fx {:.4}% fy {:.4}% cx {:.4}% cy {:.4}% (std cx {:.2} cy {:.2} px), distortion error / std {z:.2?}, rms {:.3}",
+            rel[0] * 100.0,
+            rel[1] * 100.0,
+            rel[2] * 100.0,
+            rel[3] * 100.0,
+            sd.cx,
+            sd.cy,
+            c.rms_px
+        );
+        // Focal lengths to 0.2%; the principal point is less observable (σ ≈ 1 px here), so within 3σ.
+        assert!(rel[0] < 0.002 && rel[1] < 0.002, "level {level}: {rel:?}");
+        assert!(
+            (got.cx - want.cx).abs() < 3.0 * sd.cx && (got.cy - want.cy).abs() < 3.0 * sd.cy,
+            "level {level}"
+        );
+        // Within the estimated uncertainty (3 sigma, 5 coefficients x 3 levels).
+        assert!(z.iter().all(|v| v.abs() < 3.0), "level {level}: {z:?}");
+        assert!(
+            (c.rms_px - 0.2 * 2f64.sqrt()).abs() < 0.05,
+            "rms {}",
+            c.rms_px
+        );
+        assert!(c.views.iter().all(|v| !v.outlier));
+    }
+}
+
+#[test]
+fn rendered_boards_are_detected_at_the_true_corners_and_calibrate() {
+    let d = levels()[1];
+    let cam = camera(d);
+    let ps = poses(&cam, 8);
+    let truth = project_all(&cam, &ps, 0.0, 0);
+    let spec = ChessSpec::new(board(), 7).unwrap();
+    let mut g = Gauss::new(3);
+    let mut views = Vec::new();
+    let mut worst = 0f64;
+    for (pose, want) in ps.iter().zip(&truth) {
+        let mut img = render_board(&board(), &cam, pose, 3, 0.7);
+        for v in img.as_mut_slice() {
+            *v = (*v as f64 + 2.0 * g.normal()).round().clamp(0.0, 255.0) as u8;
+        }
+        let got = find_chessboard(&img, &spec).unwrap();
+        let mut vw = (0f64, 0usize);
+        let mut mean = 0.0;
+        for (j, (a, b)) in got.iter().zip(want).enumerate() {
+            let e = (a[0] - b[0]).hypot(a[1] - b[1]);
+            mean += e / 54.0;
+            if e > vw.0 {
+                vw = (e, j);
+            }
+            worst = worst.max(e);
+        }
+        eprintln!("view worst {:.3} at {} mean {mean:.3}", vw.0, vw.1);
+        views.push(got);
+    }
+    eprintln!("rendered: worst corner error {worst:.4} px");
+    assert!(worst < 0.1, "worst corner {worst} px from the truth");
+    let c = calibrate_intrinsics(
+        &board(),
+        &views,
+        1280,
+        720,
+        &IntrinsicsSpec::new(Default::default()).unwrap(),
+    )
+    .unwrap();
+    let fx_err = (c.camera.intrinsics.fx / 1000.0 - 1.0).abs();
+    eprintln!(
+        "rendered: fx error {:.4}%, rms {:.4} px",
+        fx_err * 100.0,
+        c.rms_px
+    );
+    assert!(fx_err < 0.002, "fx {}", c.camera.intrinsics.fx);
+}
+
+#[test]
+fn depth_shift_recovered_from_board_planes() {
+    let ir = CameraModel::new(
+        Intrinsics::new(512, 424, 365.0, 365.0, 256.5, 207.3).unwrap(),
+        Distortion {
+            k1: 0.09,
+            k2: -0.27,
+            p1: 0.0,
+            p2: 0.0,
+            k3: 0.09,
+        },
+    );
+    let shift = 17.0;
+    let mut g = Gauss::new(11);
+    let b = board();
+    let pose_list: Vec<RigidTransform> = (0..4)
+        .map(|i| {
+            let f = i as f64;
+            let z = 0.8 + 0.6 * f;
+            RigidTransform::from_rodrigues([0.3 * f.sin(), 0.4 * f.cos(), 0.0], [-0.16, -0.1, z])
+        })
+        .collect();
+    let depths: Vec<Image<DepthMm>> = pose_list
+        .iter()
+        .map(|pose| {
+            let inv = pose.inverse();
+            let (r, o) = (inv.rotation(), *inv.translation());
+            Image::from_fn(512, 424, |x, y| {
+                let (rx, ry) = ir.ray(x as f64, y as f64);
+                let dz = r[2][0] * rx + r[2][1] * ry + r[2][2];
+                let z = -o[2] / dz;
+                if z > 0.0 && z < 10.0 {
+                    (z * 1000.0 - shift + 3.0 * g.normal()).round() as u16
+                } else {
+                    0
+                }
+            })
+        })
+        .collect();
+    let views: Vec<(RigidTransform, &Image<DepthMm>)> =
+        pose_list.iter().copied().zip(depths.iter()).collect();
+    let rep = depth_offset(&ir, &b, &views, 0.5).unwrap();
+    eprintln!(
+        "depth shift {:.2} mm (true {shift}), {} samples, rms {:.2} -> {:.2} mm, bins {:?}",
+        rep.depth_shift_mm, rep.samples, rep.rms_before_mm, rep.rms_after_mm, rep.bins
+    );
+    assert!(
+        (rep.depth_shift_mm - shift).abs() < 0.6,
+        "{}",
+        rep.depth_shift_mm
+    );
+    assert!(rep.rms_after_mm < 3.5 && rep.rms_before_mm > 15.0);
+    assert!(rep.bins.len() >= 3);
+    assert!(rep.per_view.iter().all(|v| v.0 > 1000));
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let cam = camera(Distortion::default());
+    let spec = IntrinsicsSpec::new(IntrinsicsOptions::default()).unwrap();
+    let ps = poses(&cam, 5);
+    let views = project_all(&cam, &ps, 0.0, 0);
+
+    let e = calibrate_intrinsics(&board(), &views[..2], 1280, 720, &spec).unwrap_err();
+    assert_eq!(
+        e,
+        CalibError::TooFewViews {
+            found: 2,
+            needed: 3
+        }
+    );
+    assert!(e.to_string().contains("capture more images"), "{e}");
+    let e = calibrate_intrinsics(&board(), &[], 1280, 720, &spec).unwrap_err();
+    assert!(matches!(e, CalibError::TooFewViews { found: 0, .. }));
+
+    // All boards parallel to the image, only shifted: the focal length is not observable.
+    let parallel: Vec<RigidTransform> = (0..6)
+        .map(|i| {
+            RigidTransform::from_translation([-0.2 + 0.02 * i as f64, -0.1, 0.6 + 0.05 * i as f64])
+        })
+        .collect();
+    let e = calibrate_intrinsics(
+        &board(),
+        &project_all(&cam, &parallel, 0.1, 1),
+        1280,
+        720,
+        &spec,
+    )
+    .unwrap_err();
+    assert!(matches!(e, CalibError::Degenerate { .. }), "{e}");
+    assert!(e.to_string().contains("tilted"), "{e}");
+    // All tilted the same way: still parallel to each other.
+    let tilted: Vec<RigidTransform> = (0..6)
+        .map(|i| {
+            RigidTransform::from_rodrigues(
+                [0.4, 0.0, 0.0],
+                [-0.2 + 0.02 * i as f64, -0.1, 0.6 + 0.05 * i as f64],
+            )
+        })
+        .collect();
+    let e = calibrate_intrinsics(
+        &board(),
+        &project_all(&cam, &tilted, 0.1, 1),
+        1280,
+        720,
+        &spec,
+    )
+    .unwrap_err();
+    assert!(matches!(e, CalibError::Degenerate { .. }), "{e}");
+
+    let stereo = StereoSpec {
+        intrinsics: spec,
+        fix_intrinsics: false,
+    };
+    let e = calibrate_stereo(
+        &board(),
+        &views,
+        &views[..4],
+        (1280, 720),
+        (1280, 720),
+        &stereo,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        CalibError::Mismatch {
+            what: "view pairs",
+            left: 5,
+            right: 4
+        }
+    );
+
+    let mut bad = views.clone();
+    bad[1][3] = [f64::NAN, 1.0];
+    assert!(matches!(
+        calibrate_intrinsics(&board(), &bad, 1280, 720, &spec),
+        Err(CalibError::Invalid { .. })
+    ));
+    bad[1].pop();
+    assert!(matches!(
+        calibrate_intrinsics(&board(), &bad, 1280, 720, &spec),
+        Err(CalibError::Invalid { .. })
+    ));
+
+    let chess = ChessSpec::new(board(), 5).unwrap();
+    for img in [
+        Image::new(640, 480),
+        Image::filled(640, 480, 255),
+        Image::new(5, 5),
+        Image::new(0, 0),
+    ] {
+        let e = find_chessboard(&img, &chess).unwrap_err();
+        assert!(matches!(e, CalibError::BoardNotFound { .. }), "{e}");
+    }
+    // Half the board out of view is "not found", never a smaller grid.
+    let mut img = render_board(&board(), &cam, &ps[0], 2, 0.7);
+    let w = img.width();
+    for (i, v) in img.as_mut_slice().iter_mut().enumerate() {
+        if i % w > 640 {
+            *v = 110;
+        }
+    }
+    assert!(find_chessboard(&img, &chess).is_err());
+}
