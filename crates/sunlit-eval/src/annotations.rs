@@ -228,11 +228,21 @@ fn fill_numbered(map: BTreeMap<u64, GtFrame>) -> Result<Vec<GtFrame>, EvalError>
         .collect())
 }
 
+fn duplicate_id(line: usize, frame: u64, id: u64) -> Warning {
+    // both boxes still count for detection metrics; identities will be ambiguous for tracking metrics
+    Warning {
+        line,
+        message: format!("id {id} appears twice in frame {frame} (both boxes kept)"),
+    }
+}
+
 /// MOTChallenge `gt.txt`: `frame,id,left,top,w,h[,conf,class,visibility,...]` (commas or whitespace).
 ///
 /// `conf = 0` marks a box to ignore; class 1 (pedestrian) or -1 are people, classes 2, 7, 8, 12 (person on
 /// vehicle, static person, distractor, reflection) are ignore boxes, other classes (vehicles, objects) are skipped.
 pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
+    let mut seen = std::collections::HashSet::new();
+    let mut warnings = Vec::new();
     let mut frames: BTreeMap<u64, GtFrame> = BTreeMap::new();
     for (line, l) in lines(text) {
         let f = split_fields(l);
@@ -264,6 +274,9 @@ pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
             Some(2 | 7 | 8 | 12) => true,
             Some(_) => continue,
         };
+        if !seen.insert((frame, id)) {
+            warnings.push(duplicate_id(line, frame, id));
+        }
         frames
             .entry(frame)
             .or_insert_with(|| GtFrame::numbered(frame, line))
@@ -277,7 +290,7 @@ pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
     Ok(GroundTruth {
         format: GtFormat::Mot,
         frames: fill_numbered(frames)?,
-        warnings: Vec::new(),
+        warnings,
     })
 }
 
@@ -506,6 +519,8 @@ fn attr<'a>(tag: &Tag<'a>, key: &str) -> Option<&'a str> {
 /// CVML XML (PETS 2009, CAVIAR): `<frame number="N"><objectlist><object id="K"><box xc yc w h/>`.
 /// Boxes are given by their centre. Frame numbers are kept as written (PETS counts from 0).
 pub fn parse_cvml(text: &str) -> Result<GroundTruth, EvalError> {
+    let mut warnings = Vec::new();
+    let mut object_boxed = false;
     let mut frames: BTreeMap<u64, GtFrame> = BTreeMap::new();
     let mut frame: Option<u64> = None;
     let mut object: Option<Option<u64>> = None;
@@ -541,8 +556,19 @@ pub fn parse_cvml(text: &str) -> Result<GroundTruth, EvalError> {
                 }
                 let id = attr(&tag, "id").map(|s| index(line, "id", s)).transpose()?;
                 object = if tag.empty { None } else { Some(id) };
+                object_boxed = false;
             }
-            ("object", true) => object = None,
+            ("object", true) => {
+                if let Some(id) = object.take() {
+                    if !object_boxed {
+                        let id = id.map_or_else(|| "without id".to_string(), |i| i.to_string());
+                        warnings.push(Warning {
+                            line,
+                            message: format!("object {id} has no <box>: skipped"),
+                        });
+                    }
+                }
+            }
             ("box", false) => {
                 let (Some(f), Some(id)) = (frame, object) else {
                     return Err(EvalError::Xml {
@@ -567,6 +593,7 @@ pub fn parse_cvml(text: &str) -> Result<GroundTruth, EvalError> {
                         id,
                         ignore: false,
                     });
+                    object_boxed = true;
                 }
             }
             _ => {}
@@ -583,7 +610,7 @@ pub fn parse_cvml(text: &str) -> Result<GroundTruth, EvalError> {
     Ok(GroundTruth {
         format: GtFormat::Cvml,
         frames,
-        warnings: Vec::new(),
+        warnings,
     })
 }
 
@@ -704,6 +731,8 @@ pub fn parse_prediction_jsonl(text: &str) -> Result<Predictions, EvalError> {
 /// MOTChallenge results `frame,id,x,y,w,h,conf,...` and `sunlit run` `tracks.txt` (`frame,id,x,y,w,h,conf,X,Y,Z`).
 /// A missing `conf` counts as 1.
 pub fn parse_mot_results(text: &str) -> Result<Predictions, EvalError> {
+    let mut seen = std::collections::HashSet::new();
+    let mut warnings = Vec::new();
     let mut frames: BTreeMap<u64, PredFrame> = BTreeMap::new();
     for (line, l) in lines(text) {
         let f = split_fields(l);
@@ -730,6 +759,9 @@ pub fn parse_mot_results(text: &str) -> Result<Predictions, EvalError> {
             .map(|s| number(line, "conf", s))
             .transpose()?
             .unwrap_or(1.0);
+        if !seen.insert((frame, id)) {
+            warnings.push(duplicate_id(line, frame, id));
+        }
         frames
             .entry(frame)
             .or_insert_with(|| PredFrame {
@@ -750,7 +782,7 @@ pub fn parse_mot_results(text: &str) -> Result<Predictions, EvalError> {
     Ok(Predictions {
         format: PredFormat::MotResults,
         frames: frames.into_values().collect(),
-        warnings: Vec::new(),
+        warnings,
     })
 }
 

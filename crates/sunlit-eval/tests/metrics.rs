@@ -451,3 +451,59 @@ fn tracking_from_files_drops_ignored() {
     );
     assert_eq!(m.mota, 1.0);
 }
+
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn boxes() -> impl Strategy<Value = Vec<(f64, f64, f64, f64, f64)>> {
+        proptest::collection::vec(
+            (
+                0.0..200.0f64,
+                0.0..100.0f64,
+                5.0..60.0f64,
+                5.0..120.0f64,
+                0.0..1.0f64,
+            ),
+            0..12,
+        )
+    }
+
+    proptest! {
+        #[test]
+        fn matching_accounts_for_every_box(gt in boxes(), pr in boxes(), ign in proptest::collection::vec(any::<bool>(), 12)) {
+            let g: Vec<BBox> = gt.iter().map(|b| BBox::new(b.0, b.1, b.2, b.3)).collect();
+            let p: Vec<(BBox, f64)> = pr.iter().map(|b| (BBox::new(b.0, b.1, b.2, b.3), b.4)).collect();
+            let m = match_boxes(&g, &ign[..g.len()], &[], &p, &spec());
+            prop_assert_eq!(m.tp + m.fp + m.ignored, p.len());
+            prop_assert_eq!(m.tp + m.fn_, m.num_gt);
+            // each object matched at most once, only non-ignored ones, at IoU >= 0.5
+            let mut used: Vec<usize> = m.gt_of.iter().flatten().copied().collect();
+            used.sort_unstable();
+            let n = used.len();
+            used.dedup();
+            prop_assert_eq!(used.len(), n);
+            for (k, g_idx) in m.gt_of.iter().enumerate() {
+                if let Some(gi) = g_idx {
+                    prop_assert!(!ign[*gi]);
+                    prop_assert!(p[k].0.iou(&g[*gi]) >= 0.5);
+                }
+            }
+        }
+
+        #[test]
+        fn perfect_tracker_scores_perfectly(gt in boxes(), frames in 1u64..6) {
+            let t: Vec<TrackBox> = (1..=frames)
+                .flat_map(|f| gt.iter().enumerate().map(move |(k, b)| TrackBox { frame: f, id: k as u64, bbox: BBox::new(b.0, b.1, b.2, b.3) }))
+                .collect();
+            let m = evaluate_tracks(&t, &t, 0.5);
+            if !t.is_empty() {
+                prop_assert_eq!(m.mota, 1.0);
+                prop_assert_eq!(m.idf1, 1.0);
+                prop_assert_eq!(m.id_switches, 0);
+                prop_assert!(m.motp.abs() < 1e-12);
+                prop_assert_eq!(m.mostly_tracked, gt.len());
+            }
+        }
+    }
+}

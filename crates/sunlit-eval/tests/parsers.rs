@@ -138,6 +138,22 @@ fn conditions_sample_and_apply() {
     );
 }
 
+#[test]
+fn doubtful_lines_are_counted_warnings() {
+    let gt = parse_mot_gt("1,1,0,0,10,20\n1,1,5,0,10,20\n").unwrap();
+    assert_eq!(gt.frames[0].boxes.len(), 2);
+    assert_eq!(gt.warnings.len(), 1);
+    assert_eq!(gt.warnings[0].line, 2);
+    let p = parse_mot_results("1,4,0,0,10,20,1\n2,4,0,0,10,20,1\n2,4,9,0,10,20,1\n").unwrap();
+    assert_eq!(p.warnings.iter().map(|w| w.line).collect::<Vec<_>>(), [3]);
+    let cvml = "<dataset><frame number=\"1\"><objectlist>\n<object id=\"3\">\n</object></objectlist></frame></dataset>";
+    let gt = parse_cvml(cvml).unwrap();
+    assert_eq!(gt.warnings.len(), 1);
+    assert_eq!(gt.warnings[0].line, 3);
+    assert!(gt.warnings[0].message.contains("object 3"));
+    assert!(parse_cvml(CVML).unwrap().warnings.is_empty());
+}
+
 fn line_of(r: Result<impl std::fmt::Debug, EvalError>) -> Option<usize> {
     r.unwrap_err().line()
 }
