@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Sunlit's people-stage benches beside the OpenCV peer for the one piece OpenCV has an equivalent for (the lighting
-# statistics), in one run. Medians in ms; the ratio is OpenCV / Sunlit (> 1: Sunlit faster).
+# statistics), in one run. Medians in ms; the ratio is OpenCV / Sunlit (> 1: Sunlit faster). Note the peer's
+# stride-6 variant runs its Laplacian on the subsampled image (cheaper, and not the same noise estimate: Sunlit's
+# 3x3 mask runs at full resolution around each sample).
 #   bash crates/sunlit-people/benches/compare.sh
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
@@ -8,9 +10,8 @@ py="${SUNLIT_PEERS_PYTHON:-.venv-peers/bin/python}"
 echo "load: $(uptime)"
 out="$(cargo bench -p sunlit-people --bench people 2>/dev/null)"
 echo "$out"
-# divan prints: name | fastest | slowest | median | mean | samples | iters
-ours="$(echo "$out" | awk '/lighting_measure_1920x1080/ {for (i=1;i<=NF;i++) if ($i=="│") c++; print}' | head -1)"
-ours_med="$(echo "$ours" | awk -F'│' '{print $4}' | xargs)"
+# divan prints: name fastest │ slowest │ median │ mean │ samples │ iters
+ours_med="$(echo "$out" | awk -F'│' '/lighting_measure_1920x1080/ {print $3}' | head -1 | xargs)"
 echo "sunlit lighting_measure_1920x1080 median: $ours_med"
 if [ -x "$py" ]; then
   peer="$("$py" crates/sunlit-people/benches/peer_lighting.py)"

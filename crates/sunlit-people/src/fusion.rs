@@ -5,7 +5,7 @@
 
 use crate::error::check_range;
 use crate::{assign, ModalityWeights, PeopleError, Person3d};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use sunlit_camera::{CameraModel, RgbdCalibration, RigidTransform, Vec3};
 use sunlit_core::{BBox, Detection, Modality};
 
@@ -79,12 +79,10 @@ pub struct Located {
     pub person: Person3d,
 }
 
-/// Options for [`fuse`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+/// Validated options for [`fuse`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FusionSpec {
-    /// Colour and IR detections closer than this in 3D are one person (metres).
-    pub max_distance_m: f64,
+    max_distance_m: f64,
 }
 
 impl Default for FusionSpec {
@@ -96,9 +94,13 @@ impl Default for FusionSpec {
 }
 
 impl FusionSpec {
-    pub fn validated(self) -> Result<Self, PeopleError> {
-        check_range("fusion max_distance_m", self.max_distance_m, 0.0, 10.0)?;
-        Ok(self)
+    /// Colour and IR detections closer than `max_distance_m` in 3D are one person (default 0.5 m).
+    pub fn new(max_distance_m: f64) -> Result<Self, PeopleError> {
+        check_range("fusion max_distance_m", max_distance_m, 0.0, 10.0)?;
+        Ok(Self { max_distance_m })
+    }
+    pub fn max_distance_m(&self) -> f64 {
+        self.max_distance_m
     }
 }
 

@@ -63,5 +63,7 @@ pub use fusion::{
 pub use ground::{
     estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d,
 };
-pub use lighting::{LightingCondition, LightingSpec, LightingStats, ModalityWeights};
+pub use lighting::{
+    LightingCondition, LightingOptions, LightingSpec, LightingStats, ModalityWeights,
+};
 pub use tracker::{Observation, Track, TrackStatus, Tracker, TrackerOptions, TrackerSpec};

@@ -105,10 +105,11 @@ pub struct ModalityWeights {
     pub ir: f64,
 }
 
-/// Thresholds for [`LightingCondition`] and the colour weight per condition (IR, actively lit, always weighs 1).
+/// Thresholds for [`LightingCondition`] and the colour weight per condition (IR, actively lit, always weighs 1), as
+/// read from a config file; validate with [`LightingSpec::new`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct LightingSpec {
+pub struct LightingOptions {
     /// Dark when the mean luma is below this ...
     pub dark_mean: f64,
     /// ... or more than this share is near-black.
@@ -124,7 +125,7 @@ pub struct LightingSpec {
     pub color_weight_overexposed: f64,
 }
 
-impl Default for LightingSpec {
+impl Default for LightingOptions {
     fn default() -> Self {
         Self {
             dark_mean: 35.0,
@@ -139,47 +140,59 @@ impl Default for LightingSpec {
     }
 }
 
+/// A validated lighting configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct LightingSpec {
+    o: LightingOptions,
+}
+
 impl LightingSpec {
     /// Checks every threshold (luma in 0..=255, shares and weights in 0..=1, glare below overexposed).
-    pub fn validated(self) -> Result<Self, PeopleError> {
-        check_range("dark_mean", self.dark_mean, 0.0, 255.0)?;
-        check_range("overexposed_mean", self.overexposed_mean, 0.0, 255.0)?;
+    pub fn new(o: LightingOptions) -> Result<Self, PeopleError> {
+        check_range("dark_mean", o.dark_mean, 0.0, 255.0)?;
+        check_range("overexposed_mean", o.overexposed_mean, 0.0, 255.0)?;
         for (f, v) in [
-            ("dark_share", self.dark_share),
-            ("overexposed_share", self.overexposed_share),
-            ("glare_share", self.glare_share),
-            ("color_weight_dark", self.color_weight_dark),
-            ("color_weight_glare", self.color_weight_glare),
-            ("color_weight_overexposed", self.color_weight_overexposed),
+            ("dark_share", o.dark_share),
+            ("overexposed_share", o.overexposed_share),
+            ("glare_share", o.glare_share),
+            ("color_weight_dark", o.color_weight_dark),
+            ("color_weight_glare", o.color_weight_glare),
+            ("color_weight_overexposed", o.color_weight_overexposed),
         ] {
             check_range(f, v, 0.0, 1.0)?;
         }
-        if self.glare_share > self.overexposed_share {
+        if o.glare_share > o.overexposed_share {
             return Err(spec("glare_share", "must not exceed overexposed_share"));
         }
-        Ok(self)
+        Ok(Self { o })
     }
 
+    pub fn options(&self) -> &LightingOptions {
+        &self.o
+    }
+
+    /// The condition of a frame with statistics `s`.
     pub fn classify(&self, s: &LightingStats) -> LightingCondition {
-        if s.mean_luminance < self.dark_mean || s.dark_share > self.dark_share {
+        let o = &self.o;
+        if s.mean_luminance < o.dark_mean || s.dark_share > o.dark_share {
             LightingCondition::Dark
-        } else if s.saturated_share > self.overexposed_share
-            || s.mean_luminance > self.overexposed_mean
-        {
+        } else if s.saturated_share > o.overexposed_share || s.mean_luminance > o.overexposed_mean {
             LightingCondition::Overexposed
-        } else if s.saturated_share > self.glare_share {
+        } else if s.saturated_share > o.glare_share {
             LightingCondition::Glare
         } else {
             LightingCondition::Normal
         }
     }
 
+    /// Modality weights for condition `c`.
     pub fn weights(&self, c: LightingCondition) -> ModalityWeights {
+        let o = &self.o;
         let color = match c {
-            LightingCondition::Dark => self.color_weight_dark,
+            LightingCondition::Dark => o.color_weight_dark,
             LightingCondition::Normal => 1.0,
-            LightingCondition::Glare => self.color_weight_glare,
-            LightingCondition::Overexposed => self.color_weight_overexposed,
+            LightingCondition::Glare => o.color_weight_glare,
+            LightingCondition::Overexposed => o.color_weight_overexposed,
         };
         ModalityWeights { color, ir: 1.0 }
     }
@@ -229,7 +242,8 @@ mod tests {
 
     #[test]
     fn conditions_and_weights() {
-        let spec = LightingSpec::default().validated().unwrap();
+        let spec = LightingSpec::default();
+        let defaults = LightingOptions::default();
         // Half the frame blown out by the sun, half normal.
         let half = Image::<Rgb8>::from_vec(
             200,
@@ -260,17 +274,16 @@ mod tests {
             LightingCondition::Normal
         );
         assert!(LightingStats::measure(&Image::new(0, 0)).is_err());
-        assert!(LightingSpec {
+        let defaults = LightingOptions::default();
+        assert!(LightingSpec::new(LightingOptions {
             glare_share: 0.5,
-            ..spec
-        }
-        .validated()
+            ..defaults
+        })
         .is_err());
-        assert!(LightingSpec {
+        assert!(LightingSpec::new(LightingOptions {
             dark_mean: f64::NAN,
-            ..spec
-        }
-        .validated()
+            ..defaults
+        })
         .is_err());
     }
 }
