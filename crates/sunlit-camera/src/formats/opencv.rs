@@ -318,46 +318,54 @@ fn logical_lines(text: &str) -> Result<Vec<Line>> {
     Ok(out)
 }
 
-/// A quote only opens a quoted scalar at the start of a token (`a"b` is a plain scalar).
-fn opens_quote(c: char, prev: Option<char>) -> bool {
-    (c == '"' || c == '\'')
-        && prev.is_none_or(|p| matches!(p, ' ' | '\t' | '[' | '{' | ',' | ':' | '-'))
+/// Scans one line the way the reader will parse it: a quote opens a quoted scalar only where a value starts (line
+/// start, after `- `, `: `, `[`, `{` or `,`), so `a'b` stays plain. Returns the start of a `#` comment, if any, and
+/// the bracket balance of the line.
+fn scan_line(s: &str) -> (Option<usize>, i64) {
+    let mut quote: Option<char> = None;
+    let mut depth = 0i64;
+    let (mut value_start, mut line_start) = (true, true);
+    let mut prev: Option<char> = None;
+    let mut chars = s.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        if let Some(q) = quote {
+            if q == '"' && c == '\\' {
+                chars.next();
+            } else if c == q && q == '\'' && chars.peek().is_some_and(|&(_, n)| n == '\'') {
+                chars.next();
+            } else if c == q {
+                quote = None;
+            }
+            prev = Some(c);
+            continue;
+        }
+        match c {
+            '"' | '\'' if value_start => quote = Some(c),
+            '#' if prev.is_none_or(|p| p == ' ' || p == '\t') => return (Some(i), depth),
+            '[' | '{' => depth += 1,
+            ']' | '}' => depth -= 1,
+            _ => {}
+        }
+        value_start = match c {
+            '[' | '{' | ',' => true,
+            ' ' | '\t' => value_start || prev == Some(':') || (prev == Some('-') && line_start),
+            _ => false,
+        };
+        line_start = line_start && matches!(c, ' ' | '\t' | '-');
+        prev = Some(c);
+    }
+    (None, depth)
 }
 
 fn strip_comment(s: &str) -> &str {
-    let mut quote: Option<char> = None;
-    let mut prev: Option<char> = None;
-    for (i, c) in s.char_indices() {
-        match quote {
-            Some(q) if c == q => quote = None,
-            Some(_) => {}
-            None if opens_quote(c, prev) => quote = Some(c),
-            None if c == '#' && prev.is_none_or(|p| p == ' ' || p == '\t') => return &s[..i],
-            None => {}
-        }
-        prev = Some(c);
+    match scan_line(s).0 {
+        Some(i) => &s[..i],
+        None => s,
     }
-    s
 }
 
 fn bracket_balance(s: &str) -> i64 {
-    let mut quote: Option<char> = None;
-    let mut prev: Option<char> = None;
-    let mut depth = 0i64;
-    for c in s.chars() {
-        match quote {
-            Some(q) if c == q => quote = None,
-            Some(_) => {}
-            None if opens_quote(c, prev) => quote = Some(c),
-            None => match c {
-                '[' | '{' => depth += 1,
-                ']' | '}' => depth -= 1,
-                _ => {}
-            },
-        }
-        prev = Some(c);
-    }
-    depth
+    scan_line(s).1
 }
 
 fn is_seq_item(text: &str) -> bool {
