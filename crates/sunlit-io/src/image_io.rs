@@ -81,6 +81,35 @@ pub fn read_gray8(path: &Path) -> Result<Image<Gray8>> {
     }
 }
 
+/// An 8-bit image as stored: grey files stay grey (cheaper for grey-only algorithms), colour becomes RGB.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Image8 {
+    Gray(Image<Gray8>),
+    Rgb(Image<Rgb8>),
+}
+
+/// Reads an 8-bit image, keeping grey files grey (RGBA drops alpha; grey + alpha is read as grey).
+pub fn read_image8(path: &Path) -> Result<Image8> {
+    let img = read_dynamic(path)?;
+    match img {
+        DynamicImage::ImageLuma8(_) | DynamicImage::ImageLumaA8(_) => {
+            let g = img.to_luma8();
+            let (w, h) = g.dimensions();
+            Ok(Image8::Gray(wrap(path, w, h, g.into_raw())?))
+        }
+        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) => {
+            let rgb = img.to_rgb8();
+            let (w, h) = rgb.dimensions();
+            Ok(Image8::Rgb(wrap(path, w, h, rgb.into_raw())?))
+        }
+        other => Err(IoError::Format {
+            path: path.to_path_buf(),
+            expected: "8-bit grey or colour".into(),
+            found: describe(&other),
+        }),
+    }
+}
+
 fn read_u16_single<P: Pixel<Channel = u16>>(path: &Path) -> Result<Image<P>> {
     let img = read_dynamic(path)?;
     match img {

@@ -1,9 +1,171 @@
-//! `sunlit detect`.
+//! `sunlit detect IMAGE...`: HOG people detection, one JSON line per image on stdout.
+//!
+//! Defaults equal OpenCV's `detectMultiScale` (scale 1.05, stride 8, padding 0, hit threshold 0, groupRectangles
+//! with threshold 2), so results carry over from OpenCV. Coordinates are in the input image (after undoing
+//! `--upscale`). An image that cannot be read is reported on stderr with its name; the others still run, and the
+//! exit status is non-zero.
+
+use anyhow::Context;
+use serde::Serialize;
+use std::path::PathBuf;
+use sunlit::draw;
+use sunlit::pipeline::{ir_to_gray8, IrMapping};
+use sunlit_core::{Detection, Image, Rgb8};
+use sunlit_hog::{Detector, DetectorSpec, Grouping};
+use sunlit_io::image_io::Image8;
+
+/// How raw hits are grouped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GroupArg {
+    /// OpenCV's groupRectangles (default).
+    Opencv,
+    /// OpenCV's mean-shift grouping.
+    Meanshift,
+    /// Greedy non-maximum suppression.
+    Nms,
+    /// Raw hits.
+    None,
+}
 
 /// Options of `sunlit detect`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Images (PNG or JPEG; with --ir, 16-bit infrared PNGs).
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// Model: a built-in name (opencv-default, opencv-daimler) or a file (.json, .yml/.yaml/.xml, .txt).
+    #[arg(long, default_value = "opencv-default")]
+    pub model: String,
+    /// Enlarge the image by this factor before detection (finds small, far people).
+    #[arg(long, default_value_t = 1.0)]
+    pub upscale: f64,
+    /// SVM score a window needs.
+    #[arg(long, default_value_t = 0.0)]
+    pub hit_threshold: f64,
+    /// Pyramid scale step.
+    #[arg(long, default_value_t = 1.05)]
+    pub scale: f64,
+    /// Window stride in pixels (both axes).
+    #[arg(long, default_value_t = 8)]
+    pub stride: usize,
+    /// Padding in pixels (both axes).
+    #[arg(long, default_value_t = 0)]
+    pub padding: usize,
+    /// Grouping of raw hits.
+    #[arg(long, value_enum, default_value_t = GroupArg::Opencv)]
+    pub group: GroupArg,
+    /// Group threshold (opencv: clusters need more than this many hits; meanshift: density) / NMS IoU.
+    #[arg(long)]
+    pub group_threshold: Option<f64>,
+    /// Inputs are 16-bit infrared images (mapped to 8 bits by percentile stretch + gamma).
+    #[arg(long)]
+    pub ir: bool,
+    /// Write annotated images here (windows thin, person boxes thick).
+    #[arg(long)]
+    pub draw: Option<PathBuf>,
+}
 
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`sunlit detect` is not implemented yet")
+#[derive(Serialize)]
+struct DetOut {
+    window: [f64; 4],
+    #[serde(rename = "box")]
+    person: [f64; 4],
+    score: f64,
+}
+
+#[derive(Serialize)]
+struct ImageOut<'a> {
+    image: &'a str,
+    width: usize,
+    height: usize,
+    detections: Vec<DetOut>,
+}
+
+fn grouping(a: &Args) -> anyhow::Result<Grouping> {
+    let t = a.group_threshold;
+    Ok(match a.group {
+        GroupArg::Opencv => {
+            let th = t.unwrap_or(2.0);
+            anyhow::ensure!(th >= 0.0 && th.fract() == 0.0, "--group-threshold for opencv grouping is a whole number >= 0");
+            Grouping::OpenCv { threshold: th as usize, eps: 0.2 }
+        }
+        GroupArg::Meanshift => Grouping::MeanShift { threshold: t.unwrap_or(2.0) },
+        GroupArg::Nms => Grouping::Nms { iou: t.unwrap_or(0.5) },
+        GroupArg::None => Grouping::None,
+    })
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let model = sunlit_io::model::load_model(&args.model)?;
+    let spec = DetectorSpec::builder()
+        .scale(args.scale)
+        .win_stride(args.stride, args.stride)
+        .padding(args.padding, args.padding)
+        .hit_threshold(args.hit_threshold)
+        .upscale(args.upscale)
+        .grouping(grouping(args)?)
+        .build()
+        .context("detector options")?;
+    let detector = Detector::new(model, spec)?;
+    if let Some(d) = &args.draw {
+        std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    let mapping = IrMapping::default();
+    let mut failures = 0;
+    let stdout = std::io::stdout();
+    for path in &args.images {
+        let result = (|| -> anyhow::Result<(Image<Rgb8>, Vec<Detection>)> {
+            if args.ir {
+                let ir = sunlit_io::image_io::read_ir16(path)?;
+                let grey = ir_to_gray8(&ir, &mapping);
+                let dets = detector.detect_gray(&grey).with_context(|| path.display().to_string())?;
+                Ok((grey.to_rgb(), dets))
+            } else {
+                match sunlit_io::image_io::read_image8(path)? {
+                    Image8::Gray(grey) => {
+                        let dets = detector.detect_gray(&grey).with_context(|| path.display().to_string())?;
+                        Ok((grey.to_rgb(), dets))
+                    }
+                    Image8::Rgb(rgb) => {
+                        let dets = detector.detect_rgb(&rgb).with_context(|| path.display().to_string())?;
+                        Ok((rgb, dets))
+                    }
+                }
+            }
+        })();
+        let (img, dets) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                failures += 1;
+                continue;
+            }
+        };
+        let out = ImageOut {
+            image: &path.to_string_lossy(),
+            width: img.width(),
+            height: img.height(),
+            detections: dets
+                .iter()
+                .map(|d| DetOut { window: d.window.to_array(), person: d.person.to_array(), score: d.score })
+                .collect(),
+        };
+        {
+            use std::io::Write;
+            let mut lock = stdout.lock();
+            serde_json::to_writer(&mut lock, &out)?;
+            writeln!(lock)?;
+        }
+        if let Some(dir) = &args.draw {
+            let mut canvas = img;
+            for d in &dets {
+                draw::rect(&mut canvas, &d.window, draw::YELLOW, 1);
+                draw::rect(&mut canvas, &d.person, draw::GREEN, 2);
+            }
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "image".into());
+            sunlit_io::image_io::write_png(&dir.join(format!("{stem}.png")), &canvas)?;
+        }
+    }
+    anyhow::ensure!(failures == 0, "{failures} of {} images could not be processed", args.images.len());
+    Ok(())
 }
