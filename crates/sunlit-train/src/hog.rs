@@ -131,7 +131,17 @@ impl WindowFeatures for HogFeatures {
         let (ww, wh) = self.window();
         let mut scan = Scan::default();
         let mut kept: Vec<Hit> = Vec::new();
-        for s in pyramid_scales(image.size(), (ww, wh), self.scale_step) {
+        let scales = pyramid_scales(image.size(), (ww, wh), self.scale_step);
+        if scales.is_empty() {
+            return Err(TrainError::TooSmall {
+                what: "scanned image".into(),
+                width: image.width(),
+                height: image.height(),
+                window_width: ww,
+                window_height: wh,
+            });
+        }
+        for s in scales {
             let (lw, lh) = (
                 (image.width() as f64 / s).round() as usize,
                 (image.height() as f64 / s).round() as usize,

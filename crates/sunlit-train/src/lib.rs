@@ -11,6 +11,7 @@
 //!
 //! No IO, nothing printed: images come in decoded, progress goes out through a callback.
 
+pub mod builtin;
 pub mod data;
 mod error;
 pub mod features;

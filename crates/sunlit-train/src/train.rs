@@ -331,22 +331,22 @@ pub fn train(
     train_counts.negative_images = usable_neg.len();
     train_counts.random_negatives = neg.len();
 
-    let fit = |neg: &Samples| -> Result<(LinearSvm, crate::svm::SvmReport)> {
-        let mut all = pos.clone();
-        all.extend(neg)?;
-        train_svm(&all, &spec.svm)
-    };
+    // One sample set, positives first, negatives appended as they are found (no copies of 300 MB sets).
+    let mut all = pos;
+    all.extend(&neg)?;
+    let n_pos = all.len() - neg.len();
+    drop(neg);
     progress(Progress::Stage {
         name: "training SVM".into(),
         total: 1,
     });
-    let (mut svm, report) = fit(&neg)?;
+    let (mut svm, report) = train_svm(&all, &spec.svm)?;
     progress(Progress::Step);
     let mut solver = vec![report];
     progress(Progress::Note(format!(
         "round 0: {} positives, {} negatives, {} epochs",
-        pos.len(),
-        neg.len(),
+        n_pos,
+        all.len() - n_pos,
         report.epochs
     )));
 
@@ -385,7 +385,7 @@ pub fn train(
         hard_total += hard.len();
         train_counts.hard_negatives.push(hard.len());
         for (_, d) in &hard {
-            neg.push(d, false)?;
+            all.push(d, false)?;
         }
         if hard.is_empty() {
             progress(Progress::Note(format!(
@@ -397,7 +397,7 @@ pub fn train(
             name: format!("retraining (round {round})"),
             total: 1,
         });
-        let (s, r) = fit(&neg)?;
+        let (s, r) = train_svm(&all, &spec.svm)?;
         progress(Progress::Step);
         progress(Progress::Note(format!(
             "round {round}: +{} hard negatives, {} epochs",
