@@ -329,9 +329,9 @@ fn scan_line(s: &str) -> (Option<usize>, i64) {
     let mut chars = s.char_indices().peekable();
     while let Some((i, c)) = chars.next() {
         if let Some(q) = quote {
-            if q == '"' && c == '\\' {
-                chars.next();
-            } else if c == q && q == '\'' && chars.peek().is_some_and(|&(_, n)| n == '\'') {
+            let escaped = (q == '"' && c == '\\')
+                || (c == q && q == '\'' && chars.peek().is_some_and(|&(_, n)| n == '\''));
+            if escaped {
                 chars.next();
             } else if c == q {
                 quote = None;
