@@ -383,8 +383,8 @@ impl Registration {
     /// Nearest colour pixel of a projection, if inside the image.
     #[inline(always)]
     fn target(&self, p: &Proj) -> Option<usize> {
-        let iu = p.u.round_ties_even();
-        let iv = p.v.round_ties_even();
+        let iu = round_even(p.u);
+        let iv = round_even(p.v);
         if iu >= 0.0 && iv >= 0.0 && iu < self.cw as F && iv < self.ch as F {
             Some(iv as usize * self.cw + iu as usize)
         } else {
@@ -642,6 +642,10 @@ impl Ctx<'_> {
         if valid < 3 {
             return;
         }
+        if valid == 4 && zmax <= zmin * self.jump {
+            raster_cell(band, v0, v1, cw, &q, self.nearest_vertex);
+            return;
+        }
         // Continuous triangles are surface patches.
         for t in TRIS {
             let [p0, p1, p2] = t.map(|k| &q[k]);
@@ -745,10 +749,10 @@ fn raster(
     zmin: F,
 ) {
     let [p0, p1, p2] = t;
-    let umin = p0.u.min(p1.u).min(p2.u).ceil().max(0.0);
-    let umax = p0.u.max(p1.u).max(p2.u).floor().min(cw as F - 1.0);
-    let vmin = p0.v.min(p1.v).min(p2.v).ceil().max(v0 as F);
-    let vmax = p0.v.max(p1.v).max(p2.v).floor().min(v1 as F - 1.0);
+    let umin = ceil_i(p0.u.min(p1.u).min(p2.u)).max(0);
+    let umax = floor_i(p0.u.max(p1.u).max(p2.u)).min(cw as i64 - 1);
+    let vmin = ceil_i(p0.v.min(p1.v).min(p2.v)).max(v0 as i64);
+    let vmax = floor_i(p0.v.max(p1.v).max(p2.v)).min(v1 as i64 - 1);
     if umin > umax || vmin > vmax {
         return;
     }
@@ -756,53 +760,196 @@ fn raster(
     if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_PATCH_PIXELS {
         return;
     }
-    let (e1u, e1v) = (p1.u - p0.u, p1.v - p0.v);
-    let (e2u, e2v) = (p2.u - p0.u, p2.v - p0.v);
+    // Barycentric coordinates in f32 relative to p0 (small numbers, so f32 keeps ~1e-6 px), stepped along x.
+    let (e1u, e1v) = ((p1.u - p0.u) as f32, (p1.v - p0.v) as f32);
+    let (e2u, e2v) = ((p2.u - p0.u) as f32, (p2.v - p0.v) as f32);
     let area = e1u * e2v - e1v * e2u;
-    if area.abs() < 1e-12 {
+    if area.abs() < 1e-9 {
         return;
     }
     let inv_area = 1.0 / area;
-    let (iz0, iz1, iz2) = (1.0 / p0.z, 1.0 / p1.z, 1.0 / p2.z);
-    const EPS: F = -1e-5;
+    let (a1, b1) = (e2v * inv_area, -e2u * inv_area);
+    let (a2, b2) = (-e1v * inv_area, e1u * inv_area);
+    let (iz0, iz1, iz2) = (1.0 / p0.z as f32, 1.0 / p1.z as f32, 1.0 / p2.z as f32);
+    const EPS: f32 = -1e-5;
     let flat = if continuous {
         0
     } else {
         ((zmin as f32).to_bits() & !OCCLUDER) | OCCLUDER
     };
+    let (z0, z1, z2) = (p0.z as f32, p1.z as f32, p2.z as f32);
+    let du0 = (x0 as F - p0.u) as f32;
     for y in y0..=y1 {
-        let dv = y as F - p0.v;
-        let row = &mut band[(y - v0) * cw..(y - v0 + 1) * cw];
-        for x in x0..=x1 {
-            let du = x as F - p0.u;
-            let l1 = (du * e2v - dv * e2u) * inv_area;
-            let l2 = (e1u * dv - e1v * du) * inv_area;
+        let dv = (y as F - p0.v) as f32;
+        let row = &mut band[(y - v0) * cw + x0..(y - v0) * cw + x1 + 1];
+        let mut l1 = du0 * a1 + dv * b1;
+        let mut l2 = du0 * a2 + dv * b2;
+        for c in row.iter_mut() {
             let l0 = 1.0 - l1 - l2;
-            if l0 < EPS || l1 < EPS || l2 < EPS {
-                continue;
-            }
-            let packed = if continuous {
-                let z = if nearest_vertex {
-                    if l0 >= l1 && l0 >= l2 {
-                        p0.z
-                    } else if l1 >= l2 {
-                        p1.z
+            if l0 >= EPS && l1 >= EPS && l2 >= EPS {
+                let packed = if continuous {
+                    let z = if nearest_vertex {
+                        if l0 >= l1 && l0 >= l2 {
+                            z0
+                        } else if l1 >= l2 {
+                            z1
+                        } else {
+                            z2
+                        }
                     } else {
-                        p2.z
-                    }
+                        1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2)
+                    };
+                    z.to_bits() & !OCCLUDER
                 } else {
-                    1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2)
+                    flat
                 };
-                (z as f32).to_bits() & !OCCLUDER
-            } else {
-                flat
-            };
-            let c = &mut row[x];
-            if packed < *c {
-                *c = packed;
+                if packed < *c {
+                    *c = packed;
+                }
             }
+            l1 += a1;
+            l2 += a2;
         }
     }
+}
+
+/// A continuous cell: both triangles (0, 1, 2) and (1, 3, 2) in one pass over the cell's bounding box (the common
+/// case, so it avoids half of the per-triangle setup and pixel tests).
+#[inline(always)]
+fn raster_cell(
+    band: &mut [u32],
+    v0: usize,
+    v1: usize,
+    cw: usize,
+    q: &[Proj; 4],
+    nearest_vertex: bool,
+) {
+    let umin = ceil_i(q[0].u.min(q[1].u).min(q[2].u).min(q[3].u)).max(0);
+    let umax = floor_i(q[0].u.max(q[1].u).max(q[2].u).max(q[3].u)).min(cw as i64 - 1);
+    let vmin = ceil_i(q[0].v.min(q[1].v).min(q[2].v).min(q[3].v)).max(v0 as i64);
+    let vmax = floor_i(q[0].v.max(q[1].v).max(q[2].v).max(q[3].v)).min(v1 as i64 - 1);
+    if umin > umax || vmin > vmax {
+        return;
+    }
+    let (x0, x1, y0, y1) = (umin as usize, umax as usize, vmin as usize, vmax as usize);
+    if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_PATCH_PIXELS {
+        return;
+    }
+    // Corners relative to q[1] (shared by both triangles), in f32.
+    let o = &q[1];
+    let rel = |p: &Proj| ((p.u - o.u) as f32, (p.v - o.v) as f32);
+    let (pa, pc, pd) = (rel(&q[0]), rel(&q[2]), rel(&q[3]));
+    let iz = q.map(|p| 1.0 / p.z as f32);
+    let zs = q.map(|p| p.z as f32);
+    // Triangle A = (1, 0, 2) and B = (1, 3, 2), both with origin q[1]: barycentrics of the 2nd / 3rd corner.
+    let setup = |e1: (f32, f32), e2: (f32, f32)| {
+        let area = e1.0 * e2.1 - e1.1 * e2.0;
+        if area.abs() < 1e-9 {
+            return None;
+        }
+        let inv = 1.0 / area;
+        Some((e2.1 * inv, -e2.0 * inv, -e1.1 * inv, e1.0 * inv))
+    };
+    let ta = setup(pa, pc);
+    let tb = setup(pd, pc);
+    const EPS: f32 = -1e-5;
+    let du0 = (x0 as F - o.u) as f32;
+    let pick = |l: [f32; 3], z: [f32; 3], izv: [f32; 3]| -> f32 {
+        if nearest_vertex {
+            if l[0] >= l[1] && l[0] >= l[2] {
+                z[0]
+            } else if l[1] >= l[2] {
+                z[1]
+            } else {
+                z[2]
+            }
+        } else {
+            1.0 / (l[0] * izv[0] + l[1] * izv[1] + l[2] * izv[2])
+        }
+    };
+    for y in y0..=y1 {
+        let dv = (y as F - o.v) as f32;
+        let row = &mut band[(y - v0) * cw + x0..(y - v0) * cw + x1 + 1];
+        let (mut a1, mut a2, sa1, sa2) = match ta {
+            Some((ax, ay, bx, by)) => (du0 * ax + dv * ay, du0 * bx + dv * by, ax, bx),
+            None => (-1.0, -1.0, 0.0, 0.0),
+        };
+        let (mut b1, mut b2, sb1, sb2) = match tb {
+            Some((ax, ay, bx, by)) => (du0 * ax + dv * ay, du0 * bx + dv * by, ax, bx),
+            None => (-1.0, -1.0, 0.0, 0.0),
+        };
+        if !nearest_vertex {
+            // Branch-free: inside/outside is unpredictable pixel to pixel.
+            for c in row.iter_mut() {
+                let a0 = 1.0 - a1 - a2;
+                let b0 = 1.0 - b1 - b2;
+                let ina = (a0 >= EPS) & (a1 >= EPS) & (a2 >= EPS);
+                let inb = (b0 >= EPS) & (b1 >= EPS) & (b2 >= EPS);
+                let sa = a0 * iz[1] + a1 * iz[0] + a2 * iz[2];
+                let sb = b0 * iz[1] + b1 * iz[3] + b2 * iz[2];
+                let z = 1.0 / if ina { sa } else { sb };
+                let packed = if ina | inb {
+                    z.to_bits() & !OCCLUDER
+                } else {
+                    EMPTY
+                };
+                *c = (*c).min(packed);
+                a1 += sa1;
+                a2 += sa2;
+                b1 += sb1;
+                b2 += sb2;
+            }
+            continue;
+        }
+        for c in row.iter_mut() {
+            let a0 = 1.0 - a1 - a2;
+            let b0 = 1.0 - b1 - b2;
+            let z = if a0 >= EPS && a1 >= EPS && a2 >= EPS {
+                Some(pick(
+                    [a0, a1, a2],
+                    [zs[1], zs[0], zs[2]],
+                    [iz[1], iz[0], iz[2]],
+                ))
+            } else if b0 >= EPS && b1 >= EPS && b2 >= EPS {
+                Some(pick(
+                    [b0, b1, b2],
+                    [zs[1], zs[3], zs[2]],
+                    [iz[1], iz[3], iz[2]],
+                ))
+            } else {
+                None
+            };
+            if let Some(z) = z {
+                let packed = z.to_bits() & !OCCLUDER;
+                if packed < *c {
+                    *c = packed;
+                }
+            }
+            a1 += sa1;
+            a2 += sa2;
+            b1 += sb1;
+            b2 += sb2;
+        }
+    }
+}
+
+// Baseline x86-64 has no SSE4.1 rounding instructions, so `f64::floor` / `ceil` / `round_ties_even` are library
+// calls; these are plain conversions (inputs are finite pixel coordinates, far inside i64).
+#[inline(always)]
+fn floor_i(x: F) -> i64 {
+    let t = x as i64;
+    t - ((t as F) > x) as i64
+}
+#[inline(always)]
+fn ceil_i(x: F) -> i64 {
+    let t = x as i64;
+    t + ((t as F) < x) as i64
+}
+/// Round half to even, as OpenCV's `cvRound` (via `lrint`): the 1.5·2^52 trick, exact for |x| < 2^51.
+#[inline(always)]
+fn round_even(x: F) -> F {
+    const M: F = 6755399441055744.0;
+    (x + M) - M
 }
 
 /// Bilinear colour at `(u, v)` (pixel centres at integers); `None` outside the image.
