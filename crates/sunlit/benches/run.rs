@@ -6,9 +6,9 @@
 
 use divan::Bencher;
 use sunlit::demo;
-use sunlit::pipeline::{IrMapping, ModalityChoice, Pipeline, PipelineSpec};
+use sunlit::pipeline::{ModalityChoice, Pipeline, PipelineSpec};
 use sunlit_core::Frame;
-use sunlit_hog::{DetectorSpec, Model};
+use sunlit_hog::{DetectorSpec, IrMapping, Model};
 use sunlit_people::{DepthFilterSpec, DepthNoise, FollowSpec, FusionSpec, GroundPlane, LightingSpec, TrackerSpec};
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 

@@ -13,11 +13,8 @@
 
 use serde::Serialize;
 use sunlit_camera::{CameraModel, RgbdCalibration};
-use sunlit_core::{BBox, DepthMm, Detection, Frame, Image, Modality, Rgb8};
-use sunlit_hog::{Detector, DetectorSpec, Model};
-
-// Until sunlit-hog's own IR mapping lands: percentile stretch + gamma.
-pub use ir_shim::{ir_to_gray8, IrMapping};
+use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
+use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_people::{
     color_box_from_depth, fuse, locate, DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome, FollowSpec, FollowState,
     FollowTarget, FusionSpec, GroundPlane, LightingCondition, LightingSpec, LightingStats, Located, ModalityWeights,
@@ -350,97 +347,31 @@ fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) 
     }
 }
 
-/// Colour at the detection size: a 2x2 box filter for exact halving (the Kinect v2 case), else bilinear.
+/// Colour at the detection size: a 2x2 box filter for exact halving (the Kinect v2 case), else OpenCV's
+/// bit-exact bilinear resize.
 pub fn downscale_rgb(img: &Image<Rgb8>, size: (usize, usize)) -> Image<Rgb8> {
     let (w, h) = img.size();
     let (tw, th) = size;
     if (tw, th) == (w, h) {
         return img.clone();
     }
+    if tw * 2 != w || th * 2 != h {
+        return sunlit_hog::resize_linear_exact_rgb(img, tw, th);
+    }
     let src = img.as_slice();
     let mut out = vec![0u8; tw * th * 3];
-    if tw * 2 == w && th * 2 == h {
-        for (y, row) in out.chunks_exact_mut(tw * 3).enumerate() {
-            let r0 = &src[(2 * y) * w * 3..(2 * y + 1) * w * 3];
-            let r1 = &src[(2 * y + 1) * w * 3..(2 * y + 2) * w * 3];
-            for x in 0..tw {
-                for c in 0..3 {
-                    let i = 6 * x + c;
-                    let s = r0[i] as u16 + r0[i + 3] as u16 + r1[i] as u16 + r1[i + 3] as u16;
-                    row[3 * x + c] = ((s + 2) / 4) as u8;
-                }
-            }
-        }
-    } else {
-        let sx = w as f64 / tw as f64;
-        let sy = h as f64 / th as f64;
-        for y in 0..th {
-            let fy = ((y as f64 + 0.5) * sy - 0.5).clamp(0.0, (h - 1) as f64);
-            let (y0, ay) = (fy.floor() as usize, fy - fy.floor());
-            let y1 = (y0 + 1).min(h - 1);
-            for x in 0..tw {
-                let fx = ((x as f64 + 0.5) * sx - 0.5).clamp(0.0, (w - 1) as f64);
-                let (x0, ax) = (fx.floor() as usize, fx - fx.floor());
-                let x1 = (x0 + 1).min(w - 1);
-                for c in 0..3 {
-                    let p = |xx: usize, yy: usize| src[(yy * w + xx) * 3 + c] as f64;
-                    let v = (p(x0, y0) * (1.0 - ax) + p(x1, y0) * ax) * (1.0 - ay) + (p(x0, y1) * (1.0 - ax) + p(x1, y1) * ax) * ay;
-                    out[(y * tw + x) * 3 + c] = v.round() as u8;
-                }
+    for (y, row) in out.chunks_exact_mut(tw * 3).enumerate() {
+        let r0 = &src[(2 * y) * w * 3..(2 * y + 1) * w * 3];
+        let r1 = &src[(2 * y + 1) * w * 3..(2 * y + 2) * w * 3];
+        for x in 0..tw {
+            for c in 0..3 {
+                let i = 6 * x + c;
+                let s = r0[i] as u16 + r0[i + 3] as u16 + r1[i] as u16 + r1[i + 3] as u16;
+                row[3 * x + c] = ((s + 2) / 4) as u8;
             }
         }
     }
     Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th))
 }
 
-/// An image box as `[x, y, w, h]`.
-pub fn box_array(b: &BBox) -> [f64; 4] {
-    b.to_array()
-}
 
-mod ir_shim {
-    use sunlit_core::{Gray8, Image, Ir16};
-
-    /// 16-bit IR → 8-bit: values between the `low` and `high` percentiles stretched to 0..255, then gamma.
-    #[derive(Debug, Clone, Copy)]
-    pub struct IrMapping {
-        pub low_percentile: f64,
-        pub high_percentile: f64,
-        pub gamma: f64,
-    }
-
-    impl Default for IrMapping {
-        fn default() -> Self {
-            Self { low_percentile: 1.0, high_percentile: 99.5, gamma: 0.5 }
-        }
-    }
-
-    pub fn ir_to_gray8(ir: &Image<Ir16>, m: &IrMapping) -> Image<Gray8> {
-        let mut hist = vec![0u32; 65536];
-        for &v in ir.as_slice() {
-            hist[v as usize] += 1;
-        }
-        let n = ir.len().max(1) as f64;
-        let pick = |p: f64| {
-            let target = (p / 100.0 * n).ceil().max(1.0) as u64;
-            let mut acc = 0u64;
-            for (v, &c) in hist.iter().enumerate() {
-                acc += c as u64;
-                if acc >= target {
-                    return v as f64;
-                }
-            }
-            65535.0
-        };
-        let lo = pick(m.low_percentile);
-        let hi = pick(m.high_percentile).max(lo + 1.0);
-        let lut: Vec<u8> = (0..65536u32)
-            .map(|v| {
-                let t = ((v as f64 - lo) / (hi - lo)).clamp(0.0, 1.0);
-                (t.powf(m.gamma) * 255.0).round() as u8
-            })
-            .collect();
-        let data = ir.as_slice().iter().map(|&v| lut[v as usize]).collect();
-        Image::from_vec(ir.width(), ir.height(), data).unwrap_or_else(|_| Image::new(ir.width(), ir.height()))
-    }
-}

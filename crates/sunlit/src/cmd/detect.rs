@@ -9,7 +9,7 @@ use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
 use sunlit::draw;
-use sunlit::pipeline::{ir_to_gray8, IrMapping};
+use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_core::{Detection, Image, Rgb8};
 use sunlit_hog::{Detector, DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;

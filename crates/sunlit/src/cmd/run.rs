@@ -8,7 +8,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunlit::draw;
-use sunlit::pipeline::{downscale_rgb, FrameResult, IrMapping, ModalityChoice, Pipeline, PipelineSpec};
+use sunlit::pipeline::{downscale_rgb, FrameResult, ModalityChoice, Pipeline, PipelineSpec};
+use sunlit_hog::IrMapping;
 use sunlit_core::{BBox, Frame, Gray8, Image, Modality, Rgb8};
 use sunlit_hog::DetectorSpec;
 use sunlit_io::calib::{load_calibration, SizeHint};
@@ -314,7 +315,7 @@ fn gray_to_rgb(g: &Image<Gray8>) -> Image<Rgb8> {
 fn annotate(frame: &Frame, r: &FrameResult, spec: &PipelineSpec, color_scale: f64, track_grid: &str) -> Option<Image<Rgb8>> {
     let mut panels = Vec::new();
     if let Some(ir) = &frame.ir {
-        let mut img = gray_to_rgb(&sunlit::pipeline::ir_to_gray8(ir, &spec.ir_mapping));
+        let mut img = gray_to_rgb(&sunlit_hog::ir_to_gray8(ir, &spec.ir_mapping));
         for d in r.detections.iter().filter(|d| d.modality == Modality::Ir) {
             let b = BBox::new(d.person[0], d.person[1], d.person[2], d.person[3]);
             draw::rect(&mut img, &b, if d.kept { draw::GREEN } else { draw::RED }, 1);
