@@ -39,7 +39,12 @@ impl BBox {
     }
     /// True when the box has a positive, finite size and a finite position.
     pub fn is_valid(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.w.is_finite() && self.h.is_finite() && self.w > 0.0 && self.h > 0.0
+        self.x.is_finite()
+            && self.y.is_finite()
+            && self.w.is_finite()
+            && self.h.is_finite()
+            && self.w > 0.0
+            && self.h > 0.0
     }
     /// Area of the overlap with `other`.
     pub fn intersection(&self, other: &BBox) -> f64 {

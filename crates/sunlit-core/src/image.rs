@@ -99,7 +99,11 @@ impl<P: Pixel> Image<P> {
     }
 
     /// Builds an image by calling `f(x, y)` for every pixel of a single-channel format.
-    pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize, usize) -> P::Channel) -> Self {
+    pub fn from_fn(
+        width: usize,
+        height: usize,
+        mut f: impl FnMut(usize, usize) -> P::Channel,
+    ) -> Self {
         let mut data = Vec::with_capacity(width * height * P::CHANNELS);
         for y in 0..height {
             for x in 0..width {
@@ -162,7 +166,9 @@ impl<P: Pixel> Image<P> {
     }
     /// Iterator over rows.
     pub fn rows(&self) -> impl Iterator<Item = &[P::Channel]> {
-        self.data.chunks_exact((self.width * P::CHANNELS).max(1)).take(self.height)
+        self.data
+            .chunks_exact((self.width * P::CHANNELS).max(1))
+            .take(self.height)
     }
     /// The channels of pixel (x, y); `None` outside the image.
     pub fn pixel(&self, x: usize, y: usize) -> Option<&[P::Channel]> {
@@ -198,8 +204,10 @@ impl<P: Pixel> Image<P> {
     }
 }
 
-impl<P: Pixel<Channel = C>, C: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + 'static>
-    Image<P>
+impl<
+        P: Pixel<Channel = C>,
+        C: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug + 'static,
+    > Image<P>
 where
     P: Pixel,
 {
@@ -224,7 +232,9 @@ impl Image<Rgb8> {
         let data = self
             .data
             .chunks_exact(3)
-            .map(|p| ((299 * p[0] as u32 + 587 * p[1] as u32 + 114 * p[2] as u32 + 500) / 1000) as u8)
+            .map(|p| {
+                ((299 * p[0] as u32 + 587 * p[1] as u32 + 114 * p[2] as u32 + 500) / 1000) as u8
+            })
             .collect();
         Image {
             width: self.width,
@@ -294,7 +304,13 @@ mod tests {
         let err = Image::<Rgb8>::from_vec(2, 2, vec![0; 11]).unwrap_err();
         assert_eq!(
             err,
-            CoreError::BufferLength { width: 2, height: 2, channels: 3, expected: 12, actual: 11 }
+            CoreError::BufferLength {
+                width: 2,
+                height: 2,
+                channels: 3,
+                expected: 12,
+                actual: 11
+            }
         );
         assert!(Image::<Rgb8>::from_vec(2, 2, vec![0; 12]).is_ok());
     }
@@ -329,7 +345,10 @@ mod tests {
     fn gray_conversion() {
         let rgb = Image::<Rgb8>::from_vec(2, 1, vec![255, 255, 255, 255, 0, 0]).unwrap();
         assert_eq!(rgb.to_gray().as_slice(), &[255, 76]);
-        assert_eq!(rgb.to_gray().to_rgb().as_slice(), &[255, 255, 255, 76, 76, 76]);
+        assert_eq!(
+            rgb.to_gray().to_rgb().as_slice(),
+            &[255, 255, 255, 76, 76, 76]
+        );
     }
 
     #[test]

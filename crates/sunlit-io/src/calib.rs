@@ -27,7 +27,10 @@ fn read(path: &Path) -> Result<String> {
 }
 
 fn camera_err(path: &Path) -> impl FnOnce(sunlit_camera::CameraError) -> IoError + '_ {
-    move |source| IoError::Camera { path: path.to_path_buf(), source }
+    move |source| IoError::Camera {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Loads a rig calibration from a file or folder (see the table above).
@@ -72,9 +75,14 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
 }
 
 fn check_hint(path: &Path, c: &RgbdCalibration, hint: SizeHint) -> Result<()> {
-    for (what, want, cam) in [("colour", hint.color, &c.color), ("depth", hint.depth, &c.depth)] {
+    for (what, want, cam) in [
+        ("colour", hint.color, &c.color),
+        ("depth", hint.depth, &c.depth),
+    ] {
         if let Some((w, h)) = want {
-            cam.intrinsics.check_image_size(what, w, h).map_err(camera_err(path))?;
+            cam.intrinsics
+                .check_image_size(what, w, h)
+                .map_err(camera_err(path))?;
         }
     }
     Ok(())
@@ -86,7 +94,11 @@ fn load_iai(dir: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
     let ir = read(&p("calib_ir.yaml"))?;
     let pose = read(&p("calib_pose.yaml"))?;
     let depth_path = p("calib_depth.yaml");
-    let depth = if depth_path.exists() { Some(read(&depth_path)?) } else { None };
+    let depth = if depth_path.exists() {
+        Some(read(&depth_path)?)
+    } else {
+        None
+    };
     iai::parse_kinect2_sized(
         &color,
         &ir,
@@ -108,10 +120,22 @@ pub fn write_calibration_toml(path: &Path, c: &RgbdCalibration) -> Result<()> {
 pub fn write_calibration_iai(dir: &Path, c: &RgbdCalibration) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| IoError::fs(dir, e))?;
     let w = crate::image_io::write_atomic;
-    w(&dir.join("calib_color.yaml"), iai::write_calib_camera(&c.color).as_bytes())?;
-    w(&dir.join("calib_ir.yaml"), iai::write_calib_camera(&c.depth).as_bytes())?;
-    w(&dir.join("calib_pose.yaml"), iai::write_calib_pose_full(c).as_bytes())?;
-    w(&dir.join("calib_depth.yaml"), iai::write_calib_depth(c.depth_shift_mm).as_bytes())
+    w(
+        &dir.join("calib_color.yaml"),
+        iai::write_calib_camera(&c.color).as_bytes(),
+    )?;
+    w(
+        &dir.join("calib_ir.yaml"),
+        iai::write_calib_camera(&c.depth).as_bytes(),
+    )?;
+    w(
+        &dir.join("calib_pose.yaml"),
+        iai::write_calib_pose_full(c).as_bytes(),
+    )?;
+    w(
+        &dir.join("calib_depth.yaml"),
+        iai::write_calib_depth(c.depth_shift_mm).as_bytes(),
+    )
 }
 
 #[cfg(test)]
@@ -121,7 +145,9 @@ mod tests {
 
     #[test]
     fn all_nine_kinect2_sensors_and_azure_load_by_path() {
-        let Some(root) = shared("data/kinect2-calib") else { return };
+        let Some(root) = shared("data/kinect2-calib") else {
+            return;
+        };
         let mut n = 0;
         for e in std::fs::read_dir(&root).unwrap() {
             let d = e.unwrap().path();
@@ -133,23 +159,48 @@ mod tests {
             }
         }
         assert_eq!(n, 9);
-        let Some(az) = shared("data/azure-kinect/calibration.json") else { return };
-        let e = load_calibration(&az, SizeHint::default()).unwrap_err().to_string();
+        let Some(az) = shared("data/azure-kinect/calibration.json") else {
+            return;
+        };
+        let e = load_calibration(&az, SizeHint::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("calibration.json") && e.contains("sizes"), "{e}");
-        let c = load_calibration(&az, SizeHint { color: Some((1280, 720)), depth: Some((640, 576)) }).unwrap();
+        let c = load_calibration(
+            &az,
+            SizeHint {
+                color: Some((1280, 720)),
+                depth: Some((640, 576)),
+            },
+        )
+        .unwrap();
         assert_eq!(c.color.width(), 1280);
     }
 
     #[test]
     fn toml_and_iai_round_trip_and_errors_name_the_file() {
-        let Some(root) = shared("data/kinect2-calib") else { return };
-        let first = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).find(|d| d.join("calib_color.yaml").exists()).unwrap();
+        let Some(root) = shared("data/kinect2-calib") else {
+            return;
+        };
+        let first = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|d| d.join("calib_color.yaml").exists())
+            .unwrap();
         let c = load_calibration(&first, SizeHint::default()).unwrap();
         let dir = TempDir::new("calib");
         let t = dir.path().join("rig.toml");
         write_calibration_toml(&t, &c).unwrap();
         assert_eq!(load_calibration(&t, SizeHint::default()).unwrap(), c);
-        let e = load_calibration(&t, SizeHint { color: Some((640, 480)), depth: None }).unwrap_err().to_string();
+        let e = load_calibration(
+            &t,
+            SizeHint {
+                color: Some((640, 480)),
+                depth: None,
+            },
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("rig.toml") && e.contains("640x480"), "{e}");
         write_calibration_iai(&dir.path().join("iai"), &c).unwrap();
         let back = load_calibration(&dir.path().join("iai"), SizeHint::default()).unwrap();
@@ -157,12 +208,24 @@ mod tests {
         // a broken key in one of the files names that file
         let bad = dir.path().join("bad");
         write_calibration_iai(&bad, &c).unwrap();
-        let text = std::fs::read_to_string(bad.join("calib_ir.yaml")).unwrap().replace("cameraMatrix", "cameraMatrx");
+        let text = std::fs::read_to_string(bad.join("calib_ir.yaml"))
+            .unwrap()
+            .replace("cameraMatrix", "cameraMatrx");
         std::fs::write(bad.join("calib_ir.yaml"), text).unwrap();
-        let e = load_calibration(&bad, SizeHint::default()).unwrap_err().to_string();
-        assert!(e.contains("calib_ir.yaml") && e.contains("cameraMatrix"), "{e}");
+        let e = load_calibration(&bad, SizeHint::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("calib_ir.yaml") && e.contains("cameraMatrix"),
+            "{e}"
+        );
         assert!(load_calibration(&dir.path().join("nothing"), SizeHint::default()).is_err());
         std::fs::create_dir_all(dir.path().join("empty")).unwrap();
-        assert!(load_calibration(&dir.path().join("empty"), SizeHint::default()).unwrap_err().to_string().contains("no calibration"));
+        assert!(
+            load_calibration(&dir.path().join("empty"), SizeHint::default())
+                .unwrap_err()
+                .to_string()
+                .contains("no calibration")
+        );
     }
 }

@@ -40,14 +40,20 @@ pub fn read_dynamic(path: &Path) -> Result<DynamicImage> {
 }
 
 fn wrap<P: Pixel>(path: &Path, w: u32, h: u32, data: Vec<P::Channel>) -> Result<Image<P>> {
-    Image::from_vec(w as usize, h as usize, data).map_err(|source| IoError::Core { path: path.to_path_buf(), source })
+    Image::from_vec(w as usize, h as usize, data).map_err(|source| IoError::Core {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Reads an 8-bit colour image (RGB; RGBA drops alpha; 8-bit grey is replicated to three channels).
 pub fn read_rgb8(path: &Path) -> Result<Image<Rgb8>> {
     let img = read_dynamic(path)?;
     match img {
-        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) | DynamicImage::ImageLuma8(_) | DynamicImage::ImageLumaA8(_) => {
+        DynamicImage::ImageRgb8(_)
+        | DynamicImage::ImageRgba8(_)
+        | DynamicImage::ImageLuma8(_)
+        | DynamicImage::ImageLumaA8(_) => {
             let rgb = img.to_rgb8();
             let (w, h) = rgb.dimensions();
             wrap(path, w, h, rgb.into_raw())
@@ -138,7 +144,10 @@ pub fn read_ir16(path: &Path) -> Result<Image<Ir16>> {
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp: PathBuf = {
-        let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        let mut name = path
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_default();
         name.push(format!(".tmp-{}", std::process::id()));
         path.with_file_name(name)
     };
@@ -151,7 +160,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 fn encode(path: &Path, img: DynamicImage, format: ImageFormat) -> Result<Vec<u8>> {
     let mut buf = Cursor::new(Vec::new());
-    img.write_to(&mut buf, format).map_err(|e| IoError::Encode { path: path.to_path_buf(), reason: e.to_string() })?;
+    img.write_to(&mut buf, format)
+        .map_err(|e| IoError::Encode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
     Ok(buf.into_inner())
 }
 
@@ -162,22 +175,41 @@ pub trait PngImage {
 }
 
 fn buffer_err(path: &str) -> IoError {
-    IoError::Encode { path: PathBuf::from(path), reason: "image buffer size mismatch".into() }
+    IoError::Encode {
+        path: PathBuf::from(path),
+        reason: "image buffer size mismatch".into(),
+    }
 }
 
 impl PngImage for Image<Gray8> {
     fn to_png(&self) -> Result<Vec<u8>> {
-        let b = image::GrayImage::from_raw(self.width() as u32, self.height() as u32, self.as_slice().to_vec())
-            .ok_or_else(|| buffer_err("<gray8>"))?;
-        encode(Path::new("<png>"), DynamicImage::ImageLuma8(b), ImageFormat::Png)
+        let b = image::GrayImage::from_raw(
+            self.width() as u32,
+            self.height() as u32,
+            self.as_slice().to_vec(),
+        )
+        .ok_or_else(|| buffer_err("<gray8>"))?;
+        encode(
+            Path::new("<png>"),
+            DynamicImage::ImageLuma8(b),
+            ImageFormat::Png,
+        )
     }
 }
 
 impl PngImage for Image<Rgb8> {
     fn to_png(&self) -> Result<Vec<u8>> {
-        let b = image::RgbImage::from_raw(self.width() as u32, self.height() as u32, self.as_slice().to_vec())
-            .ok_or_else(|| buffer_err("<rgb8>"))?;
-        encode(Path::new("<png>"), DynamicImage::ImageRgb8(b), ImageFormat::Png)
+        let b = image::RgbImage::from_raw(
+            self.width() as u32,
+            self.height() as u32,
+            self.as_slice().to_vec(),
+        )
+        .ok_or_else(|| buffer_err("<rgb8>"))?;
+        encode(
+            Path::new("<png>"),
+            DynamicImage::ImageRgb8(b),
+            ImageFormat::Png,
+        )
     }
 }
 
@@ -188,7 +220,11 @@ fn u16_png<P: Pixel<Channel = u16>>(img: &Image<P>) -> Result<Vec<u8>> {
         img.as_slice().to_vec(),
     )
     .ok_or_else(|| buffer_err(P::NAME))?;
-    encode(Path::new("<png>"), DynamicImage::ImageLuma16(b), ImageFormat::Png)
+    encode(
+        Path::new("<png>"),
+        DynamicImage::ImageLuma16(b),
+        ImageFormat::Png,
+    )
 }
 
 impl PngImage for Image<DepthMm> {
@@ -206,7 +242,10 @@ impl PngImage for Image<Ir16> {
 /// Writes a PNG atomically.
 pub fn write_png(path: &Path, img: &impl PngImage) -> Result<()> {
     let bytes = img.to_png().map_err(|e| match e {
-        IoError::Encode { reason, .. } => IoError::Encode { path: path.to_path_buf(), reason },
+        IoError::Encode { reason, .. } => IoError::Encode {
+            path: path.to_path_buf(),
+            reason,
+        },
         other => other,
     })?;
     write_atomic(path, &bytes)
@@ -214,13 +253,20 @@ pub fn write_png(path: &Path, img: &impl PngImage) -> Result<()> {
 
 /// Writes an RGB image as JPEG (quality 0–100) atomically.
 pub fn write_jpeg(path: &Path, img: &Image<Rgb8>, quality: u8) -> Result<()> {
-    let b = image::RgbImage::from_raw(img.width() as u32, img.height() as u32, img.as_slice().to_vec())
-        .ok_or_else(|| buffer_err("<rgb8>"))?;
+    let b = image::RgbImage::from_raw(
+        img.width() as u32,
+        img.height() as u32,
+        img.as_slice().to_vec(),
+    )
+    .ok_or_else(|| buffer_err("<rgb8>"))?;
     let mut buf = Vec::new();
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut buf, quality.clamp(1, 100));
     DynamicImage::ImageRgb8(b)
         .write_with_encoder(enc)
-        .map_err(|e| IoError::Encode { path: path.to_path_buf(), reason: e.to_string() })?;
+        .map_err(|e| IoError::Encode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
     write_atomic(path, &buf)
 }
 
@@ -250,7 +296,12 @@ mod tests {
         assert_eq!(read_gray8(&p).unwrap(), g);
         assert_eq!(read_rgb8(&p).unwrap().as_slice()[..3], [0, 0, 0]);
         let e = read_depth_mm(&p).unwrap_err().to_string();
-        assert!(e.contains("g.png") && e.contains("16-bit single-channel PNG (depth_mm)") && e.contains("found L8 4x3"), "{e}");
+        assert!(
+            e.contains("g.png")
+                && e.contains("16-bit single-channel PNG (depth_mm)")
+                && e.contains("found L8 4x3"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -263,12 +314,18 @@ mod tests {
         let t = dir.path().join("truncated.png");
         std::fs::write(&t, &bytes[..bytes.len() / 2]).unwrap();
         let e = read_rgb8(&t).unwrap_err().to_string();
-        assert!(e.contains("truncated.png") && e.contains("cannot decode"), "{e}");
+        assert!(
+            e.contains("truncated.png") && e.contains("cannot decode"),
+            "{e}"
+        );
         let z = dir.path().join("zero.png");
         std::fs::write(&z, b"not an image at all").unwrap();
         assert!(read_rgb8(&z).unwrap_err().to_string().contains("zero.png"));
         let missing = dir.path().join("missing.png");
-        assert!(read_depth_mm(&missing).unwrap_err().to_string().contains("missing.png"));
+        assert!(read_depth_mm(&missing)
+            .unwrap_err()
+            .to_string()
+            .contains("missing.png"));
     }
 
     #[test]

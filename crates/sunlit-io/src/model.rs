@@ -10,11 +10,17 @@ use std::path::Path;
 use sunlit_hog::Model;
 
 fn hog_err(path: &Path) -> impl FnOnce(sunlit_hog::HogError) -> IoError + '_ {
-    move |e| IoError::Invalid { path: path.to_path_buf(), reason: e.to_string() }
+    move |e| IoError::Invalid {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
 }
 
 fn train_err(path: &Path) -> impl FnOnce(sunlit_train::TrainError) -> IoError + '_ {
-    move |e| IoError::Invalid { path: path.to_path_buf(), reason: e.to_string() }
+    move |e| IoError::Invalid {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
 }
 
 /// Names accepted by [`load_model`] besides paths.
@@ -32,7 +38,10 @@ pub fn load_model(name_or_path: &str) -> Result<Model> {
     if !path.exists() {
         return Err(IoError::Invalid {
             path: path.to_path_buf(),
-            reason: format!("no such model file, and not a built-in model ({})", builtin_names().join(", ")),
+            reason: format!(
+                "no such model file, and not a built-in model ({})",
+                builtin_names().join(", ")
+            ),
         });
     }
     let text = std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))?;
@@ -91,6 +100,9 @@ mod tests {
         assert!(e.contains("opencv-default"), "{e}");
         let bad = dir.path().join("bad.yml");
         std::fs::write(&bad, "%YAML:1.0\nfoo: [1, 2\n").unwrap();
-        assert!(load_model(bad.to_str().unwrap()).unwrap_err().to_string().contains("bad.yml"));
+        assert!(load_model(bad.to_str().unwrap())
+            .unwrap_err()
+            .to_string()
+            .contains("bad.yml"));
     }
 }

@@ -89,7 +89,10 @@ pub struct Recording {
 
 fn is_image(p: &Path) -> bool {
     matches!(
-        p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref(),
         Some("png" | "jpg" | "jpeg")
     )
 }
@@ -100,9 +103,16 @@ impl Recording {
     pub fn open(root: &Path) -> Result<Self> {
         let meta = std::fs::metadata(root).map_err(|e| IoError::fs(root, e))?;
         if !meta.is_dir() {
-            return Err(IoError::Invalid { path: root.to_path_buf(), reason: "a recording is a folder".into() });
+            return Err(IoError::Invalid {
+                path: root.to_path_buf(),
+                reason: "a recording is a folder".into(),
+            });
         }
-        let mut rec = Recording { root: root.to_path_buf(), streams: BTreeMap::new(), listing_warnings: Vec::new() };
+        let mut rec = Recording {
+            root: root.to_path_buf(),
+            streams: BTreeMap::new(),
+            listing_warnings: Vec::new(),
+        };
         let csv = root.join("frames.csv");
         if csv.exists() {
             rec.list_csv(&csv)?;
@@ -137,10 +147,15 @@ impl Recording {
             }
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
             match stem.parse::<u64>() {
-                Ok(timestamp_ns) => self.streams.entry(s).or_default().push(StreamFrame { timestamp_ns, path }),
-                Err(_) => self
-                    .listing_warnings
-                    .push(format!("{}: name is not a timestamp in nanoseconds, skipped", path.display())),
+                Ok(timestamp_ns) => self
+                    .streams
+                    .entry(s)
+                    .or_default()
+                    .push(StreamFrame { timestamp_ns, path }),
+                Err(_) => self.listing_warnings.push(format!(
+                    "{}: name is not a timestamp in nanoseconds, skipped",
+                    path.display()
+                )),
             }
         }
         Ok(())
@@ -153,15 +168,25 @@ impl Recording {
             if line.is_empty() || line.starts_with('#') || (i == 0 && line.starts_with("stream")) {
                 continue;
             }
-            let bad = |reason: String| IoError::Invalid { path: csv.to_path_buf(), reason: format!("line {}: {reason}", i + 1) };
+            let bad = |reason: String| IoError::Invalid {
+                path: csv.to_path_buf(),
+                reason: format!("line {}: {reason}", i + 1),
+            };
             let mut parts = line.splitn(3, ',');
             let (Some(s), Some(t), Some(f)) = (parts.next(), parts.next(), parts.next()) else {
                 return Err(bad("expected `stream,timestamp_ns,file`".into()));
             };
-            let stream = Stream::parse(s).ok_or_else(|| bad(format!("unknown stream `{s}` (color, depth, ir)")))?;
-            let timestamp_ns = t.trim().parse::<u64>().map_err(|_| bad(format!("timestamp_ns `{t}` is not an integer")))?;
+            let stream = Stream::parse(s)
+                .ok_or_else(|| bad(format!("unknown stream `{s}` (color, depth, ir)")))?;
+            let timestamp_ns = t
+                .trim()
+                .parse::<u64>()
+                .map_err(|_| bad(format!("timestamp_ns `{t}` is not an integer")))?;
             let path = self.root.join(f.trim());
-            self.streams.entry(stream).or_default().push(StreamFrame { timestamp_ns, path });
+            self.streams
+                .entry(stream)
+                .or_default()
+                .push(StreamFrame { timestamp_ns, path });
         }
         Ok(())
     }
@@ -179,7 +204,12 @@ impl Recording {
     /// Pairs `wanted` streams around `reference` by nearest timestamp within `tolerance_ns`.
     /// Each partner frame is used at most once per reference frame but may serve several reference frames
     /// (a 10 fps colour stream serves a 20 fps IR stream only when within tolerance).
-    pub fn pair(&self, reference: Stream, wanted: &[Stream], tolerance_ns: u64) -> Result<(Vec<FramePlan>, PairingStats)> {
+    pub fn pair(
+        &self,
+        reference: Stream,
+        wanted: &[Stream],
+        tolerance_ns: u64,
+    ) -> Result<(Vec<FramePlan>, PairingStats)> {
         let refs = self.stream(reference);
         if refs.is_empty() {
             return Err(IoError::Invalid {
@@ -187,11 +217,20 @@ impl Recording {
                 reason: format!("reference stream `{}` has no frames", reference.dir_name()),
             });
         }
-        let mut stats = PairingStats { reference_frames: refs.len(), ..Default::default() };
+        let mut stats = PairingStats {
+            reference_frames: refs.len(),
+            ..Default::default()
+        };
         let mut plans: Vec<FramePlan> = refs
             .iter()
             .enumerate()
-            .map(|(index, f)| FramePlan { index, timestamp_ns: f.timestamp_ns, color: None, depth: None, ir: None })
+            .map(|(index, f)| FramePlan {
+                index,
+                timestamp_ns: f.timestamp_ns,
+                color: None,
+                depth: None,
+                ir: None,
+            })
             .collect();
         for (plan, f) in plans.iter_mut().zip(refs) {
             set(plan, reference, f.path.clone());
@@ -202,7 +241,9 @@ impl Recording {
             let mut unpaired = 0;
             for plan in plans.iter_mut() {
                 match nearest(frames, plan.timestamp_ns) {
-                    Some(j) if frames[j].timestamp_ns.abs_diff(plan.timestamp_ns) <= tolerance_ns => {
+                    Some(j)
+                        if frames[j].timestamp_ns.abs_diff(plan.timestamp_ns) <= tolerance_ns =>
+                    {
                         used[j] = true;
                         set(plan, s, frames[j].path.clone());
                     }
@@ -210,7 +251,9 @@ impl Recording {
                 }
             }
             stats.unpaired.insert(s.dir_name().into(), unpaired);
-            stats.unused.insert(s.dir_name().into(), used.iter().filter(|u| !**u).count());
+            stats
+                .unused
+                .insert(s.dir_name().into(), used.iter().filter(|u| !**u).count());
         }
         Ok((plans, stats))
     }
@@ -262,14 +305,24 @@ pub struct RecordingWriter {
 impl RecordingWriter {
     /// Creates `root` and its stream folders. An existing non-empty folder is an error (nothing is overwritten).
     pub fn create(root: &Path) -> Result<Self> {
-        if root.exists() && std::fs::read_dir(root).map_err(|e| IoError::fs(root, e))?.next().is_some() {
-            return Err(IoError::Invalid { path: root.to_path_buf(), reason: "folder exists and is not empty".into() });
+        if root.exists()
+            && std::fs::read_dir(root)
+                .map_err(|e| IoError::fs(root, e))?
+                .next()
+                .is_some()
+        {
+            return Err(IoError::Invalid {
+                path: root.to_path_buf(),
+                reason: "folder exists and is not empty".into(),
+            });
         }
         for s in Stream::ALL {
             let d = root.join(s.dir_name());
             std::fs::create_dir_all(&d).map_err(|e| IoError::fs(&d, e))?;
         }
-        Ok(Self { root: root.to_path_buf() })
+        Ok(Self {
+            root: root.to_path_buf(),
+        })
     }
 
     pub fn root(&self) -> &Path {
@@ -284,9 +337,20 @@ impl RecordingWriter {
     }
 
     /// Writes one image of one stream at `timestamp_ns` (for streams at their own rates).
-    pub fn write_stream(&mut self, s: Stream, timestamp_ns: u64, img: Option<&impl PngImage>) -> Result<()> {
+    pub fn write_stream(
+        &mut self,
+        s: Stream,
+        timestamp_ns: u64,
+        img: Option<&impl PngImage>,
+    ) -> Result<()> {
         if let Some(img) = img {
-            write_png(&self.root.join(s.dir_name()).join(format!("{timestamp_ns}.png")), img)?;
+            write_png(
+                &self
+                    .root
+                    .join(s.dir_name())
+                    .join(format!("{timestamp_ns}.png")),
+                img,
+            )?;
         }
         Ok(())
     }
@@ -313,7 +377,12 @@ mod tests {
             w.write_stream(Stream::Depth, t, Some(&d)).unwrap();
             w.write_stream(Stream::Ir, t, Some(&ir)).unwrap();
             if k % 2 == 0 {
-                w.write_stream(Stream::Color, t + 3_000_000, Some(&Image::<Rgb8>::filled(4, 3, 9))).unwrap();
+                w.write_stream(
+                    Stream::Color,
+                    t + 3_000_000,
+                    Some(&Image::<Rgb8>::filled(4, 3, 9)),
+                )
+                .unwrap();
             }
         }
     }
@@ -323,8 +392,13 @@ mod tests {
         let dir = TempDir::new("rec");
         make(dir.path());
         let rec = Recording::open(dir.path()).unwrap();
-        assert_eq!(rec.streams().collect::<Vec<_>>(), vec![(Stream::Color, 3), (Stream::Depth, 6), (Stream::Ir, 6)]);
-        let (plans, stats) = rec.pair(Stream::Ir, &[Stream::Depth, Stream::Color], 10_000_000).unwrap();
+        assert_eq!(
+            rec.streams().collect::<Vec<_>>(),
+            vec![(Stream::Color, 3), (Stream::Depth, 6), (Stream::Ir, 6)]
+        );
+        let (plans, stats) = rec
+            .pair(Stream::Ir, &[Stream::Depth, Stream::Color], 10_000_000)
+            .unwrap();
         assert_eq!(plans.len(), 6);
         assert_eq!(stats.unpaired["depth"], 0);
         // colour at t+3ms pairs with IR frames 0, 2, 4; frames 1, 3, 5 are 47 ms away
@@ -346,13 +420,24 @@ mod tests {
         std::fs::write(dir.path().join("depth").join("notatime.png"), b"x").unwrap();
         let rec = Recording::open(dir.path()).unwrap();
         assert_eq!(rec.listing_warnings.len(), 1);
-        std::fs::write(dir.path().join("frames.csv"), "stream,timestamp_ns,file\ndepth,5,depth/1000000000.png\n").unwrap();
+        std::fs::write(
+            dir.path().join("frames.csv"),
+            "stream,timestamp_ns,file\ndepth,5,depth/1000000000.png\n",
+        )
+        .unwrap();
         let rec = Recording::open(dir.path()).unwrap();
         assert_eq!(rec.stream(Stream::Depth).len(), 1);
         assert_eq!(rec.stream(Stream::Ir).len(), 0);
-        std::fs::write(dir.path().join("frames.csv"), "stream,timestamp_ns,file\nsonar,5,x.png\n").unwrap();
+        std::fs::write(
+            dir.path().join("frames.csv"),
+            "stream,timestamp_ns,file\nsonar,5,x.png\n",
+        )
+        .unwrap();
         let e = Recording::open(dir.path()).unwrap_err().to_string();
-        assert!(e.contains("frames.csv") && e.contains("line 2") && e.contains("sonar"), "{e}");
+        assert!(
+            e.contains("frames.csv") && e.contains("line 2") && e.contains("sonar"),
+            "{e}"
+        );
     }
 
     #[test]

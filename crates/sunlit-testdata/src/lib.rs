@@ -38,7 +38,10 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
         return Some(p);
     }
     if required("SUNLIT_REQUIRE_SHARED") {
-        panic!("this test needs shared data `{rel}` at {} (set SUNLIT_SHARED to its folder)", p.display());
+        panic!(
+            "this test needs shared data `{rel}` at {} (set SUNLIT_SHARED to its folder)",
+            p.display()
+        );
     }
     eprintln!("SKIP: shared data `{rel}` not found at {}", p.display());
     None
@@ -49,7 +52,10 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
 pub fn peer_python(modules: &[&str]) -> Option<PathBuf> {
     let py = match std::env::var_os("SUNLIT_PEERS_PYTHON") {
         Some(p) => PathBuf::from(p),
-        None => workspace_root().join(".venv-peers").join("bin").join("python"),
+        None => workspace_root()
+            .join(".venv-peers")
+            .join("bin")
+            .join("python"),
     };
     let ok = py.exists()
         && Command::new(&py)
@@ -61,9 +67,15 @@ pub fn peer_python(modules: &[&str]) -> Option<PathBuf> {
         return Some(py);
     }
     if std::env::var("SUNLIT_REQUIRE_PEERS").is_ok_and(|v| v == "1") {
-        panic!("this test needs the Python peers {modules:?} at {} (run scripts/setup-peers.sh)", py.display());
+        panic!(
+            "this test needs the Python peers {modules:?} at {} (run scripts/setup-peers.sh)",
+            py.display()
+        );
     }
-    eprintln!("SKIP: Python peers {modules:?} not found at {} (run scripts/setup-peers.sh)", py.display());
+    eprintln!(
+        "SKIP: Python peers {modules:?} not found at {} (run scripts/setup-peers.sh)",
+        py.display()
+    );
     None
 }
 

@@ -9,7 +9,9 @@ use sunlit::demo;
 use sunlit::pipeline::{ModalityChoice, Pipeline, PipelineSpec};
 use sunlit_core::Frame;
 use sunlit_hog::{DetectorSpec, IrMapping, Model};
-use sunlit_people::{DepthFilterSpec, DepthNoise, FollowSpec, FusionSpec, GroundPlane, LightingSpec, TrackerSpec};
+use sunlit_people::{
+    DepthFilterSpec, DepthNoise, FollowSpec, FusionSpec, GroundPlane, LightingSpec, TrackerSpec,
+};
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 
 fn main() {
@@ -20,7 +22,13 @@ fn frames() -> &'static [Frame] {
     static FRAMES: std::sync::OnceLock<Vec<Frame>> = std::sync::OnceLock::new();
     FRAMES.get_or_init(|| {
         let calib = demo::calibration(1920, 1080);
-        (0..4).map(|i| demo::render_frame(&calib, i, i as f64 * 1.5, true).expect("render").frame).collect()
+        (0..4)
+            .map(|i| {
+                demo::render_frame(&calib, i, i as f64 * 1.5, true)
+                    .expect("render")
+                    .frame
+            })
+            .collect()
     })
 }
 
@@ -41,7 +49,12 @@ fn pipeline(modality: ModalityChoice) -> Pipeline {
         noise: DepthNoise::default(),
         adaptive_lighting: true,
     };
-    Pipeline::new(demo::calibration(1920, 1080), Model::builtin("opencv-default").expect("model"), spec).expect("pipeline")
+    Pipeline::new(
+        demo::calibration(1920, 1080),
+        Model::builtin("opencv-default").expect("model"),
+        spec,
+    )
+    .expect("pipeline")
 }
 
 #[divan::bench(args = [ModalityChoice::Ir, ModalityChoice::Both], sample_count = 20)]

@@ -15,17 +15,48 @@ pub const CAMERA_HEIGHT_M: f64 = 1.0;
 
 /// A Kinect-v2-like rig: colour 1920x1080 (or scaled), ToF 512x424, 52 mm baseline, typical lens distortion.
 pub fn calibration(color_width: usize, color_height: usize) -> RgbdCalibration {
-    let color_full = Intrinsics { width: 1920, height: 1080, fx: 1060.0, fy: 1060.0, cx: 959.5, cy: 539.5 };
+    let color_full = Intrinsics {
+        width: 1920,
+        height: 1080,
+        fx: 1060.0,
+        fy: 1060.0,
+        cx: 959.5,
+        cy: 539.5,
+    };
     let color = if (color_width, color_height) == (1920, 1080) {
         color_full
     } else {
-        color_full.scaled_to(color_width, color_height).unwrap_or(color_full)
+        color_full
+            .scaled_to(color_width, color_height)
+            .unwrap_or(color_full)
     };
     RgbdCalibration {
-        color: CameraModel::new(color, Distortion { k1: 0.02, k2: -0.01, p1: 0.0, p2: 0.0, k3: 0.0 }),
+        color: CameraModel::new(
+            color,
+            Distortion {
+                k1: 0.02,
+                k2: -0.01,
+                p1: 0.0,
+                p2: 0.0,
+                k3: 0.0,
+            },
+        ),
         depth: CameraModel::new(
-            Intrinsics { width: 512, height: 424, fx: 365.0, fy: 365.0, cx: 255.5, cy: 211.5 },
-            Distortion { k1: 0.09, k2: -0.27, p1: 0.0, p2: 0.0, k3: 0.09 },
+            Intrinsics {
+                width: 512,
+                height: 424,
+                fx: 365.0,
+                fy: 365.0,
+                cx: 255.5,
+                cy: 211.5,
+            },
+            Distortion {
+                k1: 0.09,
+                k2: -0.27,
+                p1: 0.0,
+                p2: 0.0,
+                k3: 0.09,
+            },
         ),
         color_from_depth: RigidTransform::from_rodrigues([0.0, 0.002, 0.0], [-0.052, 0.0, 0.0]),
         depth_shift_mm: 0.0,
@@ -120,7 +151,11 @@ fn add_figure(scene: &mut Scene, f: &Figure, at: [f64; 2]) {
     let ground_y = CAMERA_HEIGHT_M - f.lift_m;
     let mut capsule = |dx: f64, y0: f64, y1: f64, r: f64, color: [u8; 3], albedo: f64| {
         scene.objects.push((
-            Shape::Capsule { foot: [at[0] + dx * s, ground_y - y0 * s, at[1]], height: (y1 - y0) * s, radius: r * s },
+            Shape::Capsule {
+                foot: [at[0] + dx * s, ground_y - y0 * s, at[1]],
+                height: (y1 - y0) * s,
+                radius: r * s,
+            },
             Material::flat(color, albedo),
         ));
     };
@@ -136,10 +171,36 @@ fn add_figure(scene: &mut Scene, f: &Figure, at: [f64; 2]) {
 /// The static part of the scene: ground, back wall, two growing benches.
 fn base_scene() -> Scene {
     Scene::default()
-        .with(Shape::Plane { point: [0.0, CAMERA_HEIGHT_M, 0.0], normal: [0.0, -1.0, 0.0] }, Material::checker([120, 105, 80], 0.35, 0.5))
-        .with(Shape::Plane { point: [0.0, 0.0, 7.8], normal: [0.0, 0.0, -1.0] }, Material::checker([170, 180, 175], 0.45, 0.8))
-        .with(Shape::Box { center: [-3.1, CAMERA_HEIGHT_M - 0.45, 5.0], half_size: [0.5, 0.45, 3.0], yaw: 0.0 }, Material::checker([60, 120, 50], 0.6, 0.25))
-        .with(Shape::Box { center: [3.3, CAMERA_HEIGHT_M - 0.45, 5.0], half_size: [0.5, 0.45, 3.0], yaw: 0.0 }, Material::checker([70, 130, 60], 0.6, 0.25))
+        .with(
+            Shape::Plane {
+                point: [0.0, CAMERA_HEIGHT_M, 0.0],
+                normal: [0.0, -1.0, 0.0],
+            },
+            Material::checker([120, 105, 80], 0.35, 0.5),
+        )
+        .with(
+            Shape::Plane {
+                point: [0.0, 0.0, 7.8],
+                normal: [0.0, 0.0, -1.0],
+            },
+            Material::checker([170, 180, 175], 0.45, 0.8),
+        )
+        .with(
+            Shape::Box {
+                center: [-3.1, CAMERA_HEIGHT_M - 0.45, 5.0],
+                half_size: [0.5, 0.45, 3.0],
+                yaw: 0.0,
+            },
+            Material::checker([60, 120, 50], 0.6, 0.25),
+        )
+        .with(
+            Shape::Box {
+                center: [3.3, CAMERA_HEIGHT_M - 0.45, 5.0],
+                half_size: [0.5, 0.45, 3.0],
+                yaw: 0.0,
+            },
+            Material::checker([70, 130, 60], 0.6, 0.25),
+        )
 }
 
 /// The scene at time `t_s`, and for each object index the figure id it belongs to (0 = background).
@@ -168,7 +229,13 @@ pub struct GtBox {
 
 /// Ground-truth boxes of every figure in `camera` (placed at `world_from_camera`) at time `t_s`; visibility from
 /// the rendered `object_ids` of that camera (all 1.0 when `None`).
-pub fn ground_truth(t_s: f64, camera: &CameraModel, world_from_camera: &RigidTransform, object_ids: Option<&[u16]>, owner: &[u64]) -> Vec<GtBox> {
+pub fn ground_truth(
+    t_s: f64,
+    camera: &CameraModel,
+    world_from_camera: &RigidTransform,
+    object_ids: Option<&[u16]>,
+    owner: &[u64],
+) -> Vec<GtBox> {
     let camera_from_world = world_from_camera.inverse();
     let (w, h) = (camera.width() as f64, camera.height() as f64);
     let mut visible = std::collections::HashMap::<u64, usize>::new();
@@ -187,7 +254,9 @@ pub fn ground_truth(t_s: f64, camera: &CameraModel, world_from_camera: &RigidTra
         let ground_y = CAMERA_HEIGHT_M - f.lift_m;
         let feet = camera_from_world.apply([at[0], ground_y, at[1]]);
         let head = camera_from_world.apply([at[0], ground_y - f.height_m, at[1]]);
-        let (Some(pf), Some(ph)) = (camera.project(feet), camera.project(head)) else { continue };
+        let (Some(pf), Some(ph)) = (camera.project(feet), camera.project(head)) else {
+            continue;
+        };
         let hh = pf[1] - ph[1];
         if hh <= 1.0 {
             continue;
@@ -195,7 +264,9 @@ pub fn ground_truth(t_s: f64, camera: &CameraModel, world_from_camera: &RigidTra
         let bw = 0.41 * hh;
         let cx = 0.5 * (pf[0] + ph[0]);
         let bbox = BBox::new(cx - bw / 2.0, ph[1], bw, hh);
-        let Some(clipped) = bbox.clip(w, h) else { continue };
+        let Some(clipped) = bbox.clip(w, h) else {
+            continue;
+        };
         // approximate projected area of the figure: 0.3 of its box
         let expected = (0.3 * bbox.area()).max(1.0);
         let inside = clipped.area() / bbox.area();
@@ -203,7 +274,12 @@ pub fn ground_truth(t_s: f64, camera: &CameraModel, world_from_camera: &RigidTra
             Some(_) => (*visible.get(&f.id).unwrap_or(&0) as f64 / expected).min(1.0) * inside,
             None => inside,
         };
-        out.push(GtBox { id: f.id, is_person: f.is_person, bbox, visibility: vis });
+        out.push(GtBox {
+            id: f.id,
+            is_person: f.is_person,
+            bbox,
+            visibility: vis,
+        });
     }
     out
 }
@@ -216,16 +292,33 @@ pub struct DemoFrame {
 }
 
 /// Renders the depth camera (depth + IR) at `t_s`; the colour image only when `with_color`.
-pub fn render_frame(calib: &RgbdCalibration, index: usize, t_s: f64, with_color: bool) -> Result<DemoFrame, sunlit_register::RegisterError> {
+pub fn render_frame(
+    calib: &RgbdCalibration,
+    index: usize,
+    t_s: f64,
+    with_color: bool,
+) -> Result<DemoFrame, sunlit_register::RegisterError> {
     let (scene, owner) = scene_at(t_s);
     let world_from_color = RigidTransform::identity();
     let world_from_depth = world_from_color.then(&calib.color_from_depth);
     let dv = render(&scene, &calib.depth, &world_from_depth)?;
     let depth_mm = dv.depth.to_millimetres();
-    let gt_depth = ground_truth(t_s, &calib.depth, &world_from_depth, Some(&dv.object), &owner);
+    let gt_depth = ground_truth(
+        t_s,
+        &calib.depth,
+        &world_from_depth,
+        Some(&dv.object),
+        &owner,
+    );
     let (color, gt_color) = if with_color {
         let cv = render(&scene, &calib.color, &world_from_color)?;
-        let gt = ground_truth(t_s, &calib.color, &world_from_color, Some(&cv.object), &owner);
+        let gt = ground_truth(
+            t_s,
+            &calib.color,
+            &world_from_color,
+            Some(&cv.object),
+            &owner,
+        );
         (Some(cv.color), gt)
     } else {
         // boxes by projection; visibility as the depth camera (5 cm away) saw it
@@ -238,7 +331,13 @@ pub fn render_frame(calib: &RgbdCalibration, index: usize, t_s: f64, with_color:
         (None, gt)
     };
     Ok(DemoFrame {
-        frame: Frame { index, timestamp_ns: (t_s * 1e9).round() as u64, color, depth_mm: Some(depth_mm), ir: Some(dv.ir) },
+        frame: Frame {
+            index,
+            timestamp_ns: (t_s * 1e9).round() as u64,
+            color,
+            depth_mm: Some(depth_mm),
+            ir: Some(dv.ir),
+        },
         gt_depth,
         gt_color,
     })

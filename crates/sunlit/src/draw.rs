@@ -81,7 +81,12 @@ pub fn text(img: &mut Image<Rgb8>, x: f64, y: f64, s: &str, c: [u8; 3], scale: i
                 if bits & (4 >> col) != 0 {
                     for dy in 0..scale {
                         for dx in 0..scale {
-                            put(img, x0 + (k as i64 * 4 + col) * scale + dx, y0 + row as i64 * scale + dy, c);
+                            put(
+                                img,
+                                x0 + (k as i64 * 4 + col) * scale + dx,
+                                y0 + row as i64 * scale + dy,
+                                c,
+                            );
                         }
                     }
                 }
@@ -127,7 +132,10 @@ mod tests {
         // '1' = [2,6,2,2,7]: middle column set in row 0
         assert_eq!(img.pixel(2, 1).unwrap(), &WHITE);
         assert_eq!(img.pixel(1, 1).unwrap(), &[0, 0, 0]);
-        let c = side_by_side(&Image::<Rgb8>::filled(2, 3, 9), &Image::<Rgb8>::filled(4, 2, 7));
+        let c = side_by_side(
+            &Image::<Rgb8>::filled(2, 3, 9),
+            &Image::<Rgb8>::filled(4, 2, 7),
+        );
         assert_eq!(c.size(), (6, 3));
         assert_eq!(c.pixel(3, 1).unwrap(), &[7, 7, 7]);
         assert_eq!(c.pixel(3, 2).unwrap(), &[0, 0, 0]);

@@ -16,9 +16,9 @@ use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_people::{
-    color_box_from_depth, fuse, locate, DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome, FollowSpec, FollowState,
-    FollowTarget, FusionSpec, GroundPlane, LightingCondition, LightingSpec, LightingStats, Located, ModalityWeights,
-    Observation, Tracker, TrackerSpec,
+    color_box_from_depth, fuse, locate, DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome,
+    FollowSpec, FollowState, FollowTarget, FusionSpec, GroundPlane, LightingCondition,
+    LightingSpec, LightingStats, Located, ModalityWeights, Observation, Tracker, TrackerSpec,
 };
 use sunlit_register::{denoise, DenoiseSpec, RegisterSpec, Registration, Upsample};
 
@@ -136,13 +136,23 @@ pub struct Pipeline {
 
 impl Pipeline {
     /// Builds the pipeline for a rig. `model` is used for both modalities.
-    pub fn new(calib: RgbdCalibration, model: Model, spec: PipelineSpec) -> Result<Self, PipelineError> {
+    pub fn new(
+        calib: RgbdCalibration,
+        model: Model,
+        spec: PipelineSpec,
+    ) -> Result<Self, PipelineError> {
         let (dw, dh) = spec.color_detect_size;
         let k = calib.color.intrinsics.scaled_to(dw, dh)?;
         let color_detect_cam = CameraModel::new(k, calib.color.distortion);
         let registration = if spec.modality != ModalityChoice::Ir {
-            let rig = RgbdCalibration { color: color_detect_cam, ..calib };
-            Some(Registration::new(&rig, RegisterSpec::with_upsample(Upsample::Nearest))?)
+            let rig = RgbdCalibration {
+                color: color_detect_cam,
+                ..calib
+            };
+            Some(Registration::new(
+                &rig,
+                RegisterSpec::with_upsample(Upsample::Nearest),
+            )?)
         } else {
             None
         };
@@ -184,11 +194,21 @@ impl Pipeline {
         // Depth: required by every path (the depth filter); checked against the calibration.
         let depth = match &frame.depth_mm {
             Some(d) if d.size() == (dk.width, dk.height) => {
-                let (clean, _) = denoise(d, frame.ir.as_ref().filter(|ir| ir.size() == d.size()), &self.spec.denoise)?;
+                let (clean, _) = denoise(
+                    d,
+                    frame.ir.as_ref().filter(|ir| ir.size() == d.size()),
+                    &self.spec.denoise,
+                )?;
                 Some(clean)
             }
             Some(d) => {
-                warnings.push(format!("depth is {}x{}, calibration says {}x{}: frame has no depth", d.width(), d.height(), dk.width, dk.height));
+                warnings.push(format!(
+                    "depth is {}x{}, calibration says {}x{}: frame has no depth",
+                    d.width(),
+                    d.height(),
+                    dk.width,
+                    dk.height
+                ));
                 None
             }
             None => {
@@ -203,7 +223,13 @@ impl Pipeline {
                 if c.size() == (ck.width, ck.height) {
                     Some(c)
                 } else {
-                    warnings.push(format!("colour is {}x{}, calibration says {}x{}: colour skipped", c.width(), c.height(), ck.width, ck.height));
+                    warnings.push(format!(
+                        "colour is {}x{}, calibration says {}x{}: colour skipped",
+                        c.width(),
+                        c.height(),
+                        ck.width,
+                        ck.height
+                    ));
                     None
                 }
             }
@@ -221,13 +247,26 @@ impl Pipeline {
                 let weights = if self.spec.adaptive_lighting {
                     self.spec.lighting.weights(condition)
                 } else {
-                    ModalityWeights { color: 1.0, ir: 1.0 }
+                    ModalityWeights {
+                        color: 1.0,
+                        ir: 1.0,
+                    }
                 };
-                Some(LightingRecord { stats, condition, weights })
+                Some(LightingRecord {
+                    stats,
+                    condition,
+                    weights,
+                })
             }
             None => None,
         };
-        let weights = lighting.as_ref().map(|l| l.weights).unwrap_or(ModalityWeights { color: 1.0, ir: 1.0 });
+        let weights = lighting
+            .as_ref()
+            .map(|l| l.weights)
+            .unwrap_or(ModalityWeights {
+                color: 1.0,
+                ir: 1.0,
+            });
 
         let mut records = Vec::new();
         let mut ir_located = Vec::new();
@@ -238,8 +277,22 @@ impl Pipeline {
                     let grey = ir_to_gray8(ir, &self.spec.ir_mapping);
                     for det in self.ir_detector.detect_gray(&grey)? {
                         let out = self.filter.apply(&det, depth, &dk)?;
-                        if let Some(p) = out.kept.then(|| locate(&out, &self.calib.depth, Some(&self.spec.ground), &self.spec.noise)).flatten() {
-                            ir_located.push(Located { detection: det, person: p });
+                        if let Some(p) = out
+                            .kept
+                            .then(|| {
+                                locate(
+                                    &out,
+                                    &self.calib.depth,
+                                    Some(&self.spec.ground),
+                                    &self.spec.noise,
+                                )
+                            })
+                            .flatten()
+                        {
+                            ir_located.push(Located {
+                                detection: det,
+                                person: p,
+                            });
                             ir_rec_idx.push(records.len());
                         }
                         records.push(record(Modality::Ir, &det, &out, 1.0));
@@ -247,13 +300,15 @@ impl Pipeline {
                 }
                 (Some(_), Some(_)) => warnings.push("IR and depth sizes differ: IR skipped".into()),
                 (None, _) => warnings.push("no IR frame".into()),
-                (Some(_), None) => warnings.push("IR without depth: IR detections cannot be checked, skipped".into()),
+                (Some(_), None) => warnings
+                    .push("IR without depth: IR detections cannot be checked, skipped".into()),
             }
         }
 
         let mut color_located = Vec::new();
         let mut color_rec_idx = Vec::new();
-        let color_scale = self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
+        let color_scale =
+            self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
         if want_color && weights.color > 0.0 {
             if let (Some(c), Some(depth), Some(reg)) = (color, &depth, self.registration.as_mut()) {
                 let small = downscale_rgb(c, self.spec.color_detect_size);
@@ -261,8 +316,15 @@ impl Pipeline {
                 let ck = self.color_detect_cam.intrinsics;
                 for det in self.color_detector.detect_rgb(&small)? {
                     let out = self.filter.apply(&det, &self.registered, &ck)?;
-                    if let Some(p) = out.kept.then(|| locate(&out, &self.color_detect_cam, None, &self.spec.noise)).flatten() {
-                        color_located.push(Located { detection: det, person: p });
+                    if let Some(p) = out
+                        .kept
+                        .then(|| locate(&out, &self.color_detect_cam, None, &self.spec.noise))
+                        .flatten()
+                    {
+                        color_located.push(Located {
+                            detection: det,
+                            person: p,
+                        });
                         color_rec_idx.push(records.len());
                     }
                     records.push(record(Modality::Color, &det, &out, color_scale));
@@ -271,7 +333,13 @@ impl Pipeline {
         }
 
         // Fuse, then track on the ground.
-        let fused = fuse(&ir_located, &color_located, &self.calib.color_from_depth, weights, &self.spec.fusion);
+        let fused = fuse(
+            &ir_located,
+            &color_located,
+            &self.calib.color_from_depth,
+            weights,
+            &self.spec.fusion,
+        );
         let mut observations = Vec::with_capacity(fused.len());
         let mut obs_records = Vec::with_capacity(fused.len());
         for f in &fused {
@@ -282,12 +350,22 @@ impl Pipeline {
                 (_, _, Some(c)) => color_located[c].detection.person.scaled(color_scale),
                 (_, Some(i), None) => {
                     let l = &ir_located[i];
-                    color_box_from_depth(&l.detection.person, l.person.camera_m[2], &self.calib, &self.calib.color).unwrap_or(l.detection.person)
+                    color_box_from_depth(
+                        &l.detection.person,
+                        l.person.camera_m[2],
+                        &self.calib,
+                        &self.calib.color,
+                    )
+                    .unwrap_or(l.detection.person)
                 }
                 _ => continue,
             };
             let appearance = color.and_then(|c| {
-                let b = if self.spec.modality == ModalityChoice::Ir { None } else { Some(bbox) };
+                let b = if self.spec.modality == ModalityChoice::Ir {
+                    None
+                } else {
+                    Some(bbox)
+                };
                 b.and_then(|b| sunlit_people::ColorHistogram::from_torso(c, &b))
             });
             let cov = f.ir.and_then(|i| ir_located[i].person.ground_cov);
@@ -298,7 +376,12 @@ impl Pipeline {
                 appearance,
                 ..Observation::at(ground, bbox)
             });
-            obs_records.push(f.ir.map(|i| ir_rec_idx[i]).into_iter().chain(f.color.map(|c| color_rec_idx[c])).collect::<Vec<_>>());
+            obs_records.push(
+                f.ir.map(|i| ir_rec_idx[i])
+                    .into_iter()
+                    .chain(f.color.map(|c| color_rec_idx[c]))
+                    .collect::<Vec<_>>(),
+            );
         }
         let tracks = self.tracker.update(frame.timestamp_ns, &observations)?;
         let mut track_records = Vec::new();
@@ -373,5 +456,3 @@ pub fn downscale_rgb(img: &Image<Rgb8>, size: (usize, usize)) -> Image<Rgb8> {
     }
     Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th))
 }
-
-

@@ -5,7 +5,10 @@ use std::process::Command;
 use sunlit_testdata::TempDir;
 
 fn sunlit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sunlit")).args(args).output().expect("run sunlit")
+    Command::new(env!("CARGO_BIN_EXE_sunlit"))
+        .args(args)
+        .output()
+        .expect("run sunlit")
 }
 
 fn summary(dir: &Path) -> serde_json::Value {
@@ -16,10 +19,22 @@ fn summary(dir: &Path) -> serde_json::Value {
 fn run_on_a_damaged_recording_skips_and_counts() {
     let tmp = TempDir::new("cli-run");
     let out = tmp.path().join("demo");
-    let o = sunlit(&["demo", "--out", out.to_str().unwrap(), "--generate-only", "--fps", "2", "--color-size", "480x270"]);
+    let o = sunlit(&[
+        "demo",
+        "--out",
+        out.to_str().unwrap(),
+        "--generate-only",
+        "--fps",
+        "2",
+        "--color-size",
+        "480x270",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rec = out.join("recording");
-    let mut depth: Vec<_> = std::fs::read_dir(rec.join("depth")).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut depth: Vec<_> = std::fs::read_dir(rec.join("depth"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     depth.sort();
     assert_eq!(depth.len(), 12);
     // one corrupt depth frame, one missing IR frame
@@ -28,12 +43,28 @@ fn run_on_a_damaged_recording_skips_and_counts() {
     std::fs::remove_file(rec.join("ir").join(ir_name)).unwrap();
 
     let run_dir = tmp.path().join("run");
-    let o = sunlit(&["run", rec.to_str().unwrap(), "--modality", "ir", "--out", run_dir.to_str().unwrap(), "--quiet", "--draw-every", "0"]);
+    let o = sunlit(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--modality",
+        "ir",
+        "--out",
+        run_dir.to_str().unwrap(),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&run_dir);
     assert_eq!(s["frames_planned"], 12);
     assert_eq!(s["frames_skipped"], 1, "{s}");
-    assert!(s["skipped"][0].as_str().unwrap().contains(depth[3].file_name().unwrap().to_str().unwrap()), "{s}");
+    assert!(
+        s["skipped"][0]
+            .as_str()
+            .unwrap()
+            .contains(depth[3].file_name().unwrap().to_str().unwrap()),
+        "{s}"
+    );
     assert_eq!(s["frames_processed"], 11);
     assert_eq!(s["warnings"]["no IR frame"], 1, "{s}");
     // people are kept, posters are rejected as too small (the cut-out) and too tall (the wall figure)
@@ -47,13 +78,22 @@ fn run_on_a_damaged_recording_skips_and_counts() {
     let first: Vec<&str> = tracks.lines().next().unwrap().split(',').collect();
     assert_eq!(first.len(), 10, "frame,id,x,y,w,h,conf,X,Y,Z");
     let follow = std::fs::read_to_string(run_dir.join("follow.csv")).unwrap();
-    assert!(follow.lines().any(|l| l.contains(",following,")), "{follow}");
+    assert!(
+        follow.lines().any(|l| l.contains(",following,")),
+        "{follow}"
+    );
 }
 
 #[test]
 fn empty_or_missing_recording_is_a_clear_error() {
     let tmp = TempDir::new("cli-run-empty");
-    let o = sunlit(&["run", tmp.path().to_str().unwrap(), "--out", tmp.path().join("o").to_str().unwrap(), "--quiet"]);
+    let o = sunlit(&[
+        "run",
+        tmp.path().to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no frames"), "{err}");
@@ -66,11 +106,26 @@ fn empty_or_missing_recording_is_a_clear_error() {
 fn recording_without_calibration_names_what_is_missing() {
     let tmp = TempDir::new("cli-run-nocal");
     let out = tmp.path().join("demo");
-    let o = sunlit(&["demo", "--out", out.to_str().unwrap(), "--generate-only", "--fps", "1", "--color-size", "480x270"]);
+    let o = sunlit(&[
+        "demo",
+        "--out",
+        out.to_str().unwrap(),
+        "--generate-only",
+        "--fps",
+        "1",
+        "--color-size",
+        "480x270",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rec = out.join("recording");
     std::fs::remove_file(rec.join("calibration.toml")).unwrap();
-    let o = sunlit(&["run", rec.to_str().unwrap(), "--out", tmp.path().join("r").to_str().unwrap(), "--quiet"]);
+    let o = sunlit(&[
+        "run",
+        rec.to_str().unwrap(),
+        "--out",
+        tmp.path().join("r").to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no calibration here"), "{err}");

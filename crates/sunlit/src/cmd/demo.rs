@@ -24,19 +24,34 @@ pub struct Args {
 }
 
 pub(crate) fn parse_size(s: &str) -> anyhow::Result<(usize, usize)> {
-    let (w, h) = s.split_once('x').with_context(|| format!("size `{s}` is not WIDTHxHEIGHT"))?;
-    let w: usize = w.trim().parse().with_context(|| format!("width in `{s}`"))?;
-    let h: usize = h.trim().parse().with_context(|| format!("height in `{s}`"))?;
-    anyhow::ensure!(w >= 64 && h >= 64, "size `{s}` is too small (at least 64x64)");
+    let (w, h) = s
+        .split_once('x')
+        .with_context(|| format!("size `{s}` is not WIDTHxHEIGHT"))?;
+    let w: usize = w
+        .trim()
+        .parse()
+        .with_context(|| format!("width in `{s}`"))?;
+    let h: usize = h
+        .trim()
+        .parse()
+        .with_context(|| format!("height in `{s}`"))?;
+    anyhow::ensure!(
+        w >= 64 && h >= 64,
+        "size `{s}` is too small (at least 64x64)"
+    );
     Ok((w, h))
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    anyhow::ensure!(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 120.0, "--fps must be in (0, 120]");
+    anyhow::ensure!(
+        args.fps.is_finite() && args.fps > 0.0 && args.fps <= 120.0,
+        "--fps must be in (0, 120]"
+    );
     let (cw, ch) = parse_size(&args.color_size)?;
     let rec_dir = args.out.join("recording");
     if rec_dir.exists() {
-        std::fs::remove_dir_all(&rec_dir).with_context(|| format!("removing old {}", rec_dir.display()))?;
+        std::fs::remove_dir_all(&rec_dir)
+            .with_context(|| format!("removing old {}", rec_dir.display()))?;
     }
     generate(&rec_dir, args.fps, (cw, ch))?;
     if args.generate_only {
@@ -48,13 +63,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// Writes the demo recording with its calibration and ground truth in MOTChallenge form, numbered by ToF frame:
 /// `gt_ir.txt` / `gt_color.txt` (people on the depth / colour grid) and `posters_ir.txt` / `posters_color.txt`
 /// (the person-shaped figures of the wrong size, which the depth filter must reject).
-pub(crate) fn generate(dir: &std::path::Path, fps: f64, color_size: (usize, usize)) -> anyhow::Result<()> {
+pub(crate) fn generate(
+    dir: &std::path::Path,
+    fps: f64,
+    color_size: (usize, usize),
+) -> anyhow::Result<()> {
     let calib = demo::calibration(color_size.0, color_size.1);
     let n = (demo::DURATION_S * fps).round() as usize;
     let mut writer = RecordingWriter::create(dir)?;
     sunlit_io::calib::write_calibration_toml(&dir.join("calibration.toml"), &calib)?;
     let bar = ProgressBar::new(n as u64).with_style(
-        ProgressStyle::with_template("rendering {bar:30} {pos}/{len} frames {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("rendering {bar:30} {pos}/{len} frames {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut gt = [String::new(), String::new(), String::new(), String::new()];
     let mut colour_frames = 0;
@@ -77,10 +97,21 @@ pub(crate) fn generate(dir: &std::path::Path, fps: f64, color_size: (usize, usiz
         bar.inc(1);
     }
     bar.finish_and_clear();
-    for (name, text) in ["gt_ir.txt", "gt_color.txt", "posters_ir.txt", "posters_color.txt"].iter().zip(&gt) {
+    for (name, text) in [
+        "gt_ir.txt",
+        "gt_color.txt",
+        "posters_ir.txt",
+        "posters_color.txt",
+    ]
+    .iter()
+    .zip(&gt)
+    {
         writer.write_file(name, text.as_bytes())?;
     }
-    eprintln!("demo recording: {} ({n} depth/IR frames at {fps} fps, {colour_frames} colour frames)", dir.display());
+    eprintln!(
+        "demo recording: {} ({n} depth/IR frames at {fps} fps, {colour_frames} colour frames)",
+        dir.display()
+    );
     Ok(())
 }
 
@@ -88,17 +119,28 @@ pub(crate) fn generate(dir: &std::path::Path, fps: f64, color_size: (usize, usiz
 pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> anyhow::Result<()> {
     use sunlit_eval::matching::{match_frame, MatchSpec};
     let spec = MatchSpec::default();
-    let gt_of = |grid: &str| -> anyhow::Result<(sunlit_eval::annotations::GroundTruth, sunlit_eval::annotations::GroundTruth)> {
+    let gt_of = |grid: &str| -> anyhow::Result<(
+        sunlit_eval::annotations::GroundTruth,
+        sunlit_eval::annotations::GroundTruth,
+    )> {
         Ok((
             sunlit_io::annotations::read_ground_truth(&recording.join(format!("gt_{grid}.txt")))?,
-            sunlit_io::annotations::read_ground_truth(&recording.join(format!("posters_{grid}.txt")))?,
+            sunlit_io::annotations::read_ground_truth(
+                &recording.join(format!("posters_{grid}.txt")),
+            )?,
         ))
     };
     let grids = [("ir", gt_of("ir")?), ("color", gt_of("color")?)];
     let mut scores = serde_json::Map::new();
     println!("\n== scores against the generated ground truth (IoU >= 0.5 on the person box) ==");
-    println!("{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}", "run", "grid", "P", "R", "F1", "people", "posters", "posters", "frames");
-    println!("{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}", "", "", "", "", "", "kept", "detected", "rejected", "");
+    println!(
+        "{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
+        "run", "grid", "P", "R", "F1", "people", "posters", "posters", "frames"
+    );
+    println!(
+        "{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
+        "", "", "", "", "", "kept", "detected", "rejected", ""
+    );
     for run in ["ir", "color", "both"] {
         let text = std::fs::read_to_string(out.join(run).join("detections.jsonl"))?;
         for (grid, (people, posters)) in &grids {
@@ -106,12 +148,21 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
                 continue;
             }
             let (mut tp, mut fp, mut fn_, mut frames) = (0, 0, 0, 0);
-            let (mut people_found, mut people_kept, mut posters_found, mut posters_rejected) = (0, 0, 0, 0);
+            let (mut people_found, mut people_kept, mut posters_found, mut posters_rejected) =
+                (0, 0, 0, 0);
             for line in text.lines() {
                 let v: serde_json::Value = serde_json::from_str(line)?;
                 let frame = v["frame"].as_u64().unwrap_or(0);
-                let dets: Vec<&serde_json::Value> = v["detections"].as_array().map(|a| a.iter().filter(|d| d["modality"] == *grid).collect()).unwrap_or_default();
-                let ran = run != "color" || *grid != "color" || !v["warnings"].as_array().is_some_and(|w| w.iter().any(|x| x.as_str().is_some_and(|s| s.contains("colour"))));
+                let dets: Vec<&serde_json::Value> = v["detections"]
+                    .as_array()
+                    .map(|a| a.iter().filter(|d| d["modality"] == *grid).collect())
+                    .unwrap_or_default();
+                let ran = run != "color"
+                    || *grid != "color"
+                    || !v["warnings"].as_array().is_some_and(|w| {
+                        w.iter()
+                            .any(|x| x.as_str().is_some_and(|s| s.contains("colour")))
+                    });
                 // colour only runs on frames with a colour image: frames without one are not scored for colour
                 let has_color = v["lighting"].is_object();
                 if *grid == "color" && !has_color || !ran {
@@ -124,11 +175,22 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
                         let g = |i: usize| a.get(i).and_then(|x| x.as_f64()).unwrap_or(0.0);
                         sunlit_core::BBox::new(g(0), g(1), g(2), g(3))
                     };
-                    sunlit_eval::annotations::PredBox { window: b("window"), bbox: b("box"), score: d["score"].as_f64().unwrap_or(0.0), track_id: None }
+                    sunlit_eval::annotations::PredBox {
+                        window: b("window"),
+                        bbox: b("box"),
+                        score: d["score"].as_f64().unwrap_or(0.0),
+                        track_id: None,
+                    }
                 };
                 let all: Vec<_> = dets.iter().map(|d| to_pred(d)).collect();
-                let kept: Vec<_> = dets.iter().filter(|d| d["kept"] == true).map(|d| to_pred(d)).collect();
-                let gt_frame = |g: &sunlit_eval::annotations::GroundTruth| g.frames.iter().find(|f| f.frame == Some(frame)).cloned();
+                let kept: Vec<_> = dets
+                    .iter()
+                    .filter(|d| d["kept"] == true)
+                    .map(|d| to_pred(d))
+                    .collect();
+                let gt_frame = |g: &sunlit_eval::annotations::GroundTruth| {
+                    g.frames.iter().find(|f| f.frame == Some(frame)).cloned()
+                };
                 if let Some(g) = gt_frame(people) {
                     let m = match_frame(&g, &kept, &spec);
                     tp += m.tp;
@@ -155,7 +217,11 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
             }
             let p = tp as f64 / (tp + fp).max(1) as f64;
             let r = tp as f64 / (tp + fn_).max(1) as f64;
-            let f1 = if p + r > 0.0 { 2.0 * p * r / (p + r) } else { 0.0 };
+            let f1 = if p + r > 0.0 {
+                2.0 * p * r / (p + r)
+            } else {
+                0.0
+            };
             println!(
                 "{run:<8} {grid:<6} {p:>6.3} {r:>6.3} {f1:>6.3} {:>9} {posters_found:>9} {posters_rejected:>9} {frames:>8}",
                 format!("{people_kept}/{people_found}")
@@ -168,7 +234,10 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
         }
     }
     // tracking: tracks.txt on the run's track grid against that grid's people
-    println!("\n{:<8} {:>6} {:>6} {:>6} {:>6} {:>4} {:>4} {:>10}", "run", "MOTA", "MOTP", "IDF1", "IDsw", "FP", "FN", "follow ok");
+    println!(
+        "\n{:<8} {:>6} {:>6} {:>6} {:>6} {:>4} {:>4} {:>10}",
+        "run", "MOTA", "MOTP", "IDF1", "IDsw", "FP", "FN", "follow ok"
+    );
     for (run, grid) in [("ir", "ir"), ("color", "color"), ("both", "color")] {
         let gt = &grids.iter().find(|g| g.0 == grid).map(|g| &g.1 .0);
         let Some(gt) = gt else { continue };
@@ -176,19 +245,40 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
         let gt_boxes: Vec<sunlit_eval::mot::TrackBox> = gt
             .frames
             .iter()
-            .flat_map(|f| f.boxes.iter().filter(|b| !b.ignore).map(move |b| sunlit_eval::mot::TrackBox { frame: f.frame.unwrap_or(0), id: b.id.unwrap_or(0), bbox: b.bbox }))
+            .flat_map(|f| {
+                f.boxes
+                    .iter()
+                    .filter(|b| !b.ignore)
+                    .map(move |b| sunlit_eval::mot::TrackBox {
+                        frame: f.frame.unwrap_or(0),
+                        id: b.id.unwrap_or(0),
+                        bbox: b.bbox,
+                    })
+            })
             .collect();
         let hyp: Vec<sunlit_eval::mot::TrackBox> = preds
             .frames
             .iter()
-            .flat_map(|f| f.boxes.iter().map(move |b| sunlit_eval::mot::TrackBox { frame: f.frame.unwrap_or(0), id: b.track_id.unwrap_or(0), bbox: b.bbox }))
+            .flat_map(|f| {
+                f.boxes.iter().map(move |b| sunlit_eval::mot::TrackBox {
+                    frame: f.frame.unwrap_or(0),
+                    id: b.track_id.unwrap_or(0),
+                    bbox: b.bbox,
+                })
+            })
             .collect();
         // only the frames the run processed (a colour-only run skips ToF frames without colour)
-        let processed: std::collections::BTreeSet<u64> = std::fs::read_to_string(out.join(run).join("detections.jsonl"))?
-            .lines()
-            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok()?["frame"].as_u64())
+        let processed: std::collections::BTreeSet<u64> =
+            std::fs::read_to_string(out.join(run).join("detections.jsonl"))?
+                .lines()
+                .filter_map(|l| {
+                    serde_json::from_str::<serde_json::Value>(l).ok()?["frame"].as_u64()
+                })
+                .collect();
+        let gt_boxes: Vec<_> = gt_boxes
+            .into_iter()
+            .filter(|b| processed.contains(&b.frame))
             .collect();
-        let gt_boxes: Vec<_> = gt_boxes.into_iter().filter(|b| processed.contains(&b.frame)).collect();
         let m = sunlit_eval::mot::evaluate_tracks(&gt_boxes, &hyp, 0.5);
         // follow: frames where the followed track's box is on the worker (GT id 1)
         let follow = std::fs::read_to_string(out.join(run).join("follow.csv"))?;
@@ -199,7 +289,12 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
                 continue;
             }
             following += 1;
-            let (Some(frame), Some(id)) = (c.first().and_then(|x| x.parse::<u64>().ok()), c.get(3).and_then(|x| x.parse::<u64>().ok())) else { continue };
+            let (Some(frame), Some(id)) = (
+                c.first().and_then(|x| x.parse::<u64>().ok()),
+                c.get(3).and_then(|x| x.parse::<u64>().ok()),
+            ) else {
+                continue;
+            };
             let tb = hyp.iter().find(|h| h.frame == frame && h.id == id);
             let wb = gt_boxes.iter().find(|g| g.frame == frame && g.id == 1);
             if let (Some(t), Some(w)) = (tb, wb) {
@@ -210,7 +305,13 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
         }
         println!(
             "{run:<8} {:>6.3} {:>6.3} {:>6.3} {:>6} {:>4} {:>4} {:>10}",
-            m.mota, m.motp, m.idf1, m.id_switches, m.num_false_positives, m.num_misses, format!("{ok}/{following}")
+            m.mota,
+            m.motp,
+            m.idf1,
+            m.id_switches,
+            m.num_false_positives,
+            m.num_misses,
+            format!("{ok}/{following}")
         );
         scores.insert(
             format!("{run}/tracking"),
@@ -218,6 +319,9 @@ pub(crate) fn score_demo(recording: &std::path::Path, out: &std::path::Path) -> 
                 "false_positives": m.num_false_positives, "misses": m.num_misses, "follow_frames": following, "follow_on_worker": ok}),
         );
     }
-    sunlit_io::image_io::write_atomic(&out.join("scores.json"), serde_json::to_string_pretty(&serde_json::Value::Object(scores))?.as_bytes())?;
+    sunlit_io::image_io::write_atomic(
+        &out.join("scores.json"),
+        serde_json::to_string_pretty(&serde_json::Value::Object(scores))?.as_bytes(),
+    )?;
     Ok(())
 }

@@ -9,8 +9,8 @@ use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
 use sunlit::draw;
-use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_core::{Detection, Image, Rgb8};
+use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_hog::{Detector, DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;
 
@@ -86,11 +86,21 @@ fn grouping(a: &Args) -> anyhow::Result<Grouping> {
     Ok(match a.group {
         GroupArg::Opencv => {
             let th = t.unwrap_or(2.0);
-            anyhow::ensure!(th >= 0.0 && th.fract() == 0.0, "--group-threshold for opencv grouping is a whole number >= 0");
-            Grouping::OpenCv { threshold: th as usize, eps: 0.2 }
+            anyhow::ensure!(
+                th >= 0.0 && th.fract() == 0.0,
+                "--group-threshold for opencv grouping is a whole number >= 0"
+            );
+            Grouping::OpenCv {
+                threshold: th as usize,
+                eps: 0.2,
+            }
         }
-        GroupArg::Meanshift => Grouping::MeanShift { threshold: t.unwrap_or(2.0) },
-        GroupArg::Nms => Grouping::Nms { iou: t.unwrap_or(0.5) },
+        GroupArg::Meanshift => Grouping::MeanShift {
+            threshold: t.unwrap_or(2.0),
+        },
+        GroupArg::Nms => Grouping::Nms {
+            iou: t.unwrap_or(0.5),
+        },
         GroupArg::None => Grouping::None,
     })
 }
@@ -118,16 +128,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             if args.ir {
                 let ir = sunlit_io::image_io::read_ir16(path)?;
                 let grey = ir_to_gray8(&ir, &mapping);
-                let dets = detector.detect_gray(&grey).with_context(|| path.display().to_string())?;
+                let dets = detector
+                    .detect_gray(&grey)
+                    .with_context(|| path.display().to_string())?;
                 Ok((grey.to_rgb(), dets))
             } else {
                 match sunlit_io::image_io::read_image8(path)? {
                     Image8::Gray(grey) => {
-                        let dets = detector.detect_gray(&grey).with_context(|| path.display().to_string())?;
+                        let dets = detector
+                            .detect_gray(&grey)
+                            .with_context(|| path.display().to_string())?;
                         Ok((grey.to_rgb(), dets))
                     }
                     Image8::Rgb(rgb) => {
-                        let dets = detector.detect_rgb(&rgb).with_context(|| path.display().to_string())?;
+                        let dets = detector
+                            .detect_rgb(&rgb)
+                            .with_context(|| path.display().to_string())?;
                         Ok((rgb, dets))
                     }
                 }
@@ -147,7 +163,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             height: img.height(),
             detections: dets
                 .iter()
-                .map(|d| DetOut { window: d.window.to_array(), person: d.person.to_array(), score: d.score })
+                .map(|d| DetOut {
+                    window: d.window.to_array(),
+                    person: d.person.to_array(),
+                    score: d.score,
+                })
                 .collect(),
         };
         {
@@ -162,10 +182,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 draw::rect(&mut canvas, &d.window, draw::YELLOW, 1);
                 draw::rect(&mut canvas, &d.person, draw::GREEN, 2);
             }
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "image".into());
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "image".into());
             sunlit_io::image_io::write_png(&dir.join(format!("{stem}.png")), &canvas)?;
         }
     }
-    anyhow::ensure!(failures == 0, "{failures} of {} images could not be processed", args.images.len());
+    anyhow::ensure!(
+        failures == 0,
+        "{failures} of {} images could not be processed",
+        args.images.len()
+    );
     Ok(())
 }

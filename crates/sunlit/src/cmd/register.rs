@@ -69,7 +69,12 @@ fn false_color(depth: &Image<DepthMm>, near: f64, far: f64) -> Image<Rgb8> {
 
 fn blend(a: &Image<Rgb8>, b: &Image<Rgb8>, mask: &Image<DepthMm>) -> Image<Rgb8> {
     let mut out = a.clone();
-    for ((o, bv), &m) in out.as_mut_slice().chunks_exact_mut(3).zip(b.as_slice().chunks_exact(3)).zip(mask.as_slice()) {
+    for ((o, bv), &m) in out
+        .as_mut_slice()
+        .chunks_exact_mut(3)
+        .zip(b.as_slice().chunks_exact(3))
+        .zip(mask.as_slice())
+    {
         if m > 0 {
             for k in 0..3 {
                 o[k] = ((o[k] as u16 + bv[k] as u16) / 2) as u8;
@@ -83,22 +88,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let depth = read_depth_mm(&args.depth)?;
     let color = args.color.as_deref().map(read_rgb8).transpose()?;
     let ir = args.ir.as_deref().map(read_ir16).transpose()?;
-    let hint = SizeHint { color: color.as_ref().map(|c| c.size()), depth: Some(depth.size()) };
+    let hint = SizeHint {
+        color: color.as_ref().map(|c| c.size()),
+        depth: Some(depth.size()),
+    };
     let calib = load_calibration(&args.calib, hint)?;
     let d = &calib.depth.intrinsics;
-    d.check_image_size("depth image", depth.width(), depth.height()).with_context(|| args.depth.display().to_string())?;
+    d.check_image_size("depth image", depth.width(), depth.height())
+        .with_context(|| args.depth.display().to_string())?;
     if let (Some(c), Some(p)) = (&color, &args.color) {
-        calib.color.intrinsics.check_image_size("colour image", c.width(), c.height()).with_context(|| p.display().to_string())?;
+        calib
+            .color
+            .intrinsics
+            .check_image_size("colour image", c.width(), c.height())
+            .with_context(|| p.display().to_string())?;
     }
     if let (Some(i), Some(p)) = (&ir, &args.ir) {
-        d.check_image_size("IR image", i.width(), i.height()).with_context(|| p.display().to_string())?;
+        d.check_image_size("IR image", i.width(), i.height())
+            .with_context(|| p.display().to_string())?;
     }
     let upsample = match args.upsample {
         UpsampleArg::None => Upsample::None,
         UpsampleArg::Nearest => Upsample::Nearest,
         UpsampleArg::Bilinear => Upsample::Bilinear,
         UpsampleArg::JointBilateral => {
-            anyhow::ensure!(color.is_some(), "--upsample joint-bilateral is guided by the colour image: give --color");
+            anyhow::ensure!(
+                color.is_some(),
+                "--upsample joint-bilateral is guided by the colour image: give --color"
+            );
             Upsample::JointBilateral
         }
     };
@@ -107,13 +124,32 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let mut reg = Registration::new(&calib, RegisterSpec::with_upsample(upsample))?;
     let registered = reg.depth_to_color(&depth, color.as_ref())?;
-    let color_on_depth = color.as_ref().map(|c| reg.color_on_depth(&depth, c)).transpose()?;
-    let ir_on_color = ir.as_ref().map(|i| reg.ir_on_color(&registered, i)).transpose()?;
-    let cloud = args.cloud.as_ref().map(|_| reg.point_cloud(&depth, color_on_depth.as_ref())).transpose()?;
+    let color_on_depth = color
+        .as_ref()
+        .map(|c| reg.color_on_depth(&depth, c))
+        .transpose()?;
+    let ir_on_color = ir
+        .as_ref()
+        .map(|i| reg.ir_on_color(&registered, i))
+        .transpose()?;
+    let cloud = args
+        .cloud
+        .as_ref()
+        .map(|_| reg.point_cloud(&depth, color_on_depth.as_ref()))
+        .transpose()?;
     // robust range for the picture: 2nd..98th percentile of registered depth
-    let mut vals: Vec<u16> = registered.as_slice().iter().copied().filter(|&v| v > 0).collect();
+    let mut vals: Vec<u16> = registered
+        .as_slice()
+        .iter()
+        .copied()
+        .filter(|&v| v > 0)
+        .collect();
     vals.sort_unstable();
-    let pick = |q: f64| vals.get(((vals.len() as f64 - 1.0) * q) as usize).copied().unwrap_or(0) as f64;
+    let pick = |q: f64| {
+        vals.get(((vals.len() as f64 - 1.0) * q) as usize)
+            .copied()
+            .unwrap_or(0) as f64
+    };
     let (near, far) = (pick(0.02), pick(0.98).max(pick(0.02) + 1.0));
     let overlay = {
         let fc = false_color(&registered, near, far);
@@ -123,7 +159,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     };
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     write_png(&args.out.join("registered_depth.png"), &registered)?;
     write_png(&args.out.join("overlay.png"), &overlay)?;
     if let Some(c) = &color_on_depth {

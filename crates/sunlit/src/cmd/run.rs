@@ -9,14 +9,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunlit::draw;
 use sunlit::pipeline::{downscale_rgb, FrameResult, ModalityChoice, Pipeline, PipelineSpec};
-use sunlit_hog::IrMapping;
 use sunlit_core::{BBox, Frame, Gray8, Image, Modality, Rgb8};
 use sunlit_hog::DetectorSpec;
+use sunlit_hog::IrMapping;
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::recording::{PairingStats, Recording, Stream};
 use sunlit_people::{
-    DepthFilterOptions, DepthFilterSpec, DepthNoise, FollowMode, FollowOptions, FollowSpec, FusionSpec, GroundPlane, LightingSpec,
-    RuleName, TrackerSpec,
+    DepthFilterOptions, DepthFilterSpec, DepthNoise, FollowMode, FollowOptions, FollowSpec,
+    FusionSpec, GroundPlane, LightingSpec, RuleName, TrackerSpec,
 };
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 
@@ -97,7 +97,11 @@ fn detect_size_for(color: (usize, usize), arg: Option<&str>) -> anyhow::Result<(
     if let Some(s) = arg {
         return super::demo::parse_size(s);
     }
-    Ok(if color.0 >= 1920 { (color.0 / 2, color.1 / 2) } else { color })
+    Ok(if color.0 >= 1920 {
+        (color.0 / 2, color.1 / 2)
+    } else {
+        color
+    })
 }
 
 /// Runs the pipeline over a recording folder and writes every output into `out`.
@@ -110,7 +114,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// `sunlit demo`'s second half: run both modalities on the generated recording and score against its ground truth.
 pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
     let mut results = Vec::new();
-    for modality in [ModalityChoice::Ir, ModalityChoice::Color, ModalityChoice::Both] {
+    for modality in [
+        ModalityChoice::Ir,
+        ModalityChoice::Color,
+        ModalityChoice::Both,
+    ] {
         let name = match modality {
             ModalityChoice::Ir => "ir",
             ModalityChoice::Color => "color",
@@ -132,7 +140,11 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
             hit_threshold: 0.0,
             lighting: LightingMode::Auto,
             follow_id: None,
-            draw_every: if modality == ModalityChoice::Both { 1 } else { 0 },
+            draw_every: if modality == ModalityChoice::Both {
+                1
+            } else {
+                0
+            },
             quiet: false,
         };
         let summary = run_recording(&args)?;
@@ -143,7 +155,10 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         print_summary(s);
     }
     super::demo::score_demo(recording, out)?;
-    println!("\nannotated frames: {}", out.join("both").join("frames").display());
+    println!(
+        "\nannotated frames: {}",
+        out.join("both").join("frames").display()
+    );
     Ok(())
 }
 
@@ -184,10 +199,16 @@ fn print_summary(s: &Summary) {
     println!("outputs: {}", s.out.display());
 }
 
-pub fn pipeline_spec(args: &Args, color_detect_size: (usize, usize), window_h: usize) -> anyhow::Result<PipelineSpec> {
+pub fn pipeline_spec(
+    args: &Args,
+    color_detect_size: (usize, usize),
+    window_h: usize,
+) -> anyhow::Result<PipelineSpec> {
     let det = |min_px: usize| -> anyhow::Result<DetectorSpec> {
         let _ = min_px;
-        Ok(DetectorSpec::builder().hit_threshold(args.hit_threshold).build()?)
+        Ok(DetectorSpec::builder()
+            .hit_threshold(args.hit_threshold)
+            .build()?)
     };
     let _ = window_h;
     let depth_filter = match args.depth_rule {
@@ -226,7 +247,10 @@ pub fn pipeline_spec(args: &Args, color_detect_size: (usize, usize), window_h: u
         follow,
         lighting: LightingSpec::default(),
         fusion: FusionSpec::default(),
-        ground: GroundPlane::from_height_tilt(args.camera_height, args.camera_tilt_deg.to_radians())?,
+        ground: GroundPlane::from_height_tilt(
+            args.camera_height,
+            args.camera_tilt_deg.to_radians(),
+        )?,
         noise: DepthNoise::default(),
         adaptive_lighting: args.lighting == LightingMode::Auto,
     })
@@ -244,7 +268,9 @@ impl Outputs {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let f = |n: &str| -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
             let p = dir.join(n);
-            Ok(std::io::BufWriter::new(std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))?))
+            Ok(std::io::BufWriter::new(
+                std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))?,
+            ))
         };
         let mut o = Self {
             detections: f("detections.jsonl")?,
@@ -252,7 +278,10 @@ impl Outputs {
             follow: f("follow.csv")?,
             lighting: f("lighting.csv")?,
         };
-        writeln!(o.follow, "frame,timestamp_ns,status,track_id,x_m,z_m,vx_mps,vz_mps,people_in_view")?;
+        writeln!(
+            o.follow,
+            "frame,timestamp_ns,status,track_id,x_m,z_m,vx_mps,vz_mps,people_in_view"
+        )?;
         writeln!(o.lighting, "frame,timestamp_ns,mean_luminance,saturated_share,dark_share,noise_sigma,condition,weight_color,weight_ir")?;
         Ok(o)
     }
@@ -262,8 +291,15 @@ impl Outputs {
         writeln!(self.detections)?;
         for t in &r.tracks {
             let [x, y, w, h] = t.bbox;
-            let (cx, cy, cz) = t.camera_m.map(|p| (p[0], p[1], p[2])).unwrap_or((-1.0, -1.0, -1.0));
-            writeln!(self.tracks, "{},{},{x:.2},{y:.2},{w:.2},{h:.2},{:.4},{cx:.3},{cy:.3},{cz:.3}", r.frame, t.id, t.score)?;
+            let (cx, cy, cz) = t
+                .camera_m
+                .map(|p| (p[0], p[1], p[2]))
+                .unwrap_or((-1.0, -1.0, -1.0));
+            writeln!(
+                self.tracks,
+                "{},{},{x:.2},{y:.2},{w:.2},{h:.2},{:.4},{cx:.3},{cy:.3},{cz:.3}",
+                r.frame, t.id, t.score
+            )?;
         }
         let f = &r.follow;
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_default();
@@ -312,13 +348,24 @@ fn gray_to_rgb(g: &Image<Gray8>) -> Image<Rgb8> {
     g.to_rgb()
 }
 
-fn annotate(frame: &Frame, r: &FrameResult, spec: &PipelineSpec, color_scale: f64, track_grid: &str) -> Option<Image<Rgb8>> {
+fn annotate(
+    frame: &Frame,
+    r: &FrameResult,
+    spec: &PipelineSpec,
+    color_scale: f64,
+    track_grid: &str,
+) -> Option<Image<Rgb8>> {
     let mut panels = Vec::new();
     if let Some(ir) = &frame.ir {
         let mut img = gray_to_rgb(&sunlit_hog::ir_to_gray8(ir, &spec.ir_mapping));
         for d in r.detections.iter().filter(|d| d.modality == Modality::Ir) {
             let b = BBox::new(d.person[0], d.person[1], d.person[2], d.person[3]);
-            draw::rect(&mut img, &b, if d.kept { draw::GREEN } else { draw::RED }, 1);
+            draw::rect(
+                &mut img,
+                &b,
+                if d.kept { draw::GREEN } else { draw::RED },
+                1,
+            );
         }
         if track_grid == "depth" {
             draw_tracks(&mut img, r, 1.0);
@@ -327,9 +374,19 @@ fn annotate(frame: &Frame, r: &FrameResult, spec: &PipelineSpec, color_scale: f6
     }
     if let (Some(c), true) = (&frame.color, spec.modality != ModalityChoice::Ir) {
         let mut img = downscale_rgb(c, spec.color_detect_size);
-        for d in r.detections.iter().filter(|d| d.modality == Modality::Color) {
-            let b = BBox::new(d.person[0], d.person[1], d.person[2], d.person[3]).scaled(1.0 / color_scale);
-            draw::rect(&mut img, &b, if d.kept { draw::GREEN } else { draw::RED }, 2);
+        for d in r
+            .detections
+            .iter()
+            .filter(|d| d.modality == Modality::Color)
+        {
+            let b = BBox::new(d.person[0], d.person[1], d.person[2], d.person[3])
+                .scaled(1.0 / color_scale);
+            draw::rect(
+                &mut img,
+                &b,
+                if d.kept { draw::GREEN } else { draw::RED },
+                2,
+            );
         }
         if track_grid == "color" {
             draw_tracks(&mut img, r, 1.0 / color_scale);
@@ -345,20 +402,41 @@ fn draw_tracks(img: &mut Image<Rgb8>, r: &FrameResult, s: f64) {
     for t in &r.tracks {
         let b = BBox::new(t.bbox[0], t.bbox[1], t.bbox[2], t.bbox[3]).scaled(s);
         let target = r.follow.track_id == Some(t.id);
-        draw::rect(img, &b, if target { draw::CYAN } else { draw::YELLOW }, if target { 3 } else { 1 });
-        draw::text(img, b.x + 2.0, b.y + 3.0, &format!("#{}", t.id), if target { draw::CYAN } else { draw::YELLOW }, 2);
+        draw::rect(
+            img,
+            &b,
+            if target { draw::CYAN } else { draw::YELLOW },
+            if target { 3 } else { 1 },
+        );
+        draw::text(
+            img,
+            b.x + 2.0,
+            b.y + 3.0,
+            &format!("#{}", t.id),
+            if target { draw::CYAN } else { draw::YELLOW },
+            2,
+        );
     }
     draw::text(img, 4.0, 4.0, &format!("{}", r.frame), draw::WHITE, 2);
 }
 
 /// Runs one recording; returns the summary (also written as summary.json).
 pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
-    anyhow::ensure!(args.tolerance_ms.is_finite() && args.tolerance_ms >= 0.0, "--tolerance-ms must be a non-negative number");
+    anyhow::ensure!(
+        args.tolerance_ms.is_finite() && args.tolerance_ms >= 0.0,
+        "--tolerance-ms must be a non-negative number"
+    );
     let rec = Recording::open(&args.recording)?;
-    let reference = if rec.stream(Stream::Depth).is_empty() { Stream::Ir } else { Stream::Depth };
+    let reference = if rec.stream(Stream::Depth).is_empty() {
+        Stream::Ir
+    } else {
+        Stream::Depth
+    };
     let wanted: Vec<Stream> = match args.modality {
         ModalityChoice::Ir => vec![Stream::Depth, Stream::Ir, Stream::Color],
-        ModalityChoice::Color | ModalityChoice::Both => vec![Stream::Depth, Stream::Ir, Stream::Color],
+        ModalityChoice::Color | ModalityChoice::Both => {
+            vec![Stream::Depth, Stream::Ir, Stream::Color]
+        }
     };
     let (mut plans, pairing) = rec.pair(reference, &wanted, (args.tolerance_ms * 1e6) as u64)?;
     // Colour-only runs at the colour rate: ToF frames without a colour partner are not processed (counted).
@@ -367,16 +445,33 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         let before = plans.len();
         plans.retain(|p| p.color.is_some());
         without_color = before - plans.len();
-        anyhow::ensure!(!plans.is_empty(), "{}: no frame has a colour image within {} ms of a depth frame", args.recording.display(), args.tolerance_ms);
+        anyhow::ensure!(
+            !plans.is_empty(),
+            "{}: no frame has a colour image within {} ms of a depth frame",
+            args.recording.display(),
+            args.tolerance_ms
+        );
     }
     // sizes for the calibration check come from the first frame that decodes
-    let first = plans.iter().find_map(|p| rec.load(p).ok()).context("no frame of the recording could be decoded")?;
-    let hint = SizeHint { color: first.color.as_ref().map(|c| c.size()), depth: first.depth_mm.as_ref().or(None).map(|d| d.size()).or(first.ir.as_ref().map(|i| i.size())) };
+    let first = plans
+        .iter()
+        .find_map(|p| rec.load(p).ok())
+        .context("no frame of the recording could be decoded")?;
+    let hint = SizeHint {
+        color: first.color.as_ref().map(|c| c.size()),
+        depth: first
+            .depth_mm
+            .as_ref()
+            .or(None)
+            .map(|d| d.size())
+            .or(first.ir.as_ref().map(|i| i.size())),
+    };
     let calib_path = match &args.calib {
         Some(p) => p.clone(),
         None => args.recording.clone(),
     };
-    let calib = load_calibration(&calib_path, hint).with_context(|| format!("calibration for {}", args.recording.display()))?;
+    let calib = load_calibration(&calib_path, hint)
+        .with_context(|| format!("calibration for {}", args.recording.display()))?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let color_size = (calib.color.width(), calib.color.height());
     let detect_size = detect_size_for(color_size, args.color_detect_size.as_deref())?;
@@ -388,11 +483,17 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     let mut out = Outputs::create(&args.out)?;
     let frames_dir = args.out.join("frames");
     if args.draw_every > 0 {
-        std::fs::create_dir_all(&frames_dir).with_context(|| format!("creating {}", frames_dir.display()))?;
+        std::fs::create_dir_all(&frames_dir)
+            .with_context(|| format!("creating {}", frames_dir.display()))?;
     }
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(plans.len() as u64) };
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(plans.len() as u64)
+    };
     bar.set_style(
-        ProgressStyle::with_template("{msg:8} {bar:30} {pos}/{len} frames {per_sec} {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{msg:8} {bar:30} {pos}/{len} frames {per_sec} {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{:?}", args.modality).to_lowercase());
 
@@ -456,22 +557,38 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
             s.detections += 1;
             if d.kept {
                 s.kept += 1;
-                *s.kept_by_modality.entry(d.modality.as_str().into()).or_default() += 1;
+                *s.kept_by_modality
+                    .entry(d.modality.as_str().into())
+                    .or_default() += 1;
             } else {
-                *s.rejected.entry(d.reject_reason.unwrap_or("rejected").into()).or_default() += 1;
+                *s.rejected
+                    .entry(d.reject_reason.unwrap_or("rejected").into())
+                    .or_default() += 1;
             }
         }
         for t in &r.tracks {
             track_ids.insert(t.id);
         }
-        *s.follow_states.entry(r.follow.status.as_str().into()).or_default() += 1;
+        *s.follow_states
+            .entry(r.follow.status.as_str().into())
+            .or_default() += 1;
         if let Some(l) = &r.lighting {
-            *s.lighting_conditions.entry(serde_json::to_value(l.condition)?.as_str().unwrap_or("?").into()).or_default() += 1;
+            *s.lighting_conditions
+                .entry(
+                    serde_json::to_value(l.condition)?
+                        .as_str()
+                        .unwrap_or("?")
+                        .into(),
+                )
+                .or_default() += 1;
         }
         out.write(&r)?;
         if args.draw_every > 0 && (r.frame - 1) % args.draw_every == 0 {
             if let Some(img) = annotate(&frame, &r, pipeline.spec(), color_scale, track_grid) {
-                sunlit_io::image_io::write_png(&frames_dir.join(format!("{:06}.png", r.frame)), &img)?;
+                sunlit_io::image_io::write_png(
+                    &frames_dir.join(format!("{:06}.png", r.frame)),
+                    &img,
+                )?;
             }
         }
     }
@@ -479,7 +596,12 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     bar.finish_and_clear();
     out.finish()?;
     s.tracks = track_ids.len();
-    anyhow::ensure!(s.frames_processed > 0, "no frame of {} could be processed: {:?}", args.recording.display(), s.skipped.first());
+    anyhow::ensure!(
+        s.frames_processed > 0,
+        "no frame of {} could be processed: {:?}",
+        args.recording.display(),
+        s.skipped.first()
+    );
     s.mean_frame_ms = busy.as_secs_f64() * 1e3 / s.frames_processed as f64;
     s.processing_fps = s.frames_processed as f64 / t0.elapsed().as_secs_f64().max(1e-9);
     let json = serde_json::to_string_pretty(&s)?;
