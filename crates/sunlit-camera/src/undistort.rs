@@ -130,6 +130,11 @@ impl UndistortMap {
         let (sw, sh) = (src.width(), src.height());
         let data = src.as_slice();
         let mut out = vec![0u8; self.width * self.height * C];
+        if sw == 0 || sh == 0 {
+            // Only reachable with hand-built (unvalidated) intrinsics.
+            return Image::from_vec(self.width, self.height, out)
+                .unwrap_or_else(|_| Image::new(self.width, self.height));
+        }
         let (maxx, maxy) = ((sw - 1) as f32, (sh - 1) as f32);
         for (i, (&x, &y)) in self.map_x.iter().zip(&self.map_y).enumerate() {
             if !(x >= 0.0 && y >= 0.0 && x <= maxx && y <= maxy) {
