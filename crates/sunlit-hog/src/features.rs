@@ -140,16 +140,21 @@ pub(crate) fn reflect101(mut i: isize, n: usize) -> usize {
     i as usize
 }
 
-// OpenCV's core atan polynomial (degrees), in float as OpenCV evaluates it.
-const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
-const P1: f32 = 0.999_787_841_279_480_7_f32 * RAD2DEG;
-const P3: f32 = -0.325_808_397_464_097_5_f32 * RAD2DEG;
-const P5: f32 = 0.155_578_651_846_328_1_f32 * RAD2DEG;
-const P7: f32 = -0.044_326_555_547_921_28_f32 * RAD2DEG;
-const DEG2RAD: f32 = (std::f64::consts::PI / 180.0) as f32;
+// OpenCV's core atan polynomial (degrees), in float as OpenCV evaluates it (constants as published).
+#[allow(clippy::excessive_precision)]
+mod poly {
+    pub(super) const RAD2DEG: f32 = (180.0 / std::f64::consts::PI) as f32;
+    pub(super) const P1: f32 = 0.999_787_841_279_480_7_f32 * RAD2DEG;
+    pub(super) const P3: f32 = -0.325_808_397_464_097_5_f32 * RAD2DEG;
+    pub(super) const P5: f32 = 0.155_578_651_846_328_1_f32 * RAD2DEG;
+    pub(super) const P7: f32 = -0.044_326_555_547_921_28_f32 * RAD2DEG;
+    pub(super) const DEG2RAD: f32 = (std::f64::consts::PI / 180.0) as f32;
+}
+use poly::{DEG2RAD, P1, P3, P5, P7};
 
 /// Magnitude and two-bin orientation split of one row of gradients, vectorisable (no branches).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn bin_row_impl(
     dx: &[f32],
     dy: &[f32],

@@ -42,6 +42,7 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
 
 /// `HOGDescriptor::groupRectangles`: equivalence classes of similar rectangles (eps), averaged, weight = max
 /// member score; classes with `n <= threshold` dropped, and classes lying inside a stronger one.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn group_rectangles(hits: &[Hit], threshold: usize, eps: f64) -> Vec<(Rect, f64)> {
     if threshold == 0 {
         return hits.iter().map(|h| (h.rect, h.score)).collect();

@@ -14,6 +14,9 @@
 //!
 //! Algorithm crate: no IO, prints nothing; every bad input is a [`HogError`].
 
+// `x % n != 0` instead of `is_multiple_of` keeps the workspace MSRV (1.85).
+#![allow(clippy::manual_is_multiple_of)]
+
 mod descriptor;
 mod detect;
 mod error;

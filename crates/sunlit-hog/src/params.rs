@@ -124,6 +124,7 @@ impl HogParams {
         let block_len = self.nbins * ncells.0 * ncells.1;
         // Separable block weights: Gaussian (centred at pixel block/2, as OpenCV) times the tent cell weight.
         let scale = 1.0f32 / (sigma as f32 * sigma as f32 * 2.0);
+        #[allow(clippy::needless_range_loop)]
         let axis = |bsize: usize, csize: usize, nc: usize| -> Vec<Vec<f32>> {
             let half = bsize as f32 * 0.5;
             let mut w = vec![vec![0f32; bsize]; nc];
@@ -232,6 +233,10 @@ pub(crate) fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
+pub(crate) fn gcd_pair(a: (usize, usize), b: (usize, usize)) -> (usize, usize) {
+    (gcd(a.0, b.0), gcd(a.1, b.1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,8 +298,4 @@ mod tests {
             })
         ));
     }
-}
-
-pub(crate) fn gcd_pair(a: (usize, usize), b: (usize, usize)) -> (usize, usize) {
-    (gcd(a.0, b.0), gcd(a.1, b.1))
 }

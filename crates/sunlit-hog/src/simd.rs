@@ -74,18 +74,6 @@ dispatch!(
     fn dot(a: &[f32], b: &[f32]) -> f32 = dot_impl
 );
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn dot_matches_naive() {
-        let a: Vec<f32> = (0..253).map(|i| (i as f32 * 0.37).sin()).collect();
-        let b: Vec<f32> = (0..253).map(|i| (i as f32 * 0.11).cos()).collect();
-        let naive: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
-        assert!((super::dot(&a, &b) as f64 - naive).abs() < 1e-4);
-        assert_eq!(super::dot(&a[..3], &b), super::dot_impl(&a[..3], &b[..3]));
-    }
-}
-
 /// Four dot products of `w` with `a[k][off[k]..]`, sharing each load of `w` (register blocking).
 #[inline(always)]
 pub(crate) fn dot4_impl(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
@@ -177,4 +165,16 @@ unsafe fn dot4_avx2(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
         out[i] = t;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dot_matches_naive() {
+        let a: Vec<f32> = (0..253).map(|i| (i as f32 * 0.37).sin()).collect();
+        let b: Vec<f32> = (0..253).map(|i| (i as f32 * 0.11).cos()).collect();
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
+        assert!((super::dot(&a, &b) as f64 - naive).abs() < 1e-4);
+        assert_eq!(super::dot(&a[..3], &b), super::dot_impl(&a[..3], &b[..3]));
+    }
 }

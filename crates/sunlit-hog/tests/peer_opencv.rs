@@ -119,7 +119,10 @@ fn resize_is_bit_exact_with_cv2() {
 
 /// Images chosen here: an INRIA positive (colour), the Azure Kinect colour frame (grey) and its IR frame
 /// mapped to 8 bits by `ir_to_gray8` (grey).
-fn cases() -> Vec<(String, Result<Image<Rgb8>, Image<Gray8>>)> {
+/// A named test image: colour (`Ok`) or grey (`Err`).
+type Case = (String, Result<Image<Rgb8>, Image<Gray8>>);
+
+fn cases() -> Vec<Case> {
     let mut v = Vec::new();
     if let Some(p) = sunlit_testdata::shared("data/inria-person/pos/crop001007a.png") {
         let img = load_rgb(&p);

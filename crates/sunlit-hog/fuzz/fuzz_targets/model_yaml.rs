@@ -1,0 +1,12 @@
+#![no_main]
+// Any bytes: the OpenCV yaml model parser must return Ok or a structured error, never panic.
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = std::str::from_utf8(data) {
+        if let Ok(m) = sunlit_hog::Model::from_opencv_yaml(text) {
+            // Whatever parses must write and parse back.
+            let _ = sunlit_hog::Model::from_opencv_yaml(&m.to_opencv_yaml()).expect("round trip");
+        }
+    }
+});
