@@ -541,3 +541,52 @@ pub(crate) fn fit_views(
     }
     fits
 }
+
+/// The pose of the board in a calibrated camera (`camera_from_board`) from one view's corners: a homography on
+/// undistorted points, then Levenberg–Marquardt on the reprojection error.
+pub fn board_pose(
+    camera: &CameraModel,
+    board: &BoardSpec,
+    corners: &[[f64; 2]],
+) -> Result<RigidTransform> {
+    let obj = board.object_points();
+    if corners.len() != obj.len() {
+        return Err(invalid(
+            "view points",
+            format!("{} points, the board has {}", corners.len(), obj.len()),
+        ));
+    }
+    let norm: Vec<[f64; 2]> = corners
+        .iter()
+        .map(|c| {
+            let (x, y) = camera.ray(c[0], c[1]);
+            [x, y]
+        })
+        .collect();
+    let h = homography(&obj, &norm).ok_or_else(|| CalibError::Degenerate {
+        reason: "the board points do not span a plane".into(),
+    })?;
+    let pose0 =
+        pose_from_homography(&h, &Matrix3::identity()).ok_or_else(|| CalibError::Degenerate {
+            reason: "no board pose fits the corners".into(),
+        })?;
+    let i = camera.intrinsics;
+    let k = [i.fx, i.fy, i.cx, i.cy];
+    let d = camera.distortion;
+    let mut p0 = Vec::with_capacity(6);
+    pose_params(&pose0, &mut p0);
+    let res = lm::minimise(
+        |p: &[f64], out: &mut [f64]| {
+            let pose = pose_from(p);
+            for (j, (x, uv)) in obj.iter().zip(corners).enumerate() {
+                let q = project(&k, &d, &pose, *x);
+                out[2 * j] = q[0] - uv[0];
+                out[2 * j + 1] = q[1] - uv[1];
+            }
+        },
+        p0,
+        2 * obj.len(),
+        50,
+    );
+    Ok(pose_from(&res.params))
+}

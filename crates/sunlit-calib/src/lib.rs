@@ -32,8 +32,8 @@ pub use depth::{depth_offset, DepthErrorBin, DepthOffsetReport};
 pub use error::CalibError;
 pub use geom::rotation_angle_deg;
 pub use intrinsics::{
-    calibrate_intrinsics, IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec, ParamStdDev,
-    ViewFit,
+    board_pose, calibrate_intrinsics, IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec,
+    ParamStdDev, ViewFit,
 };
 pub use ir::ir_to_gray8;
 pub use stereo::{calibrate_stereo, StereoCalibration, StereoSpec};

@@ -353,3 +353,18 @@ fn bad_input_gives_clear_errors() {
     }
     assert!(find_chessboard(&img, &chess).is_err());
 }
+
+#[test]
+fn board_pose_recovers_the_rendering_pose() {
+    let cam = camera(levels()[2]);
+    for pose in poses(&cam, 4) {
+        let pts = &project_all(&cam, &[pose], 0.0, 0)[0];
+        let got = sunlit_calib::board_pose(&cam, &board(), pts).unwrap();
+        let angle = sunlit_calib::rotation_angle_deg(got.rotation(), pose.rotation());
+        let dt: f64 = (0..3)
+            .map(|i| (got.translation()[i] - pose.translation()[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(angle < 1e-4 && dt < 1e-6, "angle {angle}, dt {dt}");
+    }
+}
