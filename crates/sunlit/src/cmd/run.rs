@@ -155,6 +155,20 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         print_summary(s);
     }
     super::demo::score_demo(recording, out)?;
+    // the evaluation stage as a user runs it: the paper's table, report.md / report.json and plots
+    println!("\n== sunlit eval --gt gt_ir.txt --pred ir/detections.jsonl ==");
+    super::eval::run(&super::eval::Args {
+        gt: recording.join("gt_ir.txt"),
+        pred: vec![out.join("ir").join("detections.jsonl")],
+        label: vec!["ir".into()],
+        pred_color: None,
+        pred_ir: None,
+        iou: 0.5,
+        match_on: "box".into(),
+        min_score: None,
+        conditions: None,
+        out: Some(out.join("eval-ir")),
+    })?;
     println!(
         "\nannotated frames: {}",
         out.join("both").join("frames").display()
