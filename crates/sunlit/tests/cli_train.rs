@@ -1,7 +1,7 @@
 //! `sunlit train` / `sunlit evaluate-model` end to end on generated images (self-contained: no shared data),
 //! and their bad-input errors.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use sunlit_core::{Image, Rgb8};
 
