@@ -10,7 +10,9 @@ use sunlit_camera::{CameraModel, RgbdCalibration, RigidTransform, Vec3};
 use sunlit_core::{BBox, Detection, Modality};
 
 /// Maps a box seen by camera `from` to camera `to`, treating the person as a plane facing the camera at depth
-/// `depth_m` (in `from`'s frame): the four corners are back-projected, moved by `to_from_from` and projected.
+/// `depth_m` (in `from`'s frame). The midpoints of the four edges are back-projected, moved by `to_from_from` and
+/// projected: left/right give the new x extent, top/bottom the y extent. Edge midpoints rather than corners,
+/// because lens distortion bends a rectangle's corners outwards and their bounding box would grow at every mapping.
 /// `None` when the result is behind `to` or degenerate.
 pub fn map_box(
     b: &BBox,
@@ -22,25 +24,16 @@ pub fn map_box(
     if !(depth_m.is_finite() && depth_m > 0.0 && b.is_valid()) {
         return None;
     }
-    let (mut x0, mut y0, mut x1, mut y1) = (
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for (u, v) in [
-        (b.x, b.y),
-        (b.right(), b.y),
-        (b.x, b.bottom()),
-        (b.right(), b.bottom()),
-    ] {
-        let p = to_from_from.apply(from.unproject(u, v, depth_m));
-        let [pu, pv] = to.project(p)?;
-        x0 = x0.min(pu);
-        y0 = y0.min(pv);
-        x1 = x1.max(pu);
-        y1 = y1.max(pv);
+    let (cx, cy) = b.center();
+    let mut p = [[0.0; 2]; 4];
+    for (k, (u, v)) in [(b.x, cy), (b.right(), cy), (cx, b.y), (cx, b.bottom())]
+        .into_iter()
+        .enumerate()
+    {
+        p[k] = to.project(to_from_from.apply(from.unproject(u, v, depth_m)))?;
     }
+    let (x0, x1) = (p[0][0].min(p[1][0]), p[0][0].max(p[1][0]));
+    let (y0, y1) = (p[2][1].min(p[3][1]), p[2][1].max(p[3][1]));
     let out = BBox::new(x0, y0, x1 - x0, y1 - y0);
     out.is_valid().then_some(out)
 }

@@ -243,7 +243,6 @@ mod tests {
     #[test]
     fn conditions_and_weights() {
         let spec = LightingSpec::default();
-        let defaults = LightingOptions::default();
         // Half the frame blown out by the sun, half normal.
         let half = Image::<Rgb8>::from_vec(
             200,
