@@ -57,7 +57,7 @@ impl Registration {
         let mut rgb = colors.map(|_| Vec::with_capacity(dw * dh));
         for (i, (&raw, r)) in depth.as_slice().iter().zip(self.plain_rays()).enumerate() {
             let z = (raw as f32 + shift) * 0.001;
-            if raw == 0 || !(z > 0.0) {
+            if raw == 0 || z.is_nan() || z <= 0.0 {
                 continue;
             }
             if let (Some(c), Some(out)) = (colors, rgb.as_mut()) {

@@ -51,7 +51,7 @@ impl Default for DenoiseOptions {
 /// assert_eq!(stats.out_of_range, 64);
 /// assert!(DenoiseSpec::new(DenoiseOptions { min_mm: 9000, max_mm: 100, ..Default::default() }).is_err());
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DenoiseSpec {
     opts: DenoiseOptions,
 }
@@ -91,14 +91,6 @@ impl DenoiseSpec {
     }
     pub fn options(&self) -> &DenoiseOptions {
         &self.opts
-    }
-}
-
-impl Default for DenoiseSpec {
-    fn default() -> Self {
-        Self {
-            opts: DenoiseOptions::default(),
-        }
     }
 }
 

@@ -46,7 +46,7 @@ impl Projector {
         let [fx, fy, cx, cy] = self.k;
         let [tx, ty, tz] = self.t;
         let pz = a[2] * zd + tz;
-        if !(zd > 0.0) || !(pz > 0.0) {
+        if zd.is_nan() || zd <= 0.0 || pz.is_nan() || pz <= 0.0 {
             return Proj::default();
         }
         let inv = 1.0 / pz;
@@ -400,7 +400,7 @@ impl Registration {
             }
             let Some(i) = self.target(p) else { continue };
             let mm = p.z * 1000.0 + 0.5;
-            if !(mm >= 1.0 && mm < 65536.0) {
+            if !(1.0..65536.0).contains(&mm) {
                 continue;
             }
             let z = mm as u16;
@@ -424,7 +424,7 @@ impl Registration {
                 continue;
             }
             let mm = p.z * 1000.0 + 0.5;
-            if !(mm >= 1.0 && mm < 65536.0) {
+            if !(1.0..65536.0).contains(&mm) {
                 continue;
             }
             let z = mm as u16;

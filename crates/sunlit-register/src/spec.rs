@@ -85,17 +85,9 @@ impl Default for RegisterOptions {
 /// assert_eq!(spec.upsample(), Upsample::Nearest);
 /// assert!(RegisterSpec::new(RegisterOptions { max_jump: f64::NAN, ..Default::default() }).is_err());
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RegisterSpec {
     pub(crate) opts: RegisterOptions,
-}
-
-impl Default for RegisterSpec {
-    fn default() -> Self {
-        Self {
-            opts: RegisterOptions::default(),
-        }
-    }
 }
 
 impl RegisterSpec {

@@ -331,10 +331,11 @@ impl Scene {
                     height,
                     radius,
                 } => {
-                    if !finite(&foot)
-                        || !(radius.is_finite() && radius > 0.0)
-                        || !(height.is_finite() && height >= 2.0 * radius)
-                    {
+                    let sizes_ok = radius.is_finite()
+                        && radius > 0.0
+                        && height.is_finite()
+                        && height >= 2.0 * radius;
+                    if !finite(&foot) || !sizes_ok {
                         return bad(
                             i,
                             "capsule",
