@@ -60,15 +60,24 @@ fn vline_impl(r0: &[u8], r1: &[u8], w0: u16, w1: u16, out: &mut [u16]) {
 crate::simd::dispatch!(fn vline(r0: &[u8], r1: &[u8], w0: u16, w1: u16, out: &mut [u16]) -> () = vline_impl);
 
 /// Horizontal blend of the vertical result, rounded from 16 fractional bits.
+///
+/// `x0[x]` is the first source value index (times `CH`) and `w1[x]` the second tap's weight; the second
+/// tap is always `x0 + CH` (`v` carries `CH` spare values so the right edge, whose `w1` is 0, stays in range).
 #[inline(always)]
-fn hline<const CH: usize>(v: &[u16], tx: &[Tap], out: &mut [u8]) {
-    for (o, t) in out.chunks_exact_mut(CH).zip(tx) {
-        let (a, b) = (&v[t.i0 * CH..t.i0 * CH + CH], &v[t.i1 * CH..t.i1 * CH + CH]);
+fn hline_impl<const CH: usize>(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
+    for ((o, &i), &b) in out.chunks_exact_mut(CH).zip(x0).zip(w1) {
+        let i = i as usize;
+        let (Some(p), Some(q)) = (v.get(i..i + CH), v.get(i + CH..i + 2 * CH)) else {
+            continue;
+        };
+        let (w1, w0) = (b as u32, 256 - b as u32);
         for c in 0..CH {
-            o[c] = ((a[c] as u32 * t.w0 + b[c] as u32 * t.w1 + (1 << 15)) >> 16) as u8;
+            o[c] = ((p[c] as u32 * w0 + q[c] as u32 * w1 + (1 << 15)) >> 16) as u8;
         }
     }
 }
+crate::simd::dispatch!(fn hline1(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) -> () = hline_impl::<1>);
+crate::simd::dispatch!(fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) -> () = hline_impl::<3>);
 
 /// Resizes an interleaved 8-bit image with `ch` (1 or 3) channels from `sw x sh` to `dw x dh`.
 ///
@@ -90,16 +99,25 @@ pub(crate) fn resize_u8(
         return out;
     }
     let srow = |y: usize| &src[y * sw * ch..(y + 1) * sw * ch];
+    // A right-edge tap (weight 0 on the second pixel) reads the spare values after the row.
+    let x0: Vec<u32> = tx.iter().map(|t| (t.i0 * ch) as u32).collect();
+    let w1: Vec<u16> = tx.iter().map(|t| t.w1 as u16).collect();
     out.par_chunks_mut(row_len * 8)
         .enumerate()
         .for_each(|(chunk, rows)| {
-            let mut v = vec![0u16; sw * ch];
+            let mut v = vec![0u16; (sw + 1) * ch];
             for (k, orow) in rows.chunks_mut(row_len).enumerate() {
                 let t = ty[chunk * 8 + k];
-                vline(srow(t.i0), srow(t.i1), t.w0 as u16, t.w1 as u16, &mut v);
+                vline(
+                    srow(t.i0),
+                    srow(t.i1),
+                    t.w0 as u16,
+                    t.w1 as u16,
+                    &mut v[..sw * ch],
+                );
                 match ch {
-                    1 => hline::<1>(&v, &tx, orow),
-                    _ => hline::<3>(&v, &tx, orow),
+                    1 => hline1(&v, &x0, &w1, orow),
+                    _ => hline3(&v, &x0, &w1, orow),
                 }
             }
         });
