@@ -778,6 +778,19 @@ impl Flow<'_> {
                     b'"' => '"',
                     b'\\' => '\\',
                     b'/' => '/',
+                    b'x' | b'u' => {
+                        let n = if e == b'x' { 2 } else { 4 };
+                        let hex = self
+                            .text
+                            .get(self.i + 2..self.i + 2 + n)
+                            .ok_or_else(|| perr(self.line, "short `\\x` / `\\u` escape"))?;
+                        let code = u32::from_str_radix(hex, 16)
+                            .map_err(|_| perr(self.line, format!("bad escape `{hex}`")))?;
+                        self.i += n;
+                        char::from_u32(code).ok_or_else(|| {
+                            perr(self.line, format!("escape {code:#x} is not a character"))
+                        })?
+                    }
                     _ => return Err(perr(self.line, format!("unknown escape `\\{}`", e as char))),
                 });
                 self.i += 2;
@@ -1223,7 +1236,9 @@ fn yaml_str(s: &str) -> String {
         && !s.starts_with([
             ' ', '-', '!', '[', '{', '"', '\'', '#', '%', '&', '*', '|', '>', '@', '`', '?', ':',
         ])
-        && !s.ends_with([' ', ':'])
+        && !s.ends_with(|c: char| c.is_whitespace() || c == ':')
+        && !s.starts_with(char::is_whitespace)
+        && !s.contains(char::is_control)
         && !s.contains(": ")
         && !s.contains(" #")
         && !s.contains([',', '[', ']', '{', '}', '\n', '\t', '\r']);
@@ -1243,6 +1258,7 @@ fn quote(s: &str) -> String {
             '\n' => q.push_str("\\n"),
             '\t' => q.push_str("\\t"),
             '\r' => q.push_str("\\r"),
+            c if c.is_control() => q.push_str(&format!("\\u{:04x}", c as u32)),
             c => q.push(c),
         }
     }
