@@ -13,7 +13,10 @@
 //! it stands clear of others) overrules the id after a crossing: if the followed track now looks unlike the target
 //! and another visible track near the target's predicted position looks like it, the lock moves there. A target whose
 //! track ended is re-acquired by a visible track inside a gate around the prediction (growing with time) that passes
-//! the appearance test (or, without histograms, is the only one in the gate).
+//! the appearance test (or, without histograms, is the only one in the gate) — but never by a track that was seen in
+//! the same frame as the target (that is someone else, however alike their clothes). When the followed track stops
+//! looking like the target while another track is within `swap_radius_m`, the lock holds its prediction (`Occluded`)
+//! rather than follow a probable id swap.
 
 use crate::error::check_range;
 use crate::{ColorHistogram, PeopleError, Track, TrackStatus};
@@ -50,6 +53,9 @@ pub struct FollowOptions {
     pub switch_margin: f64,
     /// Share of a clear view's histogram blended into the target model.
     pub appearance_alpha: f64,
+    /// A followed track that stops looking like the target is dropped (the target counts as occluded) when another
+    /// confirmed track is within this radius — a likely id swap (metres).
+    pub swap_radius_m: f64,
 }
 
 impl Default for FollowOptions {
@@ -64,6 +70,7 @@ impl Default for FollowOptions {
             appearance_threshold: 0.4,
             switch_margin: 0.15,
             appearance_alpha: 0.1,
+            swap_radius_m: 1.5,
         }
     }
 }
@@ -84,6 +91,7 @@ impl FollowSpec {
         check_range("appearance_threshold", o.appearance_threshold, 0.0, 1.0)?;
         check_range("switch_margin", o.switch_margin, 0.0, 1.0)?;
         check_range("appearance_alpha", o.appearance_alpha, 0.0, 1.0)?;
+        check_range("swap_radius_m", o.swap_radius_m, 0.0, 100.0)?;
         Ok(Self { o })
     }
     pub fn options(&self) -> &FollowOptions {
@@ -129,9 +137,14 @@ pub struct FollowState {
     pub people_in_view: usize,
 }
 
-#[derive(Debug, Clone, Copy)]
+const MAX_OTHERS: usize = 256;
+
+#[derive(Debug, Clone)]
 struct Target {
     track_id: u64,
+    /// Tracks seen in the same frame as the target: other people, never re-acquired as the target (ids swapped by
+    /// the tracker are handled by the appearance switch instead). Most recent last, bounded.
+    others: Vec<u64>,
     model: Option<ColorHistogram>,
     position: [f64; 2],
     velocity: [f64; 2],
@@ -191,7 +204,7 @@ impl FollowTarget {
             appearance_distance: None,
             people_in_view: visible.len(),
         };
-        if let Some(mut tg) = self.target {
+        if let Some(mut tg) = self.target.take() {
             let unseen_s = timestamp_ns.saturating_sub(tg.last_seen_ns) as f64 * 1e-9;
             let predicted = [
                 tg.position[0] + tg.velocity[0] * unseen_s,
@@ -203,11 +216,12 @@ impl FollowTarget {
                 _ => None,
             };
             let own = visible.iter().copied().find(|t| t.id == tg.track_id);
+            // Set when the target's own track no longer looks like the target while someone else is close: the
+            // tracker has probably swapped ids in a crossing, so neither that track nor its position is trusted.
+            let mut vetoed = false;
             let chosen: Option<&Track> = if let Some(t) = own {
-                let mut chosen = Some(t);
-                // After a crossing the tracker may have swapped ids: trust appearance over the id.
-                if let Some(d_own) = looks(t) {
-                    if d_own > o.appearance_threshold {
+                match looks(t) {
+                    Some(d_own) if d_own > o.appearance_threshold => {
                         let better = visible
                             .iter()
                             .copied()
@@ -219,18 +233,29 @@ impl FollowTarget {
                                 *d <= o.appearance_threshold && *d + o.switch_margin < d_own
                             })
                             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
-                        if let Some((_, c)) = better {
-                            chosen = Some(c);
+                        let crowded = tracks.iter().any(|c| {
+                            c.id != t.id
+                                && c.status == TrackStatus::Confirmed
+                                && dist(c.position_m, t.position_m) <= o.swap_radius_m
+                        });
+                        match better {
+                            Some((_, c)) => Some(c),
+                            // Alone, a changed look is the light changing: keep the id.
+                            None if !crowded => Some(t),
+                            None => {
+                                vetoed = true;
+                                None
+                            }
                         }
                     }
+                    _ => Some(t),
                 }
-                chosen
             } else {
                 let gate = (o.gate_m + o.gate_growth_mps * unseen_s).min(o.max_gate_m);
                 let in_gate: Vec<&Track> = visible
                     .iter()
                     .copied()
-                    .filter(|c| dist(c.position_m, predicted) <= gate)
+                    .filter(|c| dist(c.position_m, predicted) <= gate && !tg.others.contains(&c.id))
                     .collect();
                 let with_app: Vec<(f64, &Track)> = in_gate
                     .iter()
@@ -266,6 +291,15 @@ impl FollowTarget {
                     }
                 }
                 tg.track_id = t.id;
+                tg.others.retain(|&id| id != t.id);
+                for c in &visible {
+                    if c.id != t.id && !tg.others.contains(&c.id) {
+                        tg.others.push(c.id);
+                    }
+                }
+                if tg.others.len() > MAX_OTHERS {
+                    tg.others.drain(..tg.others.len() - MAX_OTHERS);
+                }
                 tg.position = t.position_m;
                 tg.velocity = t.velocity_mps;
                 tg.last_seen_ns = timestamp_ns;
@@ -281,7 +315,7 @@ impl FollowTarget {
                 // Prefer the tracker's own prediction while it still coasts the track.
                 let coasting = tracks
                     .iter()
-                    .find(|t| t.id == tg.track_id && t.status == TrackStatus::Confirmed);
+                    .find(|t| !vetoed && t.id == tg.track_id && t.status == TrackStatus::Confirmed);
                 let (p, v) =
                     coasting.map_or((predicted, tg.velocity), |t| (t.position_m, t.velocity_mps));
                 state.status = FollowStatus::Occluded;
@@ -312,6 +346,11 @@ impl FollowTarget {
         if let Some(t) = pick {
             self.target = Some(Target {
                 track_id: t.id,
+                others: visible
+                    .iter()
+                    .filter(|c| c.id != t.id)
+                    .map(|c| c.id)
+                    .collect(),
                 model: t.appearance,
                 position: t.position_m,
                 velocity: t.velocity_mps,
@@ -428,6 +467,25 @@ mod tests {
         );
         assert_eq!((s.status, s.track_id), (FollowStatus::Following, Some(2)));
         assert_eq!(s.appearance_distance, Some(0.0));
+    }
+
+    #[test]
+    fn a_look_alike_seen_beside_the_target_is_not_taken_for_it() {
+        let mut f = FollowTarget::new(FollowSpec::default());
+        let s = f.update(
+            S,
+            &[track(1, 0.0, 3.0, RED, true), track(2, 0.6, 3.5, RED, true)],
+        );
+        assert_eq!(s.track_id, Some(1));
+        // The target steps behind something; its red twin walks past where it was.
+        let s = f.update(S + S / 5, &[track(2, 0.1, 3.0, RED, true)]);
+        assert_eq!((s.status, s.track_id), (FollowStatus::Occluded, Some(1)));
+        // A new red track there is accepted: it was never seen beside the target.
+        let s = f.update(
+            S + S / 2,
+            &[track(2, 0.9, 3.5, RED, true), track(5, 0.1, 3.0, RED, true)],
+        );
+        assert_eq!((s.status, s.track_id), (FollowStatus::Following, Some(5)));
     }
 
     #[test]

@@ -421,4 +421,4 @@ fn check_recorded(o: &Outcome, r: (f64, usize, usize, usize, usize)) {
 
 // 6 scenarios x 40 s at 20 frames/s, 13 people each.
 const MEASURED_EXACT: (f64, usize, usize, usize, usize) = (0.9833, 4, 140, 55, 55);
-const MEASURED_NOISY: (f64, usize, usize, usize, usize) = (0.8849, 9, 139, 54, 57);
+const MEASURED_NOISY: (f64, usize, usize, usize, usize) = (0.8849, 9, 139, 57, 57);
