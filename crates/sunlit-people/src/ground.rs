@@ -550,6 +550,99 @@ mod tests {
         })
     }
 
+    /// Deterministic standard normal draws (SplitMix64 + Box–Muller).
+    fn normals(seed: u64) -> impl FnMut() -> f64 {
+        let mut r = SplitMix64::new(seed);
+        move || {
+            let u1 = ((r.next_u64() >> 11) as f64 / (1u64 << 53) as f64).max(1e-300);
+            let u2 = (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        }
+    }
+
+    #[test]
+    fn ransac_with_tof_noise_and_people_in_view() {
+        let (h, tilt) = (0.9, 8f64.to_radians());
+        let clean = floor_scene(h, tilt, 7.0);
+        let noise = DepthNoise::default();
+        let mut n = normals(3);
+        // Three people standing 2.5–4.5 m away cover part of the floor and the wall.
+        let people = [(100usize, 2.5), (260, 3.5), (400, 4.5)];
+        let depth = Image::<DepthMm>::from_fn(512, 424, |x, y| {
+            let d = clean.get(x, y).unwrap_or(0);
+            let mut z = d as f64 / 1000.0;
+            for (px, pz) in people {
+                let half = (0.25 * 365.0 / pz) as usize;
+                if x + half >= px && x <= px + half && y > 60 {
+                    z = z.min(pz);
+                }
+            }
+            if d == 0 {
+                return 0;
+            }
+            ((z + noise.sigma_z(z) * n()) * 1000.0).round().max(1.0) as u16
+        });
+        let fit = estimate_ground(&depth, &cam(), &noise, &GroundFitSpec::default()).unwrap();
+        assert!((fit.plane.camera_height_m() - h).abs() < 0.02, "{fit:?}");
+        assert!(
+            (fit.plane.tilt_rad() - tilt).abs().to_degrees() < 0.5,
+            "{fit:?}"
+        );
+    }
+
+    #[test]
+    fn covariance_matches_the_scatter_it_predicts() {
+        // Draw depth and pixel noise per the model, locate, and compare the spread with the propagated covariance.
+        let noise = DepthNoise::new(0.01, 0.004, 4.0).unwrap();
+        let g = GroundPlane::from_height_tilt(1.2, 10f64.to_radians()).unwrap();
+        let (u0, v0, z0) = (380.0, 160.0, 5.0);
+        let mk = |u: f64, v: f64, z: f64| FilterOutcome {
+            kept: true,
+            reason: None,
+            torso_depth_m: Some(z),
+            height_m: None,
+            valid_share: 1.0,
+            torso_patch: sunlit_core::BBox::new(u, v, 1.0, 1.0),
+            torso_pixel: [u, v],
+            person: sunlit_core::BBox::new(u, v, 1.0, 1.0),
+        };
+        let predicted = locate(&mk(u0, v0, z0), &cam(), Some(&g), &noise).unwrap();
+        let pc = predicted.ground_cov.unwrap();
+        let sz = noise.sigma_z(z0);
+        let mut n = normals(11);
+        let samples: Vec<[f64; 2]> = (0..20_000)
+            .map(|_| {
+                let (u, v, z) = (u0 + 4.0 * n(), v0 + 4.0 * n(), z0 + sz * n());
+                locate(&mk(u, v, z), &cam(), Some(&g), &noise)
+                    .unwrap()
+                    .ground_m
+                    .unwrap()
+            })
+            .collect();
+        let m = [0, 1].map(|k| samples.iter().map(|s| s[k]).sum::<f64>() / samples.len() as f64);
+        let c = |a: usize, b: usize| {
+            samples
+                .iter()
+                .map(|s| (s[a] - m[a]) * (s[b] - m[b]))
+                .sum::<f64>()
+                / (samples.len() - 1) as f64
+        };
+        for (a, b) in [(0, 0), (1, 1)] {
+            assert!(
+                (c(a, b) / pc[a][b] - 1.0).abs() < 0.05,
+                "var[{a}] sample {} vs predicted {}",
+                c(a, b),
+                pc[a][b]
+            );
+        }
+        assert!(
+            (c(0, 1) - pc[0][1]).abs() < 0.05 * (pc[0][0] * pc[1][1]).sqrt(),
+            "{} vs {}",
+            c(0, 1),
+            pc[0][1]
+        );
+    }
+
     #[test]
     fn ransac_recovers_height_and_tilt() {
         let depth = floor_scene(1.1, 12f64.to_radians(), 6.0);
