@@ -27,8 +27,7 @@
 //! for frame in 0..3u64 {
 //!     let out = filter.apply(&det, &depth, &cam.intrinsics).unwrap();
 //!     let p = locate(&out, &cam, Some(&ground), &noise).unwrap();
-//!     let obs = Observation { ground_cov: p.ground_cov, camera_m: Some(p.camera_m), score: det.score,
-//!                             ..Observation::at(p.ground_m.unwrap(), det.person) };
+//!     let obs = Observation::from_person(&p, &det).unwrap(); // add `appearance` when colour is at hand
 //!     let tracks = tracker.update(frame * 50_000_000, &[obs]).unwrap();
 //!     state = Some(follow.update(frame * 50_000_000, tracks));
 //! }

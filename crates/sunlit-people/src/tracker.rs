@@ -26,6 +26,22 @@ pub struct Observation {
 }
 
 impl Observation {
+    /// The observation of a located person (its ground position and covariance, torso point, box and score);
+    /// `None` when it has no ground position (no ground plane was given to [`crate::locate`]).
+    pub fn from_person(
+        person: &crate::Person3d,
+        detection: &sunlit_core::Detection,
+    ) -> Option<Self> {
+        Some(Self {
+            ground_m: person.ground_m?,
+            ground_cov: person.ground_cov,
+            bbox: detection.person,
+            score: detection.score,
+            camera_m: Some(person.camera_m),
+            appearance: None,
+        })
+    }
+
     /// An observation at a ground position with an image box and nothing else.
     pub fn at(ground_m: [f64; 2], bbox: BBox) -> Self {
         Self {
