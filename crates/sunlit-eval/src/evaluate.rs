@@ -162,10 +162,10 @@ fn align<'a>(
     Ok(out)
 }
 
-fn condition_name(gt: &GroundTruth, c: &Option<String>) -> String {
+fn condition_name(c: &Option<String>, none_labelled: bool) -> String {
     match c {
         Some(c) => c.clone(),
-        None if gt.frames.iter().all(|f| f.condition.is_none()) => "all".into(),
+        None if none_labelled => "all".into(),
         None => "unlabelled".into(),
     }
 }
@@ -193,8 +193,9 @@ pub fn evaluate(
     let mut cond_order: Vec<String> = Vec::new();
     let mut cond_of_frame: Vec<usize> = Vec::with_capacity(gt.frames.len());
     let mut lux: Vec<(f64, usize)> = Vec::new();
+    let none_labelled = gt.frames.iter().all(|f| f.condition.is_none());
     for f in &gt.frames {
-        let name = condition_name(gt, &f.condition);
+        let name = condition_name(&f.condition, none_labelled);
         let k = match cond_order.iter().position(|c| *c == name) {
             Some(k) => k,
             None => {

@@ -342,10 +342,25 @@ fn fuzz_parsers_on_mutated_samples() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1500);
+    // A watchdog turns a hang (e.g. quadratic work on a huge frame number) into a failure naming the input.
+    static CUR: std::sync::Mutex<Option<(std::time::Instant, Vec<u8>)>> =
+        std::sync::Mutex::new(None);
+    std::thread::spawn(|| loop {
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        let g = CUR.lock().unwrap();
+        let Some(c) = g.as_ref() else { continue };
+        if c.0.elapsed().as_secs() > 20 {
+            eprintln!("fuzz case hangs: {:?}", String::from_utf8_lossy(&c.1));
+            std::process::exit(3);
+        }
+    });
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     for base in [MOT, CVML, SUNLIT, DETECT, RUN, TRACKS, CONDITIONS] {
         for _ in 0..iters {
-            fuzz_one(&mutate(&mut seed, base.as_bytes()));
+            let m = mutate(&mut seed, base.as_bytes());
+            *CUR.lock().unwrap() = Some((std::time::Instant::now(), m.clone()));
+            fuzz_one(&m);
         }
     }
+    *CUR.lock().unwrap() = None;
 }

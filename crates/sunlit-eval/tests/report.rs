@@ -33,7 +33,7 @@ fn sample() -> EvalReport {
                 if rnd() < good {
                     d.push(format!(
                         "{{\"box\":[102,52,40,100],\"window\":[90,30,64,128],\"score\":{}}}",
-                        1.0 + rnd()
+                        0.3 + rnd()
                     ));
                 }
                 if rnd() < 0.3 {
