@@ -8,7 +8,7 @@ py="${SUNLIT_PEERS_PYTHON:-.venv-peers/bin/python}"
 shared="${SUNLIT_SHARED:-../shared}"
 echo "load before: $(uptime)"
 export RAYON_NUM_THREADS=2
-ours="$(cargo bench -p sunlit-hog --bench detect -- detect_ 2>&1 | tee /dev/stderr | grep -E '^[├╰]─ detect_' || true)"
+ours="$(cargo bench -p sunlit-hog --bench detect -- detect_ 2>&1 | tee /dev/stderr | grep -E 'detect_.*│' || true)"
 theirs="$("$py" crates/sunlit-hog/benches/opencv_detect.py "$shared/data/opencv-reference/basketball1.png")"
 echo "load after: $(uptime)"
 echo "$theirs" >&2
@@ -17,7 +17,7 @@ import sys, re
 units = {"ns": 1e-6, "µs": 1e-3, "us": 1e-3, "ms": 1.0, "s": 1e3}
 ours = {}
 for line in sys.argv[1].splitlines():
-    m = re.match(r"^\S+\s+(detect_\w+)\s+│\s*([\d.]+)\s*(\w+|µs)\s*│\s*([\d.]+)\s*(\w+|µs)\s*│\s*([\d.]+)\s*(\w+|µs)", line)
+    m = re.match(r"^\S+\s+(detect_\w+)\s+([\d.]+)\s*(\S+)\s*│\s*([\d.]+)\s*(\S+)\s*│\s*([\d.]+)\s*(\S+)", line)
     if m:
         ours[m.group(1)] = float(m.group(6)) * units[m.group(7)]  # divan columns: fastest, slowest, median
 theirs = dict((k, float(v)) for k, v in (l.split() for l in sys.argv[2].splitlines() if l.strip()))
