@@ -6,8 +6,13 @@
 //!   into the colour camera's frame).
 //! - [`UndistortMap`]: undistortion lookup tables and remapping of depth (nearest) and grey / RGB (bilinear).
 //! - [`RgbdCalibration`]: the two cameras of a ToF + RGB rig, their relative pose and the depth shift.
-//! - `formats`: calibration file formats parsed from / written to strings (iai_kinect2, ROS CameraInfo, Azure Kinect,
-//!   Sunlit TOML). File access lives in `sunlit-io`.
+//! - [`formats`]: calibration file formats parsed from / written to strings: OpenCV FileStorage YAML / XML
+//!   ([`formats::opencv`]), iai_kinect2 ([`formats::iai`]), ROS CameraInfo ([`formats::ros`]), Azure Kinect
+//!   ([`formats::azure`]), Sunlit TOML ([`formats::sunlit`]). File access lives in `sunlit-io`.
+//!
+//! Tests: unit tests and geometry proptests beside the code; `tests/real_files.rs` (every real calibration in
+//! ../shared), `tests/bad_input.rs`, `tests/fuzz_parsers.rs` (stable stand-in for `fuzz/`), `tests/peers.rs`
+//! (OpenCV parity). Benchmarks: `benches/camera.rs`, `benches/compare.sh` (beside OpenCV).
 //!
 //! ```
 //! use sunlit_camera::{CameraModel, Intrinsics, Distortion};

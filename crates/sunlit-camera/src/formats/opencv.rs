@@ -1223,7 +1223,9 @@ fn yaml_key(k: &str) -> String {
     let plain_ok = !k.is_empty()
         && k.chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.');
-    if plain_ok && !k.starts_with('-') {
+    // Number-like keys are quoted: inside a flow map they would read back as numbers.
+    let reads_as_string = matches!(plain(k), FsNode::Str(ref p) if p == k);
+    if plain_ok && reads_as_string && !k.starts_with('-') {
         k.to_string()
     } else {
         quote(k)
