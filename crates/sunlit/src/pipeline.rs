@@ -117,6 +117,51 @@ pub struct FrameResult {
     pub follow: FollowState,
     /// Streams that were expected but missing or unusable in this frame (the frame still ran on the rest).
     pub warnings: Vec<String>,
+    /// Wall time of each stage (ms).
+    pub timings_ms: StageTimes,
+}
+
+/// Wall time of the pipeline's stages in one frame (milliseconds).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct StageTimes {
+    pub denoise: f64,
+    pub lighting: f64,
+    pub ir_detect: f64,
+    pub color_resize: f64,
+    pub color_register: f64,
+    pub color_detect: f64,
+    /// Depth filter, 3D, fusion, tracking and follow target.
+    pub people: f64,
+}
+
+impl StageTimes {
+    /// Adds `other` into `self`.
+    pub fn add(&mut self, o: &StageTimes) {
+        self.denoise += o.denoise;
+        self.lighting += o.lighting;
+        self.ir_detect += o.ir_detect;
+        self.color_resize += o.color_resize;
+        self.color_register += o.color_register;
+        self.color_detect += o.color_detect;
+        self.people += o.people;
+    }
+    /// Every stage divided by `n`.
+    pub fn mean(&self, n: usize) -> StageTimes {
+        let k = 1.0 / n.max(1) as f64;
+        StageTimes {
+            denoise: self.denoise * k,
+            lighting: self.lighting * k,
+            ir_detect: self.ir_detect * k,
+            color_resize: self.color_resize * k,
+            color_register: self.color_register * k,
+            color_detect: self.color_detect * k,
+            people: self.people * k,
+        }
+    }
+}
+
+fn ms(t: std::time::Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
 }
 
 /// The pipeline with its state (tracker, follow target, temporal buffers).
@@ -187,11 +232,14 @@ impl Pipeline {
     /// only internal errors are `Err`.
     pub fn process(&mut self, frame: &Frame) -> Result<FrameResult, PipelineError> {
         let mut warnings = Vec::new();
+        let mut tm = StageTimes::default();
+        let t_frame = std::time::Instant::now();
         let want_ir = self.spec.modality != ModalityChoice::Color;
         let want_color = self.spec.modality != ModalityChoice::Ir;
         let dk = self.calib.depth.intrinsics;
 
         // Depth: required by every path (the depth filter); checked against the calibration.
+        let t = std::time::Instant::now();
         let depth = match &frame.depth_mm {
             Some(d) if d.size() == (dk.width, dk.height) => {
                 let (clean, _) = denoise(
@@ -240,6 +288,8 @@ impl Pipeline {
             _ => None,
         };
 
+        tm.denoise = ms(t);
+        let t = std::time::Instant::now();
         let lighting = match color {
             Some(c) => {
                 let stats = LightingStats::measure(c)?;
@@ -268,14 +318,18 @@ impl Pipeline {
                 ir: 1.0,
             });
 
+        tm.lighting = ms(t);
         let mut records = Vec::new();
         let mut ir_located = Vec::new();
         let mut ir_rec_idx = Vec::new();
         if want_ir && weights.ir > 0.0 {
             match (&frame.ir, &depth) {
                 (Some(ir), Some(depth)) if ir.size() == depth.size() => {
+                    let t = std::time::Instant::now();
                     let grey = ir_to_gray8(ir, &self.spec.ir_mapping);
-                    for det in self.ir_detector.detect_gray(&grey)? {
+                    let dets = self.ir_detector.detect_gray(&grey)?;
+                    tm.ir_detect = ms(t);
+                    for det in dets {
                         let out = self.filter.apply(&det, depth, &dk)?;
                         if let Some(p) = out
                             .kept
@@ -311,10 +365,17 @@ impl Pipeline {
             self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
         if want_color && weights.color > 0.0 {
             if let (Some(c), Some(depth), Some(reg)) = (color, &depth, self.registration.as_mut()) {
+                let t = std::time::Instant::now();
                 let small = downscale_rgb(c, self.spec.color_detect_size);
+                tm.color_resize = ms(t);
+                let t = std::time::Instant::now();
                 reg.depth_to_color_into(depth, None, &mut self.registered)?;
+                tm.color_register = ms(t);
                 let ck = self.color_detect_cam.intrinsics;
-                for det in self.color_detector.detect_rgb(&small)? {
+                let t = std::time::Instant::now();
+                let dets = self.color_detector.detect_rgb(&small)?;
+                tm.color_detect = ms(t);
+                for det in dets {
                     let out = self.filter.apply(&det, &self.registered, &ck)?;
                     if let Some(p) = out
                         .kept
@@ -403,6 +464,14 @@ impl Pipeline {
             }
         }
         let follow = self.follow.update(frame.timestamp_ns, tracks);
+        tm.people = (ms(t_frame)
+            - tm.denoise
+            - tm.lighting
+            - tm.ir_detect
+            - tm.color_resize
+            - tm.color_register
+            - tm.color_detect)
+            .max(0.0);
         Ok(FrameResult {
             frame: frame.index + 1,
             timestamp_ns: frame.timestamp_ns,
@@ -412,6 +481,7 @@ impl Pipeline {
             tracks: track_records,
             follow,
             warnings,
+            timings_ms: tm,
         })
     }
 }

@@ -199,6 +199,8 @@ pub struct Summary {
     pub lighting_conditions: BTreeMap<String, usize>,
     pub processing_fps: f64,
     pub mean_frame_ms: f64,
+    /// Mean wall time per stage (ms).
+    pub mean_stage_ms: sunlit::pipeline::StageTimes,
     pub out: PathBuf,
 }
 
@@ -206,6 +208,11 @@ fn print_summary(s: &Summary) {
     println!(
         "{} frames ({} skipped) in {:.1} ms/frame ({:.1} frames/s) | detections {} kept {} rejected {:?} | {} tracks | follow {:?}",
         s.frames_processed, s.frames_skipped, s.mean_frame_ms, s.processing_fps, s.detections, s.kept, s.rejected, s.tracks, s.follow_states
+    );
+    let t = &s.mean_stage_ms;
+    println!(
+        "stages (ms/frame): denoise {:.1} lighting {:.1} ir-detect {:.1} colour resize {:.1} register {:.1} detect {:.1} people {:.1}",
+        t.denoise, t.lighting, t.ir_detect, t.color_resize, t.color_register, t.color_detect, t.people
     );
     if !s.warnings.is_empty() {
         println!("warnings: {:?}", s.warnings);
@@ -544,6 +551,7 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         lighting_conditions: BTreeMap::new(),
         processing_fps: 0.0,
         mean_frame_ms: 0.0,
+        mean_stage_ms: Default::default(),
         out: args.out.clone(),
     };
     let mut track_ids = std::collections::BTreeSet::new();
@@ -564,6 +572,7 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         let r = pipeline.process(&frame)?;
         busy += t.elapsed();
         s.frames_processed += 1;
+        s.mean_stage_ms.add(&r.timings_ms);
         for w in &r.warnings {
             *s.warnings.entry(w.clone()).or_default() += 1;
         }
@@ -616,6 +625,7 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         args.recording.display(),
         s.skipped.first()
     );
+    s.mean_stage_ms = s.mean_stage_ms.mean(s.frames_processed);
     s.mean_frame_ms = busy.as_secs_f64() * 1e3 / s.frames_processed as f64;
     s.processing_fps = s.frames_processed as f64 / t0.elapsed().as_secs_f64().max(1e-9);
     let json = serde_json::to_string_pretty(&s)?;
