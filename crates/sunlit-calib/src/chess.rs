@@ -69,15 +69,27 @@ pub fn find_chessboard(img: &Image<Gray8>, spec: &ChessSpec) -> Result<Vec<[f64;
         });
     }
     let plane = Plane::from_gray(img);
+    // Large images: find the grid at half resolution (4x less work), refine at full resolution.
+    let (coarse, scale) = if plane.w * plane.h > 1_000_000 {
+        (plane.half(), 2.0)
+    } else {
+        (plane.clone(), 1.0)
+    };
     let mut best_reason = String::from("no saddle points (chessboard corners) in the image");
     for &sigma in &spec.blur_sigmas {
-        let blurred = plane.blur(sigma);
+        let blurred = coarse.blur(sigma);
         match detect_at(&blurred, &spec.board) {
             Ok(grid) => {
                 let h = spec.subpix_half_window;
                 let refined: Vec<[f64; 2]> = grid
                     .iter()
-                    .map(|&p| subpix::refine(&plane, p, h, 40, 1e-3))
+                    .map(|&p| {
+                        let start = [
+                            p[0] * scale + (scale - 1.0) / 2.0,
+                            p[1] * scale + (scale - 1.0) / 2.0,
+                        ];
+                        subpix::refine(&plane, start, h, 40, 1e-3)
+                    })
                     .collect();
                 check_grid(&refined, &spec.board)?;
                 return Ok(refined);
@@ -122,6 +134,10 @@ fn candidates(b: &Plane) -> Vec<Cand> {
         for x in rad..w.saturating_sub(rad) {
             let r = resp[y * w + x];
             if r <= thr {
+                continue;
+            }
+            let row = y * w + x;
+            if resp[row - 1] > r || resp[row + 1] > r || resp[row - w] > r || resp[row + w] > r {
                 continue;
             }
             let mut is_max = true;

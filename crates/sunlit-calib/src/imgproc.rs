@@ -43,6 +43,20 @@ impl Plane {
         (a * (1.0 - fx) + b * fx) * (1.0 - fy) + (c * (1.0 - fx) + d * fx) * fy
     }
 
+    /// 2x2 box downsampling (pixel `i` covers full-resolution pixels `2i, 2i + 1`).
+    pub fn half(&self) -> Self {
+        let (w, h) = (self.w / 2, self.h / 2);
+        let mut d = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let r0 = &self.d[2 * y * self.w..];
+            let r1 = &self.d[(2 * y + 1) * self.w..];
+            for x in 0..w {
+                d.push((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1]) * 0.25);
+            }
+        }
+        Self { w, h, d }
+    }
+
     /// Separable Gaussian blur (border replicated).
     pub fn blur(&self, sigma: f64) -> Self {
         let r = (3.0 * sigma).ceil().max(1.0) as isize;
@@ -60,9 +74,11 @@ impl Plane {
                 let mut s = 0f32;
                 if x >= r && x + r < w {
                     let base = (x - r) as usize;
-                    for (i, kv) in k.iter().enumerate() {
-                        s += kv * row[base + i];
-                    }
+                    s = row[base..base + k.len()]
+                        .iter()
+                        .zip(&k)
+                        .map(|(a, b)| a * b)
+                        .sum();
                 } else {
                     for (i, kv) in k.iter().enumerate() {
                         let xx = (x + i as isize - r).clamp(0, w - 1) as usize;

@@ -368,3 +368,29 @@ fn board_pose_recovers_the_rendering_pose() {
         assert!(angle < 1e-4 && dt < 1e-6, "angle {angle}, dt {dt}");
     }
 }
+
+#[test]
+fn full_hd_boards_take_the_half_resolution_path_and_stay_exact() {
+    let cam = CameraModel::new(
+        Intrinsics::new(1920, 1080, 1400.0, 1402.0, 962.3, 538.9).unwrap(),
+        Distortion {
+            k1: -0.15,
+            k2: 0.06,
+            p1: 0.0005,
+            p2: -0.0003,
+            k3: 0.0,
+        },
+    );
+    let pose = RigidTransform::from_rodrigues([0.4, -0.3, 0.1], [-0.16, -0.1, 0.8]);
+    let img = render_board(&board(), &cam, &pose, 2, 0.8);
+    let got = find_chessboard(&img, &ChessSpec::new(board(), 11).unwrap()).unwrap();
+    let worst = got
+        .iter()
+        .zip(board().object_points())
+        .map(|(a, x)| {
+            let b = cam.project(pose.apply(x)).unwrap();
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 0.1, "worst corner {worst} px");
+}
