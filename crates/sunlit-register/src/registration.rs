@@ -70,6 +70,50 @@ impl Projector {
     }
 }
 
+/// The projection of a whole frame, branch-free so the compiler can keep the pipeline full (and vectorise).
+#[inline(always)]
+fn project_all_body(pr: &Projector, shift: F, proj: &mut [Proj], depth: &[u16], rays: &[[F; 3]]) {
+    let [fx, fy, cx, cy] = pr.k;
+    let [tx, ty, tz] = pr.t;
+    let d = pr.dist.unwrap_or([0.0; 5]);
+    let r2_max = if pr.dist.is_some() {
+        pr.r2_max
+    } else {
+        F::INFINITY
+    };
+    for ((p, &raw), a) in proj.iter_mut().zip(depth).zip(rays) {
+        let zd = (raw as F + shift) * 0.001;
+        let pz = a[2] * zd + tz;
+        let inv = 1.0 / pz;
+        let x = (a[0] * zd + tx) * inv;
+        let y = (a[1] * zd + ty) * inv;
+        let (xd, yd) = distort(&d, x, y);
+        let ok = (raw != 0) & (zd > 0.0) & (pz > 0.0) & (x * x + y * y <= r2_max);
+        *p = if ok {
+            Proj {
+                u: fx * xd + cx,
+                v: fy * yd + cy,
+                z: pz,
+                zd,
+            }
+        } else {
+            Proj::default()
+        };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn project_all_avx2(
+    pr: &Projector,
+    shift: F,
+    proj: &mut [Proj],
+    depth: &[u16],
+    rays: &[[F; 3]],
+) {
+    project_all_body(pr, shift, proj, depth, rays)
+}
+
 /// Colour pixels seen by a depth pixel, and whether the colour camera sees it there.
 ///
 /// Produced by [`Registration::color_on_depth`].
@@ -369,15 +413,15 @@ impl Registration {
     /// Projects every depth pixel into the colour image.
     fn project_all(&mut self, depth: &[u16]) {
         let pr = self.projector();
-        let shift = self.shift_mm;
+        let shift = self.shift_mm as F;
         // Single-threaded on purpose: it is memory-light and fast; callers may run frames in parallel.
-        for ((p, &raw), a) in self.proj.iter_mut().zip(depth).zip(&self.rays) {
-            *p = if raw == 0 {
-                Proj::default()
-            } else {
-                pr.project(a, (raw as F + shift as F) * 0.001)
-            };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { project_all_avx2(&pr, shift, &mut self.proj, depth, &self.rays) };
+            return;
         }
+        project_all_body(&pr, shift, &mut self.proj, depth, &self.rays);
     }
 
     /// Nearest colour pixel of a projection, if inside the image.
@@ -471,25 +515,21 @@ impl Registration {
                 band.fill(EMPTY);
                 let v0 = b * band_rows;
                 let v1 = v0 + band.len() / cw;
-                let (bv0, bv1) = (v0 as F - 0.5, v1 as F - 0.5);
-                for (y, &(lo, hi)) in spans.iter().enumerate() {
-                    if hi < bv0 || lo > bv1 {
-                        continue;
-                    }
-                    for x in 0..dw - 1 {
-                        let i = y * dw + x;
-                        let (a, b, c, d) = (i, i + 1, i + dw, i + dw + 1);
-                        let ctx = Ctx {
-                            proj,
-                            rays,
-                            pr: &pr,
-                            jump,
-                            tol,
-                            nearest_vertex,
-                        };
-                        ctx.quad(band, v0, v1, cw, [a, b, c, d]);
-                    }
+                let ctx = Ctx {
+                    proj,
+                    rays,
+                    pr: &pr,
+                    jump,
+                    tol,
+                    nearest_vertex,
+                };
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked just above).
+                    unsafe { raster_band_avx2(&ctx, band, v0, v1, cw, dw, &spans) };
+                    return;
                 }
+                raster_band(&ctx, band, v0, v1, cw, dw, &spans);
             });
     }
 
@@ -608,6 +648,43 @@ fn decode(zbuf: &[u32], out: &mut [u16]) {
                 };
             }
         });
+}
+
+/// All cells of the depth grid that may touch colour rows `v0..v1` (`band`).
+#[inline(always)]
+fn raster_band(
+    ctx: &Ctx,
+    band: &mut [u32],
+    v0: usize,
+    v1: usize,
+    cw: usize,
+    dw: usize,
+    spans: &[(F, F)],
+) {
+    let (bv0, bv1) = (v0 as F - 0.5, v1 as F - 0.5);
+    for (y, &(lo, hi)) in spans.iter().enumerate() {
+        if hi < bv0 || lo > bv1 {
+            continue;
+        }
+        for x in 0..dw - 1 {
+            let i = y * dw + x;
+            ctx.quad(band, v0, v1, cw, [i, i + 1, i + dw, i + dw + 1]);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn raster_band_avx2(
+    ctx: &Ctx,
+    band: &mut [u32],
+    v0: usize,
+    v1: usize,
+    cw: usize,
+    dw: usize,
+    spans: &[(F, F)],
+) {
+    raster_band(ctx, band, v0, v1, cw, dw, spans)
 }
 
 /// What rasterising one triangle of the depth grid needs.

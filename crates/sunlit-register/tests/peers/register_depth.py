@@ -4,7 +4,8 @@ usage: register_depth.py PARAMS.json DEPTH.u16 OUT.u16 [REPEATS]
 PARAMS.json: {"depth_w", "depth_h", "color_w", "color_h", "k_depth": [fx, fy, cx, cy],
               "k_color": [fx, fy, cx, cy], "dist_color": [k1, k2, p1, p2, k3], "rt": 16 floats row-major (metres)}
 DEPTH.u16 / OUT.u16: raw little-endian uint16, row-major. With REPEATS > 0, prints the median time in ms of that
-many calls (one thread) on stdout as `median_ms <value>`.
+many calls (one thread) on stdout as `median_ms <wall>` and `cpu_median_ms <thread CPU time>` (the CPU figure is
+the fair one on a machine shared with compilers).
 """
 import json
 import sys
@@ -30,12 +31,14 @@ def main():
     out = register(kd, kc, dist, rt, depth, size, depthDilation=False)
     out.astype("<u2").tofile(out_path)
     if repeats > 0:
-        times = []
+        times, cpu = [], []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             register(kd, kc, dist, rt, depth, size, depthDilation=False)
             times.append((time.perf_counter() - t0) * 1000.0)
+            cpu.append((time.thread_time() - c0) * 1000.0)
         print("median_ms %.3f" % float(np.median(times)))
+        print("cpu_median_ms %.3f" % float(np.median(cpu)))
 
 
 if __name__ == "__main__":
