@@ -181,7 +181,10 @@ pub fn markdown(report: &EvalReport, plots: &[&str]) -> String {
     }
     let warnings =
         report.gt_warnings.len() + report.sets.iter().map(|s| s.warnings.len()).sum::<usize>();
-    let _ = writeln!(s, "\nWarnings (skipped lines): {warnings}");
+    let _ = writeln!(
+        s,
+        "\nWarnings (doubtful or skipped input lines): {warnings}"
+    );
     for w in &report.gt_warnings {
         let _ = writeln!(s, "- ground truth line {}: {}", w.line, w.message);
     }

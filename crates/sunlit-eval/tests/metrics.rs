@@ -429,6 +429,33 @@ fn unknown_frames_are_errors_with_the_prediction_line() {
 }
 
 #[test]
+fn min_score_thresholds_frame_metrics_but_not_curves() {
+    let gt = parse_ground_truth("1,1,0,0,10,20\n2,1,0,0,10,20\n").unwrap();
+    // frame 1: hit at 0.9; frame 2: hit at 0.2 and a false alarm at 0.6
+    let pred =
+        parse_predictions("1,1,0,0,10,20,0.9\n2,1,0,0,10,20,0.2\n2,2,50,0,10,20,0.6\n").unwrap();
+    let sets = [PredictionSet::new("t", pred)];
+    let all = evaluate(&gt, &sets, &EvalSpec::default()).unwrap();
+    assert_eq!(
+        (
+            all.sets[0].overall.tp,
+            all.sets[0].overall.fp,
+            all.sets[0].overall.fn_
+        ),
+        (2, 1, 0)
+    );
+    let spec = EvalSpec::new(MatchSpec::default(), Some(0.5)).unwrap();
+    let cut = evaluate(&gt, &sets, &spec).unwrap();
+    // at ≥ 0.5 frame 2 keeps only the false alarm: TP 1, FP 1, FN 1; ratio 1/2
+    let c = cut.sets[0].overall;
+    assert_eq!((c.tp, c.fp, c.fn_, c.ratio()), (1, 1, 1, Some(0.5)));
+    // curves still see all three: AP = 0.5 * 1 + 0.5 * 2/3
+    assert_eq!(cut.sets[0].curves, all.sets[0].curves);
+    assert!((cut.sets[0].curves.ap.unwrap() - (0.5 + 0.5 * 2.0 / 3.0)).abs() < 1e-12);
+    assert!(EvalSpec::new(MatchSpec::default(), Some(f64::NAN)).is_err());
+}
+
+#[test]
 fn tracking_from_files_drops_ignored() {
     // MOT gt with a distractor (class 8) and a results file with a track on it: the track is not a false positive.
     let gt =

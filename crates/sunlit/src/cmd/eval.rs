@@ -147,7 +147,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let warnings = r.gt_warnings.len() + r.sets.iter().map(|s| s.warnings.len()).sum::<usize>();
     if warnings > 0 {
-        eprintln!("warning: {warnings} line(s) skipped; listed in report.md");
+        eprintln!("warning: {warnings} doubtful line(s) in the inputs (listed in report.md)");
     }
     if let Some(out) = &args.out {
         let files = render_outputs(&r)?;
