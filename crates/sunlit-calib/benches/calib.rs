@@ -84,7 +84,7 @@ fn detect_13_opencv_samples(bencher: Bencher) {
     bencher.bench_local(|| {
         imgs.iter()
             .map(|i| find_chessboard(i, &spec).unwrap())
-            .count()
+            .collect::<Vec<_>>()
     });
 }
 
