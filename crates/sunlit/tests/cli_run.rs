@@ -15,22 +15,27 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-#[test]
-fn run_on_a_damaged_recording_skips_and_counts() {
-    let tmp = TempDir::new("cli-run");
-    let out = tmp.path().join("demo");
+/// Generates the demo recording at `fps` (small colour) under `dir`; returns the recording folder.
+fn generate(dir: &Path, fps: &str) -> std::path::PathBuf {
+    let out = dir.join("demo");
     let o = sunlit(&[
         "demo",
         "--out",
         out.to_str().unwrap(),
         "--generate-only",
         "--fps",
-        "2",
+        fps,
         "--color-size",
         "480x270",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rec = out.join("recording");
+    out.join("recording")
+}
+
+#[test]
+fn run_on_a_damaged_recording_skips_and_counts() {
+    let tmp = TempDir::new("cli-run");
+    let rec = generate(tmp.path(), "2");
     let mut depth: Vec<_> = std::fs::read_dir(rec.join("depth"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -105,19 +110,7 @@ fn empty_or_missing_recording_is_a_clear_error() {
 #[test]
 fn recording_without_calibration_names_what_is_missing() {
     let tmp = TempDir::new("cli-run-nocal");
-    let out = tmp.path().join("demo");
-    let o = sunlit(&[
-        "demo",
-        "--out",
-        out.to_str().unwrap(),
-        "--generate-only",
-        "--fps",
-        "1",
-        "--color-size",
-        "480x270",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rec = out.join("recording");
+    let rec = generate(tmp.path(), "1");
     std::fs::remove_file(rec.join("calibration.toml")).unwrap();
     let o = sunlit(&[
         "run",
