@@ -642,6 +642,10 @@ fn column_taps(
 
 const ROWS_PER_TASK: usize = 8;
 
+thread_local! {
+    static HBUF: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Computes the block map of `region` of a `width x height` image.
 pub(crate) fn block_map(
     spec: &HogSpec,
@@ -687,13 +691,21 @@ pub(crate) fn block_map(
         &data[r * row_stride..(r + 1) * row_stride]
     };
     let simd_end = region.w - region.w % 4;
-    let mut hbuf = vec![0f32; rows * hlen];
-    hbuf.par_chunks_mut(hlen * ROWS_PER_TASK)
+    // The horizontal sums are scratch: reuse this thread's buffer (no page faults per level). Every row is
+    // fully rewritten by `scatter_row`, so stale contents never leak.
+    let mut hbuf = HBUF.with(|c| std::mem::take(&mut *c.borrow_mut()));
+    hbuf.resize(rows * hlen, 0.0);
+    hbuf.truncate(rows * hlen);
+    // Few, large tasks: each allocates its row scratch once and converts each source row once.
+    let rows_per_task = rows
+        .div_ceil(4 * rayon::current_num_threads().max(1))
+        .max(ROWS_PER_TASK);
+    hbuf.par_chunks_mut(hlen * rows_per_task)
         .enumerate()
         .for_each(|(chunk, hs)| {
             let mut s = RowScratch::new(region.w, nch, hlen);
             for (i, h) in hs.chunks_mut(hlen).enumerate() {
-                let y = region.y0 + (chunk * ROWS_PER_TASK + i) as isize;
+                let y = region.y0 + (chunk * rows_per_task + i) as isize;
                 // Ring slots hold source rows y-1, y, y+1 (slot = row mod 3), each converted once.
                 for yy in [y - 1, y, y + 1] {
                     let slot = yy.rem_euclid(3) as usize;
@@ -779,6 +791,7 @@ pub(crate) fn block_map(
                 l2hys(block, thr);
             }
         });
+    HBUF.with(|c| *c.borrow_mut() = hbuf);
     Ok(BlockMap {
         nx: nbx,
         ny: nby,
