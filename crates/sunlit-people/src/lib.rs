@@ -11,6 +11,7 @@
 //!   colour grids; [`fuse`] so a person seen in both modalities counts once.
 //! - [`Tracker`]: constant-velocity Kalman filters on the ground, gated Hungarian ([`assign`]) assignment.
 //! - [`FollowTarget`]: the person to follow, with a [`ColorHistogram`] appearance cue; a [`FollowState`] per frame.
+//! - [`People`]: all of the above per frame ([`People::process`] on a [`PeopleFrame`] → [`PeopleResult`]).
 //!
 //! ```
 //! use sunlit_people::*;
@@ -45,6 +46,7 @@ mod follow;
 mod fusion;
 mod ground;
 mod lighting;
+mod pipeline;
 mod rng;
 mod tracker;
 
@@ -64,5 +66,8 @@ pub use ground::{
 };
 pub use lighting::{
     LightingCondition, LightingOptions, LightingSpec, LightingStats, ModalityWeights,
+};
+pub use pipeline::{
+    ColorInput, GroundSource, People, PeopleFrame, PeopleResult, PeopleSpec, PersonOut,
 };
 pub use tracker::{Observation, Track, TrackStatus, Tracker, TrackerOptions, TrackerSpec};
