@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+use sunlit_camera::{Distortion, RgbdCalibration, RigidTransform};
 use sunlit_core::{DepthMm, Image};
 use sunlit_register::synth::{render_rig, Scene};
 use sunlit_register::{RegisterSpec, Registration};
@@ -186,7 +186,9 @@ fn register_depth_quirk_with_tz_is_documented_not_copied() {
     assert_parity("synthetic with t_z", &compare(&ours, &peer, Some((u, v))));
 }
 
-/// The real Azure Kinect frame (NFOV unbinned 640x576 → colour 1280x720).
+/// The real Azure Kinect frame (NFOV unbinned 640x576 → colour 1280x720), calibration through the project's
+/// parser (colour lens: its 5-coefficient fit of the rational model), depth distortion off on both sides
+/// (registerDepth does not undistort depth).
 #[test]
 fn azure_kinect_frame_matches_register_depth() {
     let Some(dir) = sunlit_testdata::shared("data/azure-kinect") else {
@@ -195,10 +197,15 @@ fn azure_kinect_frame_matches_register_depth() {
     let depth = image::open(dir.join("depth_0.png")).unwrap().into_luma16();
     let (w, h) = depth.dimensions();
     let depth = Image::<DepthMm>::from_vec(w as usize, h as usize, depth.into_raw()).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
-            .unwrap();
-    let calib = azure_rig(&json, (1280, 720), (w as usize, h as usize));
+    let json = std::fs::read_to_string(dir.join("calibration.json")).unwrap();
+    let mut calib = sunlit_camera::formats::azure::parse_azure_kinect(
+        &json,
+        (1280, 720),
+        (w as usize, h as usize),
+    )
+    .unwrap();
+    assert!(!calib.color.distortion.is_zero());
+    calib.depth.distortion = Distortion::default();
     let Some(peer) = opencv_register(&calib, &depth) else {
         return;
     };
@@ -207,83 +214,4 @@ fn azure_kinect_frame_matches_register_depth() {
         .depth_to_color(&depth, None)
         .unwrap();
     assert_parity("Azure Kinect real frame", &compare(&ours, &peer, None));
-}
-
-/// A rig from the Azure Kinect factory calibration, for parity only (both sides get the same numbers): pinhole
-/// from the normalised intrinsics of the native sensor with the mode's centred crop / 16:9 scale and the factory
-/// extrinsics. Lens distortion is off on both sides: the Azure colour lens uses the rational model (k4..k6 ≈ 1.4
-/// in the denominator), which Brown–Conrady k1..k3 alone cannot stand in for, and registerDepth has no depth
-/// distortion. The synthetic cases cover colour distortion.
-fn azure_rig(
-    json: &serde_json::Value,
-    color: (usize, usize),
-    depth: (usize, usize),
-) -> RgbdCalibration {
-    let cams = json["CalibrationInformation"]["Cameras"]
-        .as_array()
-        .unwrap();
-    let find = |purpose: &str| {
-        cams.iter()
-            .find(|c| c["Purpose"].as_str() == Some(purpose))
-            .unwrap()
-    };
-    let params = |c: &serde_json::Value| -> Vec<f64> {
-        c["Intrinsics"]["ModelParameters"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
-    let (d, c) = (
-        find("CALIBRATION_CameraPurposeDepth"),
-        find("CALIBRATION_CameraPurposePhotoVideo"),
-    );
-    let (pd, pc) = (params(d), params(c));
-    // Depth NFOV unbinned: the 1024x1024 native image cropped to 640x576 around its centre.
-    let (dw, dh) = depth;
-    let kd = Intrinsics::new(
-        dw,
-        dh,
-        pd[2] * 1024.0,
-        pd[3] * 1024.0,
-        pd[0] * 1024.0 - 0.5 - (1024.0 - dw as f64) / 2.0,
-        pd[1] * 1024.0 - 0.5 - (1024.0 - dh as f64) / 2.0,
-    )
-    .unwrap();
-    // Colour 16:9 modes: the 4096x3072 native image cropped to 4096x2304, scaled to the output width.
-    let (cw, ch) = color;
-    let s = cw as f64 / 4096.0;
-    let kc = Intrinsics::new(
-        cw,
-        ch,
-        pc[2] * 4096.0 * s,
-        pc[3] * 3072.0 * s,
-        (pc[0] * 4096.0 - 0.5) * s,
-        (pc[1] * 3072.0 - 0.5 - (3072.0 - 2304.0) / 2.0) * s,
-    )
-    .unwrap();
-    let rot: Vec<f64> = c["Rt"]["Rotation"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    let tr: Vec<f64> = c["Rt"]["Translation"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    let r = [
-        [rot[0], rot[1], rot[2]],
-        [rot[3], rot[4], rot[5]],
-        [rot[6], rot[7], rot[8]],
-    ];
-    RgbdCalibration {
-        color: CameraModel::new(kc, Distortion::default()),
-        depth: CameraModel::new(kd, Distortion::default()),
-        color_from_depth: RigidTransform::new(r, [tr[0], tr[1], tr[2]], "Rt").unwrap(),
-        depth_shift_mm: 0.0,
-    }
 }

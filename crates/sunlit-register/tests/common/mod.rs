@@ -36,57 +36,20 @@ pub fn kinect2_like() -> RgbdCalibration {
     }
 }
 
-/// Reads the `data: [...]` of an `!!opencv-matrix` key, or a scalar key, from OpenCV FileStorage YAML. A small
-/// test-only reader: the project's parser lives in sunlit-camera (`formats::iai`).
-fn matrix(text: &str, key: &str) -> Vec<f64> {
-    let start = text
-        .find(&format!("{key}:"))
-        .unwrap_or_else(|| panic!("no key {key}"));
-    let rest = &text[start..];
-    let d = rest.find("data:").unwrap() + 5;
-    let open = rest[d..].find('[').unwrap() + d + 1;
-    let close = rest[open..].find(']').unwrap() + open;
-    rest[open..close]
-        .split(',')
-        .map(|s| s.trim().parse::<f64>().unwrap())
-        .collect()
-}
-
-fn camera(text: &str, w: usize, h: usize) -> CameraModel {
-    let k = matrix(text, "cameraMatrix");
-    let d = matrix(text, "distortionCoefficients");
-    CameraModel::new(
-        Intrinsics::new(w, h, k[0], k[4], k[2], k[5]).unwrap(),
-        Distortion::from_coeffs(&d, "distortionCoefficients").unwrap(),
-    )
-}
-
-/// One iai_kinect2 calibration folder.
+/// One iai_kinect2 calibration folder, through the project's parser.
 pub fn load_kinect2(dir: &Path) -> RgbdCalibration {
-    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
-    let (c, i, p, d) = (
-        read("calib_color.yaml"),
-        read("calib_ir.yaml"),
-        read("calib_pose.yaml"),
-        read("calib_depth.yaml"),
-    );
-    let r = matrix(&p, "rotation");
-    let t = matrix(&p, "translation");
-    let rot = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
-    let shift = d
-        .lines()
-        .find_map(|l| {
-            l.trim()
-                .strip_prefix("depthShift:")
-                .map(|v| v.trim().parse::<f64>().unwrap())
-        })
-        .unwrap_or(0.0);
-    RgbdCalibration {
-        color: camera(&c, 1920, 1080),
-        depth: camera(&i, 512, 424),
-        color_from_depth: RigidTransform::new(rot, [t[0], t[1], t[2]], "calib_pose.yaml").unwrap(),
-        depth_shift_mm: shift,
-    }
+    let read = |f: &str| {
+        std::fs::read_to_string(dir.join(f))
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.join(f).display()))
+    };
+    let depth = std::fs::read_to_string(dir.join("calib_depth.yaml")).ok();
+    sunlit_camera::formats::iai::parse_kinect2(
+        &read("calib_color.yaml"),
+        &read("calib_ir.yaml"),
+        &read("calib_pose.yaml"),
+        depth.as_deref(),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
 }
 
 /// All nine sensors (name, calibration), or `None` without ../shared.
