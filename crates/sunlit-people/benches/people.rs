@@ -125,3 +125,105 @@ fn ground_ransac_512x424(bencher: Bencher) {
         .unwrap()
     });
 }
+
+/// Ten people on both grids for [`People::process`]: IR boxes on the depth grid, colour boxes on 960x540 with
+/// registered depth, a 1920x1080 colour frame.
+fn two_grid_scene() -> (
+    sunlit_camera::RgbdCalibration,
+    Image<DepthMm>,
+    Vec<Detection>,
+    Image<DepthMm>,
+    Vec<Detection>,
+    Image<Rgb8>,
+) {
+    use sunlit_camera::{RgbdCalibration, RigidTransform};
+    let color = CameraModel::new(
+        Intrinsics::new(960, 540, 540.0, 540.0, 479.5, 269.5).unwrap(),
+        Distortion::default(),
+    );
+    let calib = RgbdCalibration {
+        color,
+        depth: camera(),
+        color_from_depth: RigidTransform::from_translation([-0.052, 0.0, 0.0]),
+        depth_shift_mm: 0.0,
+    };
+    let (depth, ir) = scene();
+    let mut reg = Image::<DepthMm>::filled(960, 540, 9000);
+    let mut col = Vec::new();
+    for d in &ir {
+        let z = depth
+            .get(d.person.center().0 as usize, d.person.center().1 as usize)
+            .unwrap_or(3000) as f64
+            / 1000.0;
+        let b = color_box_from_depth(&d.person, z, &calib, &calib.color).unwrap();
+        for y in b.y.max(0.0) as usize..(b.bottom() as usize).min(540) {
+            for x in b.x.max(0.0) as usize..(b.right() as usize).min(960) {
+                reg.set(x, y, (z * 1000.0) as u16);
+            }
+        }
+        col.push(Detection {
+            window: b,
+            person: b,
+            score: 1.0,
+        });
+    }
+    let image = Image::<Rgb8>::from_vec(
+        1920,
+        1080,
+        (0..1920 * 1080 * 3).map(|i| (i * 7 % 251) as u8).collect(),
+    )
+    .unwrap();
+    (calib, depth, ir, reg, col, image)
+}
+
+#[divan::bench]
+fn people_process_ir_only_10_people(bencher: Bencher) {
+    let (calib, depth, ir, _, _, _) = two_grid_scene();
+    let spec = PeopleSpec::with_ground(GroundSource::Fixed(
+        GroundPlane::from_height_tilt(0.7, 0.0).unwrap(),
+    ));
+    let mut people = People::new(spec, calib).unwrap();
+    let mut ns = 0u64;
+    bencher.bench_local(move || {
+        ns += 50_000_000;
+        black_box(
+            people
+                .process(&PeopleFrame {
+                    timestamp_ns: ns,
+                    depth: &depth,
+                    ir_detections: &ir,
+                    color: None,
+                })
+                .unwrap(),
+        );
+    });
+}
+
+#[divan::bench]
+fn people_process_both_10_people(bencher: Bencher) {
+    let (calib, depth, ir, reg, col, image) = two_grid_scene();
+    let spec = PeopleSpec::with_ground(GroundSource::Fixed(
+        GroundPlane::from_height_tilt(0.7, 0.0).unwrap(),
+    ));
+    let mut people = People::new(spec, calib).unwrap();
+    let mut ns = 0u64;
+    bencher.bench_local(move || {
+        ns += 50_000_000;
+        let color = ColorInput {
+            image: &image,
+            detections: &col,
+            registered_depth: Some(&reg),
+            camera: &calib.color,
+        };
+        black_box(
+            people
+                .process(&PeopleFrame {
+                    timestamp_ns: ns,
+                    depth: &depth,
+                    ir_detections: &ir,
+                    color: Some(color),
+                })
+                .unwrap(),
+        );
+    });
+}

@@ -1,6 +1,7 @@
 //! How well lit the colour image is, and how much to trust colour detections because of it.
 //!
-//! Cheap by design: at most ~65k pixels are sampled on a regular grid (every 6th pixel of a 1920x1080 frame).
+//! Cheap by design: at most ~65k pixels are sampled on a regular grid (every 6th pixel of a 1920x1080 frame), and
+//! the noise estimate uses every other sample in both directions.
 
 use crate::error::{check_range, input, spec};
 use crate::PeopleError;
@@ -48,14 +49,15 @@ impl LightingStats {
         let at = |x: usize, y: usize| luma(&data[(y * w + x) * 3..(y * w + x) * 3 + 3]);
         let (mut n, mut sum, mut sat, mut dark) = (0usize, 0u64, 0usize, 0usize);
         let (mut lap_sum, mut lap_n) = (0u64, 0usize);
-        for y in (stride / 2..h).step_by(stride) {
-            for x in (stride / 2..w).step_by(stride) {
+        for (iy, y) in (stride / 2..h).step_by(stride).enumerate() {
+            for (ix, x) in (stride / 2..w).step_by(stride).enumerate() {
                 let l = at(x, y);
                 n += 1;
                 sum += l as u64;
                 sat += usize::from(l >= 250);
                 dark += usize::from(l <= 5);
-                if x >= 1 && y >= 1 && x + 1 < w && y + 1 < h {
+                // The noise estimate needs 9 pixels per sample: a quarter of the samples is plenty.
+                if ix % 2 == 0 && iy % 2 == 0 && x >= 1 && y >= 1 && x + 1 < w && y + 1 < h {
                     // Immerkær's mask [1 -2 1; -2 4 -2; 1 -2 1]: blind to linear gradients, so it sees noise.
                     let v = at(x - 1, y - 1) - 2 * at(x, y - 1) + at(x + 1, y - 1)
                         - 2 * at(x - 1, y)
