@@ -8,7 +8,9 @@
 //! | a `.toml` file | Sunlit TOML |
 //!
 //! Image sizes: iai_kinect2 files carry none (Kinect v2 sizes are assumed unless [`SizeHint`] says otherwise);
-//! Azure Kinect files hold every sensor mode and need both sizes to pick one.
+//! Azure Kinect files hold every sensor mode and need both sizes to pick one. Files that state their sizes (Sunlit
+//! TOML) are not checked against the hint here: the caller checks each image against the calibration, so the error
+//! can name the image file.
 
 use crate::{IoError, Result};
 use std::path::{Path, PathBuf};
@@ -53,11 +55,7 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
         });
     }
     match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
-        Some("toml") => {
-            let c = sunlit_toml::parse_rgbd_toml(&read(path)?).map_err(camera_err(path))?;
-            check_hint(path, &c, hint)?;
-            Ok(c)
-        }
+        Some("toml") => sunlit_toml::parse_rgbd_toml(&read(path)?).map_err(camera_err(path)),
         Some("json") => {
             let (Some(color), Some(depth)) = (hint.color, hint.depth) else {
                 return Err(IoError::Invalid {
@@ -72,20 +70,6 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
             reason: "unknown calibration file type: use an iai_kinect2 folder, a Sunlit .toml or an Azure Kinect .json".into(),
         }),
     }
-}
-
-fn check_hint(path: &Path, c: &RgbdCalibration, hint: SizeHint) -> Result<()> {
-    for (what, want, cam) in [
-        ("colour", hint.color, &c.color),
-        ("depth", hint.depth, &c.depth),
-    ] {
-        if let Some((w, h)) = want {
-            cam.intrinsics
-                .check_image_size(what, w, h)
-                .map_err(camera_err(path))?;
-        }
-    }
-    Ok(())
 }
 
 fn load_iai(dir: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
