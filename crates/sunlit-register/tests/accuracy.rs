@@ -5,13 +5,14 @@ mod common;
 
 use sunlit_camera::{RgbdCalibration, RigidTransform};
 use sunlit_core::{DepthMm, Image};
-use sunlit_register::synth::{render_rig, RigFrame, Scene};
+use sunlit_register::synth::{render_rig, RigFrame, Scene, Shape};
 use sunlit_register::{Occlusion, RegisterOptions, RegisterSpec, Registration, Upsample};
 
 #[derive(Debug, Clone, Copy)]
 struct Metrics {
     /// Pixels valid in both, |error| median and 99th percentile (mm).
     both: usize,
+    mean_mm: f64,
     median_mm: f64,
     p99_mm: f64,
     /// Pixels showing a surface more than 5 % behind the ground truth (background through foreground).
@@ -92,8 +93,10 @@ fn metrics(frame: &RigFrame, reg: &Image<DepthMm>) -> Metrics {
         }
     }
     let both = errs.len();
+    let mean_mm = errs.iter().sum::<f64>() / both.max(1) as f64;
     Metrics {
         both,
+        mean_mm,
         median_mm: common::quantile(&mut errs, 0.5),
         p99_mm: common::quantile(&mut errs, 0.99),
         behind,
@@ -138,8 +141,8 @@ fn modes() -> Vec<(&'static str, RegisterSpec)> {
 /// background-through-foreground must be zero for every mode but OpenCV's pixel z-buffer.
 fn check(name: &str, mode: &str, m: &Metrics) {
     eprintln!(
-        "{name:>14} {mode:<30} both {:>8} median {:.3} mm p99 {:.3} mm behind {:>5} coverage {:.4} wrong {:>5} off-edge {:>3}",
-        m.both, m.median_mm, m.p99_mm, m.behind, m.coverage, m.wrong, m.wrong_off_edge
+        "{name:>14} {mode:<30} both {:>8} mean {:.3} median {:.3} mm p99 {:.3} mm behind {:>5} coverage {:.4} wrong {:>5} off-edge {:>3}",
+        m.both, m.mean_mm, m.median_mm, m.p99_mm, m.behind, m.coverage, m.wrong, m.wrong_off_edge
     );
     assert!(
         m.median_mm <= 1.0,
@@ -192,7 +195,12 @@ fn nine_real_kinect2_calibrations() {
     let Some(calibs) = common::kinect2_calibrations() else {
         return;
     };
-    let scene = Scene::person_in_front_of_wall(1.8, 3.5);
+    // A wall turned away from the image plane, so the truth is not a whole number of millimetres anywhere.
+    let mut scene = Scene::person_in_front_of_wall(1.8, 3.5);
+    scene.objects[0].0 = Shape::Plane {
+        point: [0.0, 0.0, 3.5],
+        normal: [0.35, 0.1, -1.0],
+    };
     for (name, calib) in &calibs {
         let frame = render_rig(&scene, calib, &RigidTransform::identity()).unwrap();
         for (mode, spec) in modes() {
