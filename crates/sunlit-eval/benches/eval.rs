@@ -114,3 +114,18 @@ fn mot_10k_frames_20_people(b: divan::Bencher) {
     let d = data();
     b.bench(|| evaluate_tracks(&d.gt_tracks, &d.hyp_tracks, 0.5));
 }
+
+/// CLEAR-MOT + IDF1 when the tracker restarts every track every 10 frames (20,000 hypothesis ids).
+#[divan::bench(sample_count = 10)]
+fn mot_10k_frames_fragmented_ids(b: divan::Bencher) {
+    let d = data();
+    let hyp: Vec<TrackBox> = d
+        .hyp_tracks
+        .iter()
+        .map(|t| TrackBox {
+            id: t.id * 100_000 + t.frame / 10,
+            ..*t
+        })
+        .collect();
+    b.bench(|| evaluate_tracks(&d.gt_tracks, &hyp, 0.5));
+}

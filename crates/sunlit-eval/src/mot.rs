@@ -218,23 +218,8 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
         }
     }
 
-    // Global identity assignment: maximise Σ pair_hits over a one-to-one pairing of ids.
-    let mut oids: Vec<u64> = obj_frames.keys().copied().collect();
-    let mut hids: Vec<u64> = hyp_frames.keys().copied().collect();
-    oids.sort_unstable();
-    hids.sort_unstable();
-    let hidx: HashMap<u64, usize> = hids.iter().enumerate().map(|(k, &h)| (h, k)).collect();
-    let oidx: HashMap<u64, usize> = oids.iter().enumerate().map(|(k, &o)| (o, k)).collect();
-    let mut cost = vec![0.0f64; oids.len() * hids.len()];
-    for (&(o, h), &n) in &pair_hits {
-        if let (Some(&r), Some(&c)) = (oidx.get(&o), hidx.get(&h)) {
-            cost[r * hids.len() + c] = -(n as f64);
-        }
-    }
-    let tp_sum: usize = assign(&cost, oids.len(), hids.len())
-        .iter()
-        .map(|&(r, c)| (-cost[r * hids.len() + c]) as usize)
-        .sum();
+    let tp_sum = identity_true_positives(&pair_hits);
+    let num_unique_objects = obj_frames.len();
     let sum_oc: usize = obj_frames.values().sum();
     let sum_hc: usize = hyp_frames.values().sum();
     let num_objects = gt.len();
@@ -259,7 +244,7 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
         num_matches: matches,
         num_false_positives: fps,
         num_misses: misses,
-        num_unique_objects: oids.len(),
+        num_unique_objects,
         precision: ratio(num_detections as f64, (fps + num_detections) as f64),
         recall: ratio(num_detections as f64, num_objects as f64),
         num_detections,
@@ -269,4 +254,66 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
         idfp,
         idfn,
     }
+}
+
+/// The global identity assignment: the largest Σ `pair_hits` over one-to-one pairings of object and hypothesis ids.
+/// Solved per connected component of the "ever overlapped" graph (ids that never overlap cannot gain from being
+/// paired), so thousands of fragmented track ids stay cheap.
+fn identity_true_positives(pair_hits: &HashMap<(u64, u64), usize>) -> usize {
+    // union–find over object ids (even slots) and hypothesis ids (odd slots)
+    let mut slot: HashMap<(bool, u64), usize> = HashMap::new();
+    let mut parent: Vec<usize> = Vec::new();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let mut id_of = |key: (bool, u64), parent: &mut Vec<usize>| {
+        *slot.entry(key).or_insert_with(|| {
+            parent.push(parent.len());
+            parent.len() - 1
+        })
+    };
+    let mut edges = Vec::with_capacity(pair_hits.len());
+    for (&(o, h), &n) in pair_hits {
+        let a = id_of((false, o), &mut parent);
+        let b = id_of((true, h), &mut parent);
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            parent[ra] = rb;
+        }
+        edges.push((a, b, n));
+    }
+    let mut components: HashMap<usize, Vec<(usize, usize, usize)>> = HashMap::new();
+    for &(a, b, n) in &edges {
+        let r = find(&mut parent, a);
+        components.entry(r).or_default().push((a, b, n));
+    }
+    let mut total = 0usize;
+    for mut comp in components.into_values() {
+        comp.sort_unstable();
+        let mut rows: Vec<usize> = comp.iter().map(|e| e.0).collect();
+        let mut cols: Vec<usize> = comp.iter().map(|e| e.1).collect();
+        rows.sort_unstable();
+        rows.dedup();
+        cols.sort_unstable();
+        cols.dedup();
+        if rows.len() == 1 || cols.len() == 1 {
+            total += comp.iter().map(|e| e.2).max().unwrap_or(0);
+            continue;
+        }
+        let mut cost = vec![0.0f64; rows.len() * cols.len()];
+        for &(a, b, n) in &comp {
+            if let (Ok(r), Ok(c)) = (rows.binary_search(&a), cols.binary_search(&b)) {
+                cost[r * cols.len() + c] = -(n as f64);
+            }
+        }
+        total += assign(&cost, rows.len(), cols.len())
+            .iter()
+            .map(|&(r, c)| (-cost[r * cols.len() + c]) as usize)
+            .sum::<usize>();
+    }
+    total
 }
