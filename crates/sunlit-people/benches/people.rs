@@ -128,14 +128,16 @@ fn ground_ransac_512x424(bencher: Bencher) {
 
 /// Ten people on both grids for [`People::process`]: IR boxes on the depth grid, colour boxes on 960x540 with
 /// registered depth, a 1920x1080 colour frame.
-fn two_grid_scene() -> (
-    sunlit_camera::RgbdCalibration,
-    Image<DepthMm>,
-    Vec<Detection>,
-    Image<DepthMm>,
-    Vec<Detection>,
-    Image<Rgb8>,
-) {
+struct TwoGrid {
+    calib: sunlit_camera::RgbdCalibration,
+    depth: Image<DepthMm>,
+    ir: Vec<Detection>,
+    reg: Image<DepthMm>,
+    col: Vec<Detection>,
+    image: Image<Rgb8>,
+}
+
+fn two_grid_scene() -> TwoGrid {
     use sunlit_camera::{RgbdCalibration, RigidTransform};
     let color = CameraModel::new(
         Intrinsics::new(960, 540, 540.0, 540.0, 479.5, 269.5).unwrap(),
@@ -173,12 +175,21 @@ fn two_grid_scene() -> (
         (0..1920 * 1080 * 3).map(|i| (i * 7 % 251) as u8).collect(),
     )
     .unwrap();
-    (calib, depth, ir, reg, col, image)
+    TwoGrid {
+        calib,
+        depth,
+        ir,
+        reg,
+        col,
+        image,
+    }
 }
 
 #[divan::bench]
 fn people_process_ir_only_10_people(bencher: Bencher) {
-    let (calib, depth, ir, _, _, _) = two_grid_scene();
+    let TwoGrid {
+        calib, depth, ir, ..
+    } = two_grid_scene();
     let spec = PeopleSpec::with_ground(GroundSource::Fixed(
         GroundPlane::from_height_tilt(0.7, 0.0).unwrap(),
     ));
@@ -201,7 +212,14 @@ fn people_process_ir_only_10_people(bencher: Bencher) {
 
 #[divan::bench]
 fn people_process_both_10_people(bencher: Bencher) {
-    let (calib, depth, ir, reg, col, image) = two_grid_scene();
+    let TwoGrid {
+        calib,
+        depth,
+        ir,
+        reg,
+        col,
+        image,
+    } = two_grid_scene();
     let spec = PeopleSpec::with_ground(GroundSource::Fixed(
         GroundPlane::from_height_tilt(0.7, 0.0).unwrap(),
     ));
