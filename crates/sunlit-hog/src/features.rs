@@ -391,18 +391,19 @@ dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_r
 ///
 /// Cell histograms have one spare bin (`nbins + 1` slots) so the second vote always lands right after the
 /// first (the wrap-around vote goes to the spare slot and is folded into bin 0 afterwards): one 2-lane
-/// read-modify-write per tap instead of two. Four copies (by `x % 4`) keep neighbouring pixels that vote
-/// for the same bin from waiting on each other's store.
+/// read-modify-write per tap instead of two. Pixels are visited with stride `step` (all offsets 0 of every
+/// block column, then all offsets 1, ...), so consecutive updates never hit the same histogram and do not
+/// wait on each other's stores.
 #[allow(clippy::too_many_arguments)]
 fn scatter_row(
     starts: &[u32],
     entries: &[(u32, f32)],
     nbins: usize,
+    step: usize,
     g0: &[f32],
     g1: &[f32],
     q0: &[u32],
     h: &mut [f32],
-    copies: &mut [f32],
 ) {
     let hlen = h.len();
     let n = g0
@@ -410,63 +411,56 @@ fn scatter_row(
         .min(g1.len())
         .min(q0.len())
         .min(starts.len().saturating_sub(1));
-    copies.fill(0.0);
-    let ok = copies.len() == 4 * hlen
-        && q0[..n].iter().all(|&b| (b as usize) < nbins)
+    h.fill(0.0);
+    let ok = q0[..n].iter().all(|&b| (b as usize) < nbins)
         && entries.iter().all(|&(o, _)| o as usize + nbins < hlen)
-        && starts[..=n].iter().all(|&s| s as usize <= entries.len());
-    if !ok {
-        h.fill(0.0);
+        && starts[..=n]
+            .windows(2)
+            .all(|w| w[0] <= w[1] && w[1] as usize <= entries.len());
+    if !ok || step == 0 {
         return;
     }
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: every write is at `copy * hlen + off + b0 (+1)` with off + nbins < hlen and b0 < nbins
-    // (checked above), inside `copies` (4 * hlen); CSR ranges are inside `entries` (checked above).
+    // SAFETY: every write is at `off + b0` and `off + b0 + 1` with off + nbins < hlen and b0 < nbins
+    // (checked above), inside `h`; CSR ranges are ordered and inside `entries` (checked above).
     unsafe {
         use std::arch::x86_64::*;
-        let base = copies.as_mut_ptr();
-        for x in 0..n {
-            let ab = _mm_setr_ps(g0[x], g1[x], 0.0, 0.0);
-            let dst = base.add((x & 3) * hlen + q0[x] as usize);
-            let (s, e) = (starts[x] as usize, starts[x + 1] as usize);
-            for &(off, w) in entries.get_unchecked(s..e) {
-                let p = dst.add(off as usize) as *mut f64;
-                let cur = _mm_castpd_ps(_mm_load_sd(p));
-                _mm_store_sd(
-                    p,
-                    _mm_castps_pd(_mm_add_ps(cur, _mm_mul_ps(ab, _mm_set1_ps(w)))),
+        let base = h.as_mut_ptr();
+        for u in 0..step.min(n) {
+            for x in (u..n).step_by(step) {
+                let ab = _mm_setr_ps(*g0.get_unchecked(x), *g1.get_unchecked(x), 0.0, 0.0);
+                let dst = base.add(*q0.get_unchecked(x) as usize);
+                let (s, e) = (
+                    *starts.get_unchecked(x) as usize,
+                    *starts.get_unchecked(x + 1) as usize,
                 );
+                for &(off, w) in entries.get_unchecked(s..e) {
+                    let p = dst.add(off as usize) as *mut f64;
+                    let cur = _mm_castpd_ps(_mm_load_sd(p));
+                    _mm_store_sd(
+                        p,
+                        _mm_castps_pd(_mm_add_ps(cur, _mm_mul_ps(ab, _mm_set1_ps(w)))),
+                    );
+                }
             }
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    for x in 0..n {
-        let (a0, a1, b0) = (g0[x], g1[x], q0[x] as usize);
-        let c = (x & 3) * hlen;
-        for &(off, w) in &entries[starts[x] as usize..starts[x + 1] as usize] {
-            let o = c + off as usize + b0;
-            copies[o] += a0 * w;
-            copies[o + 1] += a1 * w;
+    for u in 0..step.min(n) {
+        for x in (u..n).step_by(step) {
+            let (a0, a1, b0) = (g0[x], g1[x], q0[x] as usize);
+            for &(off, w) in &entries[starts[x] as usize..starts[x + 1] as usize] {
+                let o = off as usize + b0;
+                h[o] += a0 * w;
+                h[o + 1] += a1 * w;
+            }
         }
     }
-    sum4(copies, h);
     for cell in h.chunks_exact_mut(nbins + 1) {
         cell[0] += cell[nbins];
         cell[nbins] = 0.0;
     }
 }
-
-#[inline(always)]
-fn sum4_impl(copies: &[f32], h: &mut [f32]) {
-    let n = h.len();
-    let (c0, rest) = copies.split_at(n);
-    let (c1, rest) = rest.split_at(n);
-    let (c2, c3) = rest.split_at(n);
-    for i in 0..n.min(c3.len()) {
-        h[i] = (c0[i] + c1[i]) + (c2[i] + c3[i]);
-    }
-}
-dispatch!(fn sum4(copies: &[f32], h: &mut [f32]) -> () = sum4_impl);
 
 /// `acc += w * row`, vectorised.
 #[inline(always)]
@@ -510,11 +504,10 @@ struct RowScratch {
     g1: Vec<f32>,
     q0: Vec<u32>,
     q1: Vec<u32>,
-    copies: Vec<f32>,
 }
 
 impl RowScratch {
-    fn new(w: usize, nch: usize, hlen: usize) -> Self {
+    fn new(w: usize, nch: usize) -> Self {
         Self {
             ring: vec![vec![0f32; w + 2]; 3 * nch],
             ring_y: [isize::MIN; 3],
@@ -523,7 +516,6 @@ impl RowScratch {
             g1: vec![0f32; w],
             q0: vec![0u32; w],
             q1: vec![0u32; w],
-            copies: vec![0f32; 4 * hlen],
         }
     }
 }
@@ -703,7 +695,7 @@ pub(crate) fn block_map(
     hbuf.par_chunks_mut(hlen * rows_per_task)
         .enumerate()
         .for_each(|(chunk, hs)| {
-            let mut s = RowScratch::new(region.w, nch, hlen);
+            let mut s = RowScratch::new(region.w, nch);
             for (i, h) in hs.chunks_mut(hlen).enumerate() {
                 let y = region.y0 + (chunk * rows_per_task + i) as isize;
                 // Ring slots hold source rows y-1, y, y+1 (slot = row mod 3), each converted once.
@@ -751,28 +743,19 @@ pub(crate) fn block_map(
                     &mut s.q0,
                     &mut s.q1,
                 );
-                scatter_row(
-                    &starts,
-                    &entries,
-                    nbins,
-                    &s.g0,
-                    &s.g1,
-                    &s.q0,
-                    h,
-                    &mut s.copies,
-                );
+                scatter_row(&starts, &entries, nbins, step.0, &s.g0, &s.g1, &s.q0, h);
             }
         });
     let l = spec.block_len;
     let (ncx, ncy) = spec.ncells;
     let mut out = vec![0f32; nby * nbx * l];
     let thr = spec.params.l2hys_threshold;
-    out.par_chunks_mut(nbx * l)
-        .enumerate()
-        .for_each(|(by, orow)| {
-            let mut acc = vec![0f32; hlen * ncy];
+    out.par_chunks_mut(nbx * l).enumerate().for_each_init(
+        || vec![0f32; hlen * ncy],
+        |acc, (by, orow)| {
             for cy in 0..ncy {
                 let a = &mut acc[cy * hlen..(cy + 1) * hlen];
+                a.fill(0.0);
                 for (i, &w) in spec.wy[cy].iter().enumerate() {
                     if w != 0.0 {
                         let r = by * step.1 + i;
@@ -790,7 +773,9 @@ pub(crate) fn block_map(
                 }
                 l2hys(block, thr);
             }
-        });
+        },
+    );
+
     HBUF.with(|c| *c.borrow_mut() = hbuf);
     Ok(BlockMap {
         nx: nbx,
