@@ -17,7 +17,7 @@ x.tofile(prefix + ".x.f32")
 y.tofile(prefix + ".y.u8")
 
 # liblinear wants its own sparse format; conversion is not timed.
-prob = ll.problem(np.where(y == 1, 1, -1).tolist(), x.astype(np.float64), isKernel=False)
+prob = ll.problem(np.where(y == 1, 1, -1).tolist(), x.astype(np.float64))
 for name, s in (("squared_hinge", 1), ("hinge", 3)):
     times = []
     for _ in range(reps):

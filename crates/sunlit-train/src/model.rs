@@ -54,6 +54,9 @@ pub struct TrainingMetadata {
     /// Solver report of the initial training and of each mining round.
     pub solver: Vec<SvmReport>,
     pub validation: ValidationFigures,
+    /// Added to the SVM's bias by calibration on training scenes (already included in `bias`).
+    #[serde(default)]
+    pub bias_offset: f64,
     /// Source keys of the validation positives and names of the validation negative images, so evaluation can
     /// use exactly the held-out data.
     pub validation_positive_sources: Vec<String>,

@@ -54,6 +54,9 @@ pub struct TrainOptions {
     pub hard_total: usize,
     /// Validation negatives scoring below this are not stored (they only count as windows).
     pub validation_floor: f64,
+    /// Shift the bias to the best F1 of full detection on scenes built from *training* data (crops pasted into
+    /// training negatives), so the model's operating point suits the detector's fixed threshold and grouping.
+    pub calibrate_bias: bool,
 }
 
 impl Default for TrainOptions {
@@ -64,13 +67,14 @@ impl Default for TrainOptions {
                 ..SvmOptions::default()
             },
             rounds: 2,
-            negatives_per_image: 10,
+            negatives_per_image: 40,
             validation_fraction: 0.2,
             seed: 0,
             mining_threshold: -0.5,
-            hard_per_image: 40,
+            hard_per_image: 150,
             hard_total: 30_000,
             validation_floor: -1.5,
+            calibrate_bias: true,
         }
     }
 }
@@ -408,6 +412,25 @@ pub fn train(
         solver.push(r);
     }
 
+    let mut bias_offset = 0.0;
+    if o.calibrate_bias {
+        let (offset, f1) = calibrate_bias(
+            features,
+            positives_set,
+            negatives_set,
+            &tr.positives,
+            &usable_neg,
+            &svm,
+            o.seed,
+            progress,
+        )?;
+        progress(Progress::Note(format!(
+            "bias offset {offset:+.2} (F1 {f1:.3} on training scenes)"
+        )));
+        svm.bias += offset as f32;
+        bias_offset = offset;
+    }
+
     let (validation, validation_data) = validate(
         features,
         positives_set,
@@ -427,6 +450,7 @@ pub fn train(
         validation_data,
         solver,
         validation: validation.figures(),
+        bias_offset,
         validation_positive_sources: va
             .positives
             .iter()
@@ -521,4 +545,84 @@ pub fn validate(
         },
         counts,
     ))
+}
+
+/// Bias offsets tried by [`calibrate_bias`]: −1.0 ..= +1.0 in steps of 0.1.
+const OFFSETS: std::ops::RangeInclusive<i32> = -10..=10;
+
+/// The bias offset with the best F1 of full detection (threshold 0, OpenCV grouping) on scenes made from the
+/// training crops and training negatives; returns `(offset, f1)`. Ties go to the smallest shift.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate_bias(
+    features: &dyn WindowFeatures,
+    positives_set: &ImageSet<'_>,
+    negatives_set: &ImageSet<'_>,
+    positive_ids: &[usize],
+    negative_ids: &[usize],
+    svm: &LinearSvm,
+    seed: u64,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(f64, f64)> {
+    use crate::hog::group_rectangles;
+    use crate::metrics::ImageScore;
+    use crate::scenes::{compose_scenes, SceneOptions};
+    // A bounded sample keeps this to a few seconds: 60 backgrounds, 3 people each.
+    let mut rng = SplitMix64::derive(seed, 4);
+    let mut negs = negative_ids.to_vec();
+    rng.shuffle(&mut negs);
+    negs.truncate(60);
+    let mut poss = positive_ids.to_vec();
+    rng.shuffle(&mut poss);
+    poss.truncate(180);
+    let crops: Vec<Image<Rgb8>> = poss
+        .iter()
+        .filter_map(|&i| (positives_set.load)(i).ok())
+        .collect();
+    let bgs: Vec<Image<Rgb8>> = negs
+        .iter()
+        .filter_map(|&i| (negatives_set.load)(i).ok())
+        .collect();
+    if crops.is_empty() || bgs.is_empty() {
+        return Ok((0.0, 0.0));
+    }
+    let o = SceneOptions {
+        seed: rng.next_u64(),
+        ..SceneOptions::default()
+    };
+    let scenes = compose_scenes(&bgs, &crops, features.window(), &o)?;
+    progress(Progress::Stage {
+        name: "calibrating bias".into(),
+        total: scenes.len(),
+    });
+    let lowest = -(*OFFSETS.end() as f64) / 10.0;
+    let raw: Vec<Result<Vec<(sunlit_core::BBox, f64)>>> = scenes
+        .par_iter()
+        .map(|s| {
+            let r = features
+                .scan(&s.image, svm, lowest, 0)
+                .map(|sc| sc.hits.iter().map(|h| (h.window, h.score)).collect());
+            progress(Progress::Step);
+            r
+        })
+        .collect();
+    let raw: Vec<Vec<(sunlit_core::BBox, f64)>> = raw.into_iter().collect::<Result<_>>()?;
+    let mut best = (0.0f64, f64::NEG_INFINITY);
+    for k in OFFSETS {
+        let d = k as f64 / 10.0;
+        let mut score = ImageScore::default();
+        for (hits, scene) in raw.iter().zip(&scenes) {
+            let shifted: Vec<_> = hits
+                .iter()
+                .filter(|h| h.1 + d >= 0.0)
+                .map(|h| (h.0, h.1 + d))
+                .collect();
+            score.add_image(&group_rectangles(&shifted, 2, 0.2), &scene.truth, 0.5);
+        }
+        if score.f1 > best.1 + 1e-12
+            || ((score.f1 - best.1).abs() <= 1e-12 && d.abs() < best.0.abs())
+        {
+            best = (d, score.f1);
+        }
+    }
+    Ok(best)
 }
