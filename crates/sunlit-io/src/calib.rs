@@ -176,16 +176,16 @@ mod tests {
         let t = dir.path().join("rig.toml");
         write_calibration_toml(&t, &c).unwrap();
         assert_eq!(load_calibration(&t, SizeHint::default()).unwrap(), c);
-        let e = load_calibration(
+        // a TOML states its sizes; the hint does not override them (callers check images against them)
+        let same = load_calibration(
             &t,
             SizeHint {
                 color: Some((640, 480)),
                 depth: None,
             },
         )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("rig.toml") && e.contains("640x480"), "{e}");
+        .unwrap();
+        assert_eq!(same.color.width(), c.color.width());
         write_calibration_iai(&dir.path().join("iai"), &c).unwrap();
         let back = load_calibration(&dir.path().join("iai"), SizeHint::default()).unwrap();
         assert!((back.color.intrinsics.fx - c.color.intrinsics.fx).abs() < 1e-9);
