@@ -44,12 +44,14 @@ impl ChessSpec {
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Cand {
-    x: f64,
-    y: f64,
-    r: f32,
+pub(crate) struct Cand {
+    pub x: f64,
+    pub y: f64,
+    pub r: f32,
     /// Direction of the Hessian's largest eigenvalue; it turns by 90° between neighbouring corners.
-    theta: f64,
+    pub theta: f64,
+    /// Whether `theta` means anything (chess corners) or not (circle centres).
+    pub polar: bool,
 }
 
 /// Finds the board's inner corners, row-major in OpenCV's order (`cols` per row; corner 0 is the one whose inner
@@ -156,6 +158,7 @@ fn candidates(b: &Plane) -> Vec<Cand> {
                     y: y as f64,
                     r,
                     theta: theta[y * w + x] as f64,
+                    polar: true,
                 });
             }
         }
@@ -166,15 +169,15 @@ fn candidates(b: &Plane) -> Vec<Cand> {
 }
 
 fn opposite(a: &Cand, b: &Cand) -> bool {
-    (2.0 * (a.theta - b.theta)).cos() < -0.5
+    !a.polar || (2.0 * (a.theta - b.theta)).cos() < -0.5
 }
 
 fn same(a: &Cand, b: &Cand) -> bool {
-    (2.0 * (a.theta - b.theta)).cos() > 0.5
+    !a.polar || (2.0 * (a.theta - b.theta)).cos() > 0.5
 }
 
 /// Spatial buckets for nearest-candidate queries.
-struct Buckets {
+pub(crate) struct Buckets {
     cell: f64,
     nx: usize,
     ny: usize,
@@ -182,7 +185,7 @@ struct Buckets {
 }
 
 impl Buckets {
-    fn new(c: &[Cand], w: usize, h: usize) -> Self {
+    pub(crate) fn new(c: &[Cand], w: usize, h: usize) -> Self {
         let cell = 16.0;
         let nx = (w as f64 / cell).ceil() as usize + 1;
         let ny = (h as f64 / cell).ceil() as usize + 1;
@@ -230,7 +233,7 @@ impl Buckets {
     }
 }
 
-type Grid = HashMap<(i32, i32), usize>;
+pub(crate) type Grid = HashMap<(i32, i32), usize>;
 
 fn detect_at(b: &Plane, board: &BoardSpec) -> std::result::Result<Vec<[f64; 2]>, String> {
     let c = candidates(b);
@@ -244,7 +247,7 @@ fn detect_at(b: &Plane, board: &BoardSpec) -> std::result::Result<Vec<[f64; 2]>,
         if tried[seed] {
             continue;
         }
-        let Some(grid) = grow(&c, &buckets, seed, board) else {
+        let Some(grid) = grow(&c, &buckets, seed, board.cols.max(board.rows) as i32 + 2) else {
             tried[seed] = true;
             continue;
         };
@@ -284,7 +287,7 @@ fn detect_at(b: &Plane, board: &BoardSpec) -> std::result::Result<Vec<[f64; 2]>,
     }
 }
 
-fn full_windows(g: &Grid, board: &BoardSpec) -> Vec<Grid> {
+pub(crate) fn full_windows(g: &Grid, board: &BoardSpec) -> Vec<Grid> {
     let (i0, j0) = g
         .keys()
         .fold((i32::MAX, i32::MAX), |a, k| (a.0.min(k.0), a.1.min(k.1)));
@@ -316,7 +319,7 @@ fn full_windows(g: &Grid, board: &BoardSpec) -> Vec<Grid> {
     out
 }
 
-fn extent(g: &Grid) -> (usize, usize) {
+pub(crate) fn extent(g: &Grid) -> (usize, usize) {
     let (mut i0, mut i1, mut j0, mut j1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
     for &(i, j) in g.keys() {
         i0 = i0.min(i);
@@ -327,7 +330,7 @@ fn extent(g: &Grid) -> (usize, usize) {
     ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize)
 }
 
-fn grow(c: &[Cand], buckets: &Buckets, seed: usize, board: &BoardSpec) -> Option<Grid> {
+pub(crate) fn grow(c: &[Cand], buckets: &Buckets, seed: usize, limit: i32) -> Option<Grid> {
     let s = c[seed];
     // Nearest opposite-polarity neighbour, then the nearest one roughly perpendicular to it.
     let near = |rad: f64, ok: &dyn Fn(usize) -> bool| {
@@ -354,7 +357,6 @@ fn grow(c: &[Cand], buckets: &Buckets, seed: usize, board: &BoardSpec) -> Option
         grid.insert(k, i);
         used[i] = true;
     }
-    let limit = board.cols.max(board.rows) as i32 + 2;
     loop {
         let mut frontier: Vec<(i32, i32)> = Vec::new();
         for &(i, j) in grid.keys() {

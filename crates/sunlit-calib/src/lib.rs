@@ -3,6 +3,7 @@
 //! Code map:
 //! - [`BoardSpec`]: the target (chessboard inner corners, symmetric / asymmetric circle grids) and its points.
 //! - [`find_chessboard`] (`chess.rs`, sub-pixel refinement in `subpix.rs`): inner corners in OpenCV's order.
+//! - [`find_circle_grid`] (`circles.rs`): symmetric / asymmetric circle grids from dark round blobs, same grid growing.
 //! - [`calibrate_intrinsics`] (`intrinsics.rs`, homographies / rotations in `geom.rs`, the optimiser in `lm.rs`):
 //!   Zhang's closed form then Levenberg–Marquardt over K, k1, k2, p1, p2, k3 and the board poses.
 //! - [`calibrate_stereo`]: both cameras, their relative pose (`b_from_a`) and the board poses refined jointly.
@@ -15,6 +16,7 @@
 
 mod board;
 mod chess;
+mod circles;
 mod depth;
 mod error;
 mod geom;
@@ -28,6 +30,7 @@ pub mod synth;
 
 pub use board::{BoardKind, BoardSpec};
 pub use chess::{find_chessboard, ChessSpec};
+pub use circles::{find_circle_grid, CircleSpec};
 pub use depth::{depth_offset, DepthErrorBin, DepthOffsetReport};
 pub use error::CalibError;
 pub use geom::rotation_angle_deg;

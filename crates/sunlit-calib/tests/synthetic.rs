@@ -394,3 +394,113 @@ fn full_hd_boards_take_the_half_resolution_path_and_stay_exact() {
         .fold(0.0, f64::max);
     assert!(worst < 0.1, "worst corner {worst} px");
 }
+
+#[test]
+fn circle_grids_are_found_in_order_on_tilted_renders() {
+    use sunlit_calib::{find_circle_grid, BoardKind, CircleSpec};
+    let cam = camera(levels()[1]);
+    for (kind, cols, rows) in [
+        (BoardKind::SymmetricCircles, 7, 5),
+        (BoardKind::AsymmetricCircles, 4, 11),
+    ] {
+        let b = BoardSpec::new(kind, cols, rows, 0.03).unwrap();
+        let obj = b.object_points();
+        let spec = CircleSpec::new(b).unwrap();
+        let mut worst = 0f64;
+        for (k, r) in [
+            [0.0, 0.0, 0.0],
+            [0.35, -0.3, 0.1],
+            [-0.3, 0.4, -0.2],
+            [0.2, 0.2, 1.4],
+        ]
+        .iter()
+        .enumerate()
+        {
+            let rot = RigidTransform::from_rodrigues(*r, [0.0; 3]);
+            let ext = obj
+                .iter()
+                .fold([0f64; 2], |m, p| [m[0].max(p[0]), m[1].max(p[1])]);
+            let c = rot.apply([ext[0] / 2.0, ext[1] / 2.0, 0.0]);
+            let pose = RigidTransform::from_rodrigues(*r, [-c[0], -c[1], 0.6 - c[2]]);
+            let img = render_board(&b, &cam, &pose, 3, 0.7);
+            let got =
+                find_circle_grid(&img, &spec).unwrap_or_else(|e| panic!("{kind:?} view {k}: {e}"));
+            let truth: Vec<[f64; 2]> = obj
+                .iter()
+                .map(|&x| cam.project(pose.apply(x)).unwrap())
+                .collect();
+            let err = |t: &[[f64; 2]]| {
+                got.iter()
+                    .zip(t)
+                    .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                    .fold(0.0, f64::max)
+            };
+            let mut rev = truth.clone();
+            rev.reverse();
+            // Symmetric layouts are ordered by "first point top-left", which may be the board's last point.
+            let e = if kind == BoardKind::SymmetricCircles || (rows % 2 == 0) {
+                err(&truth).min(err(&rev))
+            } else {
+                err(&truth)
+            };
+            worst = worst.max(e);
+        }
+        eprintln!("{kind:?}: worst centre error {worst:.3} px");
+        assert!(worst < 0.3, "{kind:?}: {worst}");
+    }
+}
+
+#[test]
+fn circle_grids_match_opencv_find_circles_grid() {
+    use sunlit_calib::{find_circle_grid, BoardKind, CircleSpec};
+    let Some(py) = sunlit_testdata::peer_python(&["cv2"]) else {
+        return;
+    };
+    let tmp = sunlit_testdata::TempDir::new("calib-circles");
+    let cam = camera(Distortion::default());
+    for (kind, cols, rows, flag) in [
+        (BoardKind::SymmetricCircles, 7, 5, "sym"),
+        (BoardKind::AsymmetricCircles, 4, 11, "asym"),
+    ] {
+        let b = BoardSpec::new(kind, cols, rows, 0.03).unwrap();
+        let obj = b.object_points();
+        let ext = obj
+            .iter()
+            .fold([0f64; 2], |m, p| [m[0].max(p[0]), m[1].max(p[1])]);
+        let r = [0.35, -0.3, 0.1];
+        let c =
+            RigidTransform::from_rodrigues(r, [0.0; 3]).apply([ext[0] / 2.0, ext[1] / 2.0, 0.0]);
+        let pose = RigidTransform::from_rodrigues(r, [-c[0], -c[1], 0.6 - c[2]]);
+        let img = render_board(&b, &cam, &pose, 3, 0.7);
+        let path = tmp.path().join(format!("{flag}.png"));
+        image::GrayImage::from_raw(1280, 720, img.as_slice().to_vec())
+            .unwrap()
+            .save(&path)
+            .unwrap();
+        let out = std::process::Command::new(&py)
+            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/circles.py"))
+            .args([
+                path.display().to_string(),
+                cols.to_string(),
+                rows.to_string(),
+                flag.to_string(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let cv: Vec<[f64; 2]> = serde_json::from_slice(&out.stdout).unwrap();
+        let got = find_circle_grid(&img, &CircleSpec::new(b).unwrap()).unwrap();
+        let worst = got
+            .iter()
+            .zip(&cv)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        eprintln!("{kind:?}: worst distance to OpenCV's centres {worst:.4} px (same order)");
+        assert_eq!(got.len(), cv.len());
+        assert!(worst < 0.05, "{kind:?}: {worst}");
+    }
+}

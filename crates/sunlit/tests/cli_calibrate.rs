@@ -254,3 +254,57 @@ fn depth_shift_from_generated_ir_and_depth() {
     let rep = json(&dir.join("out/report.json"));
     assert!(!rep["result"]["bins"].as_array().unwrap().is_empty());
 }
+
+#[test]
+fn intrinsics_from_generated_asymmetric_circle_grids() {
+    let tmp = TempDir::new("cli-calib-circles");
+    let board = BoardSpec::new(sunlit_calib::BoardKind::AsymmetricCircles, 4, 11, 0.02).unwrap();
+    let cam = CameraModel::new(
+        Intrinsics::new(640, 480, 600.0, 600.0, 321.0, 238.0).unwrap(),
+        Distortion {
+            k1: -0.1,
+            ..Default::default()
+        },
+    );
+    let mut args: Vec<String> = [
+        "calibrate",
+        "intrinsics",
+        "--pattern",
+        "acircles",
+        "--board",
+        "4x11",
+        "--square",
+        "0.02",
+    ]
+    .map(String::from)
+    .to_vec();
+    args.extend([
+        "-o".to_string(),
+        tmp.path().join("out").display().to_string(),
+    ]);
+    for (i, r) in [
+        [0.0, 0.0, 0.0],
+        [0.4, -0.2, 0.1],
+        [-0.3, 0.35, -0.1],
+        [0.2, 0.4, 0.3],
+        [-0.35, -0.3, 0.0],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let rot = RigidTransform::from_rodrigues(*r, [0.0; 3]);
+        let c = rot.apply([0.07, 0.1, 0.0]);
+        let pose = RigidTransform::from_rodrigues(*r, [-c[0], -c[1], 0.5 - c[2]]);
+        let img = render_board(&board, &cam, &pose, 2, 0.7);
+        let p = tmp.path().join(format!("c{i}.png"));
+        sunlit_io::image_io::write_png(&p, &img).unwrap();
+        args.push(p.display().to_string());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stdout, stderr) = sunlit(&refs);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("5 of 5 boards found"), "{stdout}");
+    let rep = json(&tmp.path().join("out/report.json"));
+    let fx = rep["camera"]["fx"].as_f64().unwrap();
+    assert!((fx / 600.0 - 1.0).abs() < 0.01, "fx {fx}");
+}

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde_json::json;
 use sunlit_calib::{
-    calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, ir_to_gray8, BoardSpec,
-    ChessSpec, IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec, StereoSpec,
+    calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, find_circle_grid,
+    ir_to_gray8, BoardKind, BoardSpec, ChessSpec, CircleSpec, IntrinsicsCalibration,
+    IntrinsicsOptions, IntrinsicsSpec, StereoSpec,
 };
 use sunlit_camera::formats::{iai, sunlit as sunlit_toml};
 use sunlit_camera::{CameraModel, RgbdCalibration};
@@ -33,10 +34,13 @@ pub enum What {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct BoardArgs {
-    /// Inner corners, COLSxROWS (OpenCV's patternSize), e.g. 9x6.
+    /// Inner corners (chessboard) or circles, COLSxROWS (OpenCV's patternSize), e.g. 9x6.
     #[arg(long, default_value = "9x6")]
     pub board: String,
-    /// Square size in metres.
+    /// chess, circles (symmetric grid) or acircles (OpenCV's asymmetric grid).
+    #[arg(long, default_value = "chess")]
+    pub pattern: String,
+    /// Square size (chessboard) or circle spacing, metres.
     #[arg(long, default_value_t = 0.025)]
     pub square: f64,
     /// cornerSubPix half window in pixels (11 = OpenCV samples' (11, 11)).
@@ -127,7 +131,28 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
-fn board_spec(b: &BoardArgs) -> Result<ChessSpec> {
+/// The configured board detector.
+enum Detector {
+    Chess(ChessSpec),
+    Circles(CircleSpec),
+}
+
+impl Detector {
+    fn board(&self) -> &BoardSpec {
+        match self {
+            Detector::Chess(s) => s.board(),
+            Detector::Circles(s) => s.board(),
+        }
+    }
+    fn find(&self, img: &Image<Gray8>) -> sunlit_calib::Result<Vec<[f64; 2]>> {
+        match self {
+            Detector::Chess(s) => find_chessboard(img, s),
+            Detector::Circles(s) => find_circle_grid(img, s),
+        }
+    }
+}
+
+fn board_spec(b: &BoardArgs) -> Result<Detector> {
     let (c, r) = b
         .board
         .split_once(['x', 'X'])
@@ -137,8 +162,17 @@ fn board_spec(b: &BoardArgs) -> Result<ChessSpec> {
         .parse()
         .context("--board: columns must be a number")?;
     let rows: usize = r.trim().parse().context("--board: rows must be a number")?;
-    let board = BoardSpec::chessboard(cols, rows, b.square)?;
-    Ok(ChessSpec::new(board, b.subpix_window)?)
+    let kind = match b.pattern.as_str() {
+        "chess" => BoardKind::Chessboard,
+        "circles" => BoardKind::SymmetricCircles,
+        "acircles" => BoardKind::AsymmetricCircles,
+        other => bail!("--pattern {other:?}: use chess, circles or acircles"),
+    };
+    let board = BoardSpec::new(kind, cols, rows, b.square)?;
+    Ok(match kind {
+        BoardKind::Chessboard => Detector::Chess(ChessSpec::new(board, b.subpix_window)?),
+        _ => Detector::Circles(CircleSpec::new(board)?),
+    })
 }
 
 fn intrinsics_spec(f: &FlagArgs) -> Result<IntrinsicsSpec> {
@@ -167,7 +201,7 @@ struct Detection {
     corners: std::result::Result<Vec<[f64; 2]>, String>,
 }
 
-fn detect_all(paths: &[PathBuf], ir: bool, spec: &ChessSpec, what: &str) -> Result<Vec<Detection>> {
+fn detect_all(paths: &[PathBuf], ir: bool, spec: &Detector, what: &str) -> Result<Vec<Detection>> {
     use rayon::prelude::*;
     let bar = indicatif::ProgressBar::new(paths.len() as u64);
     bar.set_style(
@@ -179,7 +213,7 @@ fn detect_all(paths: &[PathBuf], ir: bool, spec: &ChessSpec, what: &str) -> Resu
         .par_iter()
         .map(|p| {
             let gray = load_gray(p, ir)?;
-            let corners = find_chessboard(&gray, spec).map_err(|e| e.to_string());
+            let corners = spec.find(&gray).map_err(|e| e.to_string());
             bar.inc(1);
             Ok(Detection {
                 path: p.clone(),
