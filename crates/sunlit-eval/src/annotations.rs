@@ -202,8 +202,9 @@ fn split_fields(l: &str) -> Vec<&str> {
     }
 }
 
-/// Longest run of frame numbers a numbered file may span (gaps are filled with empty frames).
-pub const MAX_FRAME_SPAN: u64 = 10_000_000;
+/// Longest run of frame numbers a numbered file may span (gaps are filled with empty frames): 9 hours at
+/// 30 fps; a typo in a frame number must not allocate gigabytes.
+pub const MAX_FRAME_SPAN: u64 = 1_000_000;
 
 /// Frames numbered in a file, sorted, with missing numbers between the first and the last filled in as empty
 /// frames (MOT files list only frames with somebody in them). `last_line` is the line of the highest frame.
