@@ -15,6 +15,8 @@ struct Scene {
     depth: Image<DepthMm>,
     detection: Detection,
     is_person: bool,
+    /// True height of the person (0 for posters).
+    height: f64,
 }
 
 /// Background: a wall at `wall` m and the floor `CAM_HEIGHT` below a level camera.
@@ -112,6 +114,7 @@ fn person_scene(rng: &mut Rng, noise: &DepthNoise) -> Scene {
             score: 1.0,
         },
         is_person: true,
+        height,
     }
 }
 
@@ -158,10 +161,25 @@ fn poster_scene(rng: &mut Rng) -> Scene {
             score: 1.0,
         },
         is_person: false,
+        height: 0.0,
     }
 }
 
 /// (people kept, posters rejected) as shares, and the reasons of the poster rejections.
+/// Share of the adults (1.5 m and taller) kept.
+fn adults_kept(filter: &DepthFilter, scenes: &[Scene]) -> f64 {
+    let k = ir_camera().intrinsics;
+    let adults: Vec<&Scene> = scenes
+        .iter()
+        .filter(|s| s.is_person && s.height >= 1.5)
+        .collect();
+    let kept = adults
+        .iter()
+        .filter(|s| filter.apply(&s.detection, &s.depth, &k).unwrap().kept)
+        .count();
+    kept as f64 / adults.len() as f64
+}
+
 fn score(filter: &DepthFilter, scenes: &[Scene]) -> (f64, f64, Vec<RejectReason>) {
     let k = ir_camera().intrinsics;
     let (mut kept, mut people, mut rejected, mut posters) = (0, 0, 0, 0);
@@ -231,6 +249,12 @@ fn sunlit_rule_keeps_people_and_rejects_posters_paper_rule_measured_beside() {
         );
     }
     assert!(p_kept < s_kept && m_kept < s_kept);
+    // Adults only: the paper's rule is not just losing the children.
+    let (s_adults, p_adults) = (adults_kept(&sunlit, &scenes), adults_kept(&paper, &scenes));
+    assert!(
+        (s_adults - SUNLIT_ADULTS).abs() < 1e-9 && (p_adults - PAPER_ADULTS).abs() < 1e-9,
+        "adults kept: Sunlit {s_adults}, paper {p_adults}"
+    );
 }
 
 // 300 people (35% children), 300 posters (25% screens). Sunlit: median, 1.0–2.1 m, ≥ 25% valid, ≤ 8 m.
@@ -239,6 +263,9 @@ const SUNLIT_REJ: f64 = 1.0; // 300 of 300
                              // Paper: mean, 1.7 m ± 10%: loses the children and the adults whose box is a few scale steps off.
 const PAPER_KEPT: f64 = 120.0 / 300.0;
 const PAPER_REJ: f64 = 285.0 / 300.0;
+// 207 adults (1.5–1.98 m) among the 300 people.
+const SUNLIT_ADULTS: f64 = 206.0 / 207.0;
+const PAPER_ADULTS: f64 = 114.0 / 207.0;
 // Mean with Sunlit's band and no valid-share test: fooled by the few multipath pixels of screens.
 const MEAN_BAND_KEPT: f64 = 285.0 / 300.0;
 const MEAN_BAND_REJ: f64 = 264.0 / 300.0;
