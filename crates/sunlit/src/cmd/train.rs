@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = LossArg::SquaredHinge)]
     pub loss: LossArg,
     /// Random negative windows per negative image.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 40)]
     pub negatives_per_image: usize,
     /// Fraction of source images held out for validation.
     #[arg(long, default_value_t = 0.2)]
@@ -49,8 +49,14 @@ pub struct Args {
     #[arg(long, default_value_t = 1.05)]
     pub scale_step: f64,
     /// Hard negatives kept per image and round.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 150)]
     pub hard_per_image: usize,
+    /// Hard negatives kept over all rounds (each costs 15 KB of memory at 3780 values).
+    #[arg(long, default_value_t = 30_000)]
+    pub hard_total: usize,
+    /// Keep the SVM's own bias (no shift to the best F1 on training scenes).
+    #[arg(long)]
+    pub no_calibrate: bool,
     /// Also write the model as OpenCV HOGDescriptor YAML here.
     #[arg(long)]
     pub opencv_yaml: Option<PathBuf>,
@@ -184,6 +190,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         validation_fraction: args.validation,
         seed: args.seed,
         hard_per_image: args.hard_per_image,
+        calibrate_bias: !args.no_calibrate,
+        hard_total: args.hard_total,
         ..TrainOptions::default()
     }
     .validate()?;
@@ -249,6 +257,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         t.validation.negative_windows,
         pct(t.validation.miss_rate_at_1e_4_fppw),
         pct(t.validation.miss_rate_at_1e_3_fppw)
+    );
+    println!(
+        "bias offset from calibration on training scenes: {:+.2}",
+        t.bias_offset
     );
     println!(
         "wrote {} in {:.1} s",
