@@ -39,10 +39,10 @@ impl UndistortMap {
         let src = &camera.intrinsics;
         let mut map_x = Vec::with_capacity(w * h);
         let mut map_y = Vec::with_capacity(w * h);
+        let xs: Vec<f64> = (0..w).map(|u| (u as f64 - target.cx) / target.fx).collect();
         for v in 0..h {
             let y = (v as f64 - target.cy) / target.fy;
-            for u in 0..w {
-                let x = (u as f64 - target.cx) / target.fx;
+            for &x in &xs {
                 let (xd, yd) = camera.distortion.distort(x, y);
                 map_x.push((src.fx * xd + src.cx) as f32);
                 map_y.push((src.fy * yd + src.cy) as f32);
@@ -102,25 +102,32 @@ impl UndistortMap {
             .iter()
             .zip(&self.map_y)
             .map(|(&x, &y)| {
-                let (xi, yi) = (x.round(), y.round());
-                if xi >= 0.0 && yi >= 0.0 && (xi as usize) < sw && (yi as usize) < sh {
-                    data[yi as usize * sw + xi as usize]
-                } else {
-                    0
+                // cvRound (half to even, as cv::remap's INTER_NEAREST) by the 1.5 * 2^23 trick; f32::round would be
+                // a libm call without SSE4.1.
+                const MAGIC: f32 = 12_582_912.0;
+                if x > -1.0 && y > -1.0 && x < sw as f32 && y < sh as f32 {
+                    let (xi, yi) = (
+                        ((x + MAGIC) - MAGIC) as isize,
+                        ((y + MAGIC) - MAGIC) as isize,
+                    );
+                    if xi >= 0 && yi >= 0 && (xi as usize) < sw && (yi as usize) < sh {
+                        return data[yi as usize * sw + xi as usize];
+                    }
                 }
+                0
             })
             .collect();
         Ok(Image::from_vec(self.width, self.height, out)
             .unwrap_or_else(|_| Image::new(self.width, self.height)))
     }
 
-    /// 8-bit grey resampled bilinearly; 0 outside the source image.
+    /// 8-bit grey resampled bilinearly (as `cv::remap` with `INTER_LINEAR`, `BORDER_CONSTANT` 0).
     pub fn remap_gray(&self, src: &Image<Gray8>) -> Result<Image<Gray8>> {
         self.check("grey image to undistort", src)?;
         Ok(self.bilinear::<Gray8, 1>(src))
     }
 
-    /// RGB resampled bilinearly per channel; black outside the source image.
+    /// RGB resampled bilinearly per channel (as `cv::remap` with `INTER_LINEAR`, `BORDER_CONSTANT` 0).
     pub fn remap_rgb(&self, src: &Image<Rgb8>) -> Result<Image<Rgb8>> {
         self.check("colour image to undistort", src)?;
         Ok(self.bilinear::<Rgb8, 3>(src))
@@ -135,19 +142,38 @@ impl UndistortMap {
             return Image::from_vec(self.width, self.height, out)
                 .unwrap_or_else(|_| Image::new(self.width, self.height));
         }
-        let (maxx, maxy) = ((sw - 1) as f32, (sh - 1) as f32);
+        let (fw, fh) = (sw as f32, sh as f32);
+        // Weights in 1/32 pixel steps, integer arithmetic: the same sums as cv::remap (INTER_BITS = 5). Like it, with
+        // BORDER_CONSTANT 0 a sample within one pixel outside the image blends with black.
         for (i, (&x, &y)) in self.map_x.iter().zip(&self.map_y).enumerate() {
-            if !(x >= 0.0 && y >= 0.0 && x <= maxx && y <= maxy) {
+            if !(x > -1.0 && y > -1.0 && x < fw && y < fh) {
                 continue;
             }
-            let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-            let (x1, y1) = ((x0 + 1).min(sw - 1), (y0 + 1).min(sh - 1));
-            let (ax, ay) = (x - x0 as f32, y - y0 as f32);
+            // cvRound(x * 32): round half to even by the 1.5 * 2^23 trick (|x * 32| < 2^22 here).
+            const MAGIC: f32 = 12_582_912.0;
+            let qx = ((x * 32.0 + MAGIC) - MAGIC) as i32;
+            let qy = ((y * 32.0 + MAGIC) - MAGIC) as i32;
+            let (x0, y0) = ((qx >> 5) as isize, (qy >> 5) as isize);
+            let (ax, ay) = ((qx & 31) as u32, (qy & 31) as u32);
+            let w = [
+                (32 - ax) * (32 - ay),
+                ax * (32 - ay),
+                (32 - ax) * ay,
+                ax * ay,
+            ];
+            let corners = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
+            let idx = corners.map(|(cx, cy)| {
+                (cx >= 0 && cy >= 0 && (cx as usize) < sw && (cy as usize) < sh)
+                    .then(|| (cy as usize * sw + cx as usize) * C)
+            });
             for c in 0..C {
-                let p = |xx: usize, yy: usize| data[(yy * sw + xx) * C + c] as f32;
-                let top = p(x0, y0) + ax * (p(x1, y0) - p(x0, y0));
-                let bottom = p(x0, y1) + ax * (p(x1, y1) - p(x0, y1));
-                out[i * C + c] = (top + ay * (bottom - top) + 0.5) as u8;
+                let mut v = 512;
+                for (wk, ik) in w.iter().zip(&idx) {
+                    if let Some(ik) = ik {
+                        v += wk * data[ik + c] as u32;
+                    }
+                }
+                out[i * C + c] = (v >> 10) as u8;
             }
         }
         Image::from_vec(self.width, self.height, out)

@@ -1,5 +1,5 @@
 //! Parity with OpenCV (test-time peer `cv2`): FileStorage reads what we write and we read what it writes;
-//! our undistortion map equals `initUndistortRectifyMap`.
+//! our undistortion map equals `initUndistortRectifyMap` and our remap `cv2.remap`.
 
 use std::fs;
 use std::process::Command;
@@ -122,6 +122,51 @@ fn opencv_filestorage_and_undistort_map_agree() {
         .fold(0.0f32, f32::max);
     eprintln!("undistort map vs OpenCV initUndistortRectifyMap: max |diff| = {worst:.2e} px");
     assert!(worst < 1e-3, "max map difference {worst} px");
+
+    // cv2.remap with those maps: nearest on depth, bilinear on RGB.
+    let read = |name: &str| fs::read(tmp.path().join(name)).unwrap();
+    let u16s = |b: Vec<u8>| {
+        b.chunks_exact(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .collect::<Vec<_>>()
+    };
+    let depth =
+        sunlit_core::Image::<sunlit_core::DepthMm>::from_vec(512, 424, u16s(read("depth.u16")))
+            .unwrap();
+    let ours = map.remap_depth(&depth).unwrap();
+    let theirs = u16s(read("depth_remap.u16"));
+    let differ = ours
+        .as_slice()
+        .iter()
+        .zip(&theirs)
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!(
+        "remap nearest vs cv2.remap: {differ} of {} pixels differ",
+        theirs.len()
+    );
+    assert_eq!(differ, 0, "{differ} depth pixels differ");
+    let rgb = sunlit_core::Image::<sunlit_core::Rgb8>::from_vec(512, 424, read("rgb.u8")).unwrap();
+    let ours = map.remap_rgb(&rgb).unwrap();
+    let theirs = read("rgb_remap.u8");
+    let worst = ours
+        .as_slice()
+        .iter()
+        .zip(&theirs)
+        .map(|(&a, &b)| (a as i32 - b as i32).abs())
+        .max()
+        .unwrap();
+    let off = ours
+        .as_slice()
+        .iter()
+        .zip(&theirs)
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!(
+        "remap bilinear vs cv2.remap: max |diff| {worst}, {off} of {} values differ",
+        theirs.len()
+    );
+    assert_eq!((worst, off), (0, 0), "bilinear differs");
 }
 
 /// The Azure Kinect conventions (mode crop offsets, extrinsics direction) put depth edges on colour edges in the
