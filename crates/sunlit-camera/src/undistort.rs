@@ -161,6 +161,25 @@ impl UndistortMap {
                 (32 - ax) * ay,
                 ax * ay,
             ];
+            let stride = sw * C;
+            if x0 >= 0 && y0 >= 0 && (x0 as usize) + 1 < sw && (y0 as usize) + 1 < sh {
+                // Interior: all four neighbours exist (almost every pixel).
+                let i00 = (y0 as usize * sw + x0 as usize) * C;
+                let (q0, q1) = (
+                    &data[i00..i00 + 2 * C],
+                    &data[i00 + stride..i00 + stride + 2 * C],
+                );
+                let o = &mut out[i * C..i * C + C];
+                for c in 0..C {
+                    let v = 512
+                        + w[0] * q0[c] as u32
+                        + w[1] * q0[C + c] as u32
+                        + w[2] * q1[c] as u32
+                        + w[3] * q1[C + c] as u32;
+                    o[c] = (v >> 10) as u8;
+                }
+                continue;
+            }
             let corners = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
             let idx = corners.map(|(cx, cy)| {
                 (cx >= 0 && cy >= 0 && (cx as usize) < sw && (cy as usize) < sh)
