@@ -12,11 +12,26 @@ use crate::{RegisterError, Result};
 /// pixel in step with OpenCV's double-precision transform.
 type F = f64;
 
-/// Empty z-buffer cell.
-const EMPTY: u32 = u32::MAX;
-/// Low bit of a z-buffer cell: the cell is covered by a patch across a depth edge (it hides what lies behind
-/// but has no depth of its own).
-const OCCLUDER: u32 = 1;
+/// Z-buffer cells hold the bits of 1/z (positive floats order like their bits, so the nearest surface is the
+/// largest key: no division per rasterised pixel, one per output pixel in [`decode`]). Empty cell: 0.
+const EMPTY: u32 = 0;
+/// Low bit of a key: set for a surface patch; clear for a patch across a depth edge, which hides what lies
+/// behind it but has no depth of its own. At equal depth the surface wins.
+const SURFACE: u32 = 1;
+
+#[inline(always)]
+fn surface_key(iz: f32) -> u32 {
+    iz.to_bits() | SURFACE
+}
+#[inline(always)]
+fn occluder_key(iz: f32) -> u32 {
+    iz.to_bits() & !SURFACE
+}
+/// 1/z of a non-empty key.
+#[inline(always)]
+fn key_iz(c: u32) -> f32 {
+    f32::from_bits(c & !SURFACE)
+}
 /// Patches whose bounding box exceeds this many colour pixels are skipped (degenerate or wrapping geometry).
 const MAX_PATCH_PIXELS: usize = 1 << 14;
 
@@ -464,7 +479,7 @@ impl Registration {
             }
             let Some(i) = self.target(p) else { continue };
             let c = self.zbuf[i];
-            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) as F * tol {
+            if c != EMPTY && p.z * key_iz(c) as F > tol {
                 continue;
             }
             let mm = p.z * 1000.0 + 0.5;
@@ -559,7 +574,7 @@ impl Registration {
             }
             let Some(t) = self.target(p) else { continue };
             let c = self.zbuf[t];
-            if c != EMPTY && p.z > f32::from_bits(c & !OCCLUDER) as F * tol {
+            if c != EMPTY && p.z * key_iz(c) as F > tol {
                 continue;
             }
             let Some(rgb) = bilinear_rgb(src, cw, ch, p.u as f32, p.v as f32) else {
@@ -636,8 +651,8 @@ fn decode(zbuf: &[u32], out: &mut [u16]) {
         .zip(zbuf.par_chunks(1 << 16))
         .for_each(|(o, z)| {
             for (o, &c) in o.iter_mut().zip(z) {
-                *o = if c & OCCLUDER == 0 {
-                    let mm = f32::from_bits(c) * 1000.0 + 0.5;
+                *o = if c & SURFACE != 0 {
+                    let mm = 1000.0 / key_iz(c) + 0.5;
                     if mm < 65536.0 {
                         mm as u16
                     } else {
@@ -852,9 +867,8 @@ fn raster(
     let flat = if continuous {
         0
     } else {
-        ((zmin as f32).to_bits() & !OCCLUDER) | OCCLUDER
+        occluder_key(1.0 / zmin as f32)
     };
-    let (z0, z1, z2) = (p0.z as f32, p1.z as f32, p2.z as f32);
     let du0 = (x0 as F - p0.u) as f32;
     for y in y0..=y1 {
         let dv = (y as F - p0.v) as f32;
@@ -865,22 +879,22 @@ fn raster(
             let l0 = 1.0 - l1 - l2;
             if l0 >= EPS && l1 >= EPS && l2 >= EPS {
                 let packed = if continuous {
-                    let z = if nearest_vertex {
+                    let iz = if nearest_vertex {
                         if l0 >= l1 && l0 >= l2 {
-                            z0
+                            iz0
                         } else if l1 >= l2 {
-                            z1
+                            iz1
                         } else {
-                            z2
+                            iz2
                         }
                     } else {
-                        1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2)
+                        l0 * iz0 + l1 * iz1 + l2 * iz2
                     };
-                    z.to_bits() & !OCCLUDER
+                    surface_key(iz)
                 } else {
                     flat
                 };
-                if packed < *c {
+                if packed > *c {
                     *c = packed;
                 }
             }
@@ -917,7 +931,6 @@ fn raster_cell(
     let rel = |p: &Proj| ((p.u - o.u) as f32, (p.v - o.v) as f32);
     let (pa, pc, pd) = (rel(&q[0]), rel(&q[2]), rel(&q[3]));
     let iz = q.map(|p| 1.0 / p.z as f32);
-    let zs = q.map(|p| p.z as f32);
     // Triangle A = (1, 0, 2) and B = (1, 3, 2), both with origin q[1]: barycentrics of the 2nd / 3rd corner.
     let setup = |e1: (f32, f32), e2: (f32, f32)| {
         let area = e1.0 * e2.1 - e1.1 * e2.0;
@@ -931,17 +944,18 @@ fn raster_cell(
     let tb = setup(pd, pc);
     const EPS: f32 = -1e-5;
     let du0 = (x0 as F - o.u) as f32;
-    let pick = |l: [f32; 3], z: [f32; 3], izv: [f32; 3]| -> f32 {
+    // 1/z at a pixel: the nearest corner's, or interpolated (linear in 1/z is exact for planes).
+    let pick = |l: [f32; 3], izv: [f32; 3]| -> f32 {
         if nearest_vertex {
             if l[0] >= l[1] && l[0] >= l[2] {
-                z[0]
+                izv[0]
             } else if l[1] >= l[2] {
-                z[1]
+                izv[1]
             } else {
-                z[2]
+                izv[2]
             }
         } else {
-            1.0 / (l[0] * izv[0] + l[1] * izv[1] + l[2] * izv[2])
+            l[0] * izv[0] + l[1] * izv[1] + l[2] * izv[2]
         }
     };
     for y in y0..=y1 {
@@ -964,13 +978,12 @@ fn raster_cell(
                 let inb = (b0 >= EPS) & (b1 >= EPS) & (b2 >= EPS);
                 let sa = a0 * iz[1] + a1 * iz[0] + a2 * iz[2];
                 let sb = b0 * iz[1] + b1 * iz[3] + b2 * iz[2];
-                let z = 1.0 / if ina { sa } else { sb };
                 let packed = if ina | inb {
-                    z.to_bits() & !OCCLUDER
+                    surface_key(if ina { sa } else { sb })
                 } else {
                     EMPTY
                 };
-                *c = (*c).min(packed);
+                *c = (*c).max(packed);
                 a1 += sa1;
                 a2 += sa2;
                 b1 += sb1;
@@ -981,24 +994,16 @@ fn raster_cell(
         for c in row.iter_mut() {
             let a0 = 1.0 - a1 - a2;
             let b0 = 1.0 - b1 - b2;
-            let z = if a0 >= EPS && a1 >= EPS && a2 >= EPS {
-                Some(pick(
-                    [a0, a1, a2],
-                    [zs[1], zs[0], zs[2]],
-                    [iz[1], iz[0], iz[2]],
-                ))
+            let iz = if a0 >= EPS && a1 >= EPS && a2 >= EPS {
+                Some(pick([a0, a1, a2], [iz[1], iz[0], iz[2]]))
             } else if b0 >= EPS && b1 >= EPS && b2 >= EPS {
-                Some(pick(
-                    [b0, b1, b2],
-                    [zs[1], zs[3], zs[2]],
-                    [iz[1], iz[3], iz[2]],
-                ))
+                Some(pick([b0, b1, b2], [iz[1], iz[3], iz[2]]))
             } else {
                 None
             };
-            if let Some(z) = z {
-                let packed = z.to_bits() & !OCCLUDER;
-                if packed < *c {
+            if let Some(iz) = iz {
+                let packed = surface_key(iz);
+                if packed > *c {
                     *c = packed;
                 }
             }
