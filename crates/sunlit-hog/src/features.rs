@@ -395,34 +395,22 @@ dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_r
 /// block column, then all offsets 1, ...), so consecutive updates never hit the same histogram and do not
 /// wait on each other's stores.
 #[allow(clippy::too_many_arguments)]
-fn scatter_row(
-    starts: &[u32],
-    entries: &[(u32, f32)],
-    nbins: usize,
-    step: usize,
-    g0: &[f32],
-    g1: &[f32],
-    q0: &[u32],
-    h: &mut [f32],
-) {
-    let hlen = h.len();
+fn scatter_row(votes: &Votes, step: usize, g0: &[f32], g1: &[f32], q0: &[u32], h: &mut [f32]) {
+    let (starts, entries, nbins) = (&votes.starts[..], &votes.entries[..], votes.nbins);
     let n = g0
         .len()
         .min(g1.len())
         .min(q0.len())
         .min(starts.len().saturating_sub(1));
     h.fill(0.0);
-    let ok = q0[..n].iter().all(|&b| (b as usize) < nbins)
-        && entries.iter().all(|&(o, _)| o as usize + nbins < hlen)
-        && starts[..=n]
-            .windows(2)
-            .all(|w| w[0] <= w[1] && w[1] as usize <= entries.len());
+    // The vote table was checked once when built (`Votes::new`); per row only the bins and `h` need checking.
+    let ok = h.len() == votes.hlen && q0[..n].iter().all(|&b| (b as usize) < nbins);
     if !ok || step == 0 {
         return;
     }
     #[cfg(target_arch = "x86_64")]
     // SAFETY: every write is at `off + b0` and `off + b0 + 1` with off + nbins < hlen and b0 < nbins
-    // (checked above), inside `h`; CSR ranges are ordered and inside `entries` (checked above).
+    // (checked by `Votes::new` and above), inside `h`; CSR ranges are ordered and inside `entries` (`Votes::new`).
     unsafe {
         use std::arch::x86_64::*;
         let base = h.as_mut_ptr();
@@ -599,6 +587,31 @@ fn diff_impl(prev: &[f32], cur: &[f32], next: &[f32], dx: &mut [f32], dy: &mut [
 }
 dispatch!(fn diff(prev: &[f32], cur: &[f32], next: &[f32], dx: &mut [f32], dy: &mut [f32]) -> () = diff_impl);
 
+/// A checked vote table: `starts` has one range per pixel, ordered, inside `entries`, and every entry's
+/// histogram (with its spare bin) lies inside a row of `hlen` values. `scatter_row` relies on this.
+struct Votes {
+    starts: Vec<u32>,
+    entries: Vec<(u32, f32)>,
+    nbins: usize,
+    hlen: usize,
+}
+
+impl Votes {
+    fn new(starts: Vec<u32>, entries: Vec<(u32, f32)>, nbins: usize, hlen: usize) -> Option<Self> {
+        let ok = !starts.is_empty()
+            && entries.iter().all(|&(o, _)| o as usize + nbins < hlen)
+            && starts
+                .windows(2)
+                .all(|w| w[0] <= w[1] && w[1] as usize <= entries.len());
+        ok.then_some(Self {
+            starts,
+            entries,
+            nbins,
+            hlen,
+        })
+    }
+}
+
 /// CSR vote targets of every region column: which (block column, cell column) histograms pixel x feeds.
 fn column_taps(
     spec: &HogSpec,
@@ -675,6 +688,10 @@ pub(crate) fn block_map(
         .map(|k| reflect101(region.x0 - 1 + k as isize, width))
         .collect();
     let (starts, entries) = column_taps(spec, region.w, step.0, nbx);
+    let votes = Votes::new(starts, entries, nbins, hlen).ok_or(HogError::InvalidParam {
+        field: "block geometry",
+        reason: "vote table out of range".into(),
+    })?;
     let inner = inner_run(&xm);
     let rows = (nby - 1) * step.1 + bh; // only rows some block uses
     let row_stride = width * nch;
@@ -743,7 +760,7 @@ pub(crate) fn block_map(
                     &mut s.q0,
                     &mut s.q1,
                 );
-                scatter_row(&starts, &entries, nbins, step.0, &s.g0, &s.g1, &s.q0, h);
+                scatter_row(&votes, step.0, &s.g0, &s.g1, &s.q0, h);
             }
         });
     let l = spec.block_len;

@@ -77,7 +77,54 @@ fn hline_impl<const CH: usize>(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]
     }
 }
 crate::simd::dispatch!(fn hline1(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) -> () = hline_impl::<1>);
-crate::simd::dispatch!(fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) -> () = hline_impl::<3>);
+
+/// Colour rows: SSE4.1 (under the AVX2 check) handles one pixel per step, the scalar form the last pixel.
+fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
+    let n = x0.len().min(w1.len()).min(out.len() / 3);
+    #[cfg(target_arch = "x86_64")]
+    {
+        // Each step reads 8 values at x0 and writes 4 bytes: keep both inside the slices.
+        let fits = x0[..n].iter().all(|&i| i as usize + 8 <= v.len());
+        if crate::simd::has_avx2() && n > 1 && fits {
+            // SAFETY: AVX2 (so SSE4.1) present; reads `v[i..i + 8]` with i + 8 <= v.len() (checked) and writes
+            // `out[3x..3x + 4]` for x < n - 1, inside `out` (len >= 3n).
+            unsafe { hline3_sse41(v, &x0[..n - 1], &w1[..n - 1], out) };
+            hline_impl::<3>(
+                v,
+                &x0[n - 1..n],
+                &w1[n - 1..n],
+                &mut out[3 * (n - 1)..3 * n],
+            );
+            return;
+        }
+    }
+    hline_impl::<3>(v, x0, w1, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn hline3_sse41(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
+    use std::arch::x86_64::*;
+    let round = _mm_set1_epi32(1 << 15);
+    let vp = v.as_ptr();
+    let op = out.as_mut_ptr();
+    for (x, (&i, &b)) in x0.iter().zip(w1).enumerate() {
+        let raw = _mm_loadu_si128(vp.add(i as usize) as *const __m128i);
+        let lo = _mm_cvtepu16_epi32(raw); // p0 p1 p2 q0
+        let hi = _mm_cvtepu16_epi32(_mm_srli_si128::<8>(raw)); // q1 q2 . .
+        let q = _mm_alignr_epi8::<12>(hi, lo); // q0 q1 q2 .
+        let r = _mm_add_epi32(
+            _mm_add_epi32(
+                _mm_mullo_epi32(lo, _mm_set1_epi32(256 - b as i32)),
+                _mm_mullo_epi32(q, _mm_set1_epi32(b as i32)),
+            ),
+            round,
+        );
+        let r = _mm_srli_epi32::<16>(r);
+        let bytes = _mm_packus_epi16(_mm_packus_epi32(r, r), _mm_setzero_si128());
+        (op.add(3 * x) as *mut i32).write_unaligned(_mm_cvtsi128_si32(bytes));
+    }
+}
 
 /// Resizes an interleaved 8-bit image with `ch` (1 or 3) channels from `sw x sh` to `dw x dh`.
 ///
@@ -105,7 +152,7 @@ pub(crate) fn resize_u8(
     out.par_chunks_mut(row_len * 8)
         .enumerate()
         .for_each(|(chunk, rows)| {
-            let mut v = vec![0u16; (sw + 1) * ch];
+            let mut v = vec![0u16; (sw + 1) * ch + 8];
             for (k, orow) in rows.chunks_mut(row_len).enumerate() {
                 let t = ty[chunk * 8 + k];
                 vline(
