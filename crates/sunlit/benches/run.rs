@@ -9,9 +9,7 @@ use sunlit::demo;
 use sunlit::pipeline::{ModalityChoice, Pipeline, PipelineSpec};
 use sunlit_core::Frame;
 use sunlit_hog::{DetectorSpec, IrMapping, Model};
-use sunlit_people::{
-    DepthFilterSpec, DepthNoise, FollowSpec, FusionSpec, GroundPlane, LightingSpec, TrackerSpec,
-};
+use sunlit_people::{GroundPlane, GroundSource, PeopleSpec};
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 
 fn main() {
@@ -33,20 +31,15 @@ fn frames() -> &'static [Frame] {
 }
 
 fn pipeline(modality: ModalityChoice) -> Pipeline {
+    let ground = GroundPlane::from_height_tilt(demo::CAMERA_HEIGHT_M, 0.0).expect("ground");
     let spec = PipelineSpec {
         modality,
         color_detect_size: (960, 540),
         ir_mapping: IrMapping::default(),
         ir_detector: DetectorSpec::default(),
         color_detector: DetectorSpec::default(),
-        depth_filter: DepthFilterSpec::default(),
         denoise: DenoiseSpec::new(DenoiseOptions::default()).expect("denoise"),
-        tracker: TrackerSpec::default(),
-        follow: FollowSpec::default(),
-        lighting: LightingSpec::default(),
-        fusion: FusionSpec::default(),
-        ground: GroundPlane::from_height_tilt(demo::CAMERA_HEIGHT_M, 0.0).expect("ground"),
-        noise: DepthNoise::default(),
+        people: PeopleSpec::with_ground(GroundSource::Fixed(ground)),
         adaptive_lighting: true,
     };
     Pipeline::new(

@@ -1,13 +1,13 @@
-//! The per-frame pipeline behind `sunlit run`: detection on IR and/or colour, the depth filter, 3D people,
-//! fusion, tracking and the follow target. No file IO here: frames in, records out.
+//! The per-frame pipeline behind `sunlit run`: detection on IR and/or colour, then the people stage
+//! (`sunlit_people::People`: depth filter, 3D, fusion, tracking, follow target). No file IO here: frames in,
+//! records out.
 //!
 //! Per frame:
 //! 1. depth is cleaned (range limits, flying pixels; `sunlit_register::denoise`);
-//! 2. the colour image's lighting is measured (`LightingStats`) and turned into modality weights;
-//! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG → depth filter on the depth grid;
-//!    colour: downscaled to the detection size → HOG → depth registered onto that grid → depth filter;
-//! 4. kept detections are located in 3D and on the ground, fused across modalities (a person seen by both
-//!    counts once), then tracked (Kalman + Hungarian) and the follow target is updated.
+//! 2. the colour image's lighting is measured first, so a modality the light makes useless is not even run;
+//! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG on the depth grid;
+//!    colour: downscaled to the detection size → HOG, with depth registered onto that grid;
+//! 4. `People::process` judges every detection by depth, locates, fuses, tracks and follows.
 //!
 //! Track boxes live on the depth grid for `--modality ir` and on the full-resolution colour grid otherwise.
 
@@ -16,9 +16,8 @@ use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_people::{
-    color_box_from_depth, fuse, locate, DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome,
-    FollowSpec, FollowState, FollowTarget, FusionSpec, GroundPlane, LightingCondition,
-    LightingSpec, LightingStats, Located, ModalityWeights, Observation, Tracker, TrackerSpec,
+    ColorInput, FilterOutcome, FollowState, LightingCondition, LightingSpec, LightingStats,
+    ModalityWeights, People, PeopleFrame, PeopleSpec, TrackStatus,
 };
 use sunlit_register::{denoise, DenoiseSpec, RegisterSpec, Registration, Upsample};
 
@@ -40,16 +39,10 @@ pub struct PipelineSpec {
     pub ir_mapping: IrMapping,
     pub ir_detector: DetectorSpec,
     pub color_detector: DetectorSpec,
-    pub depth_filter: DepthFilterSpec,
     pub denoise: DenoiseSpec,
-    pub tracker: TrackerSpec,
-    pub follow: FollowSpec,
-    pub lighting: LightingSpec,
-    pub fusion: FusionSpec,
-    /// Camera height and tilt (radians, positive = looking down) of the ToF camera above the ground.
-    pub ground: GroundPlane,
-    pub noise: DepthNoise,
-    /// Apply the lighting weights (off = colour and IR always weigh 1).
+    /// Depth filter, ground, lighting, fusion, tracker and follow target. Its `box_grid` is set by `modality`.
+    pub people: PeopleSpec,
+    /// Weigh the modalities by the measured lighting (off: colour and IR always weigh 1).
     pub adaptive_lighting: bool,
 }
 
@@ -65,8 +58,6 @@ pub enum PipelineError {
     People(#[from] sunlit_people::PeopleError),
     #[error("camera: {0}")]
     Camera(#[from] sunlit_camera::CameraError),
-    #[error("{0}")]
-    Invalid(String),
 }
 
 /// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full resolution).
@@ -164,7 +155,7 @@ fn ms(t: std::time::Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// The pipeline with its state (tracker, follow target, temporal buffers).
+/// The pipeline with its state (the people stage carries tracker and follow target).
 pub struct Pipeline {
     spec: PipelineSpec,
     calib: RgbdCalibration,
@@ -172,11 +163,12 @@ pub struct Pipeline {
     color_detect_cam: CameraModel,
     ir_detector: Detector,
     color_detector: Detector,
-    filter: DepthFilter,
     registration: Option<Registration>,
     registered: Image<DepthMm>,
-    tracker: Tracker,
-    follow: FollowTarget,
+    /// Stands in for a missing or unusable depth frame: every detection is then rejected for lack of depth and
+    /// the tracks coast.
+    no_depth: Image<DepthMm>,
+    people: People,
 }
 
 impl Pipeline {
@@ -184,7 +176,7 @@ impl Pipeline {
     pub fn new(
         calib: RgbdCalibration,
         model: Model,
-        spec: PipelineSpec,
+        mut spec: PipelineSpec,
     ) -> Result<Self, PipelineError> {
         let (dw, dh) = spec.color_detect_size;
         let k = calib.color.intrinsics.scaled_to(dw, dh)?;
@@ -201,14 +193,26 @@ impl Pipeline {
         } else {
             None
         };
+        spec.people.box_grid = if spec.modality == ModalityChoice::Ir {
+            Modality::Ir
+        } else {
+            Modality::Color
+        };
+        if !spec.adaptive_lighting {
+            spec.people.lighting = LightingSpec::new(sunlit_people::LightingOptions {
+                color_weight_dark: 1.0,
+                color_weight_glare: 1.0,
+                color_weight_overexposed: 1.0,
+                ..Default::default()
+            })?;
+        }
         Ok(Self {
             ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
             color_detector: Detector::new(model, spec.color_detector.clone())?,
-            filter: DepthFilter::new(spec.depth_filter),
             registered: Image::new(dw, dh),
+            no_depth: Image::new(calib.depth.width(), calib.depth.height()),
             registration,
-            tracker: Tracker::new(spec.tracker),
-            follow: FollowTarget::new(spec.follow),
+            people: People::new(spec.people, calib)?,
             color_detect_cam,
             calib,
             spec,
@@ -233,21 +237,15 @@ impl Pipeline {
     pub fn process(&mut self, frame: &Frame) -> Result<FrameResult, PipelineError> {
         let mut warnings = Vec::new();
         let mut tm = StageTimes::default();
-        let t_frame = std::time::Instant::now();
         let want_ir = self.spec.modality != ModalityChoice::Color;
         let want_color = self.spec.modality != ModalityChoice::Ir;
         let dk = self.calib.depth.intrinsics;
 
-        // Depth: required by every path (the depth filter); checked against the calibration.
         let t = std::time::Instant::now();
         let depth = match &frame.depth_mm {
             Some(d) if d.size() == (dk.width, dk.height) => {
-                let (clean, _) = denoise(
-                    d,
-                    frame.ir.as_ref().filter(|ir| ir.size() == d.size()),
-                    &self.spec.denoise,
-                )?;
-                Some(clean)
+                let ir = frame.ir.as_ref().filter(|ir| ir.size() == d.size());
+                Some(denoise(d, ir, &self.spec.denoise)?.0)
             }
             Some(d) => {
                 warnings.push(format!(
@@ -264,9 +262,10 @@ impl Pipeline {
                 None
             }
         };
+        tm.denoise = ms(t);
 
-        let color = match (&frame.color, want_color) {
-            (Some(c), true) => {
+        let color = match &frame.color {
+            Some(c) if want_color => {
                 let ck = &self.calib.color.intrinsics;
                 if c.size() == (ck.width, ck.height) {
                     Some(c)
@@ -281,76 +280,37 @@ impl Pipeline {
                     None
                 }
             }
-            (None, true) if want_color => {
+            None if want_color => {
                 warnings.push("no colour frame".into());
                 None
             }
             _ => None,
         };
 
-        tm.denoise = ms(t);
+        // Lighting first: a colour image the light has ruined is not worth detecting on.
         let t = std::time::Instant::now();
-        let lighting = match color {
+        let color_weight = match color {
             Some(c) => {
                 let stats = LightingStats::measure(c)?;
-                let condition = self.spec.lighting.classify(&stats);
-                let weights = if self.spec.adaptive_lighting {
-                    self.spec.lighting.weights(condition)
-                } else {
-                    ModalityWeights {
-                        color: 1.0,
-                        ir: 1.0,
-                    }
-                };
-                Some(LightingRecord {
-                    stats,
-                    condition,
-                    weights,
-                })
+                self.spec
+                    .people
+                    .lighting
+                    .weights(self.spec.people.lighting.classify(&stats))
+                    .color
             }
-            None => None,
+            None => 0.0,
         };
-        let weights = lighting
-            .as_ref()
-            .map(|l| l.weights)
-            .unwrap_or(ModalityWeights {
-                color: 1.0,
-                ir: 1.0,
-            });
-
         tm.lighting = ms(t);
-        let mut records = Vec::new();
-        let mut ir_located = Vec::new();
-        let mut ir_rec_idx = Vec::new();
-        if want_ir && weights.ir > 0.0 {
+
+        let mut ir_dets = Vec::new();
+        if want_ir {
             match (&frame.ir, &depth) {
-                (Some(ir), Some(depth)) if ir.size() == depth.size() => {
+                (Some(ir), Some(d)) if ir.size() == d.size() => {
                     let t = std::time::Instant::now();
-                    let grey = ir_to_gray8(ir, &self.spec.ir_mapping);
-                    let dets = self.ir_detector.detect_gray(&grey)?;
+                    ir_dets = self
+                        .ir_detector
+                        .detect_gray(&ir_to_gray8(ir, &self.spec.ir_mapping))?;
                     tm.ir_detect = ms(t);
-                    for det in dets {
-                        let out = self.filter.apply(&det, depth, &dk)?;
-                        if let Some(p) = out
-                            .kept
-                            .then(|| {
-                                locate(
-                                    &out,
-                                    &self.calib.depth,
-                                    Some(&self.spec.ground),
-                                    &self.spec.noise,
-                                )
-                            })
-                            .flatten()
-                        {
-                            ir_located.push(Located {
-                                detection: det,
-                                person: p,
-                            });
-                            ir_rec_idx.push(records.len());
-                        }
-                        records.push(record(Modality::Ir, &det, &out, 1.0));
-                    }
                 }
                 (Some(_), Some(_)) => warnings.push("IR and depth sizes differ: IR skipped".into()),
                 (None, _) => warnings.push("no IR frame".into()),
@@ -359,119 +319,108 @@ impl Pipeline {
             }
         }
 
-        let mut color_located = Vec::new();
-        let mut color_rec_idx = Vec::new();
         let color_scale =
             self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
-        if want_color && weights.color > 0.0 {
-            if let (Some(c), Some(depth), Some(reg)) = (color, &depth, self.registration.as_mut()) {
+        let mut color_dets = Vec::new();
+        let mut registered = None;
+        if let (Some(c), Some(d), Some(reg)) = (color, &depth, self.registration.as_mut()) {
+            if color_weight > 0.0 {
                 let t = std::time::Instant::now();
                 let small = downscale_rgb(c, self.spec.color_detect_size);
                 tm.color_resize = ms(t);
                 let t = std::time::Instant::now();
-                reg.depth_to_color_into(depth, None, &mut self.registered)?;
+                reg.depth_to_color_into(d, None, &mut self.registered)?;
                 tm.color_register = ms(t);
-                let ck = self.color_detect_cam.intrinsics;
+                registered = Some(&self.registered);
                 let t = std::time::Instant::now();
-                let dets = self.color_detector.detect_rgb(&small)?;
+                color_dets = self.color_detector.detect_rgb(&small)?;
                 tm.color_detect = ms(t);
-                for det in dets {
-                    let out = self.filter.apply(&det, &self.registered, &ck)?;
-                    if let Some(p) = out
-                        .kept
-                        .then(|| locate(&out, &self.color_detect_cam, None, &self.spec.noise))
-                        .flatten()
-                    {
-                        color_located.push(Located {
-                            detection: det,
-                            person: p,
-                        });
-                        color_rec_idx.push(records.len());
-                    }
-                    records.push(record(Modality::Color, &det, &out, color_scale));
-                }
             }
         }
 
-        // Fuse, then track on the ground.
-        let fused = fuse(
-            &ir_located,
-            &color_located,
-            &self.calib.color_from_depth,
-            weights,
-            &self.spec.fusion,
-        );
-        let mut observations = Vec::with_capacity(fused.len());
-        let mut obs_records = Vec::with_capacity(fused.len());
-        for f in &fused {
-            let ground = self.spec.ground.to_ground(f.depth_frame_m);
-            // the box for MOT output, on the track grid
-            let bbox = match (self.spec.modality, f.ir, f.color) {
-                (ModalityChoice::Ir, Some(i), _) => ir_located[i].detection.person,
-                (_, _, Some(c)) => color_located[c].detection.person.scaled(color_scale),
-                (_, Some(i), None) => {
-                    let l = &ir_located[i];
-                    color_box_from_depth(
-                        &l.detection.person,
-                        l.person.camera_m[2],
-                        &self.calib,
-                        &self.calib.color,
-                    )
-                    .unwrap_or(l.detection.person)
-                }
-                _ => continue,
-            };
-            let appearance = color.and_then(|c| {
-                let b = if self.spec.modality == ModalityChoice::Ir {
-                    None
-                } else {
-                    Some(bbox)
-                };
-                b.and_then(|b| sunlit_people::ColorHistogram::from_torso(c, &b))
-            });
-            let cov = f.ir.and_then(|i| ir_located[i].person.ground_cov);
-            observations.push(Observation {
-                ground_cov: cov,
-                camera_m: Some(f.depth_frame_m),
-                score: f.confidence,
-                appearance,
-                ..Observation::at(ground, bbox)
-            });
-            obs_records.push(
-                f.ir.map(|i| ir_rec_idx[i])
-                    .into_iter()
-                    .chain(f.color.map(|c| color_rec_idx[c]))
-                    .collect::<Vec<_>>(),
-            );
-        }
-        let tracks = self.tracker.update(frame.timestamp_ns, &observations)?;
+        let t = std::time::Instant::now();
+        let r = self.people.process(&PeopleFrame {
+            timestamp_ns: frame.timestamp_ns,
+            depth: depth.as_ref().unwrap_or(&self.no_depth),
+            ir_detections: &ir_dets,
+            color: color.map(|image| ColorInput {
+                image,
+                detections: &color_dets,
+                registered_depth: registered,
+                camera: &self.color_detect_cam,
+            }),
+        })?;
+        let mut records: Vec<DetectionRecord> = ir_dets
+            .iter()
+            .zip(&r.ir_outcomes)
+            .map(|(d, o)| record(Modality::Ir, d, o, 1.0))
+            .chain(
+                color_dets
+                    .iter()
+                    .zip(&r.color_outcomes)
+                    .map(|(d, o)| record(Modality::Color, d, o, color_scale)),
+            )
+            .collect();
+        // Which detection each updated track took: its box is the fused person's box on the track grid, and the
+        // person's sources are the k-th kept detection of each modality (kept detections are located in order).
+        let kept_of = |m: Modality| -> Vec<usize> {
+            records
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.modality == m && d.kept)
+                .map(|(i, _)| i)
+                .collect()
+        };
+        let (kept_ir, kept_color) = (kept_of(Modality::Ir), kept_of(Modality::Color));
+        let box_grid = self.spec.people.box_grid;
         let mut track_records = Vec::new();
-        for t in tracks {
-            if let Some(o) = t.observation {
-                for &ri in obs_records.get(o).map(Vec::as_slice).unwrap_or(&[]) {
-                    records[ri].track_id = Some(t.id);
+        for t in r
+            .tracks
+            .iter()
+            .filter(|t| t.status == TrackStatus::Confirmed && t.updated)
+        {
+            let person = r.people.iter().find(|p| {
+                let b = if box_grid == Modality::Ir {
+                    p.ir_box
+                } else {
+                    p.color_box
+                };
+                b == Some(t.bbox)
+            });
+            if let Some(p) = person {
+                for ri in p
+                    .fused
+                    .ir
+                    .and_then(|i| kept_ir.get(i))
+                    .into_iter()
+                    .chain(p.fused.color.and_then(|i| kept_color.get(i)))
+                {
+                    records[*ri].track_id = Some(t.id);
                 }
             }
-            if t.status == sunlit_people::TrackStatus::Confirmed && t.updated {
-                track_records.push(TrackRecord {
-                    id: t.id,
-                    bbox: t.bbox.to_array(),
-                    score: t.score,
-                    camera_m: t.camera_m,
-                    ground_m: t.position_m,
-                    velocity_mps: t.velocity_mps,
-                });
-            }
+            let s = if box_grid == Modality::Color {
+                color_scale
+            } else {
+                1.0
+            };
+            track_records.push(TrackRecord {
+                id: t.id,
+                bbox: t.bbox.scaled(s).to_array(),
+                score: t.score,
+                camera_m: t.camera_m,
+                ground_m: t.position_m,
+                velocity_mps: t.velocity_mps,
+            });
         }
-        let follow = self.follow.update(frame.timestamp_ns, tracks);
-        tm.people = (ms(t_frame)
-            - tm.denoise
-            - tm.lighting
-            - tm.ir_detect
-            - tm.color_resize
-            - tm.color_register
-            - tm.color_detect)
-            .max(0.0);
+        tm.people = ms(t);
+        let lighting = match (r.lighting, r.condition) {
+            (Some(stats), Some(condition)) => Some(LightingRecord {
+                stats,
+                condition,
+                weights: r.weights,
+            }),
+            _ => None,
+        };
         Ok(FrameResult {
             frame: frame.index + 1,
             timestamp_ns: frame.timestamp_ns,
@@ -479,7 +428,7 @@ impl Pipeline {
             lighting,
             detections: records,
             tracks: track_records,
-            follow,
+            follow: r.follow,
             warnings,
             timings_ms: tm,
         })

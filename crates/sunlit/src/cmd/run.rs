@@ -15,8 +15,8 @@ use sunlit_hog::IrMapping;
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::recording::{PairingStats, Recording, Stream};
 use sunlit_people::{
-    DepthFilterOptions, DepthFilterSpec, DepthNoise, FollowMode, FollowOptions, FollowSpec,
-    FusionSpec, GroundPlane, LightingSpec, RuleName, TrackerSpec,
+    DepthFilterOptions, DepthFilterSpec, FollowMode, FollowOptions, FollowSpec, GroundFitSpec,
+    GroundPlane, GroundSource, PeopleSpec, RuleName,
 };
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 
@@ -67,6 +67,9 @@ pub struct Args {
     /// Downward tilt of the ToF camera (degrees).
     #[arg(long, default_value_t = 0.0)]
     pub camera_tilt_deg: f64,
+    /// Fit the ground plane to the depth (every 30 frames) instead of using --camera-height / --camera-tilt-deg.
+    #[arg(long)]
+    pub estimate_ground: bool,
     /// Depth filter rule.
     #[arg(long, value_enum, default_value_t = DepthRuleArg::Band)]
     pub depth_rule: DepthRuleArg,
@@ -134,6 +137,7 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
             tolerance_ms: 30.0,
             camera_height: sunlit::demo::CAMERA_HEIGHT_M,
             camera_tilt_deg: 0.0,
+            estimate_ground: false,
             depth_rule: DepthRuleArg::Band,
             min_height: 1.0,
             max_height: 2.1,
@@ -256,23 +260,28 @@ pub fn pipeline_spec(
         },
         ..Default::default()
     })?;
+    let plane =
+        GroundPlane::from_height_tilt(args.camera_height, args.camera_tilt_deg.to_radians())?;
+    let ground = if args.estimate_ground {
+        GroundSource::Estimate {
+            spec: GroundFitSpec::default(),
+            every_frames: 30,
+        }
+    } else {
+        GroundSource::Fixed(plane)
+    };
     Ok(PipelineSpec {
         modality: args.modality,
         color_detect_size,
         ir_mapping: IrMapping::default(),
         ir_detector: det(0)?,
         color_detector: det(0)?,
-        depth_filter,
         denoise: DenoiseSpec::new(DenoiseOptions::default())?,
-        tracker: TrackerSpec::default(),
-        follow,
-        lighting: LightingSpec::default(),
-        fusion: FusionSpec::default(),
-        ground: GroundPlane::from_height_tilt(
-            args.camera_height,
-            args.camera_tilt_deg.to_radians(),
-        )?,
-        noise: DepthNoise::default(),
+        people: PeopleSpec {
+            filter: depth_filter,
+            follow,
+            ..PeopleSpec::with_ground(ground)
+        },
         adaptive_lighting: args.lighting == LightingMode::Auto,
     })
 }
