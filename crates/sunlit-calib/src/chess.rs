@@ -168,6 +168,30 @@ fn candidates(b: &Plane) -> Vec<Cand> {
     out
 }
 
+/// Whether the ring of radius `r` around `(x, y)` looks like a chessboard X-junction: four light/dark sectors,
+/// point-symmetric. T-junctions at the board's edge (two sectors plus the white border) fail both tests.
+fn x_junction(b: &Plane, x: f64, y: f64, r: f64) -> bool {
+    const N: usize = 24;
+    let mut v = [0f64; N];
+    for (k, s) in v.iter_mut().enumerate() {
+        let a = k as f64 * std::f64::consts::TAU / N as f64;
+        *s = b.bilinear(x + r * a.cos(), y + r * a.sin());
+    }
+    let m = v.iter().sum::<f64>() / N as f64;
+    let contrast = v.iter().map(|s| (s - m).abs()).sum::<f64>() / N as f64;
+    if contrast < 0.5 {
+        return false;
+    }
+    let asym = (0..N)
+        .map(|k| (v[k] - v[(k + N / 2) % N]).abs())
+        .sum::<f64>()
+        / N as f64;
+    let changes = (0..N)
+        .filter(|&k| (v[k] > m) != (v[(k + 1) % N] > m))
+        .count();
+    changes == 4 && asym < 0.7 * contrast
+}
+
 fn opposite(a: &Cand, b: &Cand) -> bool {
     !a.polar || (2.0 * (a.theta - b.theta)).cos() < -0.5
 }
@@ -247,7 +271,15 @@ fn detect_at(b: &Plane, board: &BoardSpec) -> std::result::Result<Vec<[f64; 2]>,
         if tried[seed] {
             continue;
         }
-        let Some(grid) = grow(&c, &buckets, seed, board.cols.max(board.rows) as i32 + 2) else {
+        let x_corner =
+            |i: usize, spacing: f64| x_junction(b, c[i].x, c[i].y, (0.25 * spacing).max(2.0));
+        let Some(grid) = grow(
+            &c,
+            &buckets,
+            seed,
+            board.cols.max(board.rows) as i32 + 2,
+            &x_corner,
+        ) else {
             tried[seed] = true;
             continue;
         };
@@ -330,7 +362,14 @@ pub(crate) fn extent(g: &Grid) -> (usize, usize) {
     ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize)
 }
 
-pub(crate) fn grow(c: &[Cand], buckets: &Buckets, seed: usize, limit: i32) -> Option<Grid> {
+/// `accept(i, spacing)` vets a candidate once the local grid spacing is known.
+pub(crate) fn grow(
+    c: &[Cand],
+    buckets: &Buckets,
+    seed: usize,
+    limit: i32,
+    accept: &dyn Fn(usize, f64) -> bool,
+) -> Option<Grid> {
     let s = c[seed];
     // Nearest opposite-polarity neighbour, then the nearest one roughly perpendicular to it.
     let near = |rad: f64, ok: &dyn Fn(usize) -> bool| {
@@ -351,6 +390,11 @@ pub(crate) fn grow(c: &[Cand], buckets: &Buckets, seed: usize, limit: i32) -> Op
         let cos = (ax * bx + ay * by) / (la * lb);
         cos.abs() < 0.6 && lb < la * 2.0
     })?;
+    let lb = (c[b].x - s.x).hypot(c[b].y - s.y);
+    let sp = la.min(lb);
+    if !(accept(seed, sp) && accept(a, sp) && accept(b, sp)) {
+        return None;
+    }
     let mut grid: Grid = HashMap::new();
     let mut used = vec![false; c.len()];
     for (k, i) in [((0, 0), seed), ((1, 0), a), ((0, 1), b)] {
@@ -384,7 +428,7 @@ pub(crate) fn grow(c: &[Cand], buckets: &Buckets, seed: usize, limit: i32) -> Op
                 };
                 !used[i] && c[i].r >= 0.45 * local_r && polarity
             });
-            if let Some(i) = found {
+            if let Some(i) = found.filter(|&i| accept(i, spacing)) {
                 grid.insert(k, i);
                 used[i] = true;
                 added = true;

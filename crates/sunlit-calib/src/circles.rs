@@ -82,7 +82,7 @@ pub fn find_circle_grid(img: &Image<Gray8>, spec: &CircleSpec) -> Result<Vec<[f6
         if tried[seed] {
             continue;
         }
-        let Some(grid) = grow(&cands, &buckets, seed, limit) else {
+        let Some(grid) = grow(&cands, &buckets, seed, limit, &|_, _| true) else {
             tried[seed] = true;
             continue;
         };

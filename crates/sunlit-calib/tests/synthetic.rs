@@ -504,3 +504,61 @@ fn circle_grids_match_opencv_find_circles_grid() {
         assert!(worst < 0.05, "{kind:?}: {worst}");
     }
 }
+
+#[test]
+fn chessboard_survives_blur_uneven_light_and_ir_contrast() {
+    let cam = camera(levels()[1]);
+    let ps = poses(&cam, 3);
+    let truth = project_all(&cam, &ps, 0.0, 0);
+    let spec = ChessSpec::new(board(), 7).unwrap();
+    let mut g = Gauss::new(9);
+    for (k, (pose, want)) in ps.iter().zip(&truth).enumerate() {
+        // Defocus (PSF 2.5 px), a shadow darkening the left part to 20%, and noise.
+        let img = render_board(&board(), &cam, pose, 2, 2.5);
+        let w = img.width();
+        let lit = Image::<sunlit_core::Gray8>::from_vec(
+            w,
+            img.height(),
+            img.as_slice()
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    let light = (0.2 + 0.8 * (i % w) as f64 / w as f64).min(1.0);
+                    (v as f64 * light + 1.5 * g.normal())
+                        .round()
+                        .clamp(0.0, 255.0) as u8
+                })
+                .collect(),
+        )
+        .unwrap();
+        let got = find_chessboard(&lit, &spec).unwrap_or_else(|e| panic!("view {k}: {e}"));
+        let worst = got
+            .iter()
+            .zip(want)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        assert!(worst < 0.25, "view {k}: worst {worst} px");
+        // The same view as 16-bit IR (dim, offset) through the contrast stretch.
+        let ir = Image::<sunlit_core::Ir16>::from_vec(
+            w,
+            img.height(),
+            img.as_slice().iter().map(|&v| 300 + v as u16 * 6).collect(),
+        )
+        .unwrap();
+        let gray = sunlit_calib::ir_to_gray8(&ir, 1.0, 99.0);
+        assert_eq!(find_chessboard(&gray, &spec).unwrap().len(), 54);
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    /// Arbitrary pixels (and sizes) never panic the detectors: a board or a clear "not found".
+    #[test]
+    fn detectors_never_panic_on_random_images(w in 1usize..120, h in 1usize..120, seed in 0u64..1_000_000) {
+        let mut g = Gauss::new(seed);
+        let img = Image::<sunlit_core::Gray8>::from_fn(w, h, |_, _| (g.uniform() * 256.0) as u8);
+        let _ = find_chessboard(&img, &ChessSpec::new(BoardSpec::chessboard(3, 2, 0.01).unwrap(), 3).unwrap());
+        let circles = BoardSpec::new(sunlit_calib::BoardKind::SymmetricCircles, 3, 2, 0.01).unwrap();
+        let _ = sunlit_calib::find_circle_grid(&img, &sunlit_calib::CircleSpec::new(circles).unwrap());
+    }
+}
