@@ -70,7 +70,7 @@ impl Default for RegisterOptions {
             occlusion: Occlusion::Footprint,
             max_jump: 0.03,
             occlusion_tolerance: 0.01,
-            jbu_radius: 4,
+            jbu_radius: 3,
             jbu_sigma_space: 2.5,
             jbu_sigma_color: 24.0,
         }
