@@ -1241,6 +1241,9 @@ fn yaml_str(s: &str) -> String {
         && !s.ends_with(|c: char| c.is_whitespace() || c == ':')
         && !s.starts_with(char::is_whitespace)
         && !s.contains(char::is_control)
+        // `---` / `...` at a line start are document markers.
+        && !s.starts_with("---")
+        && !s.starts_with("...")
         && !s.contains(": ")
         && !s.contains(" #")
         && !s.contains([',', '[', ']', '{', '}', '\n', '\t', '\r']);
