@@ -462,9 +462,12 @@ pub fn calibrate_intrinsics(
     let obj = board.object_points();
     let n = obj.len();
     let m = 2 * n * views.len();
-    let residuals = |p: &[f64], out: &mut [f64]| {
+    let residuals = |p: &[f64], only: Option<usize>, out: &mut [f64]| {
         let (k, d) = lay.unpack(&p[..nk]);
         for (v, pts) in views.iter().enumerate() {
+            if only.is_some_and(|o| o != v) {
+                continue;
+            }
             let pose = pose_from(&p[nk + 6 * v..nk + 6 * v + 6]);
             for (j, (x, uv)) in obj.iter().zip(pts).enumerate() {
                 let q = project(&k, &d, &pose, *x);
@@ -473,7 +476,15 @@ pub fn calibrate_intrinsics(
             }
         }
     };
-    let res = lm::minimise(residuals, p0, m, o.max_iterations);
+    let blocks = lm::Blocks {
+        ranges: (0..views.len())
+            .map(|v| (2 * n * v, 2 * n * (v + 1)))
+            .collect(),
+        of_param: (0..p0.len())
+            .map(|j| (j >= nk).then(|| (j - nk) / 6))
+            .collect(),
+    };
+    let res = lm::minimise(residuals, p0, m, o.max_iterations, Some(&blocks));
     let (k, d) = lay.unpack(&res.params[..nk]);
     let intr = Intrinsics::new(width, height, k[0], k[1], k[2], k[3]).map_err(|e| {
         CalibError::Diverged {
@@ -576,7 +587,7 @@ pub fn board_pose(
     let mut p0 = Vec::with_capacity(6);
     pose_params(&pose0, &mut p0);
     let res = lm::minimise(
-        |p: &[f64], out: &mut [f64]| {
+        |p: &[f64], _: Option<usize>, out: &mut [f64]| {
             let pose = pose_from(p);
             for (j, (x, uv)) in obj.iter().zip(corners).enumerate() {
                 let q = project(&k, &d, &pose, *x);
@@ -587,6 +598,7 @@ pub fn board_pose(
         p0,
         2 * obj.len(),
         50,
+        None,
     );
     Ok(pose_from(&res.params))
 }

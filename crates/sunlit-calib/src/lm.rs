@@ -11,44 +11,71 @@ pub(crate) struct LmResult {
     pub iterations: usize,
 }
 
-fn jacobian(f: &(impl Fn(&[f64], &mut [f64]) + Sync), p: &[f64], m: usize) -> DMatrix<f64> {
+/// Residual blocks: parameters local to one block (a view's pose) only move that block's residuals, so their
+/// Jacobian columns cost one block's evaluation instead of all of them.
+pub(crate) struct Blocks {
+    /// Residual range `[start, end)` of each block.
+    pub ranges: Vec<(usize, usize)>,
+    /// The block a parameter is local to, or `None` for parameters every residual depends on.
+    pub of_param: Vec<Option<usize>>,
+}
+
+/// `f(p, None, out)` writes all residuals; `f(p, Some(b), out)` at least block `b`'s range.
+pub(crate) trait Residuals: Fn(&[f64], Option<usize>, &mut [f64]) + Sync {}
+impl<T: Fn(&[f64], Option<usize>, &mut [f64]) + Sync> Residuals for T {}
+
+fn jacobian(f: &impl Residuals, p: &[f64], m: usize, blocks: Option<&Blocks>) -> DMatrix<f64> {
     use rayon::prelude::*;
     let n = p.len();
-    let cols: Vec<Vec<f64>> = (0..n)
+    let cols: Vec<(usize, Vec<f64>)> = (0..n)
         .into_par_iter()
         .map(|j| {
             let h = 1e-6 * p[j].abs().max(1e-2);
+            let block = blocks.and_then(|b| b.of_param.get(j).copied().flatten());
+            let (lo, hi) = match (block, blocks) {
+                (Some(k), Some(b)) => b.ranges[k],
+                _ => (0, m),
+            };
             let mut q = p.to_vec();
             let mut rp = vec![0.0; m];
             let mut rm = vec![0.0; m];
             q[j] = p[j] + h;
-            f(&q, &mut rp);
+            f(&q, block, &mut rp);
             q[j] = p[j] - h;
-            f(&q, &mut rm);
-            rp.iter()
-                .zip(&rm)
+            f(&q, block, &mut rm);
+            let col = rp[lo..hi]
+                .iter()
+                .zip(&rm[lo..hi])
                 .map(|(a, b)| (a - b) / (2.0 * h))
-                .collect()
+                .collect();
+            (lo, col)
         })
         .collect();
-    DMatrix::from_fn(m, n, |i, j| cols[j][i])
+    let mut jac = DMatrix::zeros(m, n);
+    for (j, (lo, col)) in cols.iter().enumerate() {
+        for (k, v) in col.iter().enumerate() {
+            jac[(lo + k, j)] = *v;
+        }
+    }
+    jac
 }
 
 /// Minimises `Σ f(p)²` from `p0`; `f` writes `m` residuals.
 pub(crate) fn minimise(
-    f: impl Fn(&[f64], &mut [f64]) + Sync,
+    f: impl Residuals,
     p0: Vec<f64>,
     m: usize,
     max_iter: usize,
+    blocks: Option<&Blocks>,
 ) -> LmResult {
     let n = p0.len();
     let mut p = p0;
     let mut r = vec![0.0; m];
-    f(&p, &mut r);
+    f(&p, None, &mut r);
     let mut cost: f64 = r.iter().map(|v| v * v).sum();
     let mut mu = 1e-3;
     let mut iterations = 0;
-    let mut jac = jacobian(&f, &p, m);
+    let mut jac = jacobian(&f, &p, m, blocks);
     for _ in 0..max_iter {
         iterations += 1;
         let jtj = jac.transpose() * &jac;
@@ -66,7 +93,7 @@ pub(crate) fn minimise(
             let delta = ch.solve(&(-&jtr));
             let q: Vec<f64> = p.iter().zip(delta.iter()).map(|(a, d)| a + d).collect();
             let mut rq = vec![0.0; m];
-            f(&q, &mut rq);
+            f(&q, None, &mut rq);
             let cq: f64 = rq.iter().map(|v| v * v).sum();
             if cq.is_finite() && cq < cost {
                 let rel = (cost - cq) / cost.max(1e-300);
@@ -77,7 +104,7 @@ pub(crate) fn minimise(
                 mu = (mu / 3.0).max(1e-12);
                 improved = true;
                 if rel < 1e-14 || step < 1e-14 {
-                    return finish(&f, p, m, cost, iterations);
+                    return finish(&f, p, m, cost, iterations, blocks);
                 }
                 break;
             }
@@ -86,19 +113,20 @@ pub(crate) fn minimise(
         if !improved {
             break;
         }
-        jac = jacobian(&f, &p, m);
+        jac = jacobian(&f, &p, m, blocks);
     }
-    finish(&f, p, m, cost, iterations)
+    finish(&f, p, m, cost, iterations, blocks)
 }
 
 fn finish(
-    f: &(impl Fn(&[f64], &mut [f64]) + Sync),
+    f: &impl Residuals,
     p: Vec<f64>,
     m: usize,
     cost: f64,
     iterations: usize,
+    blocks: Option<&Blocks>,
 ) -> LmResult {
-    let jac = jacobian(f, &p, m);
+    let jac = jacobian(f, &p, m, blocks);
     let jtj = jac.transpose() * &jac;
     let jtj_inv = jtj.try_inverse();
     LmResult {

@@ -121,10 +121,13 @@ pub fn calibrate_stereo(
             (lay_a.unpack(&p[..na]), lay_b.unpack(&p[na..na + nb]))
         }
     };
-    let residuals = |p: &[f64], out: &mut [f64]| {
+    let residuals = |p: &[f64], only: Option<usize>, out: &mut [f64]| {
         let ((ka, da), (kb, db)) = cams(p);
         let rel = pose_from(&p[off_rel..off_rel + 6]);
         for v in 0..nv {
+            if only.is_some_and(|o| o != v) {
+                continue;
+            }
             let pa = pose_from(&p[off_pose + 6 * v..off_pose + 6 * v + 6]);
             let pb = rel.then(&pa);
             for (j, x) in obj.iter().enumerate() {
@@ -139,7 +142,13 @@ pub fn calibrate_stereo(
         }
     };
     let m = 4 * n * nv;
-    let res = lm::minimise(residuals, p0, m, o.max_iterations);
+    let blocks = lm::Blocks {
+        ranges: (0..nv).map(|v| (4 * n * v, 4 * n * (v + 1))).collect(),
+        of_param: (0..p0.len())
+            .map(|j| (j >= off_pose).then(|| (j - off_pose) / 6))
+            .collect(),
+    };
+    let res = lm::minimise(residuals, p0, m, o.max_iterations, Some(&blocks));
     let p = &res.params;
     let ((ka2, da2), (kb2, db2)) = cams(p);
     let b_from_a = pose_from(&p[off_rel..off_rel + 6]);
