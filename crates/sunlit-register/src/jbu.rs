@@ -45,10 +45,9 @@ pub(crate) fn fill_holes(
     let (bw, bh) = (w.div_ceil(BLOCK), h.div_ceil(BLOCK));
     let mut occ = vec![false; bw * bh];
     for (y, row) in src.chunks_exact(w).enumerate() {
-        for (x, &z) in row.iter().enumerate() {
-            if z != 0 {
-                occ[(y / BLOCK) * bw + x / BLOCK] = true;
-            }
+        let o = &mut occ[(y / BLOCK) * bw..(y / BLOCK + 1) * bw];
+        for (flag, chunk) in o.iter_mut().zip(row.chunks(BLOCK)) {
+            *flag |= chunk.iter().fold(0u16, |m, &z| m | z) != 0;
         }
     }
     let g = guide.as_slice();
