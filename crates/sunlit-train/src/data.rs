@@ -1,7 +1,7 @@
 //! Training windows: positives from person crops (window at the crop's centre), random negative windows from
 //! person-free images at random scales.
 
-use crate::features::{mirror_rgb, pyramid_scales, resize_rgb, WindowFeatures};
+use crate::features::{mirror_rgb, pyramid_scales, WindowFeatures};
 use crate::rng::SplitMix64;
 use crate::{Result, TrainError};
 use std::collections::HashMap;
@@ -104,7 +104,7 @@ pub fn random_negative_descriptors(
         let level = if (lw, lh) == image.size() {
             image.clone()
         } else {
-            resize_rgb(image, lw, lh)?
+            sunlit_hog::resize_linear_exact_rgb(image, lw, lh)
         };
         let x = rng.below((lw - window.0) / 8 + 1) * 8;
         let y = rng.below((lh - window.1) / 8 + 1) * 8;

@@ -1,9 +1,10 @@
 //! [`WindowFeatures`] over `sunlit-hog`'s OpenCV-compatible descriptor.
 //!
-//! Scanning here is written against `sunlit-hog`'s block maps: each pyramid level's blocks are computed once
-//! and a window's score is the sum of its blocks' dot products, so no descriptor is copied unless kept.
+//! Scanning (for mining and validation) is written against `sunlit-hog`'s block maps on OpenCV's pyramid
+//! (bit-exact `INTER_LINEAR_EXACT` levels): each level's blocks are computed once and a window's score is the sum
+//! of its blocks' dot products, so no descriptor is copied unless kept. Full detection is `sunlit_hog::Detector`.
 
-use crate::features::{crop_rgb, pyramid_scales, resize_rgb, Hit, Scan, WindowFeatures};
+use crate::features::{crop_rgb, pyramid_scales, Hit, Scan, WindowFeatures};
 use crate::svm::{dot_f32, LinearSvm};
 use crate::{Result, TrainError};
 use sunlit_core::{BBox, Image, Rgb8};
@@ -146,10 +147,11 @@ impl WindowFeatures for HogFeatures {
                 (image.width() as f64 / s).round() as usize,
                 (image.height() as f64 / s).round() as usize,
             );
+            // OpenCV's bit-exact INTER_LINEAR_EXACT, as the detector's pyramid: mining sees the detector's levels.
             let level = if (lw, lh) == image.size() {
                 image.clone()
             } else {
-                resize_rgb(image, lw, lh)?
+                sunlit_hog::resize_linear_exact_rgb(image, lw, lh)
             };
             let map = self
                 .spec
@@ -199,9 +201,28 @@ impl WindowFeatures for HogFeatures {
     }
 
     fn detect(&self, image: &Image<Rgb8>, model: &LinearSvm) -> Result<Vec<(BBox, f64)>> {
-        let scan = self.scan(image, model, 0.0, 0)?;
-        let raw: Vec<(BBox, f64)> = scan.hits.iter().map(|h| (h.window, h.score)).collect();
-        Ok(group_rectangles(&raw, self.group_threshold, 0.2))
+        // sunlit-hog's detector (what `sunlit detect` runs): threshold 0, OpenCV grouping, this pyramid step.
+        let m = sunlit_hog::Model::new(
+            self.spec.params().clone(),
+            model.weights.clone(),
+            model.bias,
+        )
+        .map_err(hog_err)?;
+        let spec = sunlit_hog::DetectorSpec::builder()
+            .scale(self.scale_step)
+            .grouping(sunlit_hog::Grouping::OpenCv {
+                threshold: self.group_threshold,
+                eps: 0.2,
+            })
+            .build()
+            .map_err(hog_err)?;
+        let det = sunlit_hog::Detector::new(m, spec).map_err(hog_err)?;
+        Ok(det
+            .detect_rgb(image)
+            .map_err(hog_err)?
+            .into_iter()
+            .map(|d| (d.window, d.score))
+            .collect())
     }
 }
 
