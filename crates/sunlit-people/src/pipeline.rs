@@ -123,6 +123,8 @@ pub struct People {
     follow: FollowTarget,
     ground: Option<GroundPlane>,
     frames: usize,
+    /// The colour detection grid's camera, for colour-grid boxes in frames without a colour image.
+    color_camera: Option<CameraModel>,
 }
 
 impl People {
@@ -145,7 +147,16 @@ impl People {
             calib,
             ground,
             frames: 0,
+            color_camera: None,
         })
+    }
+
+    /// The camera of the colour detection grid. With it, people seen only by IR get a colour-grid box (and
+    /// tracks on the colour grid keep updating) in frames that have no colour image, as when colour runs at half
+    /// the ToF rate.
+    pub fn with_color_camera(mut self, camera: CameraModel) -> Self {
+        self.color_camera = Some(camera);
+        self
     }
 
     /// Runs one frame. Errors for images that do not match the calibration or a timestamp before the previous
@@ -243,7 +254,11 @@ impl People {
             let z_color = c.color_from_depth.apply(fp.depth_frame_m)[2];
             let ir = fp.ir.and_then(|i| ir_located.get(i));
             let co = fp.color.and_then(|i| color_located.get(i));
-            let color_cam = f.color.as_ref().map(|col| col.camera);
+            let color_cam = f
+                .color
+                .as_ref()
+                .map(|col| col.camera)
+                .or(self.color_camera.as_ref());
             let ir_box = match (ir, co, color_cam) {
                 (Some(l), _, _) => Some(l.detection.person),
                 (None, Some(l), Some(cam)) => {

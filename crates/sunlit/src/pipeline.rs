@@ -212,7 +212,7 @@ impl Pipeline {
             registered: Image::new(dw, dh),
             no_depth: Image::new(calib.depth.width(), calib.depth.height()),
             registration,
-            people: People::new(spec.people, calib)?,
+            people: People::new(spec.people, calib)?.with_color_camera(color_detect_cam),
             color_detect_cam,
             calib,
             spec,
