@@ -13,6 +13,20 @@
 //! - `simd`: runtime AVX2 dispatch of the hot loops.
 //!
 //! Algorithm crate: no IO, prints nothing; every bad input is a [`HogError`].
+//!
+//! ```
+//! use sunlit_core::{Image, Ir16};
+//! use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, Grouping, IrMapping, Model};
+//!
+//! let model = Model::builtin("opencv-default").unwrap(); // or Model::from_opencv(&yaml_or_xml_text)
+//! let spec = DetectorSpec::builder().hit_threshold(0.0).upscale(1.0).grouping(Grouping::default()).build().unwrap();
+//! let det = Detector::new(model, spec).unwrap();
+//! let ir = Image::<Ir16>::from_fn(512, 424, |x, y| ((x * 37 + y * 11) % 4000) as u16);
+//! let people = det.detect_gray(&ir_to_gray8(&ir, &IrMapping::default())).unwrap();
+//! for p in &people {
+//!     assert!(p.score.is_finite() && p.window.w > 0.0); // boxes in input-image pixels
+//! }
+//! ```
 
 // `x % n != 0` instead of `is_multiple_of` keeps the workspace MSRV (1.85).
 #![allow(clippy::manual_is_multiple_of)]
