@@ -10,11 +10,13 @@
 //! assert!(Image::<DepthMm>::from_vec(2, 2, vec![1, 2, 3]).is_err());
 //! ```
 
+mod assignment;
 mod error;
 mod frame;
 mod geometry;
 mod image;
 
+pub use assignment::assign;
 pub use error::CoreError;
 pub use frame::{Frame, Modality};
 pub use geometry::{BBox, Detection};

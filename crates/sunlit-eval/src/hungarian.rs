@@ -1,112 +1,29 @@
-//! Minimum-cost assignment on a dense rectangular `f64` matrix.
-//!
-//! Written here (about 60 lines, shortest augmenting paths with potentials) rather than taken from `lsap`: it is
-//! all the workspace needs, and the tracking metrics must reproduce py-motmetrics' optimum exactly, so the
-//! invalid-pair handling stays in our hands.
+//! Minimum-cost assignment for the tracking metrics, on top of `sunlit_core::assign` (the workspace's one
+//! rectangular Hungarian solver, shared with the tracker): dense costs, and py-motmetrics' partial semantics.
 
 /// Solves `min Σ cost[r][c]` over assignments of every row of the smaller side, returning `(row, col)` pairs
 /// sorted by row. `cost` is `rows × cols`, row-major; entries must be finite.
 pub(crate) fn assign(cost: &[f64], rows: usize, cols: usize) -> Vec<(usize, usize)> {
-    if rows == 0 || cols == 0 || cost.len() != rows * cols {
-        return Vec::new();
-    }
-    if rows > cols {
-        let mut t = vec![0.0; rows * cols];
-        for r in 0..rows {
-            for c in 0..cols {
-                t[c * rows + r] = cost[r * cols + c];
-            }
-        }
-        let mut out: Vec<(usize, usize)> = assign(&t, cols, rows)
-            .into_iter()
-            .map(|(c, r)| (r, c))
-            .collect();
-        out.sort_unstable();
-        return out;
-    }
-    // Rows n ≤ columns m; 1-based arrays with a virtual column 0 (the classic potentials formulation).
-    let (n, m) = (rows, cols);
-    let mut u = vec![0.0f64; n + 1];
-    let mut v = vec![0.0f64; m + 1];
-    let mut p = vec![0usize; m + 1]; // p[j]: row assigned to column j
-    let mut way = vec![0usize; m + 1];
-    let mut minv = vec![0.0f64; m + 1];
-    let mut used = vec![false; m + 1];
-    for i in 1..=n {
-        p[0] = i;
-        let mut j0 = 0usize;
-        minv.iter_mut().for_each(|x| *x = f64::INFINITY);
-        used.iter_mut().for_each(|x| *x = false);
-        loop {
-            used[j0] = true;
-            let i0 = p[j0];
-            let mut delta = f64::INFINITY;
-            let mut j1 = 0usize;
-            for j in 1..=m {
-                if !used[j] {
-                    let cur = cost[(i0 - 1) * m + (j - 1)] - u[i0] - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
-                    }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
-                    }
-                }
-            }
-            if j1 == 0 {
-                break; // cannot happen with finite costs; guards against NaN input
-            }
-            for j in 0..=m {
-                if used[j] {
-                    u[p[j]] += delta;
-                    v[j] -= delta;
-                } else {
-                    minv[j] -= delta;
-                }
-            }
-            j0 = j1;
-            if p[j0] == 0 {
-                break;
-            }
-        }
-        loop {
-            let j1 = way[j0];
-            p[j0] = p[j1];
-            j0 = j1;
-            if j0 == 0 {
-                break;
-            }
-        }
-    }
-    let mut out: Vec<(usize, usize)> = (1..=m)
-        .filter(|&j| p[j] != 0)
-        .map(|j| (p[j] - 1, j - 1))
-        .collect();
-    out.sort_unstable();
-    out
+    sunlit_core::assign(cost, rows, cols)
+        .map(|a| {
+            a.into_iter()
+                .enumerate()
+                .filter_map(|(r, c)| c.map(|c| (r, c)))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// Minimum-cost matching of maximum cardinality over the valid (`Some`) entries: py-motmetrics' semantics
-/// (invalid pairs priced above any all-valid alternative, then dropped).
+/// (invalid pairs priced above any all-valid alternative, then dropped — `sunlit_core::assign` treats non-finite
+/// costs exactly so).
 pub(crate) fn assign_partial(
     cost: &[Option<f64>],
     rows: usize,
     cols: usize,
 ) -> Vec<(usize, usize)> {
-    let max_abs = cost.iter().flatten().fold(None, |acc: Option<f64>, &c| {
-        Some(acc.map_or(c.abs(), |a| a.max(c.abs())))
-    });
-    let Some(max_abs) = max_abs else {
-        return Vec::new();
-    };
-    let large = 2.0 * rows.min(cols) as f64 * (max_abs + 1.0) + 1.0;
-    let dense: Vec<f64> = cost.iter().map(|c| c.unwrap_or(large)).collect();
+    let dense: Vec<f64> = cost.iter().map(|c| c.unwrap_or(f64::INFINITY)).collect();
     assign(&dense, rows, cols)
-        .into_iter()
-        .filter(|&(r, c)| cost[r * cols + c].is_some())
-        .collect()
 }
 
 #[cfg(test)]

@@ -26,6 +26,20 @@ pub enum PeopleError {
     NoGroundPlane { reason: String },
 }
 
+impl From<sunlit_core::CoreError> for PeopleError {
+    fn from(e: sunlit_core::CoreError) -> Self {
+        match e {
+            sunlit_core::CoreError::Invalid { field, reason } => {
+                PeopleError::InvalidInput { field, reason }
+            }
+            other => PeopleError::InvalidInput {
+                field: "input",
+                reason: other.to_string(),
+            },
+        }
+    }
+}
+
 pub(crate) fn spec(field: &'static str, reason: impl Into<String>) -> PeopleError {
     PeopleError::InvalidSpec {
         field,

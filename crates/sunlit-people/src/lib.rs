@@ -39,7 +39,6 @@
 #![allow(clippy::needless_range_loop)]
 
 mod appearance;
-mod assignment;
 mod depth_filter;
 mod error;
 mod follow;
@@ -51,7 +50,6 @@ mod rng;
 mod tracker;
 
 pub use appearance::{ColorHistogram, HISTOGRAM_BINS};
-pub use assignment::assign;
 pub use depth_filter::{
     DepthFilter, DepthFilterOptions, DepthFilterSpec, DepthRule, FilterOutcome, RejectReason,
     RuleName,
@@ -70,4 +68,5 @@ pub use lighting::{
 pub use pipeline::{
     ColorInput, GroundSource, People, PeopleFrame, PeopleResult, PeopleSpec, PersonOut,
 };
+pub use sunlit_core::assign;
 pub use tracker::{Observation, Track, TrackStatus, Tracker, TrackerOptions, TrackerSpec};

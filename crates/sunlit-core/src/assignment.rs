@@ -1,7 +1,16 @@
 //! Rectangular minimum-cost assignment (Hungarian method with potentials, O(n² m)).
+//!
+//! Shared by the tracker (track ↔ detection), fusion (IR ↔ colour) and the tracking metrics (py-motmetrics'
+//! optimum): one solver, so they agree on ties and on forbidden pairs.
 
-use crate::error::input;
-use crate::PeopleError;
+use crate::CoreError;
+
+fn input(field: &'static str, reason: impl Into<String>) -> CoreError {
+    CoreError::Invalid {
+        field,
+        reason: reason.into(),
+    }
+}
 
 /// Assigns rows to columns minimising the total cost; `costs` is row-major `rows x cols`.
 ///
@@ -10,13 +19,13 @@ use crate::PeopleError;
 /// same input (the method has no randomness).
 ///
 /// ```
-/// use sunlit_people::assign;
+/// use sunlit_core::assign;
 /// let c = [4.0, 1.0, 3.0,
 ///          2.0, 0.0, 5.0];
 /// assert_eq!(assign(&c, 2, 3).unwrap(), vec![Some(1), Some(0)]);
 /// assert_eq!(assign(&[f64::INFINITY], 1, 1).unwrap(), vec![None]);
 /// ```
-pub fn assign(costs: &[f64], rows: usize, cols: usize) -> Result<Vec<Option<usize>>, PeopleError> {
+pub fn assign(costs: &[f64], rows: usize, cols: usize) -> Result<Vec<Option<usize>>, CoreError> {
     let expected = rows
         .checked_mul(cols)
         .ok_or_else(|| input("assignment size", format!("{rows}x{cols} overflows")))?;
@@ -66,11 +75,7 @@ pub fn assign(costs: &[f64], rows: usize, cols: usize) -> Result<Vec<Option<usiz
 }
 
 /// Core for `n <= m`: returns the column of every row.
-fn hungarian(
-    n: usize,
-    m: usize,
-    a: impl Fn(usize, usize) -> f64,
-) -> Result<Vec<usize>, PeopleError> {
+fn hungarian(n: usize, m: usize, a: impl Fn(usize, usize) -> f64) -> Result<Vec<usize>, CoreError> {
     let inf = f64::INFINITY;
     let mut u = vec![0.0; n + 1];
     let mut v = vec![0.0; m + 1];
