@@ -1,16 +1,11 @@
 //! `sunlit register` end to end on a generated frame, and its bad-input behaviour: a clear error naming the file
 //! and field, a non-zero exit, and no partial outputs.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use sunlit_testdata::TempDir;
+mod common;
 
-fn sunlit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sunlit"))
-        .args(args)
-        .output()
-        .expect("run sunlit")
-}
+use common::{generate, sunlit};
+use std::path::{Path, PathBuf};
+use sunlit_testdata::TempDir;
 
 fn first(dir: &Path) -> PathBuf {
     let mut v: Vec<_> = std::fs::read_dir(dir)
@@ -32,19 +27,7 @@ struct Frame {
 
 fn frame() -> Frame {
     let tmp = TempDir::new("cli-register");
-    let out = tmp.path().join("demo");
-    let o = sunlit(&[
-        "demo",
-        "--out",
-        out.to_str().unwrap(),
-        "--generate-only",
-        "--fps",
-        "1",
-        "--color-size",
-        "480x270",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rec = out.join("recording");
+    let rec = generate(tmp.path(), "1");
     Frame {
         calib: rec.join("calibration.toml"),
         depth: first(&rec.join("depth")),

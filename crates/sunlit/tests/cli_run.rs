@@ -1,35 +1,13 @@
 //! `sunlit run` and `sunlit demo` end to end: a generated recording, damaged on purpose.
 
-use std::path::Path;
-use std::process::Command;
-use sunlit_testdata::TempDir;
+mod common;
 
-fn sunlit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sunlit"))
-        .args(args)
-        .output()
-        .expect("run sunlit")
-}
+use common::{generate, sunlit};
+use std::path::Path;
+use sunlit_testdata::TempDir;
 
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-/// Generates the demo recording at `fps` (small colour) under `dir`; returns the recording folder.
-fn generate(dir: &Path, fps: &str) -> std::path::PathBuf {
-    let out = dir.join("demo");
-    let o = sunlit(&[
-        "demo",
-        "--out",
-        out.to_str().unwrap(),
-        "--generate-only",
-        "--fps",
-        fps,
-        "--color-size",
-        "480x270",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out.join("recording")
 }
 
 #[test]
