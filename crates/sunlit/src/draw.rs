@@ -120,9 +120,17 @@ mod tests {
         assert_eq!(img.pixel(2, 2).unwrap(), &RED);
         assert_eq!(img.pixel(6, 5).unwrap(), &RED);
         assert_eq!(img.pixel(4, 3).unwrap(), &[0, 0, 0]);
+        // edges outside the image are not drawn; the parts inside are
         rect(&mut img, &BBox::new(-5.0, -5.0, 100.0, 100.0), GREEN, 2);
-        assert_eq!(img.pixel(0, 5).unwrap(), &GREEN);
+        assert_eq!(img.pixel(0, 5).unwrap(), &[0, 0, 0]);
+        rect(&mut img, &BBox::new(-5.0, 8.0, 10.0, 5.0), GREEN, 1);
+        assert_eq!(img.pixel(0, 8).unwrap(), &GREEN);
+        assert_eq!(img.pixel(4, 8).unwrap(), &GREEN);
+        assert_eq!(img.pixel(5, 8).unwrap(), &[0, 0, 0]);
+        assert_eq!(img.pixel(4, 9).unwrap(), &GREEN);
+        let before = img.clone();
         rect(&mut img, &BBox::new(f64::NAN, 0.0, 1.0, 1.0), GREEN, 1);
+        assert_eq!(img, before);
     }
 
     #[test]
