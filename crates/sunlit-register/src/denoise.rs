@@ -140,35 +140,56 @@ pub fn denoise(
         let src = out.as_slice().to_vec();
         let tol = o.flying_tolerance as f32;
         let dst = out.as_mut_slice();
+        let min_n = o.flying_min_neighbours;
+        let consistent = |q: u16, zf: f32| q != 0 && (q as f32 - zf).abs() <= tol * zf;
         for y in 0..h {
+            let interior_row = y > 0 && y + 1 < h;
             for x in 0..w {
-                let z = src[y * w + x];
+                let i = y * w + x;
+                let z = src[i];
                 if z == 0 {
                     continue;
                 }
                 let zf = z as f32;
                 let mut n = 0u8;
-                for (dx, dy) in [
-                    (-1, -1),
-                    (0, -1),
-                    (1, -1),
-                    (-1, 0),
-                    (1, 0),
-                    (-1, 1),
-                    (0, 1),
-                    (1, 1),
-                ] {
-                    let (nx, ny) = (x as isize + dx, y as isize + dy);
-                    if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
-                        continue;
+                if interior_row && x > 0 && x + 1 < w {
+                    // Interior: no bounds checks, and stop counting once the pixel has enough support (the
+                    // usual case on smooth surfaces).
+                    for j in [
+                        i - w - 1,
+                        i - w,
+                        i - w + 1,
+                        i - 1,
+                        i + 1,
+                        i + w - 1,
+                        i + w,
+                        i + w + 1,
+                    ] {
+                        n += consistent(src[j], zf) as u8;
+                        if n >= min_n {
+                            break;
+                        }
                     }
-                    let q = src[ny as usize * w + nx as usize];
-                    if q != 0 && (q as f32 - zf).abs() <= tol * zf {
-                        n += 1;
+                } else {
+                    for (dx, dy) in [
+                        (-1, -1),
+                        (0, -1),
+                        (1, -1),
+                        (-1, 0),
+                        (1, 0),
+                        (-1, 1),
+                        (0, 1),
+                        (1, 1),
+                    ] {
+                        let (nx, ny) = (x as isize + dx, y as isize + dy);
+                        if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                            continue;
+                        }
+                        n += consistent(src[ny as usize * w + nx as usize], zf) as u8;
                     }
                 }
-                if n < o.flying_min_neighbours {
-                    dst[y * w + x] = 0;
+                if n < min_n {
+                    dst[i] = 0;
                     stats.flying += 1;
                 }
             }
@@ -258,6 +279,83 @@ impl TemporalFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The flying-pixel rule written the plain way: count all 8 neighbours with bounds checks.
+    fn naive_flying(d: &Image<DepthMm>, tol: f32, min_n: u8) -> Vec<u16> {
+        let (w, h) = d.size();
+        let src = d.as_slice();
+        let mut out = src.to_vec();
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let z = src[(y * w as isize + x) as usize];
+                if z == 0 {
+                    continue;
+                }
+                let mut n = 0;
+                for dy in -1..=1isize {
+                    for dx in -1..=1isize {
+                        let (nx, ny) = (x + dx, y + dy);
+                        if (dx, dy) == (0, 0)
+                            || nx < 0
+                            || ny < 0
+                            || nx >= w as isize
+                            || ny >= h as isize
+                        {
+                            continue;
+                        }
+                        let q = src[(ny * w as isize + nx) as usize];
+                        if q != 0 && (q as f32 - z as f32).abs() <= tol * z as f32 {
+                            n += 1;
+                        }
+                    }
+                }
+                if n < min_n {
+                    out[(y * w as isize + x) as usize] = 0;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_flying_pixel_path_equals_the_plain_rule() {
+        // Piecewise surfaces with holes and random spikes, including the borders.
+        let mut state = 12345u64;
+        let mut rnd = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for min_n in [1u8, 3, 5, 8] {
+            let d = Image::<DepthMm>::from_fn(37, 23, |x, y| {
+                let base = if x < 15 {
+                    1500
+                } else if y < 10 {
+                    2600
+                } else {
+                    4000
+                };
+                match rnd() % 10 {
+                    0 => 0,
+                    1 => 1000 + (rnd() % 5000) as u16,
+                    _ => base + (rnd() % 40) as u16,
+                }
+            });
+            let opts = DenoiseOptions {
+                min_mm: 1,
+                max_mm: 60000,
+                flying_min_neighbours: min_n,
+                ..Default::default()
+            };
+            let (fast, _) = denoise(&d, None, &DenoiseSpec::new(opts).unwrap()).unwrap();
+            assert_eq!(
+                fast.as_slice(),
+                naive_flying(&d, opts.flying_tolerance as f32, min_n).as_slice(),
+                "min {min_n}"
+            );
+        }
+    }
 
     #[test]
     fn flying_pixel_between_surfaces_is_removed_edges_kept() {
