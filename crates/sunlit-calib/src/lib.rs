@@ -9,7 +9,7 @@
 //! - [`calibrate_stereo`]: both cameras, their relative pose (`b_from_a`) and the board poses refined jointly.
 //! - [`depth_offset`]: iai_kinect2's `depthShift` from board poses and the depth measured on the board, with the
 //!   error against distance.
-//! - [`ir_to_gray8`]: percentile contrast stretch so 16-bit IR boards go through the 8-bit detectors.
+//! - 16-bit IR boards go through `sunlit_hog::ir_to_gray8` with a linear 1..99 % stretch (see `sunlit calibrate`).
 //! - [`synth`]: boards rendered through a known camera (tests, benchmarks).
 //!
 //! Everything takes images and returns structured results: no IO, no printing.
@@ -22,7 +22,6 @@ mod error;
 mod geom;
 mod imgproc;
 mod intrinsics;
-mod ir;
 mod lm;
 mod stereo;
 mod subpix;
@@ -38,7 +37,6 @@ pub use intrinsics::{
     board_pose, calibrate_intrinsics, IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec,
     ParamStdDev, ViewFit,
 };
-pub use ir::ir_to_gray8;
 pub use stereo::{calibrate_stereo, StereoCalibration, StereoSpec};
 
 /// Result alias for this crate.

@@ -545,7 +545,17 @@ fn chessboard_survives_blur_uneven_light_and_ir_contrast() {
             img.as_slice().iter().map(|&v| 300 + v as u16 * 6).collect(),
         )
         .unwrap();
-        let gray = sunlit_calib::ir_to_gray8(&ir, 1.0, 99.0);
+        // the contrast stretch boards use: 1st..99th percentile of the non-zero pixels, no gamma
+        let stretch = sunlit_hog::IrMapping::new(
+            sunlit_hog::IrRange::Percentile {
+                low: 1.0,
+                high: 99.0,
+            },
+            1.0,
+            true,
+        )
+        .unwrap();
+        let gray = sunlit_hog::ir_to_gray8(&ir, &stretch);
         assert_eq!(find_chessboard(&gray, &spec).unwrap().len(), 54);
     }
 }

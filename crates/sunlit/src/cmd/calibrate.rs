@@ -7,8 +7,8 @@ use anyhow::{bail, Context, Result};
 use serde_json::json;
 use sunlit_calib::{
     calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, find_circle_grid,
-    ir_to_gray8, BoardKind, BoardSpec, ChessSpec, CircleSpec, IntrinsicsCalibration,
-    IntrinsicsOptions, IntrinsicsSpec, StereoSpec,
+    BoardKind, BoardSpec, ChessSpec, CircleSpec, IntrinsicsCalibration, IntrinsicsOptions,
+    IntrinsicsSpec, StereoSpec,
 };
 use sunlit_camera::formats::{iai, sunlit as sunlit_toml};
 use sunlit_camera::{CameraModel, RgbdCalibration};
@@ -189,7 +189,16 @@ fn intrinsics_spec(f: &FlagArgs) -> Result<IntrinsicsSpec> {
 fn load_gray(path: &Path, ir: bool) -> Result<Image<Gray8>> {
     if ir {
         if let Ok(img) = image_io::read_ir16(path) {
-            return Ok(ir_to_gray8(&img, 1.0, 99.0));
+            // boards want a linear stretch (gamma 1), unlike the detector's default gamma 0.5
+            let stretch = sunlit_hog::IrMapping::new(
+                sunlit_hog::IrRange::Percentile {
+                    low: 1.0,
+                    high: 99.0,
+                },
+                1.0,
+                true,
+            )?;
+            return Ok(sunlit_hog::ir_to_gray8(&img, &stretch));
         }
     }
     Ok(image_io::read_gray8(path)?)
