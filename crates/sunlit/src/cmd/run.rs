@@ -224,18 +224,14 @@ fn print_summary(s: &Summary) {
     println!("outputs: {}", s.out.display());
 }
 
+/// The validated pipeline options for `args`.
 pub fn pipeline_spec(
     args: &Args,
     color_detect_size: (usize, usize),
-    window_h: usize,
 ) -> anyhow::Result<PipelineSpec> {
-    let det = |min_px: usize| -> anyhow::Result<DetectorSpec> {
-        let _ = min_px;
-        Ok(DetectorSpec::builder()
-            .hit_threshold(args.hit_threshold)
-            .build()?)
-    };
-    let _ = window_h;
+    let detector = DetectorSpec::builder()
+        .hit_threshold(args.hit_threshold)
+        .build()?;
     let depth_filter = match args.depth_rule {
         DepthRuleArg::Band => DepthFilterSpec::new(&DepthFilterOptions {
             rule: RuleName::Band,
@@ -274,8 +270,8 @@ pub fn pipeline_spec(
         modality: args.modality,
         color_detect_size,
         ir_mapping: IrMapping::default(),
-        ir_detector: det(0)?,
-        color_detector: det(0)?,
+        ir_detector: detector.clone(),
+        color_detector: detector,
         denoise: DenoiseSpec::new(DenoiseOptions::default())?,
         people: PeopleSpec {
             filter: depth_filter,
@@ -505,7 +501,7 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     let model = sunlit_io::model::load_model(&args.model)?;
     let color_size = (calib.color.width(), calib.color.height());
     let detect_size = detect_size_for(color_size, args.color_detect_size.as_deref())?;
-    let spec = pipeline_spec(args, detect_size, model.window().1)?;
+    let spec = pipeline_spec(args, detect_size)?;
     let color_scale = color_size.0 as f64 / detect_size.0 as f64;
     let mut pipeline = Pipeline::new(calib, model, spec.clone())?;
     let track_grid = pipeline.track_grid();
