@@ -237,6 +237,31 @@ fn duplicate_id(line: usize, frame: u64, id: u64) -> Warning {
     }
 }
 
+/// The `frame,id,left,top,width,height` prefix that MOT ground truth and results share, checked; returns all
+/// fields for the format-specific rest.
+fn mot_prefix(line: usize, l: &str) -> Result<(Vec<&str>, u64, u64, BBox), EvalError> {
+    let f = split_fields(l);
+    if f.len() < 6 {
+        return Err(EvalError::FieldCount {
+            line,
+            expected: 6,
+            found: f.len(),
+        });
+    }
+    let frame = index(line, "frame", f[0])?;
+    let id = index(line, "id", f[1])?;
+    let bbox = checked_box(
+        line,
+        [
+            number(line, "left", f[2])?,
+            number(line, "top", f[3])?,
+            number(line, "width", f[4])?,
+            number(line, "height", f[5])?,
+        ],
+    )?;
+    Ok((f, frame, id, bbox))
+}
+
 /// MOTChallenge `gt.txt`: `frame,id,left,top,w,h[,conf,class,visibility,...]` (commas or whitespace).
 ///
 /// `conf = 0` marks a box to ignore; class 1 (pedestrian) or -1 are people, classes 2, 7, 8, 12 (person on
@@ -246,25 +271,7 @@ pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
     let mut warnings = Vec::new();
     let mut frames: BTreeMap<u64, GtFrame> = BTreeMap::new();
     for (line, l) in lines(text) {
-        let f = split_fields(l);
-        if f.len() < 6 {
-            return Err(EvalError::FieldCount {
-                line,
-                expected: 6,
-                found: f.len(),
-            });
-        }
-        let frame = index(line, "frame", f[0])?;
-        let id = index(line, "id", f[1])?;
-        let bbox = checked_box(
-            line,
-            [
-                number(line, "left", f[2])?,
-                number(line, "top", f[3])?,
-                number(line, "width", f[4])?,
-                number(line, "height", f[5])?,
-            ],
-        )?;
+        let (f, frame, id, bbox) = mot_prefix(line, l)?;
         let conf = f.get(6).map(|s| number(line, "conf", s)).transpose()?;
         let class = f.get(7).map(|s| number(line, "class", s)).transpose()?;
         if let Some(v) = f.get(8) {
@@ -736,25 +743,7 @@ pub fn parse_mot_results(text: &str) -> Result<Predictions, EvalError> {
     let mut warnings = Vec::new();
     let mut frames: BTreeMap<u64, PredFrame> = BTreeMap::new();
     for (line, l) in lines(text) {
-        let f = split_fields(l);
-        if f.len() < 6 {
-            return Err(EvalError::FieldCount {
-                line,
-                expected: 6,
-                found: f.len(),
-            });
-        }
-        let frame = index(line, "frame", f[0])?;
-        let id = index(line, "id", f[1])?;
-        let b = checked_box(
-            line,
-            [
-                number(line, "left", f[2])?,
-                number(line, "top", f[3])?,
-                number(line, "width", f[4])?,
-                number(line, "height", f[5])?,
-            ],
-        )?;
+        let (f, frame, id, b) = mot_prefix(line, l)?;
         let score = f
             .get(6)
             .map(|s| number(line, "conf", s))
