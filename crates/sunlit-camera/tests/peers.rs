@@ -2,7 +2,6 @@
 //! our undistortion map equals `initUndistortRectifyMap` and our remap `cv2.remap`.
 
 use std::fs;
-use std::process::Command;
 
 use sunlit_camera::formats::iai::{parse_calib_camera, write_calib_camera, KINECT2_IR_SIZE};
 use sunlit_camera::formats::opencv::{parse_xml, parse_yaml, FsNode};
@@ -31,19 +30,12 @@ fn opencv_filestorage_and_undistort_map_agree() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/peers/opencv_filestorage.py"
     );
-    let out = Command::new(py)
-        .arg(script)
-        .arg(tmp.path())
-        .arg("512")
-        .arg("424")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let stdout = sunlit_testdata::run_peer(
+        &py,
+        std::path::Path::new(script),
+        &[&tmp.path(), &"512", &"424"],
     );
-    let json = String::from_utf8(out.stdout).unwrap();
+    let json = String::from_utf8(stdout).unwrap();
 
     // OpenCV read exactly our numbers.
     let read: serde_json::Value = serde_json::from_str(&json).unwrap();
@@ -198,18 +190,8 @@ fn azure_kinect_calibration_aligns_depth_edges_with_colour_edges() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/peers/azure_alignment.py"
     );
-    let out = Command::new(py)
-        .arg(script)
-        .arg(&dir)
-        .arg(&cal_path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let scores: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let stdout = sunlit_testdata::run_peer(&py, std::path::Path::new(script), &[&dir, &cal_path]);
+    let scores: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     eprintln!("depth-edge on colour-edge scores: {scores}");
     let ours = scores["sunlit"].as_f64().unwrap();
     assert!(scores["edge_pixels"].as_u64().unwrap() > 50, "{scores}");

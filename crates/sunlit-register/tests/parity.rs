@@ -4,7 +4,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use sunlit_camera::{Distortion, RgbdCalibration, RigidTransform};
 use sunlit_core::{DepthMm, Image};
@@ -38,18 +37,7 @@ fn opencv_register(calib: &RgbdCalibration, depth: &Image<DepthMm>) -> Option<Im
     std::fs::write(&din, bytes).unwrap();
     let dout = dir.path().join("out.u16");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/register_depth.py");
-    let o = Command::new(py)
-        .arg(script)
-        .arg(&pj)
-        .arg(&din)
-        .arg(&dout)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "peer failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    sunlit_testdata::run_peer(&py, &script, &[&pj, &din, &dout]);
     let raw = std::fs::read(&dout).unwrap();
     let v: Vec<u16> = raw
         .chunks_exact(2)

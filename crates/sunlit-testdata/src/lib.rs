@@ -105,3 +105,20 @@ impl Drop for TempDir {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// Runs a peer script (`python script args...`) and returns its stdout; panics with the script's stderr when it
+/// fails, so a broken peer shows why.
+pub fn run_peer(python: &Path, script: &Path, args: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<u8> {
+    let out = Command::new(python)
+        .arg(script)
+        .args(args.iter().map(|a| a.as_ref()))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", python.display()));
+    assert!(
+        out.status.success(),
+        "{} failed: {}",
+        script.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}

@@ -29,18 +29,8 @@ fn exported_yaml_loads_in_opencv_with_the_same_scores() {
     std::fs::write(&yml, model.to_hog_model().unwrap().to_opencv_yaml()).unwrap();
     let script =
         sunlit_testdata::workspace_root().join("crates/sunlit-train/tests/peers/load_hog_yaml.py");
-    let out = std::process::Command::new(py)
-        .arg(script)
-        .arg(&yml)
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let stdout = sunlit_testdata::run_peer(&py, &script, &[&yml, &png]);
+    let v: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     assert_eq!(v["ok"], true);
     assert_eq!(v["win"], serde_json::json!([64, 128]));
     assert_eq!(v["gamma"], true);
