@@ -171,18 +171,10 @@ fn stereo_matches_opencv_with_the_same_model() {
         .collect();
     let script =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/stereo_same_model.py");
-    let out = std::process::Command::new(py)
-        .arg(script)
-        .arg(&r.dir)
-        .args(&names)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let cv: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&r.dir];
+    args.extend(names.iter().map(|n| n as &dyn AsRef<std::ffi::OsStr>));
+    let stdout = sunlit_testdata::run_peer(&py, &script, &args);
+    let cv: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     let s = stereo(&r, true);
     let t: Vec<f64> = cv["T"]
         .as_array()

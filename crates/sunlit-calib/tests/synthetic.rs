@@ -477,22 +477,11 @@ fn circle_grids_match_opencv_find_circles_grid() {
             .unwrap()
             .save(&path)
             .unwrap();
-        let out = std::process::Command::new(&py)
-            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/circles.py"))
-            .args([
-                path.display().to_string(),
-                cols.to_string(),
-                rows.to_string(),
-                flag.to_string(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let cv: Vec<[f64; 2]> = serde_json::from_slice(&out.stdout).unwrap();
+        let script =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/circles.py");
+        let (cols_s, rows_s, flag_s) = (cols.to_string(), rows.to_string(), flag.to_string());
+        let stdout = sunlit_testdata::run_peer(&py, &script, &[&path, &cols_s, &rows_s, &flag_s]);
+        let cv: Vec<[f64; 2]> = serde_json::from_slice(&stdout).unwrap();
         let got = find_circle_grid(&img, &CircleSpec::new(b).unwrap()).unwrap();
         let worst = got
             .iter()

@@ -3,7 +3,6 @@
 //! interchange both ways.
 mod common;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::*;
 use sunlit_core::{Gray8, Image, Ir16, Rgb8};
@@ -14,17 +13,11 @@ fn script() -> PathBuf {
 }
 
 fn run(py: &Path, args: &[&str]) -> serde_json::Value {
-    let out = Command::new(py)
-        .arg(script())
-        .args(args)
-        .output()
-        .expect("run python");
-    assert!(
-        out.status.success(),
-        "peer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("peer JSON")
+    let args: Vec<&dyn AsRef<std::ffi::OsStr>> = args
+        .iter()
+        .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+        .collect();
+    serde_json::from_slice(&sunlit_testdata::run_peer(py, &script(), &args)).expect("peer JSON")
 }
 
 fn save_gray(img: &Image<Gray8>, p: &Path) {
