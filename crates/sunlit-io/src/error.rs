@@ -31,9 +31,35 @@ pub enum IoError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// A ROS message that does not decode; `origin` names the bag and message (or the topic, live).
+    #[error("{origin}{}{msg_type}{}{field}: {reason}", if origin.is_empty() { "" } else { ": " }, if msg_type.is_empty() { "" } else { "." })]
+    Message {
+        origin: String,
+        msg_type: String,
+        field: String,
+        reason: String,
+    },
 }
 
 impl IoError {
+    /// Names where a message error happened (a bag and message, or a topic).
+    pub fn at(self, where_: impl Into<String>) -> Self {
+        match self {
+            IoError::Message {
+                msg_type,
+                field,
+                reason,
+                ..
+            } => IoError::Message {
+                origin: where_.into(),
+                msg_type,
+                field,
+                reason,
+            },
+            other => other,
+        }
+    }
+
     pub(crate) fn fs(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         IoError::Fs {
             path: path.into(),

@@ -7,6 +7,7 @@
 //! - `annotations`: ground-truth and prediction files by path.
 //! - `recording`: recording folders (read, pair streams by timestamp, write).
 //! - `cloud`: point-cloud files.
+//! - `ros`: ROS messages (CDR and ROS 1 wire formats) and their conversion to typed images / camera models.
 //!
 //! Every error names the file (and the field or line where the format allows).
 
@@ -19,6 +20,7 @@ pub mod cloud;
 pub mod image_io;
 pub mod model;
 pub mod recording;
+pub mod ros;
 
 /// Result alias for this crate.
 pub type Result<T, E = IoError> = std::result::Result<T, E>;
