@@ -7,6 +7,7 @@
 //! - `annotations`: ground-truth and prediction files by path.
 //! - `recording`: recording folders (read, pair streams by timestamp, write).
 //! - `cloud`: point-cloud files.
+//! - `bag`: ROS 2 MCAP and ROS 1 bags (indexed random-access reader, writers).
 //! - `ros`: ROS messages (CDR and ROS 1 wire formats) and their conversion to typed images / camera models.
 //!
 //! Every error names the file (and the field or line where the format allows).
@@ -15,6 +16,7 @@ mod error;
 pub use error::IoError;
 
 pub mod annotations;
+pub mod bag;
 pub mod calib;
 pub mod cloud;
 pub mod image_io;

@@ -87,6 +87,12 @@ impl Header {
     }
 }
 
+/// The `header` that starts an image, compressed image or camera info message.
+pub fn leading_header(buf: &[u8], wire: Wire) -> Result<Header, IoError> {
+    let mut r = Reader::new(buf, wire)?;
+    Header::read(&mut r)
+}
+
 fn typed<T>(r: Result<T, IoError>, ty: &str) -> Result<T, IoError> {
     r.map_err(|e| match e {
         IoError::Message {

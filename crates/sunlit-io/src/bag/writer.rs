@@ -1,0 +1,179 @@
+//! Writing bags: MCAP through the `mcap` crate (CDR messages, `ros2msg` schemas, chunk and message indexes), ROS 1
+//! through [`super::ros1::Ros1Writer`]. Written to a temporary file beside the target and renamed on
+//! [`BagWriter::finish`], so a failed conversion leaves nothing half-written.
+
+use super::ros1::Ros1Writer;
+use super::BagFormat;
+use crate::ros::{MsgKind, Wire};
+use crate::{IoError, Result};
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// Chunk compression of written MCAP files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum McapCompression {
+    /// Uncompressed chunks: messages are read in place (fastest to read).
+    #[default]
+    None,
+    Zstd,
+    Lz4,
+}
+
+enum Inner {
+    Mcap {
+        w: Box<mcap::Writer<BufWriter<File>>>,
+        channels: HashMap<(String, MsgKind), u16>,
+        seq: HashMap<u16, u32>,
+    },
+    Ros1(Ros1Writer<BufWriter<File>>),
+}
+
+/// A bag being written. Messages are given already serialised in [`BagWriter::wire`].
+pub struct BagWriter {
+    inner: Option<Inner>,
+    path: PathBuf,
+    tmp: PathBuf,
+}
+
+impl BagWriter {
+    /// Creates a bag of `format` at `path` (an existing file is an error: nothing is overwritten).
+    pub fn create(path: &Path, format: BagFormat, compression: McapCompression) -> Result<Self> {
+        if path.exists() {
+            return Err(IoError::Invalid {
+                path: path.to_path_buf(),
+                reason: "exists; not overwritten".into(),
+            });
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.partial"));
+        let file = File::create(&tmp).map_err(|e| IoError::fs(&tmp, e))?;
+        let out = BufWriter::with_capacity(1 << 20, file);
+        let inner = match format {
+            BagFormat::Mcap => {
+                let opts = mcap::WriteOptions::new()
+                    .profile("ros2")
+                    .library("sunlit")
+                    .compression(match compression {
+                        McapCompression::None => None,
+                        McapCompression::Zstd => Some(mcap::Compression::Zstd),
+                        McapCompression::Lz4 => Some(mcap::Compression::Lz4),
+                    });
+                let w = opts.create(out).map_err(|e| IoError::Invalid {
+                    path: tmp.clone(),
+                    reason: e.to_string(),
+                })?;
+                Inner::Mcap {
+                    w: Box::new(w),
+                    channels: HashMap::new(),
+                    seq: HashMap::new(),
+                }
+            }
+            BagFormat::Ros1 => {
+                Inner::Ros1(Ros1Writer::new(out).map_err(|e| IoError::fs(&tmp, e))?)
+            }
+        };
+        Ok(Self {
+            inner: Some(inner),
+            path: path.to_path_buf(),
+            tmp,
+        })
+    }
+
+    /// The serialisation messages must be in.
+    pub fn wire(&self) -> Wire {
+        match self.inner {
+            Some(Inner::Ros1(_)) => Wire::Ros1,
+            _ => Wire::Cdr,
+        }
+    }
+
+    /// Appends one serialised message of `kind` on `topic`, logged at `time_ns`.
+    pub fn write(&mut self, topic: &str, kind: MsgKind, time_ns: u64, data: &[u8]) -> Result<()> {
+        let tmp = self.tmp.clone();
+        let mcap_err = |e: mcap::McapError| IoError::Invalid {
+            path: tmp.clone(),
+            reason: e.to_string(),
+        };
+        match self.inner.as_mut() {
+            Some(Inner::Mcap { w, channels, seq }) => {
+                let id = match channels.get(&(topic.to_string(), kind)) {
+                    Some(&id) => id,
+                    None => {
+                        let schema = w
+                            .add_schema(
+                                kind.ros2_name(),
+                                "ros2msg",
+                                kind.definition(Wire::Cdr).as_bytes(),
+                            )
+                            .map_err(mcap_err)?;
+                        let id = w
+                            .add_channel(schema, topic, "cdr", &BTreeMap::new())
+                            .map_err(mcap_err)?;
+                        channels.insert((topic.to_string(), kind), id);
+                        id
+                    }
+                };
+                let s = seq.entry(id).or_insert(0);
+                *s += 1;
+                w.write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: id,
+                        sequence: *s,
+                        log_time: time_ns,
+                        publish_time: time_ns,
+                    },
+                    data,
+                )
+                .map_err(mcap_err)
+            }
+            Some(Inner::Ros1(w)) => {
+                let c = w.connection(topic, kind);
+                w.write(c, time_ns, data).map_err(|e| IoError::fs(&tmp, e))
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// Writes the indexes and moves the file into place.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let tmp = self.tmp.clone();
+        match self.inner.take() {
+            Some(Inner::Mcap { mut w, .. }) => {
+                w.finish().map_err(|e| IoError::Invalid {
+                    path: tmp.clone(),
+                    reason: e.to_string(),
+                })?;
+                w.into_inner()
+                    .into_inner()
+                    .map_err(|e| IoError::fs(&tmp, e.into_error()))?
+                    .sync_all()
+                    .map_err(|e| IoError::fs(&tmp, e))?;
+            }
+            Some(Inner::Ros1(w)) => {
+                let out = w.finish().map_err(|e| IoError::fs(&tmp, e))?;
+                out.into_inner()
+                    .map_err(|e| IoError::fs(&tmp, e.into_error()))?
+                    .sync_all()
+                    .map_err(|e| IoError::fs(&tmp, e))?;
+            }
+            None => {}
+        }
+        std::fs::rename(&tmp, &self.path).map_err(|e| IoError::fs(&self.path, e))?;
+        Ok(self.path.clone())
+    }
+}
+
+impl Drop for BagWriter {
+    fn drop(&mut self) {
+        if self.inner.is_some() {
+            // not finished: drop the partial file
+            self.inner = None;
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
