@@ -11,15 +11,22 @@
 //!   calibration.toml | calib/       the rig's calibration in any format `sunlit_io::calib` reads
 //!                                   (Sunlit TOML, an iai_kinect2 folder, Azure Kinect calibration.json)
 //! ```
+//! A ROS bag (`.mcap`, `.bag`) opens as a recording too ([`Recording::open_with`] picks its topics, see
+//! `crate::bag`): its frames are messages instead of files, and everything below (pairing, loading) is the same.
+//!
 //! Streams may run at different rates (the paper: colour ~10 fps, IR ~20 fps). [`Recording::pair`] walks a
 //! reference stream and attaches to each of its frames the nearest frame of every other stream within a tolerance;
 //! what could not be paired is counted in [`PairingStats`], never silently dropped.
 
+use crate::bag::{BagSource, BagTopics};
+use crate::calib::SizeHint;
 use crate::image_io::{read_depth_mm, read_ir16, read_rgb8, write_atomic, write_png, PngImage};
 use crate::{IoError, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use sunlit_core::Frame;
+use std::sync::Arc;
+use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
+use sunlit_camera::RgbdCalibration;
 
 /// One image stream of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -49,11 +56,37 @@ impl Stream {
     }
 }
 
-/// One file of a stream.
+/// Where one frame of a stream lies: a file of a recording folder, or a message of a bag.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FrameSource {
+    File(PathBuf),
+    /// Index of the message in the bag (`crate::bag::Bag::messages`).
+    Message(usize),
+}
+
+impl FrameSource {
+    /// The file, for recording folders.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            FrameSource::File(p) => Some(p),
+            FrameSource::Message(_) => None,
+        }
+    }
+}
+
+/// One image of one stream, decoded.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StreamImage {
+    Color(Image<Rgb8>),
+    Depth(Image<DepthMm>),
+    Ir(Image<Ir16>),
+}
+
+/// One frame of a stream.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StreamFrame {
     pub timestamp_ns: u64,
-    pub path: PathBuf,
+    pub source: FrameSource,
 }
 
 /// The files of one reference frame and its paired partners.
@@ -62,9 +95,9 @@ pub struct FramePlan {
     /// 0-based index in the paired sequence.
     pub index: usize,
     pub timestamp_ns: u64,
-    pub color: Option<PathBuf>,
-    pub depth: Option<PathBuf>,
-    pub ir: Option<PathBuf>,
+    pub color: Option<FrameSource>,
+    pub depth: Option<FrameSource>,
+    pub ir: Option<FrameSource>,
 }
 
 /// What pairing found.
@@ -78,13 +111,14 @@ pub struct PairingStats {
     pub unused: BTreeMap<String, usize>,
 }
 
-/// An opened recording folder (nothing decoded yet).
+/// An opened recording folder or bag (nothing decoded yet).
 #[derive(Debug, Clone)]
 pub struct Recording {
     pub root: PathBuf,
     streams: BTreeMap<Stream, Vec<StreamFrame>>,
-    /// Entries that were skipped while listing (bad names, unknown streams), with the reason.
+    /// Entries that were skipped while listing (bad names, unknown streams, damaged bag records), with the reason.
     pub listing_warnings: Vec<String>,
+    bag: Option<Arc<BagSource>>,
 }
 
 fn is_image(p: &Path) -> bool {
@@ -98,20 +132,29 @@ fn is_image(p: &Path) -> bool {
 }
 
 impl Recording {
-    /// Opens `root`, listing `frames.csv` if present, else the stream folders. An unreadable folder, or one with no
-    /// frames in any stream, is an error.
+    /// Opens `root`, listing `frames.csv` if present, else the stream folders; a bag file opens with the default
+    /// topics. An unreadable folder, or one with no frames in any stream, is an error.
     pub fn open(root: &Path) -> Result<Self> {
+        Self::open_with(root, &BagTopics::default())
+    }
+
+    /// Like [`Recording::open`], with the topics to read when `root` is a bag.
+    pub fn open_with(root: &Path, topics: &BagTopics) -> Result<Self> {
         let meta = std::fs::metadata(root).map_err(|e| IoError::fs(root, e))?;
         if !meta.is_dir() {
+            if meta.is_file() {
+                return Self::open_bag(root, topics);
+            }
             return Err(IoError::Invalid {
                 path: root.to_path_buf(),
-                reason: "a recording is a folder".into(),
+                reason: "a recording is a folder or a bag (.mcap, .bag)".into(),
             });
         }
         let mut rec = Recording {
             root: root.to_path_buf(),
             streams: BTreeMap::new(),
             listing_warnings: Vec::new(),
+            bag: None,
         };
         let csv = root.join("frames.csv");
         if csv.exists() {
@@ -137,6 +180,41 @@ impl Recording {
         Ok(rec)
     }
 
+    fn open_bag(path: &Path, topics: &BagTopics) -> Result<Self> {
+        let src = BagSource::open(path, topics)?;
+        let mut streams = BTreeMap::new();
+        for s in Stream::ALL {
+            if let Some(bs) = src.stream(s) {
+                let mut v: Vec<StreamFrame> = bs
+                    .messages
+                    .iter()
+                    .map(|&i| StreamFrame {
+                        timestamp_ns: src.bag.messages[i].timestamp_ns(),
+                        source: FrameSource::Message(i),
+                    })
+                    .collect();
+                v.sort_by_key(|f| f.timestamp_ns);
+                streams.insert(s, v);
+            }
+        }
+        Ok(Recording {
+            root: path.to_path_buf(),
+            streams,
+            listing_warnings: src.bag.warnings.clone(),
+            bag: Some(Arc::new(src)),
+        })
+    }
+
+    /// The bag behind this recording, if it is one.
+    pub fn bag(&self) -> Option<&BagSource> {
+        self.bag.as_deref()
+    }
+
+    /// The calibration a bag carries (`CameraInfo` + TF); `None` for folders.
+    pub fn bag_calibration(&self, hint: SizeHint) -> Option<Result<RgbdCalibration>> {
+        self.bag.as_ref().map(|b| b.calibration(hint))
+    }
+
     fn list_dir(&mut self, s: Stream, dir: &Path) -> Result<()> {
         let entries = std::fs::read_dir(dir).map_err(|e| IoError::fs(dir, e))?;
         for entry in entries {
@@ -151,7 +229,10 @@ impl Recording {
                     .streams
                     .entry(s)
                     .or_default()
-                    .push(StreamFrame { timestamp_ns, path }),
+                    .push(StreamFrame {
+                        timestamp_ns,
+                        source: FrameSource::File(path),
+                    }),
                 Err(_) => self.listing_warnings.push(format!(
                     "{}: name is not a timestamp in nanoseconds, skipped",
                     path.display()
@@ -186,7 +267,10 @@ impl Recording {
             self.streams
                 .entry(stream)
                 .or_default()
-                .push(StreamFrame { timestamp_ns, path });
+                .push(StreamFrame {
+                    timestamp_ns,
+                    source: FrameSource::File(path),
+                });
         }
         Ok(())
     }
@@ -233,7 +317,7 @@ impl Recording {
             })
             .collect();
         for (plan, f) in plans.iter_mut().zip(refs) {
-            set(plan, reference, f.path.clone());
+            set(plan, reference, f.source.clone());
         }
         for &s in wanted.iter().filter(|&&s| s != reference) {
             let frames = self.stream(s);
@@ -245,7 +329,7 @@ impl Recording {
                         if frames[j].timestamp_ns.abs_diff(plan.timestamp_ns) <= tolerance_ns =>
                     {
                         used[j] = true;
-                        set(plan, s, frames[j].path.clone());
+                        set(plan, s, frames[j].source.clone());
                     }
                     _ => unpaired += 1,
                 }
@@ -258,20 +342,50 @@ impl Recording {
         Ok((plans, stats))
     }
 
-    /// Decodes the images of one planned frame. Any unreadable or undecodable file is an error naming the file
-    /// (the caller decides whether to skip the frame).
+    /// Decodes one image of stream `s`. An unreadable or undecodable file or message is an error naming it.
+    pub fn load_one(&self, s: Stream, src: &FrameSource) -> Result<StreamImage> {
+        match (src, &self.bag) {
+            (FrameSource::File(p), _) => Ok(match s {
+                Stream::Color => StreamImage::Color(read_rgb8(p)?),
+                Stream::Depth => StreamImage::Depth(read_depth_mm(p)?),
+                Stream::Ir => StreamImage::Ir(read_ir16(p)?),
+            }),
+            (FrameSource::Message(i), Some(b)) => b.load(s, *i),
+            (FrameSource::Message(i), None) => Err(IoError::Invalid {
+                path: self.root.clone(),
+                reason: format!("message {i} asked of a recording folder"),
+            }),
+        }
+    }
+
+    /// Decodes the images of one planned frame. Any unreadable or undecodable file or message is an error naming
+    /// it (the caller decides whether to skip the frame).
     pub fn load(&self, plan: &FramePlan) -> Result<Frame> {
-        Ok(Frame {
+        let mut f = Frame {
             index: plan.index,
             timestamp_ns: plan.timestamp_ns,
-            color: plan.color.as_deref().map(read_rgb8).transpose()?,
-            depth_mm: plan.depth.as_deref().map(read_depth_mm).transpose()?,
-            ir: plan.ir.as_deref().map(read_ir16).transpose()?,
-        })
+            color: None,
+            depth_mm: None,
+            ir: None,
+        };
+        for (s, src) in [
+            (Stream::Color, &plan.color),
+            (Stream::Depth, &plan.depth),
+            (Stream::Ir, &plan.ir),
+        ] {
+            if let Some(src) = src {
+                match self.load_one(s, src)? {
+                    StreamImage::Color(c) => f.color = Some(c),
+                    StreamImage::Depth(d) => f.depth_mm = Some(d),
+                    StreamImage::Ir(i) => f.ir = Some(i),
+                }
+            }
+        }
+        Ok(f)
     }
 }
 
-fn set(plan: &mut FramePlan, s: Stream, p: PathBuf) {
+fn set(plan: &mut FramePlan, s: Stream, p: FrameSource) {
     match s {
         Stream::Color => plan.color = Some(p),
         Stream::Depth => plan.depth = Some(p),
@@ -456,7 +570,11 @@ mod tests {
         make(dir.path());
         let rec = Recording::open(dir.path()).unwrap();
         let (plans, _) = rec.pair(Stream::Depth, &[], 0).unwrap();
-        std::fs::write(plans[1].depth.as_ref().unwrap(), b"\x89PNG garbage").unwrap();
+        std::fs::write(
+            plans[1].depth.as_ref().and_then(FrameSource::path).unwrap(),
+            b"\x89PNG garbage",
+        )
+        .unwrap();
         let e = rec.load(&plans[1]).unwrap_err().to_string();
         assert!(e.contains("1050000000.png"), "{e}");
     }

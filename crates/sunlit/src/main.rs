@@ -28,6 +28,8 @@ enum Command {
     Train(cmd::train::Args),
     /// Score detector models on validation windows (DET curve, miss rate at 1e-4 FPPW).
     EvaluateModel(cmd::evaluate_model::Args),
+    /// Convert between recording folders and ROS bags (ROS 2 MCAP, ROS 1 .bag).
+    Convert(cmd::convert::Args),
     /// Calibrate cameras from board images: intrinsics, stereo (IR to colour), depth offset.
     Calibrate(cmd::calibrate::Args),
 }
@@ -43,6 +45,7 @@ fn main() -> std::process::ExitCode {
         Command::Train(a) => cmd::train::run(a),
         Command::EvaluateModel(a) => cmd::evaluate_model::run(a),
         Command::Calibrate(a) => cmd::calibrate::run(a),
+        Command::Convert(a) => cmd::convert::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -21,8 +21,10 @@
 
 mod mcap_file;
 mod ros1;
+mod source;
 mod writer;
 
+pub use source::{info_topic, quaternion, write_bag, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME, DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR};
 pub use writer::{BagWriter, McapCompression};
 
 use crate::ros::{MsgKind, Wire};

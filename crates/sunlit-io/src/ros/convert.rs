@@ -11,27 +11,13 @@
 //! are handled; any size mismatch is an error naming the field.
 
 use super::msgs::{CameraInfoMsg, CompressedImageMsg, Header, ImageMsg, Roi};
-use super::wire::err;
 use crate::IoError;
 use sunlit_camera::formats::ros::CameraInfo;
 use sunlit_camera::{CameraModel, Distortion, Intrinsics};
 use sunlit_core::{DepthMm, Image, Ir16, Rgb8};
 
 fn msg_err(ty: &str, field: &str, reason: String) -> IoError {
-    match err(field, reason) {
-        IoError::Message {
-            origin,
-            field,
-            reason,
-            ..
-        } => IoError::Message {
-            origin,
-            msg_type: ty.into(),
-            field,
-            reason,
-        },
-        e => e,
-    }
+    super::wire::msg_error(ty, field, reason)
 }
 
 fn img_err(field: &str, reason: String) -> IoError {

@@ -8,4 +8,5 @@ mod wire;
 
 pub use convert::*;
 pub use msgs::*;
+pub(crate) use wire::msg_error;
 pub use wire::Wire;

@@ -410,14 +410,6 @@ impl MsgKind {
     }
 }
 
-/// An error for a message that is not of the type its topic claims.
-pub(crate) fn wrong_type(topic: &str, found: &str, wanted: &str) -> IoError {
-    err(
-        "type",
-        format!("topic {topic} holds {found}, expected {wanted}"),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

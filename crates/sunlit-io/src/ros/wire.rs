@@ -26,6 +26,16 @@ pub(crate) fn err(field: impl Into<String>, reason: impl Into<String>) -> IoErro
     }
 }
 
+/// An error in field `field` of a message of type `msg_type`.
+pub(crate) fn msg_error(msg_type: &str, field: &str, reason: impl Into<String>) -> IoError {
+    IoError::Message {
+        origin: String::new(),
+        msg_type: msg_type.into(),
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
 /// A bounds-checked reader over one serialised message.
 pub(crate) struct Reader<'a> {
     buf: &'a [u8],

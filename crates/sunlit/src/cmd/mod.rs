@@ -1,4 +1,5 @@
 pub mod calibrate;
+pub mod convert;
 pub mod demo;
 pub mod detect;
 pub mod eval;

@@ -38,18 +38,46 @@ pub enum DepthRuleArg {
     Off,
 }
 
+/// Bag topics (default: iai_kinect2's names, see `sunlit_io::bag`).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct TopicArgs {
+    /// Depth image topic of a bag (sensor_msgs/Image or CompressedImage).
+    #[arg(long)]
+    pub depth_topic: Option<String>,
+    /// IR image topic of a bag.
+    #[arg(long)]
+    pub ir_topic: Option<String>,
+    /// Colour image topic of a bag.
+    #[arg(long)]
+    pub color_topic: Option<String>,
+}
+
+impl TopicArgs {
+    pub fn bag_topics(&self) -> sunlit_io::bag::BagTopics {
+        sunlit_io::bag::BagTopics {
+            depth: self.depth_topic.clone(),
+            ir: self.ir_topic.clone(),
+            color: self.color_topic.clone(),
+        }
+    }
+}
+
 /// Options of `sunlit run`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Recording folder (color/, depth/, ir/ named by timestamp_ns, or frames.csv; see `sunlit_io::recording`).
+    /// Recording folder (color/, depth/, ir/ named by timestamp_ns, or frames.csv; see `sunlit_io::recording`),
+    /// or a ROS bag (.mcap ROS 2, .bag ROS 1).
     pub recording: PathBuf,
+    #[command(flatten)]
+    pub topics: TopicArgs,
     /// Which detectors run.
     #[arg(long, value_enum, default_value_t = ModalityChoice::Both)]
     pub modality: ModalityChoice,
     /// Output folder.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
-    /// Calibration (file or folder); default: the recording's calibration.toml, calib/ or calibration.json.
+    /// Calibration (file or folder); default: the recording's calibration.toml, calib/ or calibration.json, or a
+    /// bag's CameraInfo and /tf_static.
     #[arg(long)]
     pub calib: Option<PathBuf>,
     /// Detector model: a built-in name or a file.
@@ -129,6 +157,7 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         };
         let args = Args {
             recording: recording.to_path_buf(),
+            topics: TopicArgs::default(),
             modality,
             out: out.join(name),
             calib: None,
@@ -452,7 +481,10 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         args.tolerance_ms.is_finite() && args.tolerance_ms >= 0.0,
         "--tolerance-ms must be a non-negative number"
     );
-    let rec = Recording::open(&args.recording)?;
+    let rec = Recording::open_with(&args.recording, &args.topics.bag_topics())?;
+    for w in &rec.listing_warnings {
+        eprintln!("warning: {w}");
+    }
     let reference = if rec.stream(Stream::Depth).is_empty() {
         Stream::Ir
     } else {
@@ -492,12 +524,13 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
             .map(|d| d.size())
             .or(first.ir.as_ref().map(|i| i.size())),
     };
-    let calib_path = match &args.calib {
-        Some(p) => p.clone(),
-        None => args.recording.clone(),
-    };
-    let calib = load_calibration(&calib_path, hint)
-        .with_context(|| format!("calibration for {}", args.recording.display()))?;
+    let calib = match &args.calib {
+        Some(p) => load_calibration(p, hint),
+        None => rec
+            .bag_calibration(hint)
+            .unwrap_or_else(|| load_calibration(&args.recording, hint)),
+    }
+    .with_context(|| format!("calibration for {}", args.recording.display()))?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let color_size = (calib.color.width(), calib.color.height());
     let detect_size = detect_size_for(color_size, args.color_detect_size.as_deref())?;
