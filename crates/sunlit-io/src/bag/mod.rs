@@ -122,11 +122,26 @@ pub struct TopicInfo {
     pub count: usize,
 }
 
+enum Data {
+    Map(memmap2::Mmap),
+    Owned(Vec<u8>),
+}
+
+impl std::ops::Deref for Data {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Data::Map(m) => m,
+            Data::Owned(v) => v,
+        }
+    }
+}
+
 /// An opened, indexed bag.
 pub struct Bag {
     pub path: PathBuf,
     pub format: BagFormat,
-    data: memmap2::Mmap,
+    data: Data,
     pub connections: Vec<Connection>,
     /// In file order.
     pub messages: Vec<MessageEntry>,
@@ -185,7 +200,7 @@ fn header_stamp(bytes: &[u8], wire: Wire) -> Option<u64> {
 /// field cannot make it allocate up front.
 fn decompress(c: Compression, data: &[u8], size: usize) -> std::result::Result<Vec<u8>, String> {
     let mut out = Vec::new();
-    let limit = size as u64 + 1;
+    let limit = (size as u64).saturating_add(1);
     let r = match c {
         Compression::None => {
             out.extend_from_slice(data);
@@ -217,6 +232,15 @@ impl Bag {
         // SAFETY: the map is read-only; a bag being written to while it is read may show torn records, which
         // the scanner treats like any damaged record (bounds-checked, never trusted).
         let data = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| IoError::fs(path, e))?;
+        Self::index(path, Data::Map(data))
+    }
+
+    /// Indexes a bag held in memory (`name` is used in messages); for tests and fuzzing.
+    pub fn from_bytes(name: &Path, bytes: Vec<u8>) -> Result<Self> {
+        Self::index(name, Data::Owned(bytes))
+    }
+
+    fn index(path: &Path, data: Data) -> Result<Self> {
         let invalid = |reason: String| IoError::Invalid {
             path: path.to_path_buf(),
             reason,

@@ -93,7 +93,13 @@ fn topic_list(bag: &Bag) -> String {
 
 impl BagSource {
     pub fn open(path: &Path, topics: &BagTopics) -> Result<Self> {
-        let bag = Bag::open(path)?;
+        Self::from_bag(Bag::open(path)?, topics)
+    }
+
+    /// Chooses the streams of an opened bag.
+    pub fn from_bag(bag: Bag, topics: &BagTopics) -> Result<Self> {
+        let path = bag.path.clone();
+        let path = path.as_path();
         let pick = |explicit: &Option<String>, defaults: &[&str], what: &str| -> Result<Option<BagStream>> {
             let candidates: Vec<String> = match explicit {
                 Some(t) => vec![t.clone()],

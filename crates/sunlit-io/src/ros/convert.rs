@@ -60,8 +60,10 @@ fn rows<'m>(m: &'m ImageMsg, bpp: usize) -> Result<impl Iterator<Item = &'m [u8]
 }
 
 fn u16_image<P: sunlit_core::Pixel<Channel = u16>>(m: &ImageMsg) -> Result<Image<P>, IoError> {
+    // rows() checks the sizes against the data first: nothing is allocated for sizes the message cannot hold
+    let rows = rows(m, 2)?;
     let mut v = Vec::with_capacity(m.width as usize * m.height as usize);
-    for r in rows(m, 2)? {
+    for r in rows {
         if m.is_bigendian {
             v.extend(r.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])));
         } else {
@@ -72,8 +74,9 @@ fn u16_image<P: sunlit_core::Pixel<Channel = u16>>(m: &ImageMsg) -> Result<Image
 }
 
 fn f32_values(m: &ImageMsg) -> Result<Vec<f32>, IoError> {
+    let rows = rows(m, 4)?;
     let mut v = Vec::with_capacity(m.width as usize * m.height as usize);
-    for r in rows(m, 4)? {
+    for r in rows {
         v.extend(r.chunks_exact(4).map(|c| {
             let b = [c[0], c[1], c[2], c[3]];
             if m.is_bigendian {
@@ -129,8 +132,9 @@ pub fn ir_from_image(m: &ImageMsg) -> Result<Image<Ir16>, IoError> {
                 .map_err(|e| img_err("data", e.to_string()))
         }
         "mono8" | "8UC1" => {
+            let rows = rows(m, 1)?;
             let mut v = Vec::with_capacity(m.width as usize * m.height as usize);
-            for r in rows(m, 1)? {
+            for r in rows {
                 v.extend(r.iter().map(|&b| b as u16 * 257));
             }
             Image::from_vec(m.width as usize, m.height as usize, v)
@@ -150,8 +154,9 @@ pub fn color_from_image(m: &ImageMsg) -> Result<Image<Rgb8>, IoError> {
         "mono8" | "8UC1" => (1, [0, 0, 0]),
         _ => return Err(unknown(m, "colour", "rgb8, bgr8, rgba8, bgra8, mono8")),
     };
+    let rows = rows(m, bpp)?;
     let mut v = Vec::with_capacity(m.width as usize * m.height as usize * 3);
-    for r in rows(m, bpp)? {
+    for r in rows {
         if bpp == 3 && order == [0, 1, 2] {
             v.extend_from_slice(r);
         } else {
