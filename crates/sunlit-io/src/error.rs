@@ -31,6 +31,9 @@ pub enum IoError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// The middleware (DDS) failed: `what` names the entity (participant, topic, publisher).
+    #[error("ROS 2 {what}: {reason}")]
+    Middleware { what: String, reason: String },
     /// A ROS message that does not decode; `origin` names the bag and message (or the topic, live).
     #[error("{origin}{}{msg_type}{}{field}: {reason}", if origin.is_empty() { "" } else { ": " }, if msg_type.is_empty() { "" } else { "." })]
     Message {

@@ -8,6 +8,7 @@
 //! - `recording`: recording folders (read, pair streams by timestamp, write).
 //! - `cloud`: point-cloud files.
 //! - `bag`: ROS 2 MCAP and ROS 1 bags (indexed random-access reader, writers).
+//! - `ros2` (feature `ros2`): a ROS 2 node over DDS (ros2-client), the serde forms of the messages `sunlit node` uses.
 //! - `ros`: ROS messages (CDR and ROS 1 wire formats) and their conversion to typed images / camera models.
 //!
 //! Every error names the file (and the field or line where the format allows).
@@ -23,6 +24,8 @@ pub mod image_io;
 pub mod model;
 pub mod recording;
 pub mod ros;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 
 /// Result alias for this crate.
 pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -30,6 +30,9 @@ enum Command {
     EvaluateModel(cmd::evaluate_model::Args),
     /// Convert between recording folders and ROS bags (ROS 2 MCAP, ROS 1 .bag).
     Convert(cmd::convert::Args),
+    /// ROS 2 node over DDS: subscribe to camera topics, publish people (feature `ros2`).
+    #[cfg(feature = "ros2")]
+    Node(cmd::node::Args),
     /// Calibrate cameras from board images: intrinsics, stereo (IR to colour), depth offset.
     Calibrate(cmd::calibrate::Args),
 }
@@ -46,6 +49,8 @@ fn main() -> std::process::ExitCode {
         Command::EvaluateModel(a) => cmd::evaluate_model::run(a),
         Command::Calibrate(a) => cmd::calibrate::run(a),
         Command::Convert(a) => cmd::convert::run(a),
+        #[cfg(feature = "ros2")]
+        Command::Node(a) => cmd::node::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -219,9 +219,6 @@ impl Writer {
         }
     }
 
-    pub fn u8(&mut self, v: u8) {
-        self.buf.push(v);
-    }
     pub fn bool(&mut self, v: bool) {
         self.buf.push(v as u8);
     }
@@ -230,10 +227,6 @@ impl Writer {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
     pub fn i32(&mut self, v: i32) {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    pub fn f32(&mut self, v: f32) {
         self.align(4);
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
@@ -278,13 +271,13 @@ mod tests {
     #[test]
     fn cdr_aligns_from_the_encapsulation_header() {
         let mut w = Writer::new(Wire::Cdr, 0);
-        w.u8(7);
+        w.bool(true);
         w.f64(1.5);
         w.string("ab");
         // header 4, u8 at 0, pad to 8, f64 8..16, len 16..20, "ab\0"
         assert_eq!(w.buf.len(), 4 + 16 + 4 + 3);
         let mut r = Reader::new(&w.buf, Wire::Cdr).unwrap();
-        assert_eq!(r.u8("a").unwrap(), 7);
+        assert_eq!(r.u8("a").unwrap(), 1);
         assert_eq!(r.f64("b").unwrap(), 1.5);
         assert_eq!(r.string("c").unwrap(), "ab");
         assert!(r.u8("d").is_err());
@@ -293,12 +286,12 @@ mod tests {
     #[test]
     fn ros1_is_packed_and_strings_have_no_nul() {
         let mut w = Writer::new(Wire::Ros1, 0);
-        w.u8(7);
+        w.bool(true);
         w.f64(1.5);
         w.string("ab");
         assert_eq!(w.buf.len(), 1 + 8 + 4 + 2);
         let mut r = Reader::new(&w.buf, Wire::Ros1).unwrap();
-        assert_eq!(r.u8("a").unwrap(), 7);
+        assert_eq!(r.u8("a").unwrap(), 1);
         assert_eq!(r.f64("b").unwrap(), 1.5);
         assert_eq!(r.string("c").unwrap(), "ab");
     }

@@ -4,6 +4,8 @@ pub mod demo;
 pub mod detect;
 pub mod eval;
 pub mod evaluate_model;
+#[cfg(feature = "ros2")]
+pub mod node;
 pub mod register;
 pub mod run;
 pub mod train;
