@@ -338,12 +338,20 @@ impl Ros2Node {
     pub fn new(namespace: &str, name: &str, domain_id: u16) -> Result<Self> {
         let ctx = Context::with_options(ContextOptions::new().domain_id(domain_id))
             .map_err(|e| mw("DDS participant", e))?;
-        let node = ctx
+        let mut node = ctx
             .new_node(
                 NodeName::new(namespace, name).map_err(|e| mw("node name", e))?,
                 NodeOptions::new().enable_rosout(false),
             )
             .map_err(|e| mw("node", e))?;
+        // the spinner keeps the ROS graph (ros_discovery_info, matched counts); it ends when the node is dropped
+        let spinner = node.spinner().map_err(|e| mw("spinner", e))?;
+        std::thread::Builder::new()
+            .name("ros2-spinner".into())
+            .spawn(move || {
+                let _ = futures::executor::block_on(spinner.spin());
+            })
+            .map_err(|e| mw("spinner thread", e))?;
         Ok(Self { node })
     }
 
@@ -390,7 +398,10 @@ pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(sub: &Subscription<M>, e
         match sub.take() {
             Ok(Some((m, _))) => out.push(m),
             Ok(None) => return out,
-            Err(_) => {
+            Err(e) => {
+                if *errors == 0 {
+                    eprintln!("warning: a sample could not be read: {e:?}");
+                }
                 *errors += 1;
                 if *errors % 1000 == 0 {
                     return out;

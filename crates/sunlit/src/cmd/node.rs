@@ -86,7 +86,7 @@ pub struct RunArgs {
     /// Detector model: a built-in name or a file.
     #[arg(long, default_value = "opencv-default")]
     pub model: String,
-    /// Write counters (frames, drops, processing time, CPU) as JSON here every 30 frames.
+    /// Write counters (frames, drops, processing time, CPU) as JSON here every second.
     #[arg(long)]
     pub stats: Option<PathBuf>,
 }
@@ -416,6 +416,7 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
     let mut times: Vec<f64> = Vec::new();
     let (t0, cpu0) = (Instant::now(), cpu_seconds());
     let mut index = 0usize;
+    let mut last_stats = Instant::now();
     loop {
         let mut got = false;
         for m in take_all(&depth_sub, &mut stats.take_errors) {
@@ -504,10 +505,11 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
                     eprintln!("warning: frame at {t} skipped: {e}");
                 }
             }
-            if stats.frames_processed % 30 == 0 {
-                write_stats(a, &mut stats, &times, t0, cpu0)?;
-            }
             continue;
+        }
+        if last_stats.elapsed() > Duration::from_secs(1) {
+            write_stats(a, &mut stats, &times, t0, cpu0)?;
+            last_stats = Instant::now();
         }
         if !got {
             std::thread::sleep(Duration::from_millis(1));
@@ -572,6 +574,11 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
     {
         std::thread::sleep(Duration::from_millis(20));
     }
+    eprintln!(
+        "{} subscriber(s) after {:.1} s",
+        pubs[0].2.get_subscription_count(node_ref(&node)),
+        start_wait.elapsed().as_secs_f64()
+    );
     let mut log = match &a.log {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
@@ -584,6 +591,7 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
     let cycle = events.last().map(|e| e.0).unwrap_or(0) + period as u64;
     let t0 = Instant::now();
     let mut published = 0usize;
+    let mut tick = ((usize::MAX, 0u64), 0u64);
     for rep in 0..a.repeat {
         for (offset, pi, k, m) in &events {
             let due = Duration::from_nanos(rep as u64 * cycle + offset);
@@ -591,14 +599,19 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
                 std::thread::sleep(w);
             }
             // like a live camera: stamped with the clock at capture (now); one stamp for all streams of a tick
-            let stamp = now_ns();
+            let key = (rep, *offset);
+            if tick.0 != key {
+                let n = now_ns();
+                tick = (key, n - n % 1000);
+            }
+            let stamp = tick.1;
             let mut msg = sunlit_io::ros2::msg::Image::from_image_msg(m.clone());
-            msg.header.stamp = msg::Time::from_ns(stamp - stamp % 1000);
+            msg.header.stamp = msg::Time::from_ns(stamp);
             let (s, _, p) = &pubs[*pi];
             p.publish(msg).map_err(|e| anyhow::anyhow!("publish: {e:?}"))?;
             published += 1;
             if let Some(l) = log.as_mut() {
-                writeln!(l, "{},{},{}", k, s.dir_name(), stamp - stamp % 1000)?;
+                writeln!(l, "{},{},{}", k, s.dir_name(), stamp)?;
             }
         }
     }
