@@ -21,7 +21,11 @@ fn write(path: &Path, format: BagFormat, comp: McapCompression) -> u64 {
     let mut bytes = 0;
     for k in 0..FRAMES {
         let t = 1_000_000_000 + k * 33_000_000;
-        let h = |f: &str| Header { stamp: Time::from_ns(t), frame_id: f.into(), seq: 0 };
+        let h = |f: &str| Header {
+            stamp: Time::from_ns(t),
+            frame_id: f.into(),
+            seq: 0,
+        };
         for (topic, m) in [
             ("/kinect2/sd/image_depth_rect", image_from_u16(&d, h("ir"))),
             ("/kinect2/sd/image_ir_rect", image_from_u16(&d, h("ir"))),
@@ -55,7 +59,13 @@ fn fixture() -> &'static Fixture {
         let bytes = write(&mcap, BagFormat::Mcap, McapCompression::None);
         write(&mcap_zstd, BagFormat::Mcap, McapCompression::Zstd);
         write(&ros1, BagFormat::Ros1, McapCompression::None);
-        Fixture { _dir: dir, mcap, mcap_zstd, ros1, bytes }
+        Fixture {
+            _dir: dir,
+            mcap,
+            mcap_zstd,
+            ros1,
+            bytes,
+        }
     })
 }
 
@@ -75,19 +85,22 @@ fn read_all(path: &Path) -> usize {
 #[divan::bench(sample_count = 10)]
 fn mcap_uncompressed(b: divan::Bencher) {
     let f = fixture();
-    b.counter(BytesCount::new(f.bytes)).bench(|| assert_eq!(read_all(&f.mcap), 90));
+    b.counter(BytesCount::new(f.bytes))
+        .bench(|| assert_eq!(read_all(&f.mcap), 90));
 }
 
 #[divan::bench(sample_count = 5)]
 fn mcap_zstd(b: divan::Bencher) {
     let f = fixture();
-    b.counter(BytesCount::new(f.bytes)).bench(|| assert_eq!(read_all(&f.mcap_zstd), 90));
+    b.counter(BytesCount::new(f.bytes))
+        .bench(|| assert_eq!(read_all(&f.mcap_zstd), 90));
 }
 
 #[divan::bench(sample_count = 10)]
 fn ros1_uncompressed(b: divan::Bencher) {
     let f = fixture();
-    b.counter(BytesCount::new(f.bytes)).bench(|| assert_eq!(read_all(&f.ros1), 90));
+    b.counter(BytesCount::new(f.bytes))
+        .bench(|| assert_eq!(read_all(&f.ros1), 90));
 }
 
 /// The `mcap` crate's own streaming reader over the same file (raw message bytes, no image decode), for scale.
@@ -96,7 +109,10 @@ fn mcap_crate_message_stream(b: divan::Bencher) {
     let f = fixture();
     let bytes = std::fs::read(&f.mcap).unwrap();
     b.counter(BytesCount::new(f.bytes)).bench(|| {
-        let n = mcap::MessageStream::new(&bytes).unwrap().map(|m| divan::black_box(m.unwrap()).data.len()).count();
+        let n = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| divan::black_box(m.unwrap()).data.len())
+            .count();
         assert_eq!(n, 90);
     });
 }

@@ -25,8 +25,8 @@ use crate::{IoError, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
 use sunlit_camera::RgbdCalibration;
+use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
 
 /// One image stream of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -225,14 +225,10 @@ impl Recording {
             }
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
             match stem.parse::<u64>() {
-                Ok(timestamp_ns) => self
-                    .streams
-                    .entry(s)
-                    .or_default()
-                    .push(StreamFrame {
-                        timestamp_ns,
-                        source: FrameSource::File(path),
-                    }),
+                Ok(timestamp_ns) => self.streams.entry(s).or_default().push(StreamFrame {
+                    timestamp_ns,
+                    source: FrameSource::File(path),
+                }),
                 Err(_) => self.listing_warnings.push(format!(
                     "{}: name is not a timestamp in nanoseconds, skipped",
                     path.display()
@@ -264,13 +260,10 @@ impl Recording {
                 .parse::<u64>()
                 .map_err(|_| bad(format!("timestamp_ns `{t}` is not an integer")))?;
             let path = self.root.join(f.trim());
-            self.streams
-                .entry(stream)
-                .or_default()
-                .push(StreamFrame {
-                    timestamp_ns,
-                    source: FrameSource::File(path),
-                });
+            self.streams.entry(stream).or_default().push(StreamFrame {
+                timestamp_ns,
+                source: FrameSource::File(path),
+            });
         }
         Ok(())
     }

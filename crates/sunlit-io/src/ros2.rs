@@ -136,7 +136,10 @@ pub mod msg {
                 fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                     f.write_str("36 float64")
                 }
-                fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Covariance, A::Error> {
+                fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                    self,
+                    mut a: A,
+                ) -> Result<Covariance, A::Error> {
                     let mut c = [0.0; 36];
                     for (i, v) in c.iter_mut().enumerate() {
                         *v = a
@@ -355,7 +358,13 @@ impl Ros2Node {
         Ok(Self { node })
     }
 
-    fn topic(&mut self, topic: &str, pkg: &str, ty: &str, qos: &QosProfile) -> Result<ros2_client::dds::rustdds::Topic> {
+    fn topic(
+        &mut self,
+        topic: &str,
+        pkg: &str,
+        ty: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic> {
         let (ns, base) = split(topic);
         let name = Name::new(&ns, &base).map_err(|e| mw(format!("topic name {topic}"), e))?;
         self.node
@@ -369,7 +378,13 @@ impl Ros2Node {
     }
 
     /// A publisher of `pkg/msg/ty` on `topic`.
-    pub fn publisher<M: Serialize>(&mut self, topic: &str, pkg: &str, ty: &str, qos: QosProfile) -> Result<Publisher<M>> {
+    pub fn publisher<M: Serialize>(
+        &mut self,
+        topic: &str,
+        pkg: &str,
+        ty: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<M>> {
         let t = self.topic(topic, pkg, ty, &qos)?;
         self.node
             .create_publisher(&t, Some(qos))
@@ -392,7 +407,10 @@ impl Ros2Node {
 }
 
 /// Takes every message waiting on `sub` (errors counted, not fatal: a malformed sample must not stop the node).
-pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(sub: &Subscription<M>, errors: &mut usize) -> Vec<M> {
+pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(
+    sub: &Subscription<M>,
+    errors: &mut usize,
+) -> Vec<M> {
     let mut out = Vec::new();
     loop {
         match sub.take() {

@@ -134,10 +134,26 @@ fn seed_bags(dir: &Path) -> Vec<Vec<u8>> {
             let d = Image::<DepthMm>::from_fn(16, 12, |x, y| (x * 100 + y) as u16);
             let c = Image::<Rgb8>::filled(8, 6, 9);
             let msgs = [
-                ("/kinect2/sd/image_depth_rect", MsgKind::Image, image_from_u16(&d, header(t)).encode(wire)),
-                ("/kinect2/sd/image_ir_rect", MsgKind::Image, image_from_u16(&d, header(t)).encode(wire)),
-                ("/kinect2/hd/image_color", MsgKind::Image, image_from_rgb(&c, header(t)).encode(wire)),
-                ("/kinect2/sd/camera_info", MsgKind::CameraInfo, camera_info_msg(&cam, header(t)).encode(wire)),
+                (
+                    "/kinect2/sd/image_depth_rect",
+                    MsgKind::Image,
+                    image_from_u16(&d, header(t)).encode(wire),
+                ),
+                (
+                    "/kinect2/sd/image_ir_rect",
+                    MsgKind::Image,
+                    image_from_u16(&d, header(t)).encode(wire),
+                ),
+                (
+                    "/kinect2/hd/image_color",
+                    MsgKind::Image,
+                    image_from_rgb(&c, header(t)).encode(wire),
+                ),
+                (
+                    "/kinect2/sd/camera_info",
+                    MsgKind::CameraInfo,
+                    camera_info_msg(&cam, header(t)).encode(wire),
+                ),
             ];
             for (topic, kind, bytes) in msgs {
                 w.write(topic, kind, t, &bytes).unwrap();

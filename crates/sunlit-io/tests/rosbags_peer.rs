@@ -40,37 +40,74 @@ fn rosbags_reads_what_sunlit_writes() {
         let mut want = Vec::new();
         for k in 0..3u64 {
             let t = 1_700_000_000_123_456_789 + k * 33_333_333;
-            let h = Header { stamp: Time::from_ns(t), frame_id: "kinect2_ir_optical_frame".into(), seq: k as u32 };
+            let h = Header {
+                stamp: Time::from_ns(t),
+                frame_id: "kinect2_ir_optical_frame".into(),
+                seq: k as u32,
+            };
             let d = Image::<DepthMm>::from_fn(6, 4, |x, y| (x * 1000 + y * 10 + k as usize) as u16);
             let m = image_from_u16(&d, h.clone());
-            w.write("/kinect2/sd/image_depth", MsgKind::Image, t, &m.encode(wire)).unwrap();
+            w.write(
+                "/kinect2/sd/image_depth",
+                MsgKind::Image,
+                t,
+                &m.encode(wire),
+            )
+            .unwrap();
             want.push((t, hex(&m.data)));
-            w.write("/kinect2/sd/camera_info", MsgKind::CameraInfo, t, &camera_info_msg(&cam, h).encode(wire))
-                .unwrap();
+            w.write(
+                "/kinect2/sd/camera_info",
+                MsgKind::CameraInfo,
+                t,
+                &camera_info_msg(&cam, h).encode(wire),
+            )
+            .unwrap();
         }
         let tf = TfMessage {
             transforms: vec![TransformStampedMsg {
-                header: Header { stamp: Time::from_ns(5), frame_id: "a".into(), seq: 0 },
+                header: Header {
+                    stamp: Time::from_ns(5),
+                    frame_id: "a".into(),
+                    seq: 0,
+                },
                 child_frame_id: "b".into(),
                 translation: [0.1, 0.2, 0.3],
                 rotation: [0.0, 0.0, 0.6, 0.8],
             }],
         };
-        w.write("/tf_static", MsgKind::Tf, 5, &tf.encode(wire)).unwrap();
+        w.write("/tf_static", MsgKind::Tf, 5, &tf.encode(wire))
+            .unwrap();
         w.finish().unwrap();
         let out = String::from_utf8(run_peer(&py, &script(), &[&"dump", &p])).unwrap();
-        let lines: Vec<serde_json::Value> = out.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-        let images: Vec<_> = lines.iter().filter(|l| l["topic"] == "/kinect2/sd/image_depth").collect();
+        let lines: Vec<serde_json::Value> = out
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let images: Vec<_> = lines
+            .iter()
+            .filter(|l| l["topic"] == "/kinect2/sd/image_depth")
+            .collect();
         assert_eq!(images.len(), 3, "{name}: {out}");
         for (l, (t, data)) in images.iter().zip(&want) {
             assert_eq!(l["stamp"].as_u64(), Some(*t), "{name}");
             assert_eq!(l["encoding"], "16UC1");
             assert_eq!(l["data"].as_str(), Some(data.as_str()), "{name}");
         }
-        let info = lines.iter().find(|l| l["topic"] == "/kinect2/sd/camera_info").unwrap();
-        assert_eq!(info["k"], serde_json::json!([5.0, 0.0, 3.0, 0.0, 5.5, 2.0, 0.0, 0.0, 1.0]), "{name}");
+        let info = lines
+            .iter()
+            .find(|l| l["topic"] == "/kinect2/sd/camera_info")
+            .unwrap();
+        assert_eq!(
+            info["k"],
+            serde_json::json!([5.0, 0.0, 3.0, 0.0, 5.5, 2.0, 0.0, 0.0, 1.0]),
+            "{name}"
+        );
         let tfl = lines.iter().find(|l| l["topic"] == "/tf_static").unwrap();
-        assert_eq!(tfl["transforms"][0]["q"], serde_json::json!([0.0, 0.0, 0.6, 0.8]), "{name}");
+        assert_eq!(
+            tfl["transforms"][0]["q"],
+            serde_json::json!([0.0, 0.0, 0.6, 0.8]),
+            "{name}"
+        );
         assert_eq!(tfl["transforms"][0]["child"], "b");
     }
 }
@@ -91,34 +128,63 @@ fn sunlit_reads_what_rosbags_writes() {
         .expect("rosbags wrote an .mcap");
     for p in [ros1, mcap] {
         let rec = Recording::open(&p).unwrap();
-        assert!(rec.listing_warnings.is_empty(), "{:?}", rec.listing_warnings);
+        assert!(
+            rec.listing_warnings.is_empty(),
+            "{:?}",
+            rec.listing_warnings
+        );
         assert_eq!(rec.stream(Stream::Depth).len(), 4);
         for (k, f) in rec.stream(Stream::Depth).iter().enumerate() {
             assert_eq!(f.timestamp_ns, 2_000_000_000 + k as u64 * 33_000_000);
-            let StreamImage::Depth(d) = rec.load_one(Stream::Depth, &f.source).unwrap() else { panic!() };
-            assert_eq!(d, Image::<DepthMm>::from_fn(6, 4, |x, y| (1000 + 100 * k + 10 * y + x) as u16));
+            let StreamImage::Depth(d) = rec.load_one(Stream::Depth, &f.source).unwrap() else {
+                panic!()
+            };
+            assert_eq!(
+                d,
+                Image::<DepthMm>::from_fn(6, 4, |x, y| (1000 + 100 * k + 10 * y + x) as u16)
+            );
             let g = &rec.stream(Stream::Ir)[k];
-            let StreamImage::Ir(ir) = rec.load_one(Stream::Ir, &g.source).unwrap() else { panic!() };
-            assert_eq!(ir, Image::<Ir16>::from_fn(6, 4, |x, y| (50000 + k + 7 * y + x) as u16));
+            let StreamImage::Ir(ir) = rec.load_one(Stream::Ir, &g.source).unwrap() else {
+                panic!()
+            };
+            assert_eq!(
+                ir,
+                Image::<Ir16>::from_fn(6, 4, |x, y| (50000 + k + 7 * y + x) as u16)
+            );
             let c = &rec.stream(Stream::Color)[k];
-            let StreamImage::Color(c) = rec.load_one(Stream::Color, &c.source).unwrap() else { panic!() };
+            let StreamImage::Color(c) = rec.load_one(Stream::Color, &c.source).unwrap() else {
+                panic!()
+            };
             // bgr8 [x, y, k] becomes rgb [k, y, x]
             let want = Image::<Rgb8>::from_vec(
                 5,
                 3,
-                (0..3).flat_map(|y| (0..5).flat_map(move |x| [k as u8, y as u8, x as u8])).collect(),
+                (0..3)
+                    .flat_map(|y| (0..5).flat_map(move |x| [k as u8, y as u8, x as u8]))
+                    .collect(),
             )
             .unwrap();
             assert_eq!(c, want, "{}", p.display());
         }
         // the depth camera from CameraInfo (ROS 1 K / ROS 2 k); colour has no CameraInfo -> a clear error
-        let e = rec.bag_calibration(SizeHint::default()).unwrap().unwrap_err().to_string();
+        let e = rec
+            .bag_calibration(SizeHint::default())
+            .unwrap()
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/kinect2/hd/camera_info"), "{e}");
         let src = rec.bag().unwrap();
         let i = src.bag.messages_on("/kinect2/sd/camera_info")[0];
         let wire = src.bag.connection_of(i).wire.unwrap();
-        let info = src.bag.with_message(i, |b| CameraInfoMsg::decode(b, wire)).unwrap().unwrap();
+        let info = src
+            .bag
+            .with_message(i, |b| CameraInfoMsg::decode(b, wire))
+            .unwrap()
+            .unwrap();
         let m = camera_info_from_msg(&info).unwrap().model;
-        assert_eq!((m.intrinsics.fx, m.intrinsics.cx, m.distortion.k1), (5.0, 3.0, 0.1));
+        assert_eq!(
+            (m.intrinsics.fx, m.intrinsics.cx, m.distortion.k1),
+            (5.0, 3.0, 0.1)
+        );
     }
 }

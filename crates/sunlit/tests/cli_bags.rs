@@ -25,13 +25,24 @@ fn s(p: &Path) -> &str {
 }
 
 fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     v.sort();
     v
 }
 
 fn run(rec: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["run", s(rec), "--out", s(out), "--quiet", "--draw-every", "0"];
+    let mut args = vec![
+        "run",
+        s(rec),
+        "--out",
+        s(out),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ];
     args.extend_from_slice(extra);
     ok(sunlit(&args));
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
@@ -66,7 +77,10 @@ fn bags_round_trip_bit_exactly_and_give_the_same_people() {
         let mut args = vec!["convert", s(&rec), s(&bag), "--quiet"];
         args.extend_from_slice(extra);
         let out = ok(sunlit(&args));
-        assert!(out.contains("30 images, 18 camera infos, 1 transforms"), "{out}");
+        assert!(
+            out.contains("30 images, 18 camera infos, 1 transforms"),
+            "{out}"
+        );
         // bag -> folder: every depth and IR frame bit-exact, same names (timestamps)
         let back = tmp.path().join(format!("back-{}", name.replace('.', "-")));
         ok(sunlit(&["convert", s(&bag), s(&back), "--quiet"]));
@@ -88,11 +102,21 @@ fn bags_round_trip_bit_exactly_and_give_the_same_people() {
         assert_eq!(files(&back.join("color")).len(), 6);
         // the calibration came back through CameraInfo + /tf_static
         let cal = std::fs::read_to_string(back.join("calibration.toml")).unwrap();
-        assert!(cal.contains("fx = 365.0") && cal.contains("translation_m = [-0.052"), "{cal}");
+        assert!(
+            cal.contains("fx = 365.0") && cal.contains("translation_m = [-0.052"),
+            "{cal}"
+        );
         // sunlit run on the bag (calibration from the bag): the same people as on the folder
         let bag_run = tmp.path().join(format!("run-{name}"));
         let sb = run(&bag, &bag_run, &[]);
-        for k in ["frames_processed", "detections", "kept", "rejected", "tracks", "follow_states"] {
+        for k in [
+            "frames_processed",
+            "detections",
+            "kept",
+            "rejected",
+            "tracks",
+            "follow_states",
+        ] {
             assert_eq!(sb[k], base[k], "{name}: {k}");
         }
         for f in ["tracks.txt", "follow.csv"] {
@@ -131,11 +155,24 @@ fn bad_bags_are_clear_errors_or_counted_skips() {
     let mut w = BagWriter::create(&p, BagFormat::Mcap, McapCompression::None).unwrap();
     for k in 0..3u64 {
         let m = image(1_000_000_000 + k, 8, 6, "yuv422", 2);
-        w.write("/kinect2/sd/image_depth_rect", MsgKind::Image, k, &m.encode(w.wire()))
-            .unwrap();
+        w.write(
+            "/kinect2/sd/image_depth_rect",
+            MsgKind::Image,
+            k,
+            &m.encode(w.wire()),
+        )
+        .unwrap();
     }
     w.finish().unwrap();
-    let o = sunlit(&["run", s(&p), "--out", s(&out), "--quiet", "--calib", "/nonexistent"]);
+    let o = sunlit(&[
+        "run",
+        s(&p),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--calib",
+        "/nonexistent",
+    ]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("yuv422") || e.contains("decoded"), "{e}");
@@ -150,29 +187,68 @@ fn bad_bags_are_clear_errors_or_counted_skips() {
     for k in 0..3u64 {
         let t = 1_000_000_000 + k * 66_000_000;
         let m = image(t, 512, 424, "16UC1", 2);
-        w.write("/kinect2/sd/image_depth_rect", MsgKind::Image, t, &m.encode(w.wire()))
-            .unwrap();
-        w.write("/kinect2/sd/image_ir_rect", MsgKind::Image, t, &m.encode(w.wire()))
-            .unwrap();
+        w.write(
+            "/kinect2/sd/image_depth_rect",
+            MsgKind::Image,
+            t,
+            &m.encode(w.wire()),
+        )
+        .unwrap();
+        w.write(
+            "/kinect2/sd/image_ir_rect",
+            MsgKind::Image,
+            t,
+            &m.encode(w.wire()),
+        )
+        .unwrap();
         let info = camera_info_msg(&cam, m.header.clone());
-        w.write("/kinect2/sd/camera_info", MsgKind::CameraInfo, t, &info.encode(w.wire()))
-            .unwrap();
+        w.write(
+            "/kinect2/sd/camera_info",
+            MsgKind::CameraInfo,
+            t,
+            &info.encode(w.wire()),
+        )
+        .unwrap();
     }
     w.finish().unwrap();
-    let o = sunlit(&["run", s(&p), "--out", s(&out), "--quiet", "--modality", "ir"]);
+    let o = sunlit(&[
+        "run",
+        s(&p),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--modality",
+        "ir",
+    ]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("640x480") && e.contains("512x424") && e.contains("/kinect2/sd/camera_info"), "{e}");
+    assert!(
+        e.contains("640x480") && e.contains("512x424") && e.contains("/kinect2/sd/camera_info"),
+        "{e}"
+    );
 
     // a topic of the wrong type
-    let o = sunlit(&["run", s(&p), "--out", s(&out), "--depth-topic", "/kinect2/sd/camera_info"]);
+    let o = sunlit(&[
+        "run",
+        s(&p),
+        "--out",
+        s(&out),
+        "--depth-topic",
+        "/kinect2/sd/camera_info",
+    ]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("sensor_msgs/CameraInfo") && e.contains("expected sensor_msgs/Image"), "{e}");
+    assert!(
+        e.contains("sensor_msgs/CameraInfo") && e.contains("expected sensor_msgs/Image"),
+        "{e}"
+    );
     // a topic that is not there names the ones that are
     let o = sunlit(&["run", s(&p), "--out", s(&out), "--depth-topic", "/nope"]);
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("/kinect2/sd/image_ir_rect"), "{e}");
+    assert!(
+        !o.status.success() && e.contains("/kinect2/sd/image_ir_rect"),
+        "{e}"
+    );
 
     // a truncated bag: converts what is there, says what was lost
     let rec = generate(tmp.path(), "2");

@@ -34,7 +34,10 @@ fn s(p: &Path) -> &str {
 }
 
 fn json(p: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap()
+    serde_json::from_str(
+        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    )
+    .unwrap()
 }
 
 fn pct(v: &mut [f64], q: f64) -> f64 {
@@ -49,10 +52,23 @@ fn node_across_processes_survives_a_restart() {
     let calib = rec.join("calibration.toml");
     // offline reference: kept boxes per frame
     let offline = tmp.path().join("offline");
-    let o = sunlit(&["run", s(&rec), "--modality", "ir", "--out", s(&offline), "--quiet", "--draw-every", "0"]);
+    let o = sunlit(&[
+        "run",
+        s(&rec),
+        "--modality",
+        "ir",
+        "--out",
+        s(&offline),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut want: BTreeMap<usize, Vec<[f64; 4]>> = BTreeMap::new();
-    for l in std::fs::read_to_string(offline.join("detections.jsonl")).unwrap().lines() {
+    for l in std::fs::read_to_string(offline.join("detections.jsonl"))
+        .unwrap()
+        .lines()
+    {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
         let frame = v["frame"].as_u64().unwrap() as usize - 1;
         let boxes = v["detections"]
@@ -72,20 +88,49 @@ fn node_across_processes_survives_a_restart() {
     let domain = (150 + std::process::id() % 80).to_string();
     let d = domain.as_str();
     let echo_out = tmp.path().join("echo.jsonl");
-    let echo = spawn(&["node", "echo", "--domain-id", d, "--out", s(&echo_out)], &tmp.path().join("echo.err"));
+    let echo = spawn(
+        &["node", "echo", "--domain-id", d, "--out", s(&echo_out)],
+        &tmp.path().join("echo.err"),
+    );
     let stats1 = tmp.path().join("stats1.json");
     let node_args = |stats: &Path| -> Vec<String> {
-        ["node", "run", "--domain-id", d, "--calib", s(&calib), "--modality", "ir", "--stats", s(stats)]
-            .iter()
-            .map(|x| x.to_string())
-            .collect()
+        [
+            "node",
+            "run",
+            "--domain-id",
+            d,
+            "--calib",
+            s(&calib),
+            "--modality",
+            "ir",
+            "--stats",
+            s(stats),
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect()
     };
     let a1 = node_args(&stats1);
-    let node1 = spawn(&a1.iter().map(String::as_str).collect::<Vec<_>>(), &tmp.path().join("node1.err"));
+    let node1 = spawn(
+        &a1.iter().map(String::as_str).collect::<Vec<_>>(),
+        &tmp.path().join("node1.err"),
+    );
     std::thread::sleep(Duration::from_secs(2));
     let play_log = tmp.path().join("play.csv");
     let play = spawn(
-        &["node", "play", s(&rec), "--domain-id", d, "--rate", "15", "--repeat", "3", "--log", s(&play_log)],
+        &[
+            "node",
+            "play",
+            s(&rec),
+            "--domain-id",
+            d,
+            "--rate",
+            "15",
+            "--repeat",
+            "3",
+            "--log",
+            s(&play_log),
+        ],
         &tmp.path().join("play.err"),
     );
     // 3 x 6 s of camera: kill the node after ~5 s, restart it after a second
@@ -99,10 +144,17 @@ fn node_across_processes_survives_a_restart() {
         .as_nanos() as u64;
     let stats2 = tmp.path().join("stats2.json");
     let a2 = node_args(&stats2);
-    let node2 = spawn(&a2.iter().map(String::as_str).collect::<Vec<_>>(), &tmp.path().join("node2.err"));
+    let node2 = spawn(
+        &a2.iter().map(String::as_str).collect::<Vec<_>>(),
+        &tmp.path().join("node2.err"),
+    );
     let mut play = play;
     let status = play.wait().unwrap();
-    assert!(status.success(), "{}", std::fs::read_to_string(tmp.path().join("play.err")).unwrap());
+    assert!(
+        status.success(),
+        "{}",
+        std::fs::read_to_string(tmp.path().join("play.err")).unwrap()
+    );
     std::thread::sleep(Duration::from_secs(3));
     stop(node2);
     stop(echo);
@@ -140,18 +192,32 @@ fn node_across_processes_survives_a_restart() {
             .map(|b| [0, 1, 2, 3].map(|i| b[i].as_f64().unwrap()))
             .collect();
         let w = &want[&frame];
-        assert_eq!(got.len(), w.len(), "frame {frame}: {got:?} vs offline {w:?}");
+        assert_eq!(
+            got.len(),
+            w.len(),
+            "frame {frame}: {got:?} vs offline {w:?}"
+        );
         for (g, w) in got.iter().zip(w) {
             for i in 0..4 {
-                assert!((g[i] - w[i]).abs() < 1e-6, "frame {frame}: {got:?} vs offline {w:?}");
+                assert!(
+                    (g[i] - w[i]).abs() < 1e-6,
+                    "frame {frame}: {got:?} vs offline {w:?}"
+                );
             }
         }
     }
     let (s1, s2) = (json(&stats1), json(&stats2));
-    let processed = s1["frames_processed"].as_u64().unwrap() + s2["frames_processed"].as_u64().unwrap();
-    assert!(after_restart >= 10, "only {after_restart} messages after the restart");
+    let processed =
+        s1["frames_processed"].as_u64().unwrap() + s2["frames_processed"].as_u64().unwrap();
+    assert!(
+        after_restart >= 10,
+        "only {after_restart} messages after the restart"
+    );
     // the stats file is written once a second: the killed node may have processed a few frames after its last write
-    assert!(det_msgs as u64 >= processed, "{det_msgs} detection messages received, {processed} frames processed");
+    assert!(
+        det_msgs as u64 >= processed,
+        "{det_msgs} detection messages received, {processed} frames processed"
+    );
     let received = s2["images_received"]["depth"].as_u64().unwrap();
     eprintln!(
         "node: {det_msgs} detection messages, {after_restart} after the restart; second node received {received} depth frames, processed {}, dropped behind {}; \

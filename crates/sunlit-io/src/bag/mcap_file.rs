@@ -99,8 +99,7 @@ impl State {
                     wire,
                     kind,
                 });
-                self.channels
-                    .insert(c.id, self.scan.connections.len() - 1);
+                self.channels.insert(c.id, self.scan.connections.len() - 1);
             }
             Record::Message { header, data } => {
                 let Some(&conn) = self.channels.get(&header.channel_id) else {
@@ -129,16 +128,25 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
         let body = &buf[start..start + len];
         let at = format!("record at byte {}", start - 9);
         if op != OP_CHUNK {
-            st.record(op, body, |off, l| Loc::File { start: start + off, len: l }, &at);
+            st.record(
+                op,
+                body,
+                |off, l| Loc::File {
+                    start: start + off,
+                    len: l,
+                },
+                &at,
+            );
             continue;
         }
         let header = match mcap::read::parse_record(op, body) {
             Ok(Record::Chunk { header, .. }) => header,
             Ok(_) => continue,
             Err(e) => {
-                st.scan
-                    .warnings
-                    .push(format!("chunk at byte {}: bad chunk header: {e}; skipped", start - 9));
+                st.scan.warnings.push(format!(
+                    "chunk at byte {}: bad chunk header: {e}; skipped",
+                    start - 9
+                ));
                 continue;
             }
         };
@@ -160,8 +168,19 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
         let at_chunk = format!("chunk at byte {}", start - 9);
         if compression == Compression::None {
             let inner = records(buf, d_start, &at_chunk, &mut st.scan.warnings);
-            for (op, s, l) in inner.into_iter().filter(|(_, s, l)| s + l <= d_start + d_len) {
-                st.record(op, &buf[s..s + l], |off, ml| Loc::File { start: s + off, len: ml }, &at_chunk);
+            for (op, s, l) in inner
+                .into_iter()
+                .filter(|(_, s, l)| s + l <= d_start + d_len)
+            {
+                st.record(
+                    op,
+                    &buf[s..s + l],
+                    |off, ml| Loc::File {
+                        start: s + off,
+                        len: ml,
+                    },
+                    &at_chunk,
+                );
             }
             continue;
         }
@@ -193,7 +212,11 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
             st.record(
                 op,
                 &data[s..s + l],
-                |off, ml| Loc::Chunk { chunk, start: s + off, len: ml },
+                |off, ml| Loc::Chunk {
+                    chunk,
+                    start: s + off,
+                    len: ml,
+                },
                 &at_chunk,
             );
         }

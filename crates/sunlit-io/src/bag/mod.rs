@@ -24,7 +24,10 @@ mod ros1;
 mod source;
 mod writer;
 
-pub use source::{info_topic, quaternion, write_bag, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME, DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR};
+pub use source::{
+    info_topic, quaternion, write_bag, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME,
+    DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
+};
 pub use writer::{BagWriter, McapCompression};
 
 use crate::ros::{MsgKind, Wire};
@@ -74,7 +77,11 @@ enum Loc {
     /// Bytes in the mapped file.
     File { start: usize, len: usize },
     /// Bytes in a decompressed chunk.
-    Chunk { chunk: usize, start: usize, len: usize },
+    Chunk {
+        chunk: usize,
+        start: usize,
+        len: usize,
+    },
 }
 
 /// One indexed message.
@@ -206,8 +213,9 @@ fn decompress(c: Compression, data: &[u8], size: usize) -> std::result::Result<V
             out.extend_from_slice(data);
             Ok(0)
         }
-        Compression::Zstd => zstd::stream::read::Decoder::new(data)
-            .and_then(|d| d.take(limit).read_to_end(&mut out)),
+        Compression::Zstd => {
+            zstd::stream::read::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out))
+        }
         Compression::Lz4 => {
             lz4::Decoder::new(data).and_then(|d| d.take(limit).read_to_end(&mut out))
         }
@@ -337,11 +345,15 @@ impl Bag {
         }
         let c = self.chunks[i];
         let buf = Arc::new(
-            decompress(c.compression, &self.data[c.start..c.start + c.len], c.uncompressed)
-                .map_err(|reason| IoError::Invalid {
-                    path: self.path.clone(),
-                    reason: format!("chunk at byte {}: {reason}", c.start),
-                })?,
+            decompress(
+                c.compression,
+                &self.data[c.start..c.start + c.len],
+                c.uncompressed,
+            )
+            .map_err(|reason| IoError::Invalid {
+                path: self.path.clone(),
+                reason: format!("chunk at byte {}: {reason}", c.start),
+            })?,
         );
         *cache = Some((i, buf.clone()));
         Ok(buf)

@@ -117,9 +117,9 @@ impl State {
         match r.op() {
             Some(OP_CONN) => {
                 let (Some(id), Some(topic)) = (r.u32("conn"), r.field("topic")) else {
-                    self.scan
-                        .warnings
-                        .push(format!("connection record at byte {pos} lacks conn or topic"));
+                    self.scan.warnings.push(format!(
+                        "connection record at byte {pos} lacks conn or topic"
+                    ));
                     return;
                 };
                 if self.conns.contains_key(&id) {
@@ -148,7 +148,9 @@ impl State {
                     return;
                 };
                 match self.conns.get(&id) {
-                    Some(&c) => self.scan.add_message(c, t, loc(r.data_start, r.data_len), data),
+                    Some(&c) => self
+                        .scan
+                        .add_message(c, t, loc(r.data_start, r.data_len), data),
                     None => self.unknown_conn += 1,
                 }
             }
@@ -187,7 +189,10 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
                 let data = &buf[r.data_start..r.data_start + r.data_len];
                 if comp == Compression::None {
                     let base = r.data_start;
-                    st.region(&buf[..base + r.data_len], base, &at, &|s, l| Loc::File { start: s, len: l });
+                    st.region(&buf[..base + r.data_len], base, &at, &|s, l| Loc::File {
+                        start: s,
+                        len: l,
+                    });
                 } else {
                     let size = r.u32("size").unwrap_or(0) as usize;
                     match super::decompress(comp, data, size) {
@@ -199,7 +204,11 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
                                 compression: comp,
                                 uncompressed: size,
                             });
-                            st.region(&d, 0, &at, &|s, l| Loc::Chunk { chunk, start: s, len: l });
+                            st.region(&d, 0, &at, &|s, l| Loc::Chunk {
+                                chunk,
+                                start: s,
+                                len: l,
+                            });
                         }
                         Err(e) => st
                             .scan
@@ -212,10 +221,9 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
                 st.one(buf, &r, pos, &|s, l| Loc::File { start: s, len: l })
             }
             Some(OP_BAG) | Some(OP_INDEX) | Some(OP_CHUNK_INFO) => {}
-            other => st
-                .scan
-                .warnings
-                .push(format!("record at byte {pos} has unknown op {other:?}; skipped")),
+            other => st.scan.warnings.push(format!(
+                "record at byte {pos} has unknown op {other:?}; skipped"
+            )),
         }
         pos = next;
     }

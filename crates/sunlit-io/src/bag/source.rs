@@ -59,7 +59,9 @@ pub const COLOR_FRAME: &str = "kinect2_rgb_optical_frame";
 
 /// The `camera_info` topic beside an image topic.
 pub fn info_topic(image_topic: &str) -> String {
-    let t = image_topic.strip_suffix("/compressed").unwrap_or(image_topic);
+    let t = image_topic
+        .strip_suffix("/compressed")
+        .unwrap_or(image_topic);
     match t.rsplit_once('/') {
         Some((ns, _)) => format!("{ns}/camera_info"),
         None => "camera_info".into(),
@@ -100,7 +102,10 @@ impl BagSource {
     pub fn from_bag(bag: Bag, topics: &BagTopics) -> Result<Self> {
         let path = bag.path.clone();
         let path = path.as_path();
-        let pick = |explicit: &Option<String>, defaults: &[&str], what: &str| -> Result<Option<BagStream>> {
+        let pick = |explicit: &Option<String>,
+                    defaults: &[&str],
+                    what: &str|
+         -> Result<Option<BagStream>> {
             let candidates: Vec<String> = match explicit {
                 Some(t) => vec![t.clone()],
                 None => defaults
@@ -126,7 +131,9 @@ impl BagSource {
                 if c.wire.is_none() {
                     return Err(IoError::Invalid {
                         path: path.to_path_buf(),
-                        reason: format!("{what} topic {t}: message encoding is neither CDR nor ROS 1"),
+                        reason: format!(
+                            "{what} topic {t}: message encoding is neither CDR nor ROS 1"
+                        ),
                     });
                 }
                 return Ok(Some(BagStream {
@@ -286,7 +293,9 @@ impl BagSource {
         if let Some(size) = hint.depth {
             check_info_size(&info, "depth", size).map_err(|e| e.at(at(&grid.topic)))?;
         }
-        let depth = camera_info_from_msg(&info).map_err(|e| e.at(at(&grid.topic)))?.model;
+        let depth = camera_info_from_msg(&info)
+            .map_err(|e| e.at(at(&grid.topic)))?
+            .model;
         let Some(cs) = &self.color else {
             return Ok(RgbdCalibration {
                 color: depth,
@@ -305,7 +314,9 @@ impl BagSource {
         if let Some(size) = hint.color {
             check_info_size(&cinfo, "colour", size).map_err(|e| e.at(at(&cs.topic)))?;
         }
-        let color: CameraModel = camera_info_from_msg(&cinfo).map_err(|e| e.at(at(&cs.topic)))?.model;
+        let color: CameraModel = camera_info_from_msg(&cinfo)
+            .map_err(|e| e.at(at(&cs.topic)))?
+            .model;
         let df = self.first_header(grid)?.frame_id;
         let cf = self.first_header(cs)?.frame_id;
         let color_from_depth = if df == cf {
@@ -331,13 +342,28 @@ fn transform_from_tf(t: &TransformStampedMsg) -> Result<RigidTransform> {
     let n = (x * x + y * y + z * z + w * w).sqrt();
     let bad = |reason: String| crate::ros::msg_error(TfMessage::TYPE, "transform.rotation", reason);
     if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
-        return Err(bad(format!("quaternion {:?} is not a unit quaternion", t.rotation)));
+        return Err(bad(format!(
+            "quaternion {:?} is not a unit quaternion",
+            t.rotation
+        )));
     }
     let (x, y, z, w) = (x / n, y / n, z / n, w / n);
     let r = [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ];
     RigidTransform::new(r, t.translation, "transform").map_err(|e| bad(e.to_string()))
 }
@@ -347,16 +373,36 @@ pub fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
     let tr = r[0][0] + r[1][1] + r[2][2];
     let q = if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
-        [(r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s, 0.25 * s]
+        [
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+            0.25 * s,
+        ]
     } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
         let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
-        [0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s, (r[2][1] - r[1][2]) / s]
+        [
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        ]
     } else if r[1][1] > r[2][2] {
         let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
-        [(r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s, (r[0][2] - r[2][0]) / s]
+        [
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        ]
     } else {
         let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
-        [(r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s, (r[1][0] - r[0][1]) / s]
+        [
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        ]
     };
     let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     q.map(|v| v / n)
@@ -425,24 +471,42 @@ pub fn write_bag(
         let n = &mut seq[s as usize];
         let header = Header {
             stamp: Time::from_ns(t),
-            frame_id: if s == Stream::Color { COLOR_FRAME } else { DEPTH_FRAME }.into(),
+            frame_id: if s == Stream::Color {
+                COLOR_FRAME
+            } else {
+                DEPTH_FRAME
+            }
+            .into(),
             seq: *n,
         };
         *n += 1;
         let (topic, msg, camera) = match &img {
-            StreamImage::Depth(d) => (WRITE_DEPTH, image_from_u16(d, header.clone()), calib.map(|c| c.depth)),
+            StreamImage::Depth(d) => (
+                WRITE_DEPTH,
+                image_from_u16(d, header.clone()),
+                calib.map(|c| c.depth),
+            ),
             StreamImage::Ir(d) => (
                 WRITE_IR,
                 image_from_u16(d, header.clone()),
                 calib.filter(|_| ir_info).map(|c| c.depth),
             ),
-            StreamImage::Color(c) => (WRITE_COLOR, image_from_rgb(c, header.clone()), calib.map(|c| c.color)),
+            StreamImage::Color(c) => (
+                WRITE_COLOR,
+                image_from_rgb(c, header.clone()),
+                calib.map(|c| c.color),
+            ),
         };
         w.write(topic, MsgKind::Image, t, &msg.encode(wire))?;
         stats.images += 1;
         if let Some(cam) = camera {
             let info = camera_info_msg(&cam, header);
-            w.write(&info_topic(topic), MsgKind::CameraInfo, t, &info.encode(wire))?;
+            w.write(
+                &info_topic(topic),
+                MsgKind::CameraInfo,
+                t,
+                &info.encode(wire),
+            )?;
             stats.camera_infos += 1;
         }
         progress(stats.images);

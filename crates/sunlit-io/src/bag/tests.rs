@@ -22,13 +22,23 @@ fn write_bag(path: &Path, format: BagFormat, comp: McapCompression, n: u16) {
     for k in 0..n {
         let t = 1_000_000_000 + k as u64 * 100_000_000;
         let m = image_from_u16(&depth(k), hdr(t - 5_000_000, "ir"));
-        w.write("/kinect2/sd/image_depth_rect", MsgKind::Image, t, &m.encode(wire))
-            .unwrap();
+        w.write(
+            "/kinect2/sd/image_depth_rect",
+            MsgKind::Image,
+            t,
+            &m.encode(wire),
+        )
+        .unwrap();
         if k % 2 == 0 {
             let c = Image::<Rgb8>::filled(8, 4, k as u8);
             let m = image_from_rgb(&c, hdr(t, "rgb"));
-            w.write("/kinect2/hd/image_color", MsgKind::Image, t, &m.encode(wire))
-                .unwrap();
+            w.write(
+                "/kinect2/hd/image_color",
+                MsgKind::Image,
+                t,
+                &m.encode(wire),
+            )
+            .unwrap();
         }
     }
     w.finish().unwrap();
@@ -48,7 +58,10 @@ fn check(bag: &Bag, n: u16) {
         let m = bag.messages[i];
         assert_eq!(m.timestamp_ns(), m.log_time_ns - 5_000_000);
     }
-    assert_eq!(bag.messages_on("/kinect2/hd/image_color").len(), n.div_ceil(2) as usize);
+    assert_eq!(
+        bag.messages_on("/kinect2/hd/image_color").len(),
+        n.div_ceil(2) as usize
+    );
     assert_eq!(bag.topics().len(), 2);
 }
 
@@ -68,7 +81,11 @@ fn mcap_and_ros1_round_trip_every_compression() {
         check(&bag, 60);
         assert_eq!(
             bag.topics()[1].msg_type,
-            if format == BagFormat::Mcap { "sensor_msgs/msg/Image" } else { "sensor_msgs/Image" }
+            if format == BagFormat::Mcap {
+                "sensor_msgs/msg/Image"
+            } else {
+                "sensor_msgs/Image"
+            }
         );
     }
 }
@@ -134,7 +151,10 @@ fn truncated_bags_keep_what_came_before_and_say_so() {
     }
     let junk = dir.path().join("junk.bag");
     std::fs::write(&junk, b"hello").unwrap();
-    assert!(Bag::open(&junk).unwrap_err().to_string().contains("not a bag"));
+    assert!(Bag::open(&junk)
+        .unwrap_err()
+        .to_string()
+        .contains("not a bag"));
 }
 
 #[test]
@@ -149,4 +169,3 @@ fn unfinished_writer_leaves_nothing() {
     write_bag(&p, BagFormat::Mcap, McapCompression::None, 1);
     assert!(BagWriter::create(&p, BagFormat::Mcap, McapCompression::None).is_err());
 }
-

@@ -73,9 +73,7 @@ impl BagWriter {
                     seq: HashMap::new(),
                 }
             }
-            BagFormat::Ros1 => {
-                Inner::Ros1(Ros1Writer::new(out).map_err(|e| IoError::fs(&tmp, e))?)
-            }
+            BagFormat::Ros1 => Inner::Ros1(Ros1Writer::new(out).map_err(|e| IoError::fs(&tmp, e))?),
         };
         Ok(Self {
             inner: Some(inner),

@@ -70,7 +70,8 @@ fn u16_image<P: sunlit_core::Pixel<Channel = u16>>(m: &ImageMsg) -> Result<Image
             v.extend(r.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])));
         }
     }
-    Image::from_vec(m.width as usize, m.height as usize, v).map_err(|e| img_err("data", e.to_string()))
+    Image::from_vec(m.width as usize, m.height as usize, v)
+        .map_err(|e| img_err("data", e.to_string()))
 }
 
 fn f32_values(m: &ImageMsg) -> Result<Vec<f32>, IoError> {
@@ -126,7 +127,13 @@ pub fn ir_from_image(m: &ImageMsg) -> Result<Image<Ir16>, IoError> {
         "32FC1" => {
             let v = f32_values(m)?
                 .into_iter()
-                .map(|x| if x.is_finite() { x.round().clamp(0.0, 65535.0) as u16 } else { 0 })
+                .map(|x| {
+                    if x.is_finite() {
+                        x.round().clamp(0.0, 65535.0) as u16
+                    } else {
+                        0
+                    }
+                })
                 .collect();
             Image::from_vec(m.width as usize, m.height as usize, v)
                 .map_err(|e| img_err("data", e.to_string()))
@@ -165,11 +172,15 @@ pub fn color_from_image(m: &ImageMsg) -> Result<Image<Rgb8>, IoError> {
             }
         }
     }
-    Image::from_vec(m.width as usize, m.height as usize, v).map_err(|e| img_err("data", e.to_string()))
+    Image::from_vec(m.width as usize, m.height as usize, v)
+        .map_err(|e| img_err("data", e.to_string()))
 }
 
 /// A 16-bit image as a `16UC1` message.
-pub fn image_from_u16<P: sunlit_core::Pixel<Channel = u16>>(img: &Image<P>, header: Header) -> ImageMsg<'static> {
+pub fn image_from_u16<P: sunlit_core::Pixel<Channel = u16>>(
+    img: &Image<P>,
+    header: Header,
+) -> ImageMsg<'static> {
     let mut data = Vec::with_capacity(img.len() * 2);
     for v in img.as_slice() {
         data.extend_from_slice(&v.to_le_bytes());
@@ -200,7 +211,8 @@ pub fn image_from_rgb(img: &Image<Rgb8>, header: Header) -> ImageMsg<'static> {
 
 fn payload<'m>(m: &'m CompressedImageMsg) -> &'m [u8] {
     // image_transport's compressedDepth prefixes a 12-byte config header (format + depth quantisation)
-    if m.format.contains("compressedDepth") && m.data.len() > 12 && !m.data.starts_with(b"\x89PNG") {
+    if m.format.contains("compressedDepth") && m.data.len() > 12 && !m.data.starts_with(b"\x89PNG")
+    {
         &m.data[12..]
     } else {
         &m.data
@@ -229,21 +241,29 @@ fn decode_compressed(m: &CompressedImageMsg) -> Result<image::DynamicImage, IoEr
 pub fn color_from_compressed(m: &CompressedImageMsg) -> Result<Image<Rgb8>, IoError> {
     let img = decode_compressed(m)?.to_rgb8();
     let (w, h) = (img.width() as usize, img.height() as usize);
-    Image::from_vec(w, h, img.into_raw()).map_err(|e| msg_err(CompressedImageMsg::TYPE, "data", e.to_string()))
+    Image::from_vec(w, h, img.into_raw())
+        .map_err(|e| msg_err(CompressedImageMsg::TYPE, "data", e.to_string()))
 }
 
-fn u16_from_compressed<P: sunlit_core::Pixel<Channel = u16>>(m: &CompressedImageMsg) -> Result<Image<P>, IoError> {
+fn u16_from_compressed<P: sunlit_core::Pixel<Channel = u16>>(
+    m: &CompressedImageMsg,
+) -> Result<Image<P>, IoError> {
     let img = decode_compressed(m)?;
     if !matches!(img, image::DynamicImage::ImageLuma16(_)) {
         return Err(msg_err(
             CompressedImageMsg::TYPE,
             "data",
-            format!("`{}` holds {:?}, a 16-bit grey PNG is needed", m.format, img.color()),
+            format!(
+                "`{}` holds {:?}, a 16-bit grey PNG is needed",
+                m.format,
+                img.color()
+            ),
         ));
     }
     let img = img.to_luma16();
     let (w, h) = (img.width() as usize, img.height() as usize);
-    Image::from_vec(w, h, img.into_raw()).map_err(|e| msg_err(CompressedImageMsg::TYPE, "data", e.to_string()))
+    Image::from_vec(w, h, img.into_raw())
+        .map_err(|e| msg_err(CompressedImageMsg::TYPE, "data", e.to_string()))
 }
 
 /// A depth image from a 16-bit PNG `CompressedImage` (e.g. `compressedDepth`).
@@ -262,18 +282,26 @@ pub fn camera_info_from_msg(m: &CameraInfoMsg) -> Result<CameraInfo, IoError> {
     let e = |field: &str, reason: String| msg_err(CameraInfoMsg::TYPE, field, reason);
     let k = &m.k;
     if k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0 {
-        return Err(e("k", format!("{k:?} is not a pinhole camera matrix [fx 0 cx; 0 fy cy; 0 0 1]")));
+        return Err(e(
+            "k",
+            format!("{k:?} is not a pinhole camera matrix [fx 0 cx; 0 fy cy; 0 0 1]"),
+        ));
     }
     let intrinsics = Intrinsics::new(m.width as usize, m.height as usize, k[0], k[4], k[2], k[5])
         .map_err(|x| e("k", x.to_string()))?;
     let model = m.distortion_model.as_str();
     let distortion = match (model, m.d.len()) {
-        (_, 0) if matches!(model, "" | "plumb_bob" | "rational_polynomial") => Distortion::default(),
+        (_, 0) if matches!(model, "" | "plumb_bob" | "rational_polynomial") => {
+            Distortion::default()
+        }
         ("plumb_bob" | "", 4 | 5) | ("rational_polynomial", 5 | 8) => {
             Distortion::from_coeffs(&m.d, "d").map_err(|x| e("d", x.to_string()))?
         }
         ("plumb_bob" | "rational_polynomial" | "", n) => {
-            return Err(e("d", format!("{n} coefficients for distortion model `{model}`")))
+            return Err(e(
+                "d",
+                format!("{n} coefficients for distortion model `{model}`"),
+            ))
         }
         (other, _) => {
             return Err(e(
@@ -295,9 +323,17 @@ pub fn camera_info_from_msg(m: &CameraInfoMsg) -> Result<CameraInfo, IoError> {
             [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]
         },
         projection: if all_zero(p) {
-            [[k[0], 0.0, k[2], 0.0], [0.0, k[4], k[5], 0.0], [0.0, 0.0, 1.0, 0.0]]
+            [
+                [k[0], 0.0, k[2], 0.0],
+                [0.0, k[4], k[5], 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+            ]
         } else {
-            [[p[0], p[1], p[2], p[3]], [p[4], p[5], p[6], p[7]], [p[8], p[9], p[10], p[11]]]
+            [
+                [p[0], p[1], p[2], p[3]],
+                [p[4], p[5], p[6], p[7]],
+                [p[8], p[9], p[10], p[11]],
+            ]
         },
     })
 }
@@ -313,7 +349,9 @@ pub fn camera_info_msg(camera: &CameraModel, header: Header) -> CameraInfoMsg {
         d: camera.distortion.coeffs().to_vec(),
         k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
         r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        p: [
+            k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
         binning_x: 0,
         binning_y: 0,
         roi: Roi::default(),
@@ -321,7 +359,11 @@ pub fn camera_info_msg(camera: &CameraModel, header: Header) -> CameraInfoMsg {
 }
 
 /// Checks that an image has the size its `CameraInfo` says.
-pub fn check_info_size(info: &CameraInfoMsg, what: &str, size: (usize, usize)) -> Result<(), IoError> {
+pub fn check_info_size(
+    info: &CameraInfoMsg,
+    what: &str,
+    size: (usize, usize),
+) -> Result<(), IoError> {
     if (info.width as usize, info.height as usize) != size {
         return Err(msg_err(
             CameraInfoMsg::TYPE,
@@ -398,7 +440,10 @@ mod tests {
             step: 6,
             data: vec![1, 2, 3, 4, 5, 6].into(),
         };
-        assert_eq!(color_from_image(&m).unwrap().as_slice(), &[3, 2, 1, 6, 5, 4]);
+        assert_eq!(
+            color_from_image(&m).unwrap().as_slice(),
+            &[3, 2, 1, 6, 5, 4]
+        );
         let e = color_from_image(&ImageMsg {
             encoding: "yuv422".into(),
             ..m.clone()
@@ -406,18 +451,34 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("encoding") && e.contains("yuv422"), "{e}");
-        let e = color_from_image(&ImageMsg { width: 3, ..m.clone() }).unwrap_err().to_string();
+        let e = color_from_image(&ImageMsg {
+            width: 3,
+            ..m.clone()
+        })
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("step"), "{e}");
-        let e = color_from_image(&ImageMsg { height: 2, ..m.clone() }).unwrap_err().to_string();
+        let e = color_from_image(&ImageMsg {
+            height: 2,
+            ..m.clone()
+        })
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("data"), "{e}");
         assert!(depth_from_image(&m).is_err());
-        assert!(color_from_image(&ImageMsg { width: u32::MAX, step: u32::MAX, ..m }).is_err());
+        assert!(color_from_image(&ImageMsg {
+            width: u32::MAX,
+            step: u32::MAX,
+            ..m
+        })
+        .is_err());
     }
 
     #[test]
     fn compressed_png_and_jpeg() {
         let mut png = Vec::new();
-        let g = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(2, 1, vec![500u16, 60000]).unwrap();
+        let g =
+            image::ImageBuffer::<image::Luma<u16>, _>::from_raw(2, 1, vec![500u16, 60000]).unwrap();
         image::DynamicImage::ImageLuma16(g)
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .unwrap();
@@ -430,7 +491,10 @@ mod tests {
         // an 8-bit picture is not depth
         let mut jpg = Vec::new();
         image::DynamicImage::new_rgb8(8, 8)
-            .write_to(&mut std::io::Cursor::new(&mut jpg), image::ImageFormat::Jpeg)
+            .write_to(
+                &mut std::io::Cursor::new(&mut jpg),
+                image::ImageFormat::Jpeg,
+            )
             .unwrap();
         let j = CompressedImageMsg {
             format: "jpeg".into(),
@@ -443,7 +507,10 @@ mod tests {
             format: "theora".into(),
             ..j
         };
-        assert!(color_from_compressed(&bad).unwrap_err().to_string().contains("theora"));
+        assert!(color_from_compressed(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("theora"));
     }
 
     #[test]
@@ -458,7 +525,10 @@ mod tests {
             distortion_model: "equidistant".into(),
             ..m.clone()
         };
-        assert!(camera_info_from_msg(&bad).unwrap_err().to_string().contains("equidistant"));
+        assert!(camera_info_from_msg(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("equidistant"));
         assert!(check_info_size(&m, "depth", (640, 480)).is_err());
         assert!(check_info_size(&m, "depth", (512, 424)).is_ok());
     }

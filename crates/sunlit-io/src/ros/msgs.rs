@@ -456,9 +456,15 @@ mod tests {
             data: vec![1, 2, 3].into(),
         };
         for wire in [Wire::Cdr, Wire::Ros1] {
-            assert_eq!(CameraInfoMsg::decode(&info.encode(wire), wire).unwrap(), info);
+            assert_eq!(
+                CameraInfoMsg::decode(&info.encode(wire), wire).unwrap(),
+                info
+            );
             assert_eq!(TfMessage::decode(&tf.encode(wire), wire).unwrap(), tf);
-            assert_eq!(CompressedImageMsg::decode(&c.encode(wire), wire).unwrap(), c);
+            assert_eq!(
+                CompressedImageMsg::decode(&c.encode(wire), wire).unwrap(),
+                c
+            );
         }
     }
 

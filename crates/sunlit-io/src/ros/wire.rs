@@ -57,9 +57,12 @@ impl<'a> Reader<'a> {
                 big_endian: false,
             }),
             Wire::Cdr => {
-                let h = buf
-                    .get(..4)
-                    .ok_or_else(|| err("encapsulation", "message shorter than the 4-byte CDR header"))?;
+                let h = buf.get(..4).ok_or_else(|| {
+                    err(
+                        "encapsulation",
+                        "message shorter than the 4-byte CDR header",
+                    )
+                })?;
                 let big_endian = match (h[0], h[1]) {
                     (0, 0) => true,
                     (0, 1) => false,

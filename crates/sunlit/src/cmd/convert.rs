@@ -54,11 +54,13 @@ fn bar(args: &Args, n: usize) -> ProgressBar {
 
 fn size_hint(rec: &Recording) -> SizeHint {
     let size = |s: Stream| {
-        rec.stream(s).first().and_then(|f| match rec.load_one(s, &f.source).ok()? {
-            StreamImage::Color(c) => Some(c.size()),
-            StreamImage::Depth(d) => Some(d.size()),
-            StreamImage::Ir(i) => Some(i.size()),
-        })
+        rec.stream(s)
+            .first()
+            .and_then(|f| match rec.load_one(s, &f.source).ok()? {
+                StreamImage::Color(c) => Some(c.size()),
+                StreamImage::Depth(d) => Some(d.size()),
+                StreamImage::Ir(i) => Some(i.size()),
+            })
     };
     SizeHint {
         color: size(Stream::Color),
@@ -93,9 +95,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             CompressionArg::Zstd => McapCompression::Zstd,
             CompressionArg::Lz4 => McapCompression::Lz4,
         };
-        let stats = write_bag(&rec, calib.as_ref(), &args.output, format, compression, |n| {
-            pb.set_position(n as u64)
-        })
+        let stats = write_bag(
+            &rec,
+            calib.as_ref(),
+            &args.output,
+            format,
+            compression,
+            |n| pb.set_position(n as u64),
+        )
         .with_context(|| format!("writing {}", args.output.display()))?;
         pb.finish_and_clear();
         for s in &stats.skipped {
@@ -139,7 +146,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     println!(
         "{}: {written} images ({skipped} skipped){}",
         args.output.display(),
-        if calib.is_some() { ", calibration.toml" } else { "" }
+        if calib.is_some() {
+            ", calibration.toml"
+        } else {
+            ""
+        }
     );
     Ok(())
 }

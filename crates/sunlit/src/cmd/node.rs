@@ -200,11 +200,36 @@ fn point(p: [f64; 3]) -> msg::Point {
 impl Outputs {
     fn new(node: &mut Ros2Node, ns: &str) -> anyhow::Result<Self> {
         Ok(Self {
-            det: node.publisher(&topic(ns, "detections"), "vision_msgs", "Detection2DArray", output_qos())?,
-            people: node.publisher(&topic(ns, "people"), "geometry_msgs", "PoseArray", output_qos())?,
-            markers: node.publisher(&topic(ns, "tracks/markers"), "visualization_msgs", "MarkerArray", output_qos())?,
-            target: node.publisher(&topic(ns, "follow/target"), "geometry_msgs", "PointStamped", output_qos())?,
-            state: node.publisher(&topic(ns, "follow/state"), "std_msgs", "String", output_qos())?,
+            det: node.publisher(
+                &topic(ns, "detections"),
+                "vision_msgs",
+                "Detection2DArray",
+                output_qos(),
+            )?,
+            people: node.publisher(
+                &topic(ns, "people"),
+                "geometry_msgs",
+                "PoseArray",
+                output_qos(),
+            )?,
+            markers: node.publisher(
+                &topic(ns, "tracks/markers"),
+                "visualization_msgs",
+                "MarkerArray",
+                output_qos(),
+            )?,
+            target: node.publisher(
+                &topic(ns, "follow/target"),
+                "geometry_msgs",
+                "PointStamped",
+                output_qos(),
+            )?,
+            state: node.publisher(
+                &topic(ns, "follow/state"),
+                "std_msgs",
+                "String",
+                output_qos(),
+            )?,
         })
     }
 
@@ -226,7 +251,11 @@ impl Outputs {
             .filter(|d| d.kept)
             .map(|d| {
                 let [x, y, w, h] = d.person;
-                let frame = if d.modality == Modality::Color { color_frame } else { depth_frame };
+                let frame = if d.modality == Modality::Color {
+                    color_frame
+                } else {
+                    depth_frame
+                };
                 let pose = d
                     .track_id
                     .and_then(|id| tracked.get(&id))
@@ -296,9 +325,19 @@ impl Outputs {
         for (&id, p) in &tracked {
             let target = r.follow.track_id == Some(id);
             let color = if target {
-                msg::ColorRgba { r: 0.0, g: 1.0, b: 1.0, a: 0.8 }
+                msg::ColorRgba {
+                    r: 0.0,
+                    g: 1.0,
+                    b: 1.0,
+                    a: 0.8,
+                }
             } else {
-                msg::ColorRgba { r: 1.0, g: 1.0, b: 0.0, a: 0.6 }
+                msg::ColorRgba {
+                    r: 1.0,
+                    g: 1.0,
+                    b: 0.0,
+                    a: 0.6,
+                }
             };
             markers.push(Marker {
                 header: header(stamp, depth_frame),
@@ -306,8 +345,15 @@ impl Outputs {
                 id: id as i32,
                 kind: Marker::CYLINDER,
                 action: Marker::ADD,
-                pose: msg::Pose { position: point(*p), orientation: upright },
-                scale: msg::Point { x: 0.5, y: 0.5, z: 1.7 },
+                pose: msg::Pose {
+                    position: point(*p),
+                    orientation: upright,
+                },
+                scale: msg::Point {
+                    x: 0.5,
+                    y: 0.5,
+                    z: 1.7,
+                },
                 color,
                 ..Default::default()
             });
@@ -317,8 +363,15 @@ impl Outputs {
                 id: id as i32,
                 kind: Marker::TEXT_VIEW_FACING,
                 action: Marker::ADD,
-                pose: msg::Pose { position: point([p[0], p[1] - 1.0, p[2]]), ..Default::default() },
-                scale: msg::Point { x: 0.0, y: 0.0, z: 0.25 },
+                pose: msg::Pose {
+                    position: point([p[0], p[1] - 1.0, p[2]]),
+                    ..Default::default()
+                },
+                scale: msg::Point {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.25,
+                },
                 color,
                 text: format!("#{id}"),
                 ..Default::default()
@@ -332,7 +385,11 @@ impl Outputs {
             self.target
                 .publish(msg::PointStamped {
                     header: header(stamp, "sunlit_ground"),
-                    point: msg::Point { x: gz, y: -gx, z: 0.0 },
+                    point: msg::Point {
+                        x: gz,
+                        y: -gx,
+                        z: 0.0,
+                    },
                 })
                 .map_err(|x| e(format!("{x:?}")))?;
         }
@@ -383,7 +440,11 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         quiet: true,
     };
     let color_size = (calib.color.width(), calib.color.height());
-    let detect = if color_size.0 >= 1920 { (color_size.0 / 2, color_size.1 / 2) } else { color_size };
+    let detect = if color_size.0 >= 1920 {
+        (color_size.0 / 2, color_size.1 / 2)
+    } else {
+        color_size
+    };
     let spec = super::run::pipeline_spec(&run_args, detect)?;
     let model = sunlit_io::model::load_model(&a.model)?;
     let mut pipeline = Pipeline::new(calib, model, spec)?;
@@ -392,7 +453,8 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
     let q = camera_qos(a.best_effort);
     let want_ir = a.modality != ModalityChoice::Color;
     let want_color = a.modality != ModalityChoice::Ir;
-    let depth_sub = node.subscription::<msg::Image>(&a.depth_topic, "sensor_msgs", "Image", q.clone())?;
+    let depth_sub =
+        node.subscription::<msg::Image>(&a.depth_topic, "sensor_msgs", "Image", q.clone())?;
     let ir_sub = if want_ir {
         Some(node.subscription::<msg::Image>(&a.ir_topic, "sensor_msgs", "Image", q.clone())?)
     } else {
@@ -456,7 +518,9 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             stats.frames_dropped_behind += complete.len() - 1;
             let p = pending.remove(&t).unwrap_or_default();
             pending.retain(|k, v| {
-                let keep = *k > t && v.first_seen.is_some_and(|s| s.elapsed() < Duration::from_secs(1));
+                let keep = *k > t
+                    && v.first_seen
+                        .is_some_and(|s| s.elapsed() < Duration::from_secs(1));
                 if !keep && *k < t && v.depth.is_some() && !complete.contains(k) {
                     stats.frames_incomplete += 1;
                 }
@@ -472,14 +536,18 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
                 Ok(Frame {
                     index,
                     timestamp_ns: t,
-                    depth_mm: Some(depth_from_image(&d.as_image_msg()).map_err(|e| e.at(&a.depth_topic))?),
+                    depth_mm: Some(
+                        depth_from_image(&d.as_image_msg()).map_err(|e| e.at(&a.depth_topic))?,
+                    ),
                     ir: p
                         .ir
                         .as_ref()
                         .map(|m| ir_from_image(&m.as_image_msg()).map_err(|e| e.at(&a.ir_topic)))
                         .transpose()?,
                     color: color
-                        .map(|m| color_from_image(&m.as_image_msg()).map_err(|e| e.at(&a.color_topic)))
+                        .map(|m| {
+                            color_from_image(&m.as_image_msg()).map_err(|e| e.at(&a.color_topic))
+                        })
                         .transpose()?,
                 })
             })();
@@ -491,7 +559,10 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
                     continue;
                 }
             };
-            let color_frame = colors.back().map(|c| c.header.frame_id.clone()).unwrap_or_default();
+            let color_frame = colors
+                .back()
+                .map(|c| c.header.frame_id.clone())
+                .unwrap_or_default();
             let start = Instant::now();
             match pipeline.process(&frame) {
                 Ok(r) => {
@@ -517,7 +588,13 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
     }
 }
 
-fn write_stats(a: &RunArgs, s: &mut NodeStats, times: &[f64], t0: Instant, cpu0: f64) -> anyhow::Result<()> {
+fn write_stats(
+    a: &RunArgs,
+    s: &mut NodeStats,
+    times: &[f64],
+    t0: Instant,
+    cpu0: f64,
+) -> anyhow::Result<()> {
     let Some(p) = &a.stats else { return Ok(()) };
     let mut t = times.to_vec();
     t.sort_by(|a, b| a.total_cmp(b));
@@ -530,23 +607,46 @@ fn write_stats(a: &RunArgs, s: &mut NodeStats, times: &[f64], t0: Instant, cpu0:
 }
 
 fn play(a: &PlayArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(a.rate.is_finite() && a.rate > 0.0, "--rate must be positive");
+    anyhow::ensure!(
+        a.rate.is_finite() && a.rate > 0.0,
+        "--rate must be positive"
+    );
     let rec = Recording::open(&a.recording)?;
     let mut node = Ros2Node::new("/", "sunlit_player", a.common.domain_id)?;
     let q = camera_qos(false);
     let mut pubs: Vec<(Stream, &str, Publisher<msg::Image>)> = Vec::new();
     for s in &a.streams {
         let (stream, t, frame) = match s.as_str() {
-            "depth" => (Stream::Depth, "/kinect2/sd/image_depth", sunlit_io::bag::DEPTH_FRAME),
-            "ir" => (Stream::Ir, "/kinect2/sd/image_ir", sunlit_io::bag::DEPTH_FRAME),
-            "color" => (Stream::Color, "/kinect2/hd/image_color", sunlit_io::bag::COLOR_FRAME),
+            "depth" => (
+                Stream::Depth,
+                "/kinect2/sd/image_depth",
+                sunlit_io::bag::DEPTH_FRAME,
+            ),
+            "ir" => (
+                Stream::Ir,
+                "/kinect2/sd/image_ir",
+                sunlit_io::bag::DEPTH_FRAME,
+            ),
+            "color" => (
+                Stream::Color,
+                "/kinect2/hd/image_color",
+                sunlit_io::bag::COLOR_FRAME,
+            ),
             other => anyhow::bail!("unknown stream `{other}` (depth, ir, color)"),
         };
-        pubs.push((stream, frame, node.publisher(t, "sensor_msgs", "Image", q.clone())?));
+        pubs.push((
+            stream,
+            frame,
+            node.publisher(t, "sensor_msgs", "Image", q.clone())?,
+        ));
     }
     // decode everything up front so publishing keeps the rate
     let depth = rec.stream(Stream::Depth);
-    anyhow::ensure!(!depth.is_empty(), "{}: no depth stream", a.recording.display());
+    anyhow::ensure!(
+        !depth.is_empty(),
+        "{}: no depth stream",
+        a.recording.display()
+    );
     let t_first = depth[0].timestamp_ns;
     let period = 1e9 / a.rate;
     let src_period = if depth.len() > 1 {
@@ -557,8 +657,13 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
     let mut events: Vec<(u64, usize, usize, ros::ImageMsg<'static>)> = Vec::new();
     for (pi, (s, frame, _)) in pubs.iter().enumerate() {
         for (k, f) in rec.stream(*s).iter().enumerate() {
-            let offset = ((f.timestamp_ns.saturating_sub(t_first)) as f64 / src_period * period) as u64;
-            let h = ros::Header { stamp: ros::Time::default(), frame_id: (*frame).into(), seq: 0 };
+            let offset =
+                ((f.timestamp_ns.saturating_sub(t_first)) as f64 / src_period * period) as u64;
+            let h = ros::Header {
+                stamp: ros::Time::default(),
+                frame_id: (*frame).into(),
+                seq: 0,
+            };
             let m = match rec.load_one(*s, &f.source)? {
                 StreamImage::Depth(d) => ros::image_from_u16(&d, h),
                 StreamImage::Ir(d) => ros::image_from_u16(&d, h),
@@ -608,7 +713,8 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
             let mut msg = sunlit_io::ros2::msg::Image::from_image_msg(m.clone());
             msg.header.stamp = msg::Time::from_ns(stamp);
             let (s, _, p) = &pubs[*pi];
-            p.publish(msg).map_err(|e| anyhow::anyhow!("publish: {e:?}"))?;
+            p.publish(msg)
+                .map_err(|e| anyhow::anyhow!("publish: {e:?}"))?;
             published += 1;
             if let Some(l) = log.as_mut() {
                 writeln!(l, "{},{},{}", k, s.dir_name(), stamp)?;
@@ -645,12 +751,34 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
     let mut node = Ros2Node::new("/", "sunlit_echo", a.common.domain_id)?;
     let ns = &a.common.namespace;
     let q = output_qos();
-    let det = node.subscription::<msg::Detection2DArray>(&topic(ns, "detections"), "vision_msgs", "Detection2DArray", q.clone())?;
-    let people = node.subscription::<msg::PoseArray>(&topic(ns, "people"), "geometry_msgs", "PoseArray", q.clone())?;
-    let state = node.subscription::<msg::StringMsg>(&topic(ns, "follow/state"), "std_msgs", "String", q.clone())?;
-    let _markers = node.subscription::<msg::MarkerArray>(&topic(ns, "tracks/markers"), "visualization_msgs", "MarkerArray", q)?;
+    let det = node.subscription::<msg::Detection2DArray>(
+        &topic(ns, "detections"),
+        "vision_msgs",
+        "Detection2DArray",
+        q.clone(),
+    )?;
+    let people = node.subscription::<msg::PoseArray>(
+        &topic(ns, "people"),
+        "geometry_msgs",
+        "PoseArray",
+        q.clone(),
+    )?;
+    let state = node.subscription::<msg::StringMsg>(
+        &topic(ns, "follow/state"),
+        "std_msgs",
+        "String",
+        q.clone(),
+    )?;
+    let _markers = node.subscription::<msg::MarkerArray>(
+        &topic(ns, "tracks/markers"),
+        "visualization_msgs",
+        "MarkerArray",
+        q,
+    )?;
     let mut out: Box<dyn Write> = match &a.out {
-        Some(p) => Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?),
+        Some(p) => {
+            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
+        }
         None => Box::new(std::io::stdout()),
     };
     let t0 = Instant::now();
@@ -671,8 +799,15 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
                         .iter()
                         .map(|d| {
                             let b = &d.bbox;
-                            let score = d.results.first().map(|r| r.hypothesis.score).unwrap_or(0.0);
-                            [b.center.position.x - b.size_x / 2.0, b.center.position.y - b.size_y / 2.0, b.size_x, b.size_y, score]
+                            let score =
+                                d.results.first().map(|r| r.hypothesis.score).unwrap_or(0.0);
+                            [
+                                b.center.position.x - b.size_x / 2.0,
+                                b.center.position.y - b.size_y / 2.0,
+                                b.size_x,
+                                b.size_y,
+                                score,
+                            ]
                         })
                         .collect(),
                 ),
@@ -688,14 +823,20 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
                 stamp_ns: m.header.stamp.to_ns(),
                 recv_ns: now_ns(),
                 boxes: None,
-                points: Some(m.poses.iter().map(|p| [p.position.x, p.position.y, p.position.z]).collect()),
+                points: Some(
+                    m.poses
+                        .iter()
+                        .map(|p| [p.position.x, p.position.y, p.position.z])
+                        .collect(),
+                ),
                 state: None,
             };
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
         }
         for m in take_all(&state, &mut errors) {
             got = true;
-            let v: serde_json::Value = serde_json::from_str(&m.data).unwrap_or(serde_json::Value::Null);
+            let v: serde_json::Value =
+                serde_json::from_str(&m.data).unwrap_or(serde_json::Value::Null);
             let line = EchoLine {
                 topic: &state_topic,
                 stamp_ns: v["stamp_ns"].as_u64().unwrap_or(0),
