@@ -109,10 +109,11 @@ fn mcap_crate_message_stream(b: divan::Bencher) {
     let f = fixture();
     let bytes = std::fs::read(&f.mcap).unwrap();
     b.counter(BytesCount::new(f.bytes)).bench(|| {
-        let n = mcap::MessageStream::new(&bytes)
-            .unwrap()
-            .map(|m| divan::black_box(m.unwrap()).data.len())
-            .count();
+        let mut n = 0;
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            divan::black_box(m.unwrap().data.len());
+            n += 1;
+        }
         assert_eq!(n, 90);
     });
 }

@@ -291,11 +291,14 @@ pub(super) struct Ros1Writer<W: Write + Seek> {
     /// per connection in the open chunk: (time, offset in chunk)
     chunk_index: BTreeMap<u32, Vec<(u64, u32)>>,
     chunk_times: Option<(u64, u64)>,
-    chunk_infos: Vec<(u64, u64, u64, Vec<(u32, u32)>)>,
+    chunk_infos: Vec<ChunkInfo>,
     chunk_limit: usize,
 }
 
 const BAG_HEADER_LEN: usize = 4096;
+
+/// A written chunk: position, start and end time, `(connection, message count)` pairs.
+type ChunkInfo = (u64, u64, u64, Vec<(u32, u32)>);
 
 impl<W: Write + Seek> Ros1Writer<W> {
     pub fn new(mut out: W) -> std::io::Result<Self> {
@@ -351,9 +354,9 @@ impl<W: Write + Seek> Ros1Writer<W> {
         field(&mut h, "conn", &conn.to_le_bytes());
         field(&mut h, "time", &time_bytes(time_ns));
         write_record(&mut self.chunk, &h, data);
-        self.chunk_index
-            .get_mut(&conn)
-            .map(|v| v.push((time_ns, offset)));
+        if let Some(v) = self.chunk_index.get_mut(&conn) {
+            v.push((time_ns, offset));
+        }
         self.chunk_times = Some(match self.chunk_times {
             None => (time_ns, time_ns),
             Some((a, b)) => (a.min(time_ns), b.max(time_ns)),
