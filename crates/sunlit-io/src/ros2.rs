@@ -412,7 +412,8 @@ pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(
     errors: &mut usize,
 ) -> Vec<M> {
     let mut out = Vec::new();
-    loop {
+    // a bounded number of failed takes per call, so a stream of bad samples cannot stall the caller
+    for _ in 0..1000 {
         match sub.take() {
             Ok(Some((m, _))) => out.push(m),
             Ok(None) => return out,
@@ -421,12 +422,10 @@ pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(
                     eprintln!("warning: a sample could not be read: {e:?}");
                 }
                 *errors += 1;
-                if *errors % 1000 == 0 {
-                    return out;
-                }
             }
         }
     }
+    out
 }
 
 #[cfg(test)]
