@@ -450,6 +450,160 @@ fn scatter_row(votes: &Votes, step: usize, g0: &[f32], g1: &[f32], q0: &[u32], h
     }
 }
 
+/// The horizontal weights regrouped by pixel phase, for the AVX-512 horizontal pass: pixel `x = g * step + r`
+/// belongs to block columns `g - k` (`k < bw / step`) at in-block offset `k * step + r`, and adds `w[r][a]` times
+/// its vote to accumulator `a = k * ncx + c` (cell column `c` of block column `g - k`).
+struct Phases {
+    step: usize,
+    /// Blocks a pixel belongs to (`bw / step`).
+    m: usize,
+    ncx: usize,
+    w: Vec<[f32; 4]>,
+}
+
+impl Phases {
+    /// `None` when the geometry does not fit the kernel (block width not a multiple of the step, more than four
+    /// block phases or cell columns than two, more than 15 bins) or the CPU lacks AVX-512: the scatter pass handles those.
+    fn new(spec: &HogSpec, step: usize) -> Option<Self> {
+        let bw = spec.params.block.0;
+        let ncx = spec.ncells.0;
+        let nbins = spec.params.nbins;
+        if !crate::simd::has_avx512()
+            || step == 0
+            || bw % step != 0
+            || bw / step > 2
+            || ncx > 2
+            || nbins + 1 > 16
+        {
+            return None;
+        }
+        let mut w = vec![[0f32; 4]; step];
+        for &(t, c, wt) in &spec.taps_x {
+            w[t % step][(t / step) * ncx + c] += wt;
+        }
+        Some(Self {
+            step,
+            m: bw / step,
+            ncx,
+            w,
+        })
+    }
+}
+
+/// Horizontal pass for one row without scatter: each pixel's two-bin vote becomes a 16-lane vector (bins in
+/// lanes, spare bin `nbins` for the wrap) and is multiply-added into one register accumulator per
+/// (block phase, cell column); after each group of `step` pixels the accumulators are folded (spare lane into
+/// bin 0) and written to, or added into, their block columns' histograms. Every histogram of `h` is written.
+fn hsum_row(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    let n = g0.len().min(g1.len()).min(q0.len());
+    let cell = nbins + 1;
+    let ok = h.len() == nbx * ph.ncx * cell
+        && n >= (nbx - 1) * ph.step + ph.m * ph.step
+        && q0[..n].iter().all(|&b| (b as usize) < nbins)
+        && ph.w.len() == ph.step;
+    if !ok {
+        h.fill(0.0);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `Phases::new` checked AVX-512F; bins are < nbins <= 15 (checked above) so the two vote lanes are
+    // inside the 16-lane vector; pixel indices are < n; each histogram store covers `cell` floats at
+    // `(bx * ncx + c) * cell` with bx < nbx, c < ncx, inside `h` (length checked above).
+    unsafe {
+        hsum_row_avx512(ph, nbx, nbins, &g0[..n], &g1[..n], &q0[..n], h)
+    };
+}
+
+/// Picks the kernel specialised for the phase count and cell columns (accumulators stay in registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_avx512(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    match (ph.m, ph.ncx) {
+        (1, 1) => hsum_row_k::<1, 1>(ph, nbx, nbins, g0, g1, q0, h),
+        (1, _) => hsum_row_k::<1, 2>(ph, nbx, nbins, g0, g1, q0, h),
+        (_, 1) => hsum_row_k::<2, 1>(ph, nbx, nbins, g0, g1, q0, h),
+        _ => hsum_row_k::<2, 2>(ph, nbx, nbins, g0, g1, q0, h),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let n = g0.len();
+    let step = ph.step;
+    let cell = nbins + 1;
+    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
+    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
+    let hp = h.as_mut_ptr();
+    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+    let groups = (nbx - 1) + M;
+    let mut carry = [_mm512_setzero_ps(); NCX];
+    for g in 0..groups {
+        let mut acc0 = [_mm512_setzero_ps(); NCX];
+        let mut acc1 = [_mm512_setzero_ps(); NCX];
+        let x0 = g * step;
+        let r_end = step.min(n - x0);
+        for r in 0..r_end {
+            let x = x0 + r;
+            let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+            let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+            let v = _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)));
+            let w = &*wp.add(r);
+            for c in 0..NCX {
+                acc0[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[c]), acc0[c]);
+                if M == 2 {
+                    acc1[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[NCX + c]), acc1[c]);
+                }
+            }
+        }
+        // Block column g - 1 is complete once group g is in: its first half (carried) plus this group's
+        // second-phase part. Summing in registers avoids reading back a masked store (those do not forward).
+        let bx = if M == 1 { Some(g) } else { g.checked_sub(1) };
+        let bx = bx.filter(|&b| b < nbx);
+        for c in 0..NCX {
+            let a = if M == 1 {
+                acc0[c]
+            } else {
+                let done = _mm512_add_ps(carry[c], acc1[c]);
+                carry[c] = acc0[c];
+                done
+            };
+            if let Some(bx) = bx {
+                // Fold the wrap-around vote (spare lane) into bin 0 and clear the spare lane.
+                let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
+                let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+                _mm512_mask_storeu_ps(hp.add((bx * NCX + c) * cell), store_mask, a);
+            }
+        }
+    }
+}
+
 /// `acc += w * row`, vectorised.
 #[inline(always)]
 fn axpy_impl(acc: &mut [f32], w: f32, row: &[f32]) {
@@ -531,26 +685,52 @@ fn lut_row(
     }
     if k1 <= w && k0 < k1 && (first + (k1 - k0)) * nch <= row.len() {
         let src = &row[first * nch..(first + (k1 - k0)) * nch];
+        // The table is sqrt or identity (`HogParams::validate`): computing it vectorises, looking it up does not.
+        let sqrt = lut[4] == 2.0;
         if nch == 3 {
             if let [p0, p1, p2] = out {
-                for (((px, a), b), c) in src
-                    .chunks_exact(3)
-                    .zip(&mut p0[k0..k1])
-                    .zip(&mut p1[k0..k1])
-                    .zip(&mut p2[k0..k1])
-                {
-                    *a = lut[px[0] as usize];
-                    *b = lut[px[1] as usize];
-                    *c = lut[px[2] as usize];
-                }
+                planes_rgb(src, sqrt, &mut p0[k0..k1], &mut p1[k0..k1], &mut p2[k0..k1]);
             }
         } else if let Some(p0) = out.first_mut() {
-            for (a, &v) in p0[k0..k1].iter_mut().zip(src) {
-                *a = lut[v as usize];
-            }
+            plane_gray(src, sqrt, &mut p0[k0..k1]);
         }
     }
 }
+
+/// Interleaved R,G,B bytes to three float planes, through sqrt (gamma correction) or as they are.
+#[inline(always)]
+fn planes_rgb_impl(src: &[u8], sqrt: bool, p0: &mut [f32], p1: &mut [f32], p2: &mut [f32]) {
+    let it = src.chunks_exact(3).zip(p0).zip(p1).zip(p2);
+    if sqrt {
+        for (((px, a), b), c) in it {
+            *a = (px[0] as f32).sqrt();
+            *b = (px[1] as f32).sqrt();
+            *c = (px[2] as f32).sqrt();
+        }
+    } else {
+        for (((px, a), b), c) in it {
+            *a = px[0] as f32;
+            *b = px[1] as f32;
+            *c = px[2] as f32;
+        }
+    }
+}
+dispatch!(fn planes_rgb(src: &[u8], sqrt: bool, p0: &mut [f32], p1: &mut [f32], p2: &mut [f32]) -> () = planes_rgb_impl);
+
+/// Grey bytes to a float plane, through sqrt (gamma correction) or as they are.
+#[inline(always)]
+fn plane_gray_impl(src: &[u8], sqrt: bool, p0: &mut [f32]) {
+    if sqrt {
+        for (a, &v) in p0.iter_mut().zip(src) {
+            *a = (v as f32).sqrt();
+        }
+    } else {
+        for (a, &v) in p0.iter_mut().zip(src) {
+            *a = v as f32;
+        }
+    }
+}
+dispatch!(fn plane_gray(src: &[u8], sqrt: bool, p0: &mut [f32]) -> () = plane_gray_impl);
 
 /// The longest run of `xm` that is the identity shifted: `(k0, k1, xm[k0])`.
 fn inner_run(xm: &[usize]) -> (usize, usize, usize) {
@@ -687,6 +867,7 @@ pub(crate) fn block_map(
     let xm: Vec<usize> = (0..region.w + 2)
         .map(|k| reflect101(region.x0 - 1 + k as isize, width))
         .collect();
+    let phases = Phases::new(spec, step.0);
     let (starts, entries) = column_taps(spec, region.w, step.0, nbx);
     let votes = Votes::new(starts, entries, nbins, hlen).ok_or(HogError::InvalidParam {
         field: "block geometry",
@@ -760,7 +941,10 @@ pub(crate) fn block_map(
                     &mut s.q0,
                     &mut s.q1,
                 );
-                scatter_row(&votes, step.0, &s.g0, &s.g1, &s.q0, h);
+                match &phases {
+                    Some(ph) => hsum_row(ph, nbx, nbins, &s.g0, &s.g1, &s.q0, h),
+                    None => scatter_row(&votes, step.0, &s.g0, &s.g1, &s.q0, h),
+                }
             }
         });
     let l = spec.block_len;
@@ -886,6 +1070,45 @@ mod tests {
                 .map(|(x, y)| (x - y).abs())
                 .fold(0f32, f32::max);
         assert!(d < 1e-5, "{d}");
+    }
+
+    #[test]
+    fn register_pass_equals_scatter_pass() {
+        // Both horizontal passes on the same row, default geometry and a one-cell-column one.
+        for (block, cell) in [((16, 16), (8, 8)), ((8, 8), (8, 8))] {
+            let params = crate::HogParams {
+                block,
+                cell,
+                block_stride: (8, 8),
+                window: (64, 128),
+                ..crate::HogParams::default()
+            };
+            let spec = params.validate().unwrap();
+            let Some(ph) = Phases::new(&spec, 8) else {
+                eprintln!("SKIP: no AVX-512 on this CPU, only the scatter pass runs");
+                return;
+            };
+            let nbins = spec.params.nbins;
+            let w = 64 + 8 * 9;
+            let nbx = (w - block.0) / 8 + 1;
+            let hlen = nbx * spec.ncells.0 * (nbins + 1);
+            let g0: Vec<f32> = (0..w).map(|i| ((i * 37 % 29) as f32) * 0.3).collect();
+            let g1: Vec<f32> = (0..w).map(|i| ((i * 11 % 23) as f32) * 0.2).collect();
+            let q0: Vec<u32> = (0..w).map(|i| (i * 7 % nbins) as u32).collect();
+            let (starts, entries) = column_taps(&spec, w, 8, nbx);
+            let votes = Votes::new(starts, entries, nbins, hlen).unwrap();
+            let mut a = vec![0f32; hlen];
+            let mut b = vec![f32::NAN; hlen];
+            scatter_row(&votes, 8, &g0, &g1, &q0, &mut a);
+            hsum_row(&ph, nbx, nbins, &g0, &g1, &q0, &mut b);
+            let d = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0f32, f32::max);
+            assert!(d < 1e-4, "{block:?}: max diff {d}");
+            assert!(a.iter().any(|&v| v > 1.0));
+        }
     }
 
     #[test]

@@ -14,6 +14,19 @@ pub(crate) fn has_avx2() -> bool {
     }
 }
 
+/// True when the CPU has AVX-512F (checked once; std caches the answer).
+#[inline]
+pub(crate) fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Defines `pub(crate) fn $name(args) -> ret` that calls `$imp` compiled with AVX2+FMA when available.
 macro_rules! dispatch {
     ($(#[$m:meta])* fn $name:ident($($a:ident: $t:ty),*) -> $r:ty = $imp:path) => {
