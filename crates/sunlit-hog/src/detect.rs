@@ -494,7 +494,32 @@ impl Detector {
             .for_each(|(j, out)| {
                 let gy = j * wsy;
                 let mut i = 0;
-                // Four neighbouring windows at a time share every weight load.
+                // Four neighbouring windows at a time share every weight load; with AVX-512 the sums stay in
+                // registers over all block rows and are reduced once per window.
+                #[cfg(target_arch = "x86_64")]
+                while bsx == 1 && i + 4 <= out.len() && crate::simd::has_avx512() {
+                    let off = [
+                        i * wsx * l,
+                        (i + 1) * wsx * l,
+                        (i + 2) * wsx * l,
+                        (i + 3) * wsx * l,
+                    ];
+                    let rows: [&[f32]; 32] = std::array::from_fn(|by| {
+                        if by < nby {
+                            map.row(gy + by * bsy)
+                        } else {
+                            &[]
+                        }
+                    });
+                    let Some(d) = crate::simd::window_dots4(&self.rows, row_len, &rows[..nby], off)
+                    else {
+                        break;
+                    };
+                    for k in 0..4 {
+                        out[i + k] = (bias + d[k] as f64) as f32;
+                    }
+                    i += 4;
+                }
                 while bsx == 1 && i + 4 <= out.len() {
                     let mut s = [bias; 4];
                     for by in 0..nby {

@@ -637,6 +637,150 @@ pub(crate) fn l2hys(h: &mut [f32], thr: f32) {
     }
 }
 
+/// Block `bx`'s cells from the vertical sums (`ncy` rows of `hlen`), in OpenCV's in-block order.
+#[inline(always)]
+fn gather_block_impl(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    block: &mut [f32],
+) {
+    for cx in 0..ncx {
+        for cy in 0..ncy {
+            let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
+            let dst = (cx * ncy + cy) * nbins;
+            block[dst..dst + nbins].copy_from_slice(&acc[src..src + nbins]);
+        }
+    }
+}
+dispatch!(fn gather_block(acc: &[f32], hlen: usize, bx: usize, ncx: usize, ncy: usize, nbins: usize, block: &mut [f32]) -> () = gather_block_impl);
+
+/// Gathers block `bx` from the vertical sums and applies [`l2hys`] in registers, one 16-lane register per cell
+/// (AVX-512, at most four cells of at most 16 bins). Returns false (nothing written) where that does not apply.
+/// Reading the cells straight from the sums avoids copying them first: a masked load of just-copied values
+/// would wait for the copy's stores.
+#[allow(clippy::too_many_arguments)]
+fn normalise_block_fast(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    thr: f32,
+    block: &mut [f32],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let cells = ncx * ncy;
+        let fits = cells <= 4
+            && nbins <= 16
+            && block.len() == cells * nbins
+            && acc.len() >= ncy * hlen
+            && (bx + 1) * ncx * (nbins + 1) <= hlen;
+        if fits && crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); every masked load reads `nbins` values of one cell inside
+            // `acc` (cell ranges checked above) and every masked store writes `nbins` values inside `block`.
+            unsafe { normalise_block_avx512(acc, hlen, bx, ncx, ncy, nbins, thr, block) };
+            return true;
+        }
+    }
+    let _ = (acc, hlen, bx, ncx, ncy, nbins, thr, block);
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn normalise_block_avx512(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    thr: f32,
+    block: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let m: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let cells = ncx * ncy;
+    let mut v = [_mm512_setzero_ps(); 4];
+    let mut ss = _mm512_setzero_ps();
+    for cx in 0..ncx {
+        for cy in 0..ncy {
+            let k = cx * ncy + cy;
+            let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
+            v[k] = _mm512_maskz_loadu_ps(m, acc.as_ptr().add(src));
+            ss = _mm512_fmadd_ps(v[k], v[k], ss);
+        }
+    }
+    let len = (cells * nbins) as f32;
+    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 0.1 * len));
+    let t = _mm512_set1_ps(thr);
+    let mut ss = _mm512_setzero_ps();
+    for x in v.iter_mut().take(cells) {
+        *x = _mm512_min_ps(_mm512_mul_ps(*x, scale), t);
+        ss = _mm512_fmadd_ps(*x, *x, ss);
+    }
+    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 1e-3));
+    for (k, x) in v.iter().enumerate().take(cells) {
+        _mm512_mask_storeu_ps(
+            block.as_mut_ptr().add(k * nbins),
+            m,
+            _mm512_mul_ps(*x, scale),
+        );
+    }
+}
+
+/// [`l2hys`] on one block, in three masked 16-lane registers when AVX-512 is there (blocks up to 48 values).
+fn l2hys_block(h: &mut [f32], thr: f32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if h.len() <= 48 && crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); the masked loads and stores touch only lanes < h.len().
+            unsafe { l2hys_avx512(h, thr) };
+            return;
+        }
+    }
+    l2hys(h, thr)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn l2hys_avx512(h: &mut [f32], thr: f32) {
+    use std::arch::x86_64::*;
+    let n = h.len();
+    let p = h.as_mut_ptr();
+    let mask = |i: usize| -> __mmask16 {
+        let k = n.saturating_sub(16 * i).min(16);
+        ((1u32 << k) - 1) as __mmask16
+    };
+    let (m0, m1, m2) = (mask(0), mask(1), mask(2));
+    let v0 = _mm512_maskz_loadu_ps(m0, p);
+    let v1 = _mm512_maskz_loadu_ps(m1, p.add(16.min(n)));
+    let v2 = _mm512_maskz_loadu_ps(m2, p.add(32.min(n)));
+    let sq = |a: __m512, b: __m512, c: __m512| {
+        _mm512_reduce_add_ps(_mm512_fmadd_ps(
+            c,
+            c,
+            _mm512_fmadd_ps(b, b, _mm512_mul_ps(a, a)),
+        ))
+    };
+    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 0.1 * n as f32));
+    let t = _mm512_set1_ps(thr);
+    let v0 = _mm512_min_ps(_mm512_mul_ps(v0, scale), t);
+    let v1 = _mm512_min_ps(_mm512_mul_ps(v1, scale), t);
+    let v2 = _mm512_min_ps(_mm512_mul_ps(v2, scale), t);
+    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 1e-3));
+    _mm512_mask_storeu_ps(p, m0, _mm512_mul_ps(v0, scale));
+    _mm512_mask_storeu_ps(p.add(16.min(n)), m1, _mm512_mul_ps(v1, scale));
+    _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
+}
+
 /// Per-row-chunk scratch for the gradient stage: LUT'd source rows (a ring of 3 per channel) and per-pixel votes.
 struct RowScratch {
     ring: Vec<Vec<f32>>,
@@ -965,14 +1109,10 @@ pub(crate) fn block_map(
                 }
             }
             for (bx, block) in orow.chunks_mut(l).enumerate() {
-                for cx in 0..ncx {
-                    for cy in 0..ncy {
-                        let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
-                        let dst = (cx * ncy + cy) * nbins;
-                        block[dst..dst + nbins].copy_from_slice(&acc[src..src + nbins]);
-                    }
+                if !normalise_block_fast(acc, hlen, bx, ncx, ncy, nbins, thr, block) {
+                    gather_block(acc, hlen, bx, ncx, ncy, nbins, block);
+                    l2hys_block(block, thr);
                 }
-                l2hys(block, thr);
             }
         },
     );

@@ -85,6 +85,19 @@ fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
     {
         // Each step reads 8 values at x0 and writes 4 bytes: keep both inside the slices.
         let fits = x0[..n].iter().all(|&i| i as usize + 8 <= v.len());
+        let n4 = (n - 1) / 4 * 4;
+        if n > 1
+            && fits
+            && n4 > 0
+            && crate::simd::has_avx512()
+            && std::arch::is_x86_feature_detected!("avx512vbmi")
+        {
+            // SAFETY: AVX-512 F/BW/VBMI present (checked); reads `v[i..i + 8]` with i + 8 <= v.len() (checked)
+            // and writes `out[3x..3x + 12]` for x < n4 <= n - 1 in steps of 4, inside `out` (len >= 3n).
+            unsafe { hline3_avx512(v, &x0[..n4], &w1[..n4], out) };
+            hline_impl::<3>(v, &x0[n4..n], &w1[n4..n], &mut out[3 * n4..3 * n]);
+            return;
+        }
         if crate::simd::has_avx2() && n > 1 && fits {
             // SAFETY: AVX2 (so SSE4.1) present; reads `v[i..i + 8]` with i + 8 <= v.len() (checked) and writes
             // `out[3x..3x + 4]` for x < n - 1, inside `out` (len >= 3n).
@@ -99,6 +112,74 @@ fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
         }
     }
     hline_impl::<3>(v, x0, w1, out)
+}
+
+/// Four colour pixels per step in 16-bit lanes: each 128-bit lane holds one pixel's two taps, and
+/// `(p * w0 + q * w1 + 2^15) >> 16` is computed exactly from the high and low bytes of p and q:
+/// with `A = ph * w0 + qh * w1` and `B = pl * w0 + ql * w1` (each at most 65,280) it equals
+/// `(A + (B >> 8) + 128) >> 8`, which never exceeds 16 bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vbmi")]
+unsafe fn hline3_avx512(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
+    use std::arch::x86_64::*;
+    let vp = v.as_ptr();
+    let op = out.as_mut_ptr();
+    // Word j of lane l <- weight l (lane-wise broadcast of 4 weights).
+    let widx = _mm512_set_epi64(
+        0x0003_0003_0003_0003,
+        0x0003_0003_0003_0003,
+        0x0002_0002_0002_0002,
+        0x0002_0002_0002_0002,
+        0x0001_0001_0001_0001,
+        0x0001_0001_0001_0001,
+        0,
+        0,
+    );
+    // Output byte 3l + c <- low byte of word c of lane l.
+    let mut pick = [0u8; 64];
+    for l in 0..4 {
+        for c in 0..3 {
+            pick[3 * l + c] = (16 * l + 2 * c) as u8;
+        }
+    }
+    let pick = _mm512_loadu_si512(pick.as_ptr() as *const _);
+    let lo8 = _mm512_set1_epi16(0xff);
+    let c256 = _mm512_set1_epi16(256);
+    let c128 = _mm512_set1_epi16(128);
+    let n = x0.len();
+    let mut x = 0;
+    while x + 4 <= n {
+        let ld =
+            |j: usize| _mm_loadu_si128(vp.add(*x0.get_unchecked(x + j) as usize) as *const __m128i);
+        let raw = _mm512_inserti32x4::<3>(
+            _mm512_inserti32x4::<2>(
+                _mm512_inserti32x4::<1>(_mm512_castsi128_si512(ld(0)), ld(1)),
+                ld(2),
+            ),
+            ld(3),
+        );
+        let q = _mm512_bsrli_epi128::<6>(raw);
+        let wq = _mm512_permutexvar_epi16(
+            widx,
+            _mm512_castsi128_si512(_mm_loadl_epi64(w1.as_ptr().add(x) as *const __m128i)),
+        );
+        let wp = _mm512_sub_epi16(c256, wq);
+        let a = _mm512_add_epi16(
+            _mm512_mullo_epi16(_mm512_srli_epi16::<8>(raw), wp),
+            _mm512_mullo_epi16(_mm512_srli_epi16::<8>(q), wq),
+        );
+        let b = _mm512_add_epi16(
+            _mm512_mullo_epi16(_mm512_and_si512(raw, lo8), wp),
+            _mm512_mullo_epi16(_mm512_and_si512(q, lo8), wq),
+        );
+        let r = _mm512_srli_epi16::<8>(_mm512_add_epi16(
+            _mm512_add_epi16(a, _mm512_srli_epi16::<8>(b)),
+            c128,
+        ));
+        let bytes = _mm512_permutexvar_epi8(pick, r);
+        _mm512_mask_storeu_epi8(op.add(3 * x) as *mut i8, 0xfff, bytes);
+        x += 4;
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -226,6 +307,34 @@ mod tests {
                 w1: 0
             }
         );
+    }
+
+    #[test]
+    fn simd_paths_equal_the_formula() {
+        // Every SIMD path (AVX-512 four pixels, SSE one pixel, scalar tail) against the documented formula.
+        let (sw, sh) = (97, 61);
+        for ch in [1, 3] {
+            let src: Vec<u8> = (0..sw * sh * ch).map(|i| (i * 7919 % 251) as u8).collect();
+            for (dw, dh) in [(71, 45), (92, 58), (30, 20)] {
+                let got = resize_u8(&src, sw, sh, ch, dw, dh);
+                let (tx, ty) = (taps(sw, dw), taps(sh, dh));
+                for y in 0..dh {
+                    for x in 0..dw {
+                        for c in 0..ch {
+                            let p = |yy: usize, xx: usize| src[(yy * sw + xx) * ch + c] as u32;
+                            let (a, b) = (tx[x], ty[y]);
+                            let v = |xx: usize| p(b.i0, xx) * b.w0 + p(b.i1, xx) * b.w1;
+                            let want = ((v(a.i0) * a.w0 + v(a.i1) * a.w1 + (1 << 15)) >> 16) as u8;
+                            assert_eq!(
+                                got[(y * dw + x) * ch + c],
+                                want,
+                                "ch {ch} {dw}x{dh} at {x},{y},{c}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Runtime CPU dispatch on stable Rust: hot kernels are written once as `#[inline(always)]` plain loops with
-//! several accumulators (which LLVM vectorises) and compiled twice, for the baseline target and for AVX2+FMA.
+//! several accumulators (which LLVM vectorises) and compiled three times: baseline, AVX2+FMA, and AVX-512.
 
 /// True when the CPU has AVX2 and FMA (checked once; std caches the answer).
 #[inline]
@@ -14,12 +14,14 @@ pub(crate) fn has_avx2() -> bool {
     }
 }
 
-/// True when the CPU has AVX-512F (checked once; std caches the answer).
+/// True when the CPU has AVX-512 F, BW and VL (checked once; std caches the answer).
 #[inline]
 pub(crate) fn has_avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512vl")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -32,6 +34,17 @@ macro_rules! dispatch {
     ($(#[$m:meta])* fn $name:ident($($a:ident: $t:ty),*) -> $r:ty = $imp:path) => {
         $(#[$m])*
         pub(crate) fn $name($($a: $t),*) -> $r {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2,fma")]
+                unsafe fn avx512($($a: $t),*) -> $r {
+                    $imp($($a),*)
+                }
+                if $crate::simd::has_avx512() && $crate::simd::has_avx2() {
+                    // SAFETY: the CPU supports every feature `avx512` was compiled with (checked just above).
+                    return unsafe { avx512($($a),*) };
+                }
+            }
             #[cfg(any(target_arch = "x86_64", target_arch = "x86"))]
             {
                 #[target_feature(enable = "avx2,fma")]
@@ -129,12 +142,121 @@ pub(crate) fn dot4_impl(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
 pub(crate) fn dot4(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
     #[cfg(target_arch = "x86_64")]
     {
+        if has_avx512() && off.iter().all(|&o| o + w.len() <= a.len()) {
+            // SAFETY: AVX-512 F is present (checked) and every load stays inside `w` and `a` (checked; the tail
+            // is a masked load of the remaining lanes only).
+            return unsafe { dot4_avx512(w, a, off) };
+        }
         if has_avx2() && off.iter().all(|&o| o + w.len() <= a.len()) {
             // SAFETY: AVX2 and FMA are present (checked) and every load stays inside `w` and `a` (checked).
             return unsafe { dot4_avx2(w, a, off) };
         }
     }
     dot4_impl(w, a, off)
+}
+
+/// Linear scores of four windows without bias: block row `by` of each window is `rows[by][off[k]..][..row_len]`,
+/// its weights `w[by * row_len..][..row_len]`. `None` (nothing computed) without AVX-512, with more than 32 block
+/// rows, or when a slice is too short.
+pub(crate) fn window_dots4(
+    w: &[f32],
+    row_len: usize,
+    rows: &[&[f32]],
+    off: [usize; 4],
+) -> Option<[f32; 4]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let fits = rows.len() <= 32
+            && w.len() >= rows.len() * row_len
+            && rows
+                .iter()
+                .all(|r| off.iter().all(|&o| o + row_len <= r.len()));
+        if fits && has_avx512() {
+            // SAFETY: AVX-512 F present; every (masked) load stays inside `w` and the rows (checked above).
+            return Some(unsafe { window_dots4_avx512(w, row_len, rows, off) });
+        }
+    }
+    let _ = (w, row_len, rows, off);
+    None
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn window_dots4_avx512(
+    w: &[f32],
+    row_len: usize,
+    rows: &[&[f32]],
+    off: [usize; 4],
+) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let mut c = [_mm512_setzero_ps(); 4];
+    let tail = row_len % 16;
+    let tail_mask: __mmask16 = ((1u32 << tail) - 1) as __mmask16;
+    for (by, row) in rows.iter().enumerate() {
+        let wp = w.as_ptr().add(by * row_len);
+        let rp = row.as_ptr();
+        let p = [
+            rp.add(off[0]),
+            rp.add(off[1]),
+            rp.add(off[2]),
+            rp.add(off[3]),
+        ];
+        let mut k = 0;
+        while k + 16 <= row_len {
+            let wk = _mm512_loadu_ps(wp.add(k));
+            for i in 0..4 {
+                c[i] = _mm512_fmadd_ps(_mm512_loadu_ps(p[i].add(k)), wk, c[i]);
+            }
+            k += 16;
+        }
+        if tail != 0 {
+            let wk = _mm512_maskz_loadu_ps(tail_mask, wp.add(k));
+            for i in 0..4 {
+                c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail_mask, p[i].add(k)), wk, c[i]);
+            }
+        }
+    }
+    [
+        _mm512_reduce_add_ps(c[0]),
+        _mm512_reduce_add_ps(c[1]),
+        _mm512_reduce_add_ps(c[2]),
+        _mm512_reduce_add_ps(c[3]),
+    ]
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn dot4_avx512(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let n = w.len();
+    let wp = w.as_ptr();
+    let ap = a.as_ptr();
+    let p = [
+        ap.add(off[0]),
+        ap.add(off[1]),
+        ap.add(off[2]),
+        ap.add(off[3]),
+    ];
+    let mut c = [_mm512_setzero_ps(); 4];
+    let mut k = 0;
+    while k < n {
+        let m: __mmask16 = if n - k >= 16 {
+            0xffff
+        } else {
+            ((1u32 << (n - k)) - 1) as __mmask16
+        };
+        let wk = _mm512_maskz_loadu_ps(m, wp.add(k));
+        for i in 0..4 {
+            c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(m, p[i].add(k)), wk, c[i]);
+        }
+        k += 16;
+    }
+    [
+        _mm512_reduce_add_ps(c[0]),
+        _mm512_reduce_add_ps(c[1]),
+        _mm512_reduce_add_ps(c[2]),
+        _mm512_reduce_add_ps(c[3]),
+    ]
 }
 
 #[cfg(target_arch = "x86_64")]
