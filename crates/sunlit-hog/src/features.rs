@@ -515,8 +515,8 @@ fn hsum_row(
     }
     #[cfg(target_arch = "x86_64")]
     // SAFETY: `Phases::new` checked AVX-512F; bins are < nbins <= 15 (checked above) so the two vote lanes are
-    // inside the 16-lane vector; pixel indices are < n; each histogram store covers `cell` floats at
-    // `(bx * ncx + c) * cell` with bx < nbx, c < ncx, inside `h` (length checked above).
+    // inside the 16-lane vector; pixel indices are < n; each histogram store starts at `(bx * ncx + c) * cell`
+    // with bx < nbx, c < ncx and covers 16 floats where those fit in `h` (length checked above), else `cell`.
     unsafe {
         hsum_row_avx512(ph, nbx, nbins, &g0[..n], &g1[..n], &q0[..n], h)
     };
@@ -561,6 +561,7 @@ unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
     let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
     let spare_to_0 = _mm512_set1_epi32(nbins as i32);
     let hp = h.as_mut_ptr();
+    let hlen = h.len();
     let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
     let groups = (nbx - 1) + M;
     let mut carry = [_mm512_setzero_ps(); NCX];
@@ -598,7 +599,16 @@ unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
                 // Fold the wrap-around vote (spare lane) into bin 0 and clear the spare lane.
                 let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
                 let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
-                _mm512_mask_storeu_ps(hp.add((bx * NCX + c) * cell), store_mask, a);
+                // Histograms are written in address order, so a full 16-lane store's extra lanes land on
+                // the following histograms and are overwritten by their own stores; a store that would pass
+                // the row's end is masked (masked stores are slow, and past the row another thread writes).
+                let o = (bx * NCX + c) * cell;
+                let p = hp.add(o);
+                if o + 16 > hlen {
+                    _mm512_mask_storeu_ps(p, store_mask, a);
+                } else {
+                    _mm512_storeu_ps(p, a);
+                }
             }
         }
     }
@@ -683,7 +693,7 @@ fn normalise_block_fast(
             && (bx + 1) * ncx * (nbins + 1) <= hlen;
         if fits && crate::simd::has_avx512() {
             // SAFETY: AVX-512 F present (checked); every masked load reads `nbins` values of one cell inside
-            // `acc` (cell ranges checked above) and every masked store writes `nbins` values inside `block`.
+            // `acc` (cell ranges checked above); stores write 16 values where they fit in `block`, else `nbins`.
             unsafe { normalise_block_avx512(acc, hlen, bx, ncx, ncy, nbins, thr, block) };
             return true;
         }
@@ -727,12 +737,15 @@ unsafe fn normalise_block_avx512(
         ss = _mm512_fmadd_ps(*x, *x, ss);
     }
     let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 1e-3));
+    // Cells in address order: a full store's extra lanes are overwritten by the following cells' own stores;
+    // a store that would pass the block's end is masked.
     for (k, x) in v.iter().enumerate().take(cells) {
-        _mm512_mask_storeu_ps(
-            block.as_mut_ptr().add(k * nbins),
-            m,
-            _mm512_mul_ps(*x, scale),
-        );
+        let p = block.as_mut_ptr().add(k * nbins);
+        if k * nbins + 16 > block.len() {
+            _mm512_mask_storeu_ps(p, m, _mm512_mul_ps(*x, scale));
+        } else {
+            _mm512_storeu_ps(p, _mm512_mul_ps(*x, scale));
+        }
     }
 }
 

@@ -177,7 +177,13 @@ unsafe fn hline3_avx512(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
             c128,
         ));
         let bytes = _mm512_permutexvar_epi8(pick, r);
-        _mm512_mask_storeu_epi8(op.add(3 * x) as *mut i8, 0xfff, bytes);
+        // A plain 16-byte store (masked byte stores are slow) where its 4 spare bytes stay inside `out`: the
+        // next step overwrites them.
+        if 3 * x + 16 <= out.len() {
+            _mm_storeu_si128(op.add(3 * x) as *mut __m128i, _mm512_castsi512_si128(bytes));
+        } else {
+            _mm512_mask_storeu_epi8(op.add(3 * x) as *mut i8, 0xfff, bytes);
+        }
         x += 4;
     }
 }
