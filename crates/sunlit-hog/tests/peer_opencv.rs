@@ -147,7 +147,8 @@ fn detection_matches_cv2_at_test_time() {
         return;
     };
     let dir = sunlit_testdata::TempDir::new("hog-detect");
-    let (mut raw, mut grouped) = (Tally::default(), Tally::default());
+    let (mut raw, mut grouped, mut meanshift) =
+        (Tally::default(), Tally::default(), Tally::default());
     let (mut worst_desc, mut worst_score) = (0f32, 0f64);
     let cases = cases();
     assert!(!cases.is_empty() || sunlit_testdata::shared("data").is_none());
@@ -197,7 +198,12 @@ fn detection_matches_cv2_at_test_time() {
             for (a, b) in scores.scores.iter().zip(&theirs) {
                 worst_score = worst_score.max((*a as f64 - b).abs());
             }
-            for (grouping, key) in [(Grouping::None, "raw"), (Grouping::default(), "grouped")] {
+            for (grouping, key) in [
+                (Grouping::None, "raw"),
+                (Grouping::default(), "grouped"),
+                (Grouping::MeanShift { threshold: 2.0 }, "meanshift"),
+                (Grouping::MeanShift { threshold: 0.0 }, "meanshift0"),
+            ] {
                 let det = Detector::new(
                     model.clone(),
                     DetectorSpec::builder().grouping(grouping).build().unwrap(),
@@ -214,20 +220,22 @@ fn detection_matches_cv2_at_test_time() {
                     "{name} {model_name} {key}: matched {}/{} (ours {})",
                     m.0, m.2, m.1
                 );
-                if key == "raw" {
-                    raw.add(m)
-                } else {
-                    grouped.add(m)
+                match key {
+                    "raw" => raw.add(m),
+                    "grouped" => grouped.add(m),
+                    _ => meanshift.add(m),
                 }
             }
         }
     }
-    eprintln!("descriptor max |diff| {worst_desc:.2e}, level-0 score max |diff| {worst_score:.2e}; raw {:.1}% matched {:.1}% extra of {}; grouped {:.1}% matched {:.1}% extra of {}",
-        100.0 * raw.recall(), 100.0 * raw.extra(), raw.theirs, 100.0 * grouped.recall(), 100.0 * grouped.extra(), grouped.theirs);
+    eprintln!("descriptor max |diff| {worst_desc:.2e}, level-0 score max |diff| {worst_score:.2e}; raw {:.1}% matched {:.1}% extra of {}; grouped {:.1}% matched {:.1}% extra of {}; meanshift {:.1}% matched {:.1}% extra of {}",
+        100.0 * raw.recall(), 100.0 * raw.extra(), raw.theirs, 100.0 * grouped.recall(), 100.0 * grouped.extra(), grouped.theirs,
+        100.0 * meanshift.recall(), 100.0 * meanshift.extra(), meanshift.theirs);
     assert!(worst_desc <= 1e-4, "descriptor diff {worst_desc}");
     assert!(worst_score <= 1e-3, "score diff {worst_score}");
     assert!(raw.recall() >= 0.95 && raw.extra() <= 0.05);
     assert!(grouped.recall() >= 0.95 && grouped.extra() <= 0.05);
+    assert!(meanshift.recall() >= 0.95 && meanshift.extra() <= 0.05);
 }
 
 #[test]

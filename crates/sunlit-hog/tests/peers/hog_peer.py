@@ -40,6 +40,12 @@ def main():
         out = {"size": [img.shape[1], img.shape[0]]}
         raw, rw = h.detectMultiScale(img, hitThreshold=0, winStride=(8, 8), padding=(0, 0), scale=1.05, groupThreshold=0)
         grp, gw = h.detectMultiScale(img, hitThreshold=0, winStride=(8, 8), padding=(0, 0), scale=1.05, groupThreshold=2)
+        ms, mw = h.detectMultiScale(img, hitThreshold=0, winStride=(8, 8), padding=(0, 0), scale=1.05, groupThreshold=2,
+                                    useMeanshiftGrouping=True)
+        out["meanshift"] = np.asarray(ms).reshape(-1, 4).tolist()
+        ms0, _ = h.detectMultiScale(img, hitThreshold=0, winStride=(8, 8), padding=(0, 0), scale=1.05, groupThreshold=0,
+                                    useMeanshiftGrouping=True)
+        out["meanshift0"] = np.asarray(ms0).reshape(-1, 4).tolist()
         out["raw"] = np.asarray(raw).reshape(-1, 4).tolist()
         out["grouped"] = np.asarray(grp).reshape(-1, 4).tolist()
         d = h.compute(img, winStride=(8, 8), padding=(0, 0)).reshape(-1, h.getDescriptorSize())
