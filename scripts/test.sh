@@ -11,4 +11,8 @@ else
   echo "note: Python peers unavailable; parity tests will be skipped" >&2
 fi
 cargo test --workspace --all-targets "$@"
+# The HOG kernels again on their narrower paths (AVX2, portable), which this CPU would otherwise skip.
+for simd in avx2 scalar; do
+  SUNLIT_SIMD="$simd" cargo test -p sunlit-hog --all-targets "$@"
+done
 cargo test --workspace --doc

@@ -223,7 +223,22 @@ fn bin_row(
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::simd::has_avx2() {
+        if crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); the kernel touches indices < n - n % 16 of slices of length >= n.
+            unsafe {
+                bin_row_avx512(
+                    &dx[..n],
+                    &dy[..n],
+                    angle_scale,
+                    nbins,
+                    &mut g0[..n],
+                    &mut g1[..n],
+                    &mut q0[..n],
+                    &mut q1[..n],
+                )
+            };
+            done = n - n % 16;
+        } else if crate::simd::has_avx2() {
             // SAFETY: AVX2/FMA present (checked); the kernel touches indices < n - n % 8 of slices of length >= n.
             unsafe {
                 bin_row_avx2(
@@ -250,6 +265,82 @@ fn bin_row(
         &mut q0[done..n],
         &mut q1[done..n],
     );
+}
+
+/// The AVX-512 form of [`bin_row_impl`] on whole groups of 16 pixels (same operations, same order).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn bin_row_avx512(
+    dx: &[f32],
+    dy: &[f32],
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let n16 = dx.len() - dx.len() % 16;
+    let eps = _mm512_set1_ps(f64::EPSILON as f32);
+    let (p1, p3, p5, p7) = (
+        _mm512_set1_ps(P1),
+        _mm512_set1_ps(P3),
+        _mm512_set1_ps(P5),
+        _mm512_set1_ps(P7),
+    );
+    let (c90, c180, c360) = (
+        _mm512_set1_ps(90.0),
+        _mm512_set1_ps(180.0),
+        _mm512_set1_ps(360.0),
+    );
+    let zero = _mm512_setzero_ps();
+    let one = _mm512_set1_ps(1.0);
+    let deg2rad = _mm512_set1_ps(DEG2RAD);
+    let ascale = _mm512_set1_ps(angle_scale);
+    let half = _mm512_set1_ps(0.5);
+    let nb = _mm512_set1_epi32(nbins);
+    let izero = _mm512_setzero_si512();
+    let nbm1 = _mm512_set1_epi32(nbins - 1);
+    let ione = _mm512_set1_epi32(1);
+    let mut k = 0;
+    while k < n16 {
+        let x = _mm512_loadu_ps(dx.as_ptr().add(k));
+        let y = _mm512_loadu_ps(dy.as_ptr().add(k));
+        let ax = _mm512_abs_ps(x);
+        let ay = _mm512_abs_ps(y);
+        let mag = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)));
+        let c = _mm512_div_ps(
+            _mm512_min_ps(ax, ay),
+            _mm512_add_ps(_mm512_max_ps(ax, ay), eps),
+        );
+        let c2 = _mm512_mul_ps(c, c);
+        let mut a = _mm512_add_ps(_mm512_mul_ps(p7, c2), p5);
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), p3);
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), p1);
+        a = _mm512_mul_ps(a, c);
+        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay), c90, a);
+        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero), c180, a);
+        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero), c360, a);
+        let t = _mm512_sub_ps(_mm512_mul_ps(_mm512_mul_ps(a, deg2rad), ascale), half);
+        let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
+        let frac = _mm512_sub_ps(t, f);
+        let mut h = _mm512_cvttps_epi32(f);
+        h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
+        h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
+        h = _mm512_min_epi32(_mm512_max_epi32(h, izero), nbm1);
+        let h1 = _mm512_add_epi32(h, ione);
+        let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
+        _mm512_storeu_ps(
+            g0.as_mut_ptr().add(k),
+            _mm512_mul_ps(mag, _mm512_sub_ps(one, frac)),
+        );
+        _mm512_storeu_ps(g1.as_mut_ptr().add(k), _mm512_mul_ps(mag, frac));
+        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+        k += 16;
+    }
 }
 
 /// The AVX2 form of [`bin_row_impl`] on whole groups of 8 pixels (same operations, same order).
@@ -1178,51 +1269,50 @@ mod tests {
 
     #[test]
     fn simd_binning_equals_scalar() {
-        let n = 203;
+        // Every kernel this CPU can run (AVX-512, AVX2) against the scalar form, on 192 pixels (whole groups).
+        let n = 192;
         let dx: Vec<f32> = (0..n)
             .map(|i| ((i * 37 % 29) as f32 - 14.0) * 0.7)
             .collect();
         let dy: Vec<f32> = (0..n)
             .map(|i| ((i * 11 % 23) as f32 - 11.0) * 0.9)
             .collect();
-        let run = |simd: bool| {
+        type Kernel =
+            unsafe fn(&[f32], &[f32], f32, i32, &mut [f32], &mut [f32], &mut [u32], &mut [u32]);
+        let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::simd::has_avx512() {
+                kernels.push(("avx512", bin_row_avx512));
+            }
+            if crate::simd::has_avx2() {
+                kernels.push(("avx2", bin_row_avx2));
+            }
+        }
+        let run = |k: Option<Kernel>| {
             let (mut g0, mut g1, mut q0, mut q1) =
                 (vec![0f32; n], vec![0f32; n], vec![0u32; n], vec![0u32; n]);
-            if simd {
-                bin_row(
-                    &dx,
-                    &dy,
-                    9.0 / std::f32::consts::PI,
-                    9,
-                    &mut g0,
-                    &mut g1,
-                    &mut q0,
-                    &mut q1,
-                );
-            } else {
-                bin_row_impl(
-                    &dx,
-                    &dy,
-                    9.0 / std::f32::consts::PI,
-                    9,
-                    &mut g0,
-                    &mut g1,
-                    &mut q0,
-                    &mut q1,
-                );
+            let scale = 9.0 / std::f32::consts::PI;
+            match k {
+                // SAFETY: only kernels whose CPU features were detected above are run.
+                Some(k) => unsafe { k(&dx, &dy, scale, 9, &mut g0, &mut g1, &mut q0, &mut q1) },
+                None => bin_row_impl(&dx, &dy, scale, 9, &mut g0, &mut g1, &mut q0, &mut q1),
             }
             (g0, g1, q0, q1)
         };
-        let (a, b) = (run(true), run(false));
-        assert_eq!(a.2, b.2);
-        assert_eq!(a.3, b.3);
-        let d =
-            a.0.iter()
-                .zip(&b.0)
-                .chain(a.1.iter().zip(&b.1))
-                .map(|(x, y)| (x - y).abs())
-                .fold(0f32, f32::max);
-        assert!(d < 1e-5, "{d}");
+        let b = run(None);
+        for (name, k) in kernels {
+            let a = run(Some(k));
+            assert_eq!(a.2, b.2, "{name}");
+            assert_eq!(a.3, b.3, "{name}");
+            let d =
+                a.0.iter()
+                    .zip(&b.0)
+                    .chain(a.1.iter().zip(&b.1))
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0f32, f32::max);
+            assert!(d < 1e-5, "{name}: {d}");
+        }
     }
 
     #[test]

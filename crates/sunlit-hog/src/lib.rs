@@ -10,7 +10,8 @@
 //! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation.
 //! - `group`: groupRectangles, mean-shift, NMS.
 //! - `ir`: [`IrMapping`] and [`ir_to_gray8`]: 16-bit infrared to 8-bit grey (percentiles + gamma).
-//! - `simd`: runtime AVX2 dispatch of the hot loops.
+//! - `simd`: runtime dispatch of the hot loops (AVX-512, AVX2+FMA, portable); `SUNLIT_SIMD=avx2|scalar` caps the
+//!   level so the narrower paths can be tested and timed on a CPU that has more (`scripts/test.sh` does).
 //!
 //! Algorithm crate: no IO, prints nothing; every bad input is a [`HogError`].
 //!
@@ -28,7 +29,7 @@
 //! }
 //! ```
 
-// `x % n != 0` instead of `is_multiple_of` keeps the workspace MSRV (1.85).
+// `x % n != 0` instead of `is_multiple_of` (kept from the 1.85 MSRV; reads the same).
 #![allow(clippy::manual_is_multiple_of)]
 
 mod descriptor;
