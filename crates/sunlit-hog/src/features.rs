@@ -550,6 +550,9 @@ struct Phases {
     m: usize,
     ncx: usize,
     w: Vec<[f32; 4]>,
+    /// OpenCV's default geometry (16-pixel blocks of 8-pixel cells, step 8): in the first half of a group the
+    /// second cell of the first block gets no weight, in the second half the first cell of the second block.
+    tent8: bool,
 }
 
 impl Phases {
@@ -572,11 +575,18 @@ impl Phases {
         for &(t, c, wt) in &spec.taps_x {
             w[t % step][(t / step) * ncx + c] += wt;
         }
+        let tent8 = step == 8
+            && bw == 16
+            && ncx == 2
+            && w.iter()
+                .enumerate()
+                .all(|(r, wr)| if r < 4 { wr[1] == 0.0 } else { wr[2] == 0.0 });
         Some(Self {
             step,
             m: bw / step,
             ncx,
             w,
+            tent8,
         })
     }
 }
@@ -625,11 +635,82 @@ unsafe fn hsum_row_avx512(
     q0: &[u32],
     h: &mut [f32],
 ) {
+    if ph.tent8 && g0.len() % 8 == 0 {
+        return hsum_row_tent8(ph, nbx, nbins, g0, g1, q0, h);
+    }
     match (ph.m, ph.ncx) {
         (1, 1) => hsum_row_k::<1, 1>(ph, nbx, nbins, g0, g1, q0, h),
         (1, _) => hsum_row_k::<1, 2>(ph, nbx, nbins, g0, g1, q0, h),
         (_, 1) => hsum_row_k::<2, 1>(ph, nbx, nbins, g0, g1, q0, h),
         _ => hsum_row_k::<2, 2>(ph, nbx, nbins, g0, g1, q0, h),
+    }
+}
+
+/// [`hsum_row_k`] for OpenCV's default geometry with its zero taps left out: three multiply-adds per pixel
+/// instead of four (the multiply-adds are this pass's limit). `g0.len()` is a multiple of 8.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_tent8(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let cell = nbins + 1;
+    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
+    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
+    let hp = h.as_mut_ptr();
+    let hlen = h.len();
+    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+    let vote = |x: usize| {
+        let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+        let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+        _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)))
+    };
+    let mut carry = [_mm512_setzero_ps(); 2];
+    for g in 0..nbx + 1 {
+        // a: first block (cells 0, 1), b: second block (cells 0, 1).
+        let (mut a0, mut a1, mut b0, mut b1) = (
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+        );
+        let x0 = g * 8;
+        for r in 0..4 {
+            let v = vote(x0 + r);
+            let w = &*wp.add(r);
+            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+            b0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[2]), b0);
+            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+        }
+        for r in 4..8 {
+            let v = vote(x0 + r);
+            let w = &*wp.add(r);
+            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+            a1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[1]), a1);
+            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+        }
+        let done = [_mm512_add_ps(carry[0], b0), _mm512_add_ps(carry[1], b1)];
+        carry = [a0, a1];
+        let Some(bx) = g.checked_sub(1) else {
+            continue;
+        };
+        for (c, a) in done.into_iter().enumerate() {
+            let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
+            let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+            let o = (bx * 2 + c) * cell;
+            if o + 16 > hlen {
+                _mm512_mask_storeu_ps(hp.add(o), store_mask, a);
+            } else {
+                _mm512_storeu_ps(hp.add(o), a);
+            }
+        }
     }
 }
 
@@ -1318,7 +1399,12 @@ mod tests {
     #[test]
     fn register_pass_equals_scatter_pass() {
         // Both horizontal passes on the same row, default geometry and a one-cell-column one.
-        for (block, cell) in [((16, 16), (8, 8)), ((8, 8), (8, 8))] {
+        // Widths: a multiple of 8 (default geometry takes the tent8 kernel) and not (the generic kernel).
+        for (block, cell, w) in [
+            ((16, 16), (8, 8), 136),
+            ((16, 16), (8, 8), 139),
+            ((8, 8), (8, 8), 136),
+        ] {
             let params = crate::HogParams {
                 block,
                 cell,
@@ -1332,7 +1418,6 @@ mod tests {
                 return;
             };
             let nbins = spec.params.nbins;
-            let w = 64 + 8 * 9;
             let nbx = (w - block.0) / 8 + 1;
             let hlen = nbx * spec.ncells.0 * (nbins + 1);
             let g0: Vec<f32> = (0..w).map(|i| ((i * 37 % 29) as f32) * 0.3).collect();
