@@ -181,7 +181,7 @@ impl People {
             every_frames,
         } = self.spec.ground
         {
-            if ground.is_none() || self.frames % every_frames == 0 {
+            if ground.is_none() || self.frames.is_multiple_of(every_frames) {
                 if let Ok(fit) = estimate_ground(f.depth, &c.depth, &self.spec.noise, &gs) {
                     ground = Some(fit.plane);
                 }
