@@ -267,7 +267,95 @@ fn bin_row(
     );
 }
 
-/// The AVX-512 form of [`bin_row_impl`] on whole groups of 16 pixels (same operations, same order).
+/// The AVX-512 form of [`bin_row_impl`]'s arithmetic on 16 pixels (same operations, same order).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Bin16 {
+    angle_scale: f32,
+    nbins: i32,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Bin16 {
+    fn new(angle_scale: f32, nbins: i32) -> Self {
+        Self { angle_scale, nbins }
+    }
+
+    /// `(g0, g1, bin, next bin)` of gradients `(x, y)` whose squared magnitude is `m2` (`x * x + y * y`).
+    #[inline(always)]
+    unsafe fn votes(
+        self,
+        x: std::arch::x86_64::__m512,
+        y: std::arch::x86_64::__m512,
+        m2: std::arch::x86_64::__m512,
+    ) -> (
+        std::arch::x86_64::__m512,
+        std::arch::x86_64::__m512,
+        std::arch::x86_64::__m512i,
+        std::arch::x86_64::__m512i,
+    ) {
+        use std::arch::x86_64::*;
+        let ax = _mm512_abs_ps(x);
+        let ay = _mm512_abs_ps(y);
+        let mag = _mm512_sqrt_ps(m2);
+        let c = _mm512_div_ps(
+            _mm512_min_ps(ax, ay),
+            _mm512_add_ps(_mm512_max_ps(ax, ay), _mm512_set1_ps(f64::EPSILON as f32)),
+        );
+        let c2 = _mm512_mul_ps(c, c);
+        let mut a = _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(P7), c2), _mm512_set1_ps(P5));
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P3));
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P1));
+        a = _mm512_mul_ps(a, c);
+        let zero = _mm512_setzero_ps();
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay),
+            _mm512_set1_ps(90.0),
+            a,
+        );
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero),
+            _mm512_set1_ps(180.0),
+            a,
+        );
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero),
+            _mm512_set1_ps(360.0),
+            a,
+        );
+        let t = _mm512_sub_ps(
+            _mm512_mul_ps(
+                _mm512_mul_ps(a, _mm512_set1_ps(DEG2RAD)),
+                _mm512_set1_ps(self.angle_scale),
+            ),
+            _mm512_set1_ps(0.5),
+        );
+        let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
+        let frac = _mm512_sub_ps(t, f);
+        let nb = _mm512_set1_epi32(self.nbins);
+        let izero = _mm512_setzero_si512();
+        let mut h = _mm512_cvttps_epi32(f);
+        h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
+        h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
+        h = _mm512_min_epi32(
+            _mm512_max_epi32(h, izero),
+            _mm512_set1_epi32(self.nbins - 1),
+        );
+        let h1 = _mm512_add_epi32(h, _mm512_set1_epi32(1));
+        let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
+        (
+            _mm512_mul_ps(mag, _mm512_sub_ps(_mm512_set1_ps(1.0), frac)),
+            _mm512_mul_ps(mag, frac),
+            h,
+            h1,
+        )
+    }
+}
+
+/// [`Bin16`] over a row, whole groups of 16 pixels.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
@@ -283,60 +371,15 @@ unsafe fn bin_row_avx512(
 ) {
     use std::arch::x86_64::*;
     let n16 = dx.len() - dx.len() % 16;
-    let eps = _mm512_set1_ps(f64::EPSILON as f32);
-    let (p1, p3, p5, p7) = (
-        _mm512_set1_ps(P1),
-        _mm512_set1_ps(P3),
-        _mm512_set1_ps(P5),
-        _mm512_set1_ps(P7),
-    );
-    let (c90, c180, c360) = (
-        _mm512_set1_ps(90.0),
-        _mm512_set1_ps(180.0),
-        _mm512_set1_ps(360.0),
-    );
-    let zero = _mm512_setzero_ps();
-    let one = _mm512_set1_ps(1.0);
-    let deg2rad = _mm512_set1_ps(DEG2RAD);
-    let ascale = _mm512_set1_ps(angle_scale);
-    let half = _mm512_set1_ps(0.5);
-    let nb = _mm512_set1_epi32(nbins);
-    let izero = _mm512_setzero_si512();
-    let nbm1 = _mm512_set1_epi32(nbins - 1);
-    let ione = _mm512_set1_epi32(1);
+    let k16 = Bin16::new(angle_scale, nbins);
     let mut k = 0;
     while k < n16 {
         let x = _mm512_loadu_ps(dx.as_ptr().add(k));
         let y = _mm512_loadu_ps(dy.as_ptr().add(k));
-        let ax = _mm512_abs_ps(x);
-        let ay = _mm512_abs_ps(y);
-        let mag = _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)));
-        let c = _mm512_div_ps(
-            _mm512_min_ps(ax, ay),
-            _mm512_add_ps(_mm512_max_ps(ax, ay), eps),
-        );
-        let c2 = _mm512_mul_ps(c, c);
-        let mut a = _mm512_add_ps(_mm512_mul_ps(p7, c2), p5);
-        a = _mm512_add_ps(_mm512_mul_ps(a, c2), p3);
-        a = _mm512_add_ps(_mm512_mul_ps(a, c2), p1);
-        a = _mm512_mul_ps(a, c);
-        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay), c90, a);
-        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero), c180, a);
-        a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero), c360, a);
-        let t = _mm512_sub_ps(_mm512_mul_ps(_mm512_mul_ps(a, deg2rad), ascale), half);
-        let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
-        let frac = _mm512_sub_ps(t, f);
-        let mut h = _mm512_cvttps_epi32(f);
-        h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
-        h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
-        h = _mm512_min_epi32(_mm512_max_epi32(h, izero), nbm1);
-        let h1 = _mm512_add_epi32(h, ione);
-        let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
-        _mm512_storeu_ps(
-            g0.as_mut_ptr().add(k),
-            _mm512_mul_ps(mag, _mm512_sub_ps(one, frac)),
-        );
-        _mm512_storeu_ps(g1.as_mut_ptr().add(k), _mm512_mul_ps(mag, frac));
+        let m2 = _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y));
+        let (a, b, h, h1) = k16.votes(x, y, m2);
+        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
         _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
         _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
         k += 16;
@@ -435,7 +478,7 @@ unsafe fn bin_row_avx2(
 /// OpenCV's tie rules: its SIMD path (columns below `simd_end`) lets B win ties, its scalar tail lets R win.
 /// `d` holds dx then dy for channels R, G, B (6 slices).
 #[inline(always)]
-fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
+fn select_rgb_impl(d: &mut [Vec<f32>; 6], from: usize, simd_end: usize) {
     let [rx, ry, gx, gy, bx, by] = d;
     let n = rx
         .len()
@@ -444,7 +487,7 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
         .min(gy.len())
         .min(bx.len())
         .min(by.len());
-    for k in 0..n {
+    for k in from..n {
         let mr = rx[k] * rx[k] + ry[k] * ry[k];
         let mg = gx[k] * gx[k] + gy[k] * gy[k];
         let mb = bx[k] * bx[k] + by[k] * by[k];
@@ -474,7 +517,7 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
         ry[k] = y;
     }
 }
-dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_rgb_impl);
+dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], from: usize, simd_end: usize) -> () = select_rgb_impl);
 
 /// Horizontal pass for one row: every pixel adds its two weighted orientation votes to each (block column,
 /// cell column) histogram it belongs to. `starts`/`entries` are CSR: pixel `x` owns
@@ -966,6 +1009,120 @@ unsafe fn l2hys_avx512(h: &mut [f32], thr: f32) {
     _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
 }
 
+/// Gradients, colour channel choice and two-bin votes of one row from the gamma-corrected rows above, at and below
+/// (`nch` planes each). With AVX-512 the three steps run fused on 16 pixels at a time (no intermediate rows); the
+/// rest of the row, and CPUs without it, go through [`diff`], [`select_rgb`] and [`bin_row`].
+#[allow(clippy::too_many_arguments)]
+fn grad_bin_row(
+    (prev, cur, next): (&[Vec<f32>], &[Vec<f32>], &[Vec<f32>]),
+    simd_end: usize,
+    angle_scale: f32,
+    nbins: i32,
+    d: &mut [Vec<f32>; 6],
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    let nch = cur.len();
+    let w = g0.len().min(g1.len()).min(q0.len()).min(q1.len());
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        let rows_ok = (nch == 1 || nch == 3)
+            && prev.len() == nch
+            && next.len() == nch
+            && [prev, cur, next]
+                .iter()
+                .all(|r| r.iter().all(|p| p.len() >= w + 2));
+        if rows_ok && crate::simd::has_avx512() {
+            // OpenCV's tie rule for colour changes at `simd_end`: fuse only before it.
+            let end = if nch == 3 { w.min(simd_end) } else { w };
+            let n16 = end - end % 16;
+            // SAFETY: AVX-512 F present (checked); pixel k < n16 <= w reads planes at k..k + 18 <= w + 2 (lengths
+            // checked above) and writes outputs at k < w.
+            unsafe { grad_bin_avx512((prev, cur, next), n16, angle_scale, nbins, g0, g1, q0, q1) };
+            done = n16;
+        }
+    }
+    if done >= w {
+        return;
+    }
+    for c in 0..nch.min(3) {
+        let [dx, dy] = &mut d[2 * c..2 * c + 2] else {
+            continue;
+        };
+        diff(
+            &prev[c][done..],
+            &cur[c][done..],
+            &next[c][done..],
+            &mut dx[done..],
+            &mut dy[done..],
+        );
+    }
+    if nch == 3 {
+        select_rgb(d, done, simd_end);
+    }
+    bin_row(
+        &d[0][done..w],
+        &d[1][done..w],
+        angle_scale,
+        nbins,
+        &mut g0[done..w],
+        &mut g1[done..w],
+        &mut q0[done..w],
+        &mut q1[done..w],
+    );
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn grad_bin_avx512(
+    (prev, cur, next): (&[Vec<f32>], &[Vec<f32>], &[Vec<f32>]),
+    n16: usize,
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let nch = cur.len();
+    let k16 = Bin16::new(angle_scale, nbins);
+    let grad = |c: usize, k: usize| {
+        let (p, q, n) = (prev[c].as_ptr(), cur[c].as_ptr(), next[c].as_ptr());
+        let dx = _mm512_sub_ps(_mm512_loadu_ps(q.add(k + 2)), _mm512_loadu_ps(q.add(k)));
+        let dy = _mm512_sub_ps(_mm512_loadu_ps(n.add(k + 1)), _mm512_loadu_ps(p.add(k + 1)));
+        let m = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+        (dx, dy, m)
+    };
+    let mut k = 0;
+    while k < n16 {
+        let (mut x, mut y, mut m) = grad(0, k);
+        if nch == 3 {
+            // OpenCV's SIMD rule: R against G (G wins ties), the winner against B (B wins ties).
+            let (gx, gy, gm) = grad(1, k);
+            let (bx, by, bm) = grad(2, k);
+            let r_wins = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, gm);
+            x = _mm512_mask_blend_ps(r_wins, gx, x);
+            y = _mm512_mask_blend_ps(r_wins, gy, y);
+            m = _mm512_mask_blend_ps(r_wins, gm, m);
+            let top = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, bm);
+            x = _mm512_mask_blend_ps(top, bx, x);
+            y = _mm512_mask_blend_ps(top, by, y);
+            m = _mm512_mask_blend_ps(top, bm, m);
+        }
+        let (a, b, h, h1) = k16.votes(x, y, m);
+        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
+        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+        k += 16;
+    }
+}
+
 /// Per-row-chunk scratch for the gradient stage: LUT'd source rows (a ring of 3 per channel) and per-pixel votes.
 struct RowScratch {
     ring: Vec<Vec<f32>>,
@@ -1245,26 +1402,17 @@ pub(crate) fn block_map(
                     y.rem_euclid(3) as usize,
                     (y + 1).rem_euclid(3) as usize,
                 );
-                for c in 0..nch {
-                    let [dx, dy] = &mut s.d[2 * c..2 * c + 2] else {
-                        continue;
-                    };
-                    diff(
-                        &s.ring[sp * nch + c],
-                        &s.ring[sc * nch + c],
-                        &s.ring[sn * nch + c],
-                        dx,
-                        dy,
-                    );
-                }
-                if nch == 3 {
-                    select_rgb(&mut s.d, simd_end);
-                }
-                bin_row(
-                    &s.d[0],
-                    &s.d[1],
+                let rings = (
+                    &s.ring[sp * nch..(sp + 1) * nch],
+                    &s.ring[sc * nch..(sc + 1) * nch],
+                    &s.ring[sn * nch..(sn + 1) * nch],
+                );
+                grad_bin_row(
+                    rings,
+                    simd_end,
                     spec.angle_scale,
                     nbins as i32,
+                    &mut s.d,
                     &mut s.g0,
                     &mut s.g1,
                     &mut s.q0,
