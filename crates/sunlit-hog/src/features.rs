@@ -1009,12 +1009,15 @@ unsafe fn l2hys_avx512(h: &mut [f32], thr: f32) {
     _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
 }
 
+/// The gamma-corrected source rows above, at and below the current one (`nch` planes each).
+type RowsAround<'a> = (&'a [Vec<f32>], &'a [Vec<f32>], &'a [Vec<f32>]);
+
 /// Gradients, colour channel choice and two-bin votes of one row from the gamma-corrected rows above, at and below
 /// (`nch` planes each). With AVX-512 the three steps run fused on 16 pixels at a time (no intermediate rows); the
 /// rest of the row, and CPUs without it, go through [`diff`], [`select_rgb`] and [`bin_row`].
 #[allow(clippy::too_many_arguments)]
 fn grad_bin_row(
-    (prev, cur, next): (&[Vec<f32>], &[Vec<f32>], &[Vec<f32>]),
+    (prev, cur, next): RowsAround<'_>,
     simd_end: usize,
     angle_scale: f32,
     nbins: i32,
@@ -1079,7 +1082,7 @@ fn grad_bin_row(
 #[target_feature(enable = "avx512f")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn grad_bin_avx512(
-    (prev, cur, next): (&[Vec<f32>], &[Vec<f32>], &[Vec<f32>]),
+    (prev, cur, next): RowsAround<'_>,
     n16: usize,
     angle_scale: f32,
     nbins: i32,
