@@ -1,23 +1,28 @@
 //! Zhang's method: homographies → closed-form K → Levenberg–Marquardt over K, distortion and board poses.
 use nalgebra::{DMatrix, Matrix3};
-use sunlit_camera::{CameraModel, Distortion, Intrinsics, RigidTransform};
+use sunlit_camera::{CameraModel, Intrinsics, RigidTransform};
 
 use crate::board::BoardSpec;
 use crate::error::invalid;
+use crate::lens::{DistortionModel, LensDistortion};
 use crate::geom::{homography, pose_from_homography, rodrigues_log, smallest_right_singular};
 use crate::{lm, CalibError, Result};
 
 /// Which camera parameters the optimisation may move (OpenCV's `CALIB_*` flags of the same names).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntrinsicsOptions {
-    /// `fy / fx` stays at 1 (`CALIB_FIX_ASPECT_RATIO` without an intrinsic guess).
+    /// Polynomial (default) or rational radial distortion (`CALIB_RATIONAL_MODEL`).
+    pub model: DistortionModel,
+    /// `fx / fy` stays at its initial value (`CALIB_FIX_ASPECT_RATIO`): the intrinsic guess's ratio, or 1 without
+    /// a guess.
     pub fix_aspect_ratio: bool,
-    /// The principal point stays at the image centre.
+    /// The principal point stays at the guess's, or the image centre without one (`CALIB_FIX_PRINCIPAL_POINT`).
     pub fix_principal_point: bool,
-    /// p1 = p2 = 0.
+    /// p1 = p2 = 0 (`CALIB_ZERO_TANGENT_DIST`).
     pub zero_tangential: bool,
-    /// k3 = 0 (useful with few views or narrow lenses).
-    pub fix_k3: bool,
+    /// `fix_k[i]`: k(i+1) stays at its initial value, 0 or the guess's (`CALIB_FIX_K1..K6`). k4..k6 exist only in
+    /// the rational model.
+    pub fix_k: [bool; 6],
     /// A view whose RMS exceeds this multiple of the median view RMS is flagged as an outlier.
     pub outlier_factor: f64,
     pub max_iterations: usize,
@@ -26,20 +31,30 @@ pub struct IntrinsicsOptions {
 impl Default for IntrinsicsOptions {
     fn default() -> Self {
         Self {
+            model: DistortionModel::Polynomial,
             fix_aspect_ratio: false,
             fix_principal_point: false,
             zero_tangential: false,
-            fix_k3: false,
+            fix_k: [false; 6],
             outlier_factor: 2.0,
             max_iterations: 100,
         }
     }
 }
 
-/// Validated [`IntrinsicsOptions`].
+/// A starting camera for the optimisation (`CALIB_USE_INTRINSIC_GUESS`): Zhang's closed form is skipped, fixed
+/// parameters keep the guess's values and a fixed aspect ratio is the guess's `fx / fy`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraGuess {
+    pub intrinsics: Intrinsics,
+    pub distortion: LensDistortion,
+}
+
+/// Validated [`IntrinsicsOptions`], optionally with an intrinsic guess.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntrinsicsSpec {
     o: IntrinsicsOptions,
+    guess: Option<CameraGuess>,
 }
 
 impl IntrinsicsSpec {
@@ -56,10 +71,42 @@ impl IntrinsicsSpec {
                 format!("must be 1..=10000, got {}", o.max_iterations),
             ));
         }
-        Ok(Self { o })
+        if o.model == DistortionModel::Polynomial && o.fix_k[3..].iter().any(|&f| f) {
+            return Err(invalid(
+                "fix k4..k6",
+                "k4, k5 and k6 exist only in the rational model; enable it or drop these flags",
+            ));
+        }
+        Ok(Self { o, guess: None })
     }
+
+    /// The same options starting from `guess` (`CALIB_USE_INTRINSIC_GUESS`). Its k4..k6 must be 0 unless the model
+    /// is rational; with `zero_tangential` its p1, p2 are replaced by 0.
+    pub fn with_guess(mut self, guess: CameraGuess) -> Result<Self> {
+        let d = guess.distortion;
+        if d.k.iter().chain([&d.p1, &d.p2]).any(|v| !v.is_finite()) {
+            return Err(invalid("intrinsic guess", "non-finite distortion coefficient"));
+        }
+        if self.o.model == DistortionModel::Polynomial && !d.is_polynomial() {
+            return Err(invalid(
+                "intrinsic guess",
+                "the guess has rational coefficients (k4..k6) but the model is polynomial",
+            ));
+        }
+        let mut g = guess;
+        if self.o.zero_tangential {
+            g.distortion.p1 = 0.0;
+            g.distortion.p2 = 0.0;
+        }
+        self.guess = Some(g);
+        Ok(self)
+    }
+
     pub fn options(&self) -> &IntrinsicsOptions {
         &self.o
+    }
+    pub fn guess(&self) -> Option<&CameraGuess> {
+        self.guess.as_ref()
     }
 }
 
@@ -75,6 +122,9 @@ pub struct ParamStdDev {
     pub p1: f64,
     pub p2: f64,
     pub k3: f64,
+    pub k4: f64,
+    pub k5: f64,
+    pub k6: f64,
 }
 
 /// How one view fits the calibrated camera.
@@ -93,7 +143,13 @@ pub struct ViewFit {
 /// Result of [`calibrate_intrinsics`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct IntrinsicsCalibration {
+    /// Sunlit's camera model: exact for the polynomial model; for the rational model its distortion is the
+    /// polynomial nearest to [`IntrinsicsCalibration::distortion`] (see `polynomial_fit_px`).
     pub camera: CameraModel,
+    /// The fitted distortion, exactly (OpenCV's coefficients; k4..k6 with the rational model).
+    pub distortion: LensDistortion,
+    /// Worst pixel distance over the image between `camera` and the fitted lens (0 when exact).
+    pub polynomial_fit_px: f64,
     pub std_dev: ParamStdDev,
     /// Per view, in input order.
     pub views: Vec<ViewFit>,
@@ -104,97 +160,155 @@ pub struct IntrinsicsCalibration {
 
 pub(crate) const MIN_VIEWS: usize = 3;
 
-/// Parameter vector layout of one camera under a spec.
+/// Parameter vector layout of one camera under a spec: the free parameters in the order focal, principal point,
+/// free k1..k6, p1 p2; fixed ones keep `k0` / `d0`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CamLayout {
     pub o: IntrinsicsOptions,
-    pub cx0: f64,
-    pub cy0: f64,
+    /// Initial `[fx, fy, cx, cy]`.
+    pub k0: [f64; 4],
+    pub d0: LensDistortion,
+    /// The focal lengths come from another camera (`CALIB_SAME_FOCAL_LENGTH`, second camera).
+    pub shared_focal: bool,
 }
 
 impl CamLayout {
-    pub fn len(&self) -> usize {
-        1 + usize::from(!self.o.fix_aspect_ratio)
-            + 2 * usize::from(!self.o.fix_principal_point)
-            + 2
-            + 2 * usize::from(!self.o.zero_tangential)
-            + usize::from(!self.o.fix_k3)
+    pub fn new(o: IntrinsicsOptions, k: &Intrinsics, d: &LensDistortion) -> Self {
+        Self {
+            o,
+            k0: [k.fx, k.fy, k.cx, k.cy],
+            d0: *d,
+            shared_focal: false,
+        }
     }
 
-    pub fn pack(&self, k: &Intrinsics, d: &Distortion, out: &mut Vec<f64>) {
-        out.push(k.fx);
-        if !self.o.fix_aspect_ratio {
-            out.push(k.fy);
+    fn free_k(&self, i: usize) -> bool {
+        !self.o.fix_k[i] && (i < 3 || self.o.model == DistortionModel::Rational)
+    }
+
+    fn focal_len(&self) -> usize {
+        match (self.shared_focal, self.o.fix_aspect_ratio) {
+            (true, _) => 0,
+            (false, true) => 1,
+            (false, false) => 2,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.focal_len()
+            + 2 * usize::from(!self.o.fix_principal_point)
+            + (0..6).filter(|&i| self.free_k(i)).count()
+            + 2 * usize::from(!self.o.zero_tangential)
+    }
+
+    /// `fx / fy` kept by `fix_aspect_ratio`.
+    fn aspect(&self) -> f64 {
+        self.k0[0] / self.k0[1]
+    }
+
+    pub fn pack(&self, k: &[f64; 4], d: &LensDistortion, out: &mut Vec<f64>) {
+        match self.focal_len() {
+            2 => out.extend([k[0], k[1]]),
+            1 => out.push(k[0]),
+            _ => {}
         }
         if !self.o.fix_principal_point {
-            out.extend([k.cx, k.cy]);
+            out.extend([k[2], k[3]]);
         }
-        out.extend([d.k1, d.k2]);
+        for i in 0..6 {
+            if self.free_k(i) {
+                out.push(d.k[i]);
+            }
+        }
         if !self.o.zero_tangential {
             out.extend([d.p1, d.p2]);
         }
-        if !self.o.fix_k3 {
-            out.push(d.k3);
-        }
     }
 
-    /// `[fx, fy, cx, cy]` and distortion.
-    pub fn unpack(&self, p: &[f64]) -> ([f64; 4], Distortion) {
+    /// `[fx, fy, cx, cy]` and distortion; `focal` supplies `[fx, fy]` when they are shared.
+    pub fn unpack(&self, p: &[f64], focal: Option<[f64; 2]>) -> ([f64; 4], LensDistortion) {
         let mut i = 0;
         let mut next = || {
             let v = p[i];
             i += 1;
             v
         };
-        let fx = next();
-        let fy = if self.o.fix_aspect_ratio { fx } else { next() };
+        let (fx, fy) = match (self.focal_len(), focal) {
+            (0, Some(f)) => (f[0], f[1]),
+            (0, None) => (self.k0[0], self.k0[1]),
+            (1, _) => {
+                let fx = next();
+                (fx, fx / self.aspect())
+            }
+            _ => (next(), next()),
+        };
         let (cx, cy) = if self.o.fix_principal_point {
-            (self.cx0, self.cy0)
+            (self.k0[2], self.k0[3])
         } else {
             (next(), next())
         };
-        let (k1, k2) = (next(), next());
-        let (p1, p2) = if self.o.zero_tangential {
-            (0.0, 0.0)
+        let mut d = self.d0;
+        for j in 0..6 {
+            if self.free_k(j) {
+                d.k[j] = next();
+            } else if j >= 3 && self.o.model == DistortionModel::Polynomial {
+                d.k[j] = 0.0;
+            }
+        }
+        if self.o.zero_tangential {
+            (d.p1, d.p2) = (0.0, 0.0);
         } else {
-            (next(), next())
-        };
-        let k3 = if self.o.fix_k3 { 0.0 } else { next() };
-        ([fx, fy, cx, cy], Distortion { k1, k2, p1, p2, k3 })
+            (d.p1, d.p2) = (next(), next());
+        }
+        ([fx, fy, cx, cy], d)
     }
 
-    /// Standard deviations from the covariance block starting at `off`.
-    pub fn std_dev(&self, cov: &DMatrix<f64>, off: usize) -> ParamStdDev {
+    /// Standard deviations from the covariance block starting at `off`; `focal` supplies those of shared focal
+    /// lengths.
+    pub fn std_dev(&self, cov: &DMatrix<f64>, off: usize, focal: Option<[f64; 2]>) -> ParamStdDev {
         let mut i = off;
         let mut next = || {
             let v = cov[(i, i)].max(0.0).sqrt();
             i += 1;
             v
         };
-        let fx = next();
-        let fy = if self.o.fix_aspect_ratio { fx } else { next() };
+        let (fx, fy) = match self.focal_len() {
+            0 => focal.map_or((0.0, 0.0), |f| (f[0], f[1])),
+            1 => {
+                let s = next();
+                (s, s / self.aspect())
+            }
+            _ => (next(), next()),
+        };
         let (cx, cy) = if self.o.fix_principal_point {
             (0.0, 0.0)
         } else {
             (next(), next())
         };
-        let (k1, k2) = (next(), next());
+        let mut k = [0.0; 6];
+        for (j, kj) in k.iter_mut().enumerate() {
+            if self.free_k(j) {
+                *kj = next();
+            }
+        }
         let (p1, p2) = if self.o.zero_tangential {
             (0.0, 0.0)
         } else {
             (next(), next())
         };
-        let k3 = if self.o.fix_k3 { 0.0 } else { next() };
         ParamStdDev {
             fx,
             fy,
             cx,
             cy,
-            k1,
-            k2,
+            k1: k[0],
+            k2: k[1],
             p1,
             p2,
-            k3,
+            k3: k[2],
+            k4: k[3],
+            k5: k[4],
+            k6: k[5],
         }
     }
 }
@@ -202,7 +316,7 @@ impl CamLayout {
 #[inline]
 pub(crate) fn project(
     k: &[f64; 4],
-    d: &Distortion,
+    d: &LensDistortion,
     pose: &RigidTransform,
     x: [f64; 3],
 ) -> [f64; 2] {
@@ -222,14 +336,8 @@ pub(crate) fn pose_from(p: &[f64]) -> RigidTransform {
     RigidTransform::from_rodrigues([p[0], p[1], p[2]], [p[3], p[4], p[5]])
 }
 
-/// Checks views, fits homographies and finds the closed-form camera and board poses.
-pub(crate) fn initialise(
-    board: &BoardSpec,
-    views: &[Vec<[f64; 2]>],
-    width: usize,
-    height: usize,
-    o: &IntrinsicsOptions,
-) -> Result<(Intrinsics, Vec<RigidTransform>)> {
+/// Checks views and fits their homographies.
+fn homographies(board: &BoardSpec, views: &[Vec<[f64; 2]>]) -> Result<Vec<Matrix3<f64>>> {
     if views.len() < MIN_VIEWS {
         return Err(CalibError::TooFewViews {
             found: views.len(),
@@ -259,50 +367,53 @@ pub(crate) fn initialise(
             reason: format!("view {i}: the board points do not span a plane"),
         })?);
     }
-    let (cx0, cy0) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
-    let s = width.max(height) as f64;
-    let degenerate = || {
-        CalibError::Degenerate {
+    Ok(hs)
+}
+
+fn focal_degenerate() -> CalibError {
+    CalibError::Degenerate {
         reason: "the views do not determine the focal length: the boards are (nearly) parallel to each other or \
                  to the image; capture the board tilted 20-45° about different axes"
             .into(),
     }
-    };
-    let zhang = if o.fix_principal_point {
-        None
-    } else {
-        zhang_closed_form(&hs, s, cx0, cy0)
-    };
-    let (mut fx, mut fy, cx, cy) = match zhang {
-        Some(k) if k[2] > 0.0 && k[2] < width as f64 && k[3] > 0.0 && k[3] < height as f64 => {
-            (k[0], k[1], k[2], k[3])
+}
+
+/// Checks views and finds the starting camera (the guess, else Zhang's closed form) and board poses.
+pub(crate) fn initialise(
+    board: &BoardSpec,
+    views: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+    spec: &IntrinsicsSpec,
+) -> Result<(Intrinsics, LensDistortion, Vec<RigidTransform>)> {
+    let o = &spec.o;
+    let hs = homographies(board, views)?;
+    let obj = board.object_points();
+    let (k, d, poses) = if let Some(g) = &spec.guess {
+        let k = g.intrinsics;
+        if (k.width, k.height) != (width, height) {
+            return Err(invalid(
+                "intrinsic guess",
+                format!(
+                    "the guess is for {}x{} images, these are {width}x{height}",
+                    k.width, k.height
+                ),
+            ));
         }
-        _ => {
-            let (fx, fy) =
-                focal_with_centre(&hs, cx0, cy0, o.fix_aspect_ratio).ok_or_else(degenerate)?;
-            (fx, fy, cx0, cy0)
+        let kk = [k.fx, k.fy, k.cx, k.cy];
+        let mut poses = Vec::with_capacity(views.len());
+        for (i, v) in views.iter().enumerate() {
+            poses.push(
+                pose_in(&kk, &g.distortion, &obj, v).ok_or_else(|| CalibError::Degenerate {
+                    reason: format!("view {i}: no board pose fits its corners in the guessed camera"),
+                })?,
+            );
         }
-    };
-    if o.fix_aspect_ratio {
-        let f = (fx * fy).sqrt();
-        fx = f;
-        fy = f;
-    }
-    let (cx, cy) = if o.fix_principal_point {
-        (cx0, cy0)
+        (k, g.distortion, poses)
     } else {
-        (cx, cy)
+        let (k, poses) = closed_form(&hs, width, height, o)?;
+        (k, LensDistortion::default(), poses)
     };
-    let k = Intrinsics::new(width, height, fx, fy, cx, cy).map_err(|_| degenerate())?;
-    let km = Matrix3::new(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
-    let mut poses = Vec::with_capacity(hs.len());
-    for (i, h) in hs.iter().enumerate() {
-        poses.push(
-            pose_from_homography(h, &km).ok_or_else(|| CalibError::Degenerate {
-                reason: format!("view {i}: no board pose fits its homography"),
-            })?,
-        );
-    }
     // Parallel boards leave the focal length unconstrained whatever the closed form returned.
     let normal = |p: &RigidTransform| [p.rotation()[0][2], p.rotation()[1][2], p.rotation()[2][2]];
     let mut max_angle: f64 = 0.0;
@@ -322,7 +433,145 @@ pub(crate) fn initialise(
             ),
         });
     }
+    Ok((k, d, poses))
+}
+
+/// Zhang's closed form (the principal point at the image centre where it is fixed or Zhang's lies outside the
+/// image) and the board poses of its homographies.
+fn closed_form(
+    hs: &[Matrix3<f64>],
+    width: usize,
+    height: usize,
+    o: &IntrinsicsOptions,
+) -> Result<(Intrinsics, Vec<RigidTransform>)> {
+    let (cx0, cy0) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
+    let s = width.max(height) as f64;
+    let zhang = if o.fix_principal_point {
+        None
+    } else {
+        zhang_closed_form(hs, s, cx0, cy0)
+    };
+    let (mut fx, mut fy, cx, cy) = match zhang {
+        Some(k) if k[2] > 0.0 && k[2] < width as f64 && k[3] > 0.0 && k[3] < height as f64 => {
+            (k[0], k[1], k[2], k[3])
+        }
+        _ => {
+            let (fx, fy) = focal_with_centre(hs, cx0, cy0, o.fix_aspect_ratio)
+                .ok_or_else(focal_degenerate)?;
+            (fx, fy, cx0, cy0)
+        }
+    };
+    if o.fix_aspect_ratio {
+        let f = (fx * fy).sqrt();
+        fx = f;
+        fy = f;
+    }
+    let (cx, cy) = if o.fix_principal_point {
+        (cx0, cy0)
+    } else {
+        (cx, cy)
+    };
+    let k = Intrinsics::new(width, height, fx, fy, cx, cy).map_err(|_| focal_degenerate())?;
+    let km = Matrix3::new(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
+    let mut poses = Vec::with_capacity(hs.len());
+    for (i, h) in hs.iter().enumerate() {
+        poses.push(
+            pose_from_homography(h, &km).ok_or_else(|| CalibError::Degenerate {
+                reason: format!("view {i}: no board pose fits its homography"),
+            })?,
+        );
+    }
     Ok((k, poses))
+}
+
+/// A starting camera from board views as OpenCV's `initCameraMatrix2D` finds it: the principal point at the image
+/// centre and the focal lengths from the vanishing points of each board's axes and diagonals (two orthogonality
+/// constraints per view, each direction normalised, least squares in `1/fx²`, `1/fy²`). With `aspect_ratio`
+/// (`fx / fy`), the two are then rescaled to it keeping `fx + fy`. Use it as a [`CameraGuess`] to reproduce
+/// OpenCV's `stereo_calib` sample.
+pub fn initial_intrinsics(
+    board: &BoardSpec,
+    views: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+    aspect_ratio: Option<f64>,
+) -> Result<Intrinsics> {
+    if let Some(a) = aspect_ratio {
+        if !a.is_finite() || a <= 0.0 {
+            return Err(invalid(
+                "aspect ratio",
+                format!("must be finite and > 0, got {a}"),
+            ));
+        }
+    }
+    let obj = board.object_points();
+    let hs: Vec<Matrix3<f64>> = homographies(board, views)?
+        .iter()
+        .zip(views)
+        .map(|(h, v)| refine_homography(h, &obj, v))
+        .collect();
+    let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
+    let (mut m11, mut m12, mut m22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for h in &hs {
+        let col = |j: usize| {
+            [
+                h[(0, j)] - h[(2, j)] * cx,
+                h[(1, j)] - h[(2, j)] * cy,
+                h[(2, j)],
+            ]
+        };
+        let (hx, vy) = (col(0), col(1));
+        let unit = |v: [f64; 3]| {
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-300);
+            [v[0] / n, v[1] / n, v[2] / n]
+        };
+        let d1 = unit([0, 1, 2].map(|i| (hx[i] + vy[i]) / 2.0));
+        let d2 = unit([0, 1, 2].map(|i| (hx[i] - vy[i]) / 2.0));
+        let (hx, vy) = (unit(hx), unit(vy));
+        for (a, b) in [(hx, vy), (d1, d2)] {
+            // a·K⁻ᵀK⁻¹·b = 0 with the centre removed: a0 b0 / fx² + a1 b1 / fy² + a2 b2 = 0.
+            let (p, q, r) = (a[0] * b[0], a[1] * b[1], -a[2] * b[2]);
+            m11 += p * p;
+            m12 += p * q;
+            m22 += q * q;
+            r1 += p * r;
+            r2 += q * r;
+        }
+    }
+    let det = m11 * m22 - m12 * m12;
+    if !(det.abs() > 1e-12 * (m11 * m22).abs().max(1e-300)) {
+        return Err(focal_degenerate());
+    }
+    let (ia, ib) = ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det);
+    let (mut fx, mut fy) = (1.0 / ia.abs().sqrt(), 1.0 / ib.abs().sqrt());
+    if let Some(a) = aspect_ratio {
+        let t = (fx + fy) / (a + 1.0);
+        (fx, fy) = (a * t, t);
+    }
+    Intrinsics::new(width, height, fx, fy, cx, cy).map_err(|_| focal_degenerate())
+}
+
+/// The homography minimising the image-space reprojection error, from the DLT's (as OpenCV's findHomography
+/// refines its least-squares estimate).
+fn refine_homography(h: &Matrix3<f64>, obj: &[[f64; 3]], img: &[[f64; 2]]) -> Matrix3<f64> {
+    let p0: Vec<f64> = (0..8).map(|i| h[(i / 3, i % 3)]).collect();
+    let to_h = |p: &[f64]| Matrix3::new(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], 1.0);
+    let res = lm::minimise(
+        |p: &[f64], _: Option<usize>, out: &mut [f64]| {
+            let m = to_h(p);
+            for (j, (x, uv)) in obj.iter().zip(img).enumerate() {
+                let w = m[(2, 0)] * x[0] + m[(2, 1)] * x[1] + m[(2, 2)];
+                let w = if w.abs() > 1e-12 { w } else { 1e-12 };
+                out[2 * j] = (m[(0, 0)] * x[0] + m[(0, 1)] * x[1] + m[(0, 2)]) / w - uv[0];
+                out[2 * j + 1] = (m[(1, 0)] * x[0] + m[(1, 1)] * x[1] + m[(1, 2)]) / w - uv[1];
+            }
+        },
+        p0,
+        2 * obj.len(),
+        30,
+        None,
+    );
+    to_h(&res.params)
 }
 
 /// Zhang's closed form from homographies, in coordinates scaled by `s` about the image centre; `[fx, fy, cx, cy]`.
@@ -447,15 +696,11 @@ pub fn calibrate_intrinsics(
     spec: &IntrinsicsSpec,
 ) -> Result<IntrinsicsCalibration> {
     let o = spec.o;
-    let (k0, poses0) = initialise(board, views, width, height, &o)?;
-    let lay = CamLayout {
-        o,
-        cx0: k0.cx,
-        cy0: k0.cy,
-    };
+    let (k0, d0, poses0) = initialise(board, views, width, height, spec)?;
+    let lay = CamLayout::new(o, &k0, &d0);
     let nk = lay.len();
     let mut p0 = Vec::with_capacity(nk + 6 * views.len());
-    lay.pack(&k0, &Distortion::default(), &mut p0);
+    lay.pack(&lay.k0, &d0, &mut p0);
     for pose in &poses0 {
         pose_params(pose, &mut p0);
     }
@@ -463,7 +708,7 @@ pub fn calibrate_intrinsics(
     let n = obj.len();
     let m = 2 * n * views.len();
     let residuals = |p: &[f64], only: Option<usize>, out: &mut [f64]| {
-        let (k, d) = lay.unpack(&p[..nk]);
+        let (k, d) = lay.unpack(&p[..nk], None);
         for (v, pts) in views.iter().enumerate() {
             if only.is_some_and(|o| o != v) {
                 continue;
@@ -485,40 +730,74 @@ pub fn calibrate_intrinsics(
             .collect(),
     };
     let res = lm::minimise(residuals, p0, m, o.max_iterations, Some(&blocks));
-    let (k, d) = lay.unpack(&res.params[..nk]);
-    let intr = Intrinsics::new(width, height, k[0], k[1], k[2], k[3]).map_err(|e| {
-        CalibError::Diverged {
-            reason: format!("{e}; check the board size and that every image shows the same board"),
-        }
-    })?;
-    let camera = CameraModel::new(intr, d);
+    let (k, d) = lay.unpack(&res.params[..nk], None);
     let dof = m.saturating_sub(res.params.len()).max(1) as f64;
     let sigma2 = res.cost / dof;
     let std_dev = res
         .jtj_inv
         .as_ref()
-        .map(|inv| lay.std_dev(&(inv * sigma2), 0))
+        .map(|inv| lay.std_dev(&(inv * sigma2), 0, None))
         .unwrap_or_default();
     let poses: Vec<RigidTransform> = (0..views.len())
         .map(|v| pose_from(&res.params[nk + 6 * v..nk + 6 * v + 6]))
         .collect();
-    let views_fit = fit_views(&k, &d, &poses, &obj, views, o.outlier_factor);
+    calibration(
+        k,
+        d,
+        (width, height),
+        std_dev,
+        &poses,
+        &obj,
+        views,
+        o.outlier_factor,
+        res.iterations,
+    )
+}
+
+/// Assembles a result: validates the camera, fits Sunlit's polynomial where the lens is rational, scores views.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn calibration(
+    k: [f64; 4],
+    d: LensDistortion,
+    size: (usize, usize),
+    std_dev: ParamStdDev,
+    poses: &[RigidTransform],
+    obj: &[[f64; 3]],
+    views: &[Vec<[f64; 2]>],
+    outlier_factor: f64,
+    iterations: usize,
+) -> Result<IntrinsicsCalibration> {
+    let intr = Intrinsics::new(size.0, size.1, k[0], k[1], k[2], k[3]).map_err(|e| {
+        CalibError::Diverged {
+            reason: format!("{e}; check the board size and that every image shows the same board"),
+        }
+    })?;
+    if d.k.iter().chain([&d.p1, &d.p2]).any(|v| !v.is_finite()) {
+        return Err(CalibError::Diverged {
+            reason: "non-finite distortion coefficient".into(),
+        });
+    }
+    let (poly, polynomial_fit_px) = d.to_polynomial(&intr);
+    let views_fit = fit_views(&k, &d, poses, obj, views, outlier_factor);
+    let n = obj.len();
     let total: f64 = views_fit
         .iter()
         .map(|v| v.rms_px * v.rms_px * n as f64)
         .sum();
     Ok(IntrinsicsCalibration {
-        camera,
+        camera: CameraModel::new(intr, poly),
+        distortion: d,
+        polynomial_fit_px,
         std_dev,
         views: views_fit,
-        rms_px: (total / (n * views.len()) as f64).sqrt(),
-        iterations: res.iterations,
+        rms_px: (total / (n * views.len()).max(1) as f64).sqrt(),
+        iterations,
     })
 }
 
 pub(crate) fn fit_views(
     k: &[f64; 4],
-    d: &Distortion,
+    d: &LensDistortion,
     poses: &[RigidTransform],
     obj: &[[f64; 3]],
     views: &[Vec<[f64; 2]>],
@@ -553,6 +832,43 @@ pub(crate) fn fit_views(
     fits
 }
 
+/// Board pose (`camera_from_board`) from one view: a homography on undistorted points, then Levenberg–Marquardt
+/// on the reprojection error.
+pub(crate) fn pose_in(
+    k: &[f64; 4],
+    d: &LensDistortion,
+    obj: &[[f64; 3]],
+    corners: &[[f64; 2]],
+) -> Option<RigidTransform> {
+    let norm: Vec<[f64; 2]> = corners
+        .iter()
+        .map(|c| {
+            let (xd, yd) = ((c[0] - k[2]) / k[0], (c[1] - k[3]) / k[1]);
+            let (x, y) = d.undistort(xd, yd).unwrap_or((xd, yd));
+            [x, y]
+        })
+        .collect();
+    let h = homography(obj, &norm)?;
+    let pose0 = pose_from_homography(&h, &Matrix3::identity())?;
+    let mut p0 = Vec::with_capacity(6);
+    pose_params(&pose0, &mut p0);
+    let res = lm::minimise(
+        |p: &[f64], _: Option<usize>, out: &mut [f64]| {
+            let pose = pose_from(p);
+            for (j, (x, uv)) in obj.iter().zip(corners).enumerate() {
+                let q = project(k, d, &pose, *x);
+                out[2 * j] = q[0] - uv[0];
+                out[2 * j + 1] = q[1] - uv[1];
+            }
+        },
+        p0,
+        2 * obj.len(),
+        50,
+        None,
+    );
+    Some(pose_from(&res.params))
+}
+
 /// The pose of the board in a calibrated camera (`camera_from_board`) from one view's corners: a homography on
 /// undistorted points, then Levenberg–Marquardt on the reprojection error.
 pub fn board_pose(
@@ -567,38 +883,9 @@ pub fn board_pose(
             format!("{} points, the board has {}", corners.len(), obj.len()),
         ));
     }
-    let norm: Vec<[f64; 2]> = corners
-        .iter()
-        .map(|c| {
-            let (x, y) = camera.ray(c[0], c[1]);
-            [x, y]
-        })
-        .collect();
-    let h = homography(&obj, &norm).ok_or_else(|| CalibError::Degenerate {
-        reason: "the board points do not span a plane".into(),
-    })?;
-    let pose0 =
-        pose_from_homography(&h, &Matrix3::identity()).ok_or_else(|| CalibError::Degenerate {
-            reason: "no board pose fits the corners".into(),
-        })?;
     let i = camera.intrinsics;
-    let k = [i.fx, i.fy, i.cx, i.cy];
-    let d = camera.distortion;
-    let mut p0 = Vec::with_capacity(6);
-    pose_params(&pose0, &mut p0);
-    let res = lm::minimise(
-        |p: &[f64], _: Option<usize>, out: &mut [f64]| {
-            let pose = pose_from(p);
-            for (j, (x, uv)) in obj.iter().zip(corners).enumerate() {
-                let q = project(&k, &d, &pose, *x);
-                out[2 * j] = q[0] - uv[0];
-                out[2 * j + 1] = q[1] - uv[1];
-            }
-        },
-        p0,
-        2 * obj.len(),
-        50,
-        None,
-    );
-    Ok(pose_from(&res.params))
+    let d = LensDistortion::from_polynomial(&camera.distortion);
+    pose_in(&[i.fx, i.fy, i.cx, i.cy], &d, &obj, corners).ok_or_else(|| CalibError::Degenerate {
+        reason: "no board pose fits the corners (do the points span a plane?)".into(),
+    })
 }

@@ -1,20 +1,76 @@
 //! Two cameras seeing the same boards: both intrinsics, the relative pose and the board poses refined jointly.
-use sunlit_camera::{Distortion, Intrinsics, RigidTransform};
+use sunlit_camera::RigidTransform;
 
 use crate::board::BoardSpec;
+use crate::error::invalid;
 use crate::intrinsics::{
-    calibrate_intrinsics, fit_views, pose_from, pose_params, project, CamLayout,
-    IntrinsicsCalibration, IntrinsicsSpec,
+    calibrate_intrinsics, calibration, initialise, pose_from, pose_in, pose_params, project,
+    CamLayout, IntrinsicsCalibration, IntrinsicsSpec, ParamStdDev,
 };
+use crate::lens::LensDistortion;
 use crate::{lm, CalibError, Result};
 
-/// Options of [`calibrate_stereo`].
+/// Options of [`calibrate_stereo`] (OpenCV's `stereoCalibrate` flags).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StereoOptions {
+    /// Camera a's model and flags, with its intrinsic guess if any (`CALIB_USE_INTRINSIC_GUESS`: a camera with a
+    /// guess starts from it, one without is first calibrated on its own views).
+    pub a: IntrinsicsSpec,
+    pub b: IntrinsicsSpec,
+    /// Keep each camera's intrinsics (its guess, else its own calibration) and refine only the poses
+    /// (`CALIB_FIX_INTRINSIC`).
+    pub fix_intrinsics: bool,
+    /// Both cameras share fx and fy (`CALIB_SAME_FOCAL_LENGTH`; they start from the mean of the two).
+    pub same_focal_length: bool,
+}
+
+impl StereoOptions {
+    /// The same model and flags for both cameras, intrinsics refined, focal lengths independent.
+    pub fn new(both: IntrinsicsSpec) -> Self {
+        Self {
+            a: both,
+            b: both,
+            fix_intrinsics: false,
+            same_focal_length: false,
+        }
+    }
+}
+
+/// Validated [`StereoOptions`].
+///
+/// ```
+/// use sunlit_calib::{IntrinsicsOptions, IntrinsicsSpec, StereoOptions, StereoSpec};
+/// let i = IntrinsicsSpec::new(IntrinsicsOptions::default()).unwrap();
+/// let spec = StereoSpec::new(StereoOptions { same_focal_length: true, ..StereoOptions::new(i) }).unwrap();
+/// assert!(spec.options().same_focal_length);
+/// assert!(StereoSpec::new(StereoOptions { fix_intrinsics: true, ..*spec.options() }).is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StereoSpec {
-    /// Applied to each camera's own calibration and to the joint refinement.
-    pub intrinsics: IntrinsicsSpec,
-    /// Keep each camera's intrinsics from its own calibration and refine only the poses.
-    pub fix_intrinsics: bool,
+    o: StereoOptions,
+}
+
+impl StereoSpec {
+    pub fn new(o: StereoOptions) -> Result<Self> {
+        if o.same_focal_length && o.fix_intrinsics {
+            return Err(invalid(
+                "same focal length",
+                "has no effect with fixed intrinsics; drop one of the two",
+            ));
+        }
+        if o.same_focal_length
+            && o.a.options().fix_aspect_ratio != o.b.options().fix_aspect_ratio
+        {
+            return Err(invalid(
+                "same focal length",
+                "the two cameras share fx and fy, so fix-aspect-ratio must be set for both or neither",
+            ));
+        }
+        Ok(Self { o })
+    }
+    pub fn options(&self) -> &StereoOptions {
+        &self.o
+    }
 }
 
 /// Result of [`calibrate_stereo`]. Camera "a" is the first list (e.g. IR / depth), "b" the second (colour).
@@ -56,15 +112,17 @@ pub fn calibrate_stereo(
             right: views_b.len(),
         });
     }
-    let mono_a = calibrate_intrinsics(board, views_a, size_a.0, size_a.1, &spec.intrinsics)?;
-    let mono_b = calibrate_intrinsics(board, views_b, size_b.0, size_b.1, &spec.intrinsics)?;
+    let so = &spec.o;
+    let obj = board.object_points();
+    let start_a = start(board, &obj, views_a, size_a, &so.a)?;
+    let start_b = start(board, &obj, views_b, size_b, &so.b)?;
     // Initial relative pose: per-coordinate median over the pairs (robust to one bad pair).
-    let rels: Vec<Vec<f64>> = mono_a
-        .views
+    let rels: Vec<Vec<f64>> = start_a
+        .poses
         .iter()
-        .zip(&mono_b.views)
+        .zip(&start_b.poses)
         .map(|(a, b)| {
-            let rel = b.camera_from_board.then(&a.camera_from_board.inverse());
+            let rel = b.then(&a.inverse());
             let mut v = Vec::with_capacity(6);
             pose_params(&rel, &mut v);
             v
@@ -78,48 +136,57 @@ pub fn calibrate_stereo(
         })
         .collect();
 
-    let o = *spec.intrinsics.options();
-    let ka = mono_a.camera.intrinsics;
-    let kb = mono_b.camera.intrinsics;
+    let (oa, ob) = (*so.a.options(), *so.b.options());
+    let (mut ka, mut kb) = (start_a.k, start_b.k);
+    if so.same_focal_length {
+        for i in 0..2 {
+            let f = (ka[i] + kb[i]) / 2.0;
+            (ka[i], kb[i]) = (f, f);
+        }
+    }
     let lay_a = CamLayout {
-        o,
-        cx0: ka.cx,
-        cy0: ka.cy,
+        o: oa,
+        k0: ka,
+        d0: start_a.d,
+        shared_focal: false,
     };
     let lay_b = CamLayout {
-        o,
-        cx0: kb.cx,
-        cy0: kb.cy,
+        o: ob,
+        k0: kb,
+        d0: start_b.d,
+        shared_focal: so.same_focal_length,
     };
     let mut fixed_a = Vec::new();
-    lay_a.pack(&ka, &mono_a.camera.distortion, &mut fixed_a);
+    lay_a.pack(&ka, &start_a.d, &mut fixed_a);
     let mut fixed_b = Vec::new();
-    lay_b.pack(&kb, &mono_b.camera.distortion, &mut fixed_b);
-    let (na, nb) = if spec.fix_intrinsics {
+    lay_b.pack(&kb, &start_b.d, &mut fixed_b);
+    let (na, nb) = if so.fix_intrinsics {
         (0, 0)
     } else {
         (lay_a.len(), lay_b.len())
     };
     let mut p0 = Vec::new();
-    if !spec.fix_intrinsics {
+    if !so.fix_intrinsics {
         p0.extend(&fixed_a);
         p0.extend(&fixed_b);
     }
     let off_rel = na + nb;
     p0.extend(&rel0);
-    for v in &mono_a.views {
-        pose_params(&v.camera_from_board, &mut p0);
+    for pose in &start_a.poses {
+        pose_params(pose, &mut p0);
     }
     let off_pose = off_rel + 6;
-    let obj = board.object_points();
     let n = obj.len();
     let nv = views_a.len();
-    let cams = |p: &[f64]| -> (([f64; 4], Distortion), ([f64; 4], Distortion)) {
-        if spec.fix_intrinsics {
-            (lay_a.unpack(&fixed_a), lay_b.unpack(&fixed_b))
+    let cams = |p: &[f64]| -> (([f64; 4], LensDistortion), ([f64; 4], LensDistortion)) {
+        let (pa, pb) = if so.fix_intrinsics {
+            (&fixed_a[..], &fixed_b[..])
         } else {
-            (lay_a.unpack(&p[..na]), lay_b.unpack(&p[na..na + nb]))
-        }
+            (&p[..na], &p[na..na + nb])
+        };
+        let a = lay_a.unpack(pa, None);
+        let b = lay_b.unpack(pb, Some([a.0[0], a.0[1]]));
+        (a, b)
     };
     let residuals = |p: &[f64], only: Option<usize>, out: &mut [f64]| {
         let ((ka, da), (kb, db)) = cams(p);
@@ -148,7 +215,13 @@ pub fn calibrate_stereo(
             .map(|j| (j >= off_pose).then(|| (j - off_pose) / 6))
             .collect(),
     };
-    let res = lm::minimise(residuals, p0, m, o.max_iterations, Some(&blocks));
+    let res = lm::minimise(
+        residuals,
+        p0,
+        m,
+        oa.max_iterations.max(ob.max_iterations),
+        Some(&blocks),
+    );
     let p = &res.params;
     let ((ka2, da2), (kb2, db2)) = cams(p);
     let b_from_a = pose_from(&p[off_rel..off_rel + 6]);
@@ -158,34 +231,35 @@ pub fn calibrate_stereo(
     let poses_b: Vec<RigidTransform> = poses_a.iter().map(|pa| b_from_a.then(pa)).collect();
     let sigma2 = res.cost / m.saturating_sub(p.len()).max(1) as f64;
     let cov = res.jtj_inv.as_ref().map(|inv| inv * sigma2);
-    let diverged = |e: sunlit_camera::CameraError| CalibError::Diverged {
-        reason: e.to_string(),
+    let (std_a, std_b) = match (&cov, so.fix_intrinsics) {
+        (Some(c), false) => {
+            let sa = lay_a.std_dev(c, 0, None);
+            (sa, lay_b.std_dev(c, na, Some([sa.fx, sa.fy])))
+        }
+        _ => (start_a.std_dev, start_b.std_dev),
     };
-    let mk = |k: [f64; 4],
-              d: Distortion,
-              size: (usize, usize),
-              lay: &CamLayout,
-              off: usize,
-              mono: &IntrinsicsCalibration,
-              poses: &[RigidTransform],
-              views: &[Vec<[f64; 2]>]|
-     -> Result<IntrinsicsCalibration> {
-        let intr = Intrinsics::new(size.0, size.1, k[0], k[1], k[2], k[3]).map_err(diverged)?;
-        let fits = fit_views(&k, &d, poses, &obj, views, o.outlier_factor);
-        let total: f64 = fits.iter().map(|f| f.rms_px * f.rms_px * n as f64).sum();
-        Ok(IntrinsicsCalibration {
-            camera: sunlit_camera::CameraModel::new(intr, d),
-            std_dev: match (&cov, spec.fix_intrinsics) {
-                (Some(c), false) => lay.std_dev(c, off),
-                _ => mono.std_dev,
-            },
-            views: fits,
-            rms_px: (total / (n * nv).max(1) as f64).sqrt(),
-            iterations: res.iterations,
-        })
-    };
-    let a = mk(ka2, da2, size_a, &lay_a, 0, &mono_a, &poses_a, views_a)?;
-    let b = mk(kb2, db2, size_b, &lay_b, na, &mono_b, &poses_b, views_b)?;
+    let a = calibration(
+        ka2,
+        da2,
+        size_a,
+        std_a,
+        &poses_a,
+        &obj,
+        views_a,
+        oa.outlier_factor,
+        res.iterations,
+    )?;
+    let b = calibration(
+        kb2,
+        db2,
+        size_b,
+        std_b,
+        &poses_b,
+        &obj,
+        views_b,
+        ob.outlier_factor,
+        res.iterations,
+    )?;
     let mut b_from_a_std = [0.0; 6];
     if let Some(c) = &cov {
         for (i, s) in b_from_a_std.iter_mut().enumerate() {
@@ -199,5 +273,49 @@ pub fn calibrate_stereo(
         b_from_a,
         b_from_a_std,
         rms_px,
+    })
+}
+
+/// One camera's starting point: its guess (board poses by PnP), else its own calibration.
+struct Start {
+    k: [f64; 4],
+    d: LensDistortion,
+    poses: Vec<RigidTransform>,
+    std_dev: ParamStdDev,
+}
+
+fn start(
+    board: &BoardSpec,
+    obj: &[[f64; 3]],
+    views: &[Vec<[f64; 2]>],
+    size: (usize, usize),
+    spec: &IntrinsicsSpec,
+) -> Result<Start> {
+    if spec.guess().is_some() {
+        let (k, d, _) = initialise(board, views, size.0, size.1, spec)?;
+        let kk = [k.fx, k.fy, k.cx, k.cy];
+        let poses = views
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                pose_in(&kk, &d, obj, v).ok_or_else(|| CalibError::Degenerate {
+                    reason: format!("view {i}: no board pose fits its corners in the guessed camera"),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        return Ok(Start {
+            k: kk,
+            d,
+            poses,
+            std_dev: ParamStdDev::default(),
+        });
+    }
+    let mono = calibrate_intrinsics(board, views, size.0, size.1, spec)?;
+    let i = mono.camera.intrinsics;
+    Ok(Start {
+        k: [i.fx, i.fy, i.cx, i.cy],
+        d: mono.distortion,
+        poses: mono.views.iter().map(|v| v.camera_from_board).collect(),
+        std_dev: mono.std_dev,
     })
 }

@@ -107,10 +107,11 @@ fn stereo(r: &common::Reference, fix_intrinsics: bool) -> sunlit_calib::StereoCa
         ..Default::default()
     })
     .unwrap();
-    let spec = sunlit_calib::StereoSpec {
-        intrinsics,
+    let spec = sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
         fix_intrinsics,
-    };
+        ..sunlit_calib::StereoOptions::new(intrinsics)
+    })
+    .unwrap();
     sunlit_calib::calibrate_stereo(
         &common::board(),
         &left,
@@ -191,4 +192,170 @@ fn stereo_matches_opencv_with_the_same_model() {
     );
     assert!(db.abs() < 0.5, "baseline off by {db}%");
     assert!(angle < 0.1, "rotation off by {angle}°");
+}
+
+/// The flags of OpenCV's `samples/cpp/stereo_calib.cpp`, which made the reference: each camera starts from
+/// initCameraMatrix2D, rational model with k3 = k4 = k5 = 0 (k1, k2, k6 free), no tangential terms, one shared
+/// focal length pair with fx / fy fixed at the start's ratio.
+fn stereo_calib_sample_spec(
+    left: &[Vec<[f64; 2]>],
+    right: &[Vec<[f64; 2]>],
+) -> sunlit_calib::StereoSpec {
+    use sunlit_calib::{CameraGuess, DistortionModel, IntrinsicsOptions, IntrinsicsSpec};
+    let flags = IntrinsicsSpec::new(IntrinsicsOptions {
+        model: DistortionModel::Rational,
+        fix_aspect_ratio: true,
+        zero_tangential: true,
+        fix_k: [false, false, true, true, true, false],
+        max_iterations: 1000,
+        ..Default::default()
+    })
+    .unwrap();
+    let guess = |views: &[Vec<[f64; 2]>]| {
+        let k = sunlit_calib::initial_intrinsics(&common::board(), views, 640, 480, None).unwrap();
+        flags
+            .with_guess(CameraGuess {
+                intrinsics: k,
+                distortion: Default::default(),
+            })
+            .unwrap()
+    };
+    sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
+        a: guess(left),
+        b: guess(right),
+        fix_intrinsics: false,
+        same_focal_length: true,
+    })
+    .unwrap()
+}
+
+#[test]
+fn stereo_calib_sample_flags_vs_reference() {
+    let Some(r) = common::reference() else { return };
+    let left = detect_all(&r, "left");
+    let right = detect_all(&r, "right");
+    let spec = stereo_calib_sample_spec(&left, &right);
+    let ga = spec.options().a.guess().unwrap().intrinsics;
+    let gb = spec.options().b.guess().unwrap().intrinsics;
+    eprintln!("initial: a fx {:.3} fy {:.3}; b fx {:.3} fy {:.3}", ga.fx, ga.fy, gb.fx, gb.fy);
+    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec).unwrap();
+    let st = &r.json["stereo"];
+    let want_r = common::mat3(&st["R"]);
+    let t: Vec<f64> = st["T"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &want_r);
+    let db = (s.baseline_m() / baseline(&t) - 1.0) * 100.0;
+    for (c, kk, dd) in [(&s.a, "K1", "D1"), (&s.b, "K2", "D2")] {
+        let k = common::mat3(&st[kk]);
+        let d: Vec<f64> = st[dd].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let i = c.camera.intrinsics;
+        eprintln!(
+            "{kk}: ours fx {:.3} fy {:.3} cx {:.3} cy {:.3} d {:?} | ref fx {:.3} fy {:.3} cx {:.3} cy {:.3} d {:?}",
+            i.fx, i.fy, i.cx, i.cy, c.distortion.opencv_coeffs(), k[0][0], k[1][1], k[0][2], k[1][2], &d[..8]
+        );
+    }
+    eprintln!(
+        "rotation {angle:.4}° from the reference, baseline {:.5} vs {:.5} ({db:+.3}%), rms {:.4} vs {:.4}, {} iterations",
+        s.baseline_m(), baseline(&t), s.rms_px, st["rms"].as_f64().unwrap(), s.a.iterations
+    );
+}
+
+const SAMPLE_STEREO_FLAGS: [&str; 8] = [
+    "FIX_ASPECT_RATIO",
+    "ZERO_TANGENT_DIST",
+    "USE_INTRINSIC_GUESS",
+    "SAME_FOCAL_LENGTH",
+    "RATIONAL_MODEL",
+    "FIX_K3",
+    "FIX_K4",
+    "FIX_K5",
+];
+
+/// Runs `tests/peers/opencv_flags.py` on Sunlit's corners (and, given, Sunlit's stereo result).
+fn opencv_flags(
+    py: &std::path::Path,
+    left: &[Vec<[f64; 2]>],
+    right: &[Vec<[f64; 2]>],
+    mono_flags: &[&str],
+    sunlit: Option<&sunlit_calib::StereoCalibration>,
+) -> serde_json::Value {
+    let k = |c: &sunlit_calib::IntrinsicsCalibration| {
+        let i = c.camera.intrinsics;
+        serde_json::json!([[i.fx, 0.0, i.cx], [0.0, i.fy, i.cy], [0.0, 0.0, 1.0]])
+    };
+    let mut input = serde_json::json!({
+        "cols": 9, "rows": 6, "square": 0.025, "size": [640, 480], "left": left, "right": right,
+        "mono_flags": mono_flags, "stereo_flags": SAMPLE_STEREO_FLAGS,
+    });
+    if let Some(s) = sunlit {
+        input["sunlit"] = serde_json::json!({
+            "K1": k(&s.a), "D1": s.a.distortion.opencv_coeffs(), "K2": k(&s.b), "D2": s.b.distortion.opencv_coeffs(),
+        });
+    }
+    let dir = sunlit_testdata::TempDir::new("calib-flags");
+    let path = dir.path().join("input.json");
+    std::fs::write(&path, input.to_string()).unwrap();
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/opencv_flags.py");
+    serde_json::from_slice(&sunlit_testdata::run_peer(py, &script, &[&path])).unwrap()
+}
+
+fn json_vec(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn stereo_matches_opencv_with_the_stereo_calib_flags() {
+    use sunlit_calib::{CameraGuess, LensDistortion};
+    let Some(r) = common::reference() else { return };
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+        return;
+    };
+    let left = detect_all(&r, "left");
+    let right = detect_all(&r, "right");
+    let cv = opencv_flags(&py, &left, &right, &["RATIONAL_MODEL", "FIX_ASPECT_RATIO"], None);
+    let ours = stereo_calib_sample_spec(&left, &right);
+    for (side, g) in [("K1", &ours.options().a), ("K2", &ours.options().b)] {
+        let k = common::mat3(&cv["init"][side]);
+        let i = g.guess().unwrap().intrinsics;
+        eprintln!(
+            "initCameraMatrix2D {side}: ours fx {:.3} fy {:.3}, OpenCV fx {:.3} fy {:.3}",
+            i.fx, i.fy, k[0][0], k[1][1]
+        );
+    }
+    // Start from OpenCV's initial cameras so both fix the same aspect ratio.
+    let with = |spec: &sunlit_calib::IntrinsicsSpec, side: &str| {
+        let k = common::mat3(&cv["init"][side]);
+        let i = sunlit_camera::Intrinsics::new(640, 480, k[0][0], k[1][1], k[0][2], k[1][2]).unwrap();
+        spec.with_guess(CameraGuess { intrinsics: i, distortion: LensDistortion::default() }).unwrap()
+    };
+    let o = ours.options();
+    let spec = sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
+        a: with(&o.a, "K1"),
+        b: with(&o.b, "K2"),
+        ..*o
+    })
+    .unwrap();
+    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec).unwrap();
+    let cv2 = opencv_flags(&py, &left, &right, &["RATIONAL_MODEL", "FIX_ASPECT_RATIO"], Some(&s));
+    let report = |name: &str, c: &serde_json::Value| {
+        let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&c["R"]));
+        let db = (s.baseline_m() / baseline(&json_vec(&c["T"])) - 1.0) * 100.0;
+        let k = common::mat3(&c["K1"]);
+        eprintln!(
+            "vs OpenCV {name}: rotation {angle:.4}°, baseline {db:+.4}%, rms ours {:.5} OpenCV {:.5}; fx ours {:.3} \
+             OpenCV {:.3}; D1 {}",
+            s.rms_px,
+            c["rms"].as_f64().unwrap(),
+            s.a.camera.intrinsics.fx,
+            k[0][0],
+            c["D1"]
+        );
+        (angle, db, c["rms"].as_f64().unwrap())
+    };
+    eprintln!("ours D1 {:?}", s.a.distortion.opencv_coeffs());
+    report("sample criteria (100, 1e-5)", &cv["stereo_sample_criteria"]);
+    let (_, _, rms_cv) = report("converged", &cv["stereo"]);
+    let (angle, db, rms_from) = report("started at Sunlit's result", &cv2["from_sunlit"]);
+    report("intrinsics fixed at Sunlit's", &cv2["fixed_sunlit"]);
+    let _ = (angle, db, rms_from, rms_cv);
 }

@@ -2,7 +2,7 @@
 use sunlit_calib::synth::{render_board, Gauss};
 use sunlit_calib::{
     calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, BoardSpec, CalibError,
-    ChessSpec, IntrinsicsOptions, IntrinsicsSpec, StereoSpec,
+    ChessSpec, IntrinsicsOptions, IntrinsicsSpec, StereoOptions, StereoSpec,
 };
 use sunlit_camera::{CameraModel, Distortion, Intrinsics, RigidTransform};
 use sunlit_core::{DepthMm, Image};
@@ -299,10 +299,7 @@ fn bad_input_gives_clear_errors() {
     .unwrap_err();
     assert!(matches!(e, CalibError::Degenerate { .. }), "{e}");
 
-    let stereo = StereoSpec {
-        intrinsics: spec,
-        fix_intrinsics: false,
-    };
+    let stereo = StereoSpec::new(StereoOptions::new(spec)).unwrap();
     let e = calibrate_stereo(
         &board(),
         &views,

@@ -102,6 +102,12 @@ impl Distortion {
             n => Err(invalid(field, format!("{n} coefficients; Sunlit supports k1, k2, p1, p2, k3 (rational/thin-prism terms must be 0)"))),
         }
     }
+    /// The polynomial distortion closest to OpenCV's rational model (radial `k1..k6`, tangential `p1, p2`) in the
+    /// worst pixel over the image of `k`, with that worst pixel error (0 and exact when k4..k6 are 0). The same fit
+    /// [`crate::formats::azure`] applies to the Azure Kinect's rational lenses.
+    pub fn nearest_to_rational(k: &Intrinsics, radial: &[f64; 6], p1: f64, p2: f64) -> (Self, f64) {
+        crate::formats::azure::fit_polynomial(k, radial, p1, p2)
+    }
     pub fn coeffs(&self) -> [f64; 5] {
         [self.k1, self.k2, self.p1, self.p2, self.k3]
     }

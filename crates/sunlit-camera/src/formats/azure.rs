@@ -399,7 +399,7 @@ fn pixel_error(k: &Intrinsics, rk: &[f64; 6], d: &Distortion, (x, y): (f64, f64)
 /// The polynomial `1 + k1 r² + k2 r⁴ + k3 r⁶` closest to the rational radial factor in the worst pixel over the
 /// image (minimax by Lawson's iteratively reweighted least squares; plain least squares leaves 6 px at the NFOV
 /// corners). Returns the distortion and its worst pixel error on a finer grid than the fit's.
-fn fit_polynomial(k: &Intrinsics, rk: &[f64; 6], p1: f64, p2: f64) -> (Distortion, f64) {
+pub(crate) fn fit_polynomial(k: &Intrinsics, rk: &[f64; 6], p1: f64, p2: f64) -> (Distortion, f64) {
     if rk[3..].iter().all(|&v| v == 0.0) {
         return (
             Distortion {
