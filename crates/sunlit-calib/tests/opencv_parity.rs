@@ -229,6 +229,11 @@ fn stereo_calib_sample_spec(
     .unwrap()
 }
 
+/// The reference is OpenCV 4.10's stereoCalibrate stopped by the sample's criteria (100 iterations, eps 1e-5):
+/// OpenCV 4.10 itself, run on to convergence, lowers its RMS from 0.635 to 0.613 px and turns the rotation by
+/// 1.15°, and 4.14 lands 0.39° from it (CALIBRATION.md). The rotation is weakly determined under these flags, so
+/// the checks are: the flags' constraints hold exactly, the baseline agrees within 1 %, Sunlit fits the data at
+/// least as well as the reference, and the rotation stays within the spread OpenCV's own runs show.
 #[test]
 fn stereo_calib_sample_flags_vs_reference() {
     let Some(r) = common::reference() else { return };
@@ -237,27 +242,48 @@ fn stereo_calib_sample_flags_vs_reference() {
     let spec = stereo_calib_sample_spec(&left, &right);
     let ga = spec.options().a.guess().unwrap().intrinsics;
     let gb = spec.options().b.guess().unwrap().intrinsics;
-    eprintln!("initial: a fx {:.3} fy {:.3}; b fx {:.3} fy {:.3}", ga.fx, ga.fy, gb.fx, gb.fy);
-    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec).unwrap();
+    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec)
+        .unwrap();
     let st = &r.json["stereo"];
-    let want_r = common::mat3(&st["R"]);
-    let t: Vec<f64> = st["T"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &want_r);
+    let t = json_vec(&st["T"]);
+    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&st["R"]));
     let db = (s.baseline_m() / baseline(&t) - 1.0) * 100.0;
+    let want_rms = st["rms"].as_f64().unwrap();
     for (c, kk, dd) in [(&s.a, "K1", "D1"), (&s.b, "K2", "D2")] {
         let k = common::mat3(&st[kk]);
-        let d: Vec<f64> = st[dd].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let d = json_vec(&st[dd]);
         let i = c.camera.intrinsics;
         eprintln!(
-            "{kk}: ours fx {:.3} fy {:.3} cx {:.3} cy {:.3} d {:?} | ref fx {:.3} fy {:.3} cx {:.3} cy {:.3} d {:?}",
-            i.fx, i.fy, i.cx, i.cy, c.distortion.opencv_coeffs(), k[0][0], k[1][1], k[0][2], k[1][2], &d[..8]
+            "{kk}: ours fx {:.3} fy {:.3} cx {:.3} cy {:.3} k1 {:.4} k2 {:.4} k6 {:.4} | reference fx {:.3} fy {:.3} \
+             cx {:.3} cy {:.3} k1 {:.4} k2 {:.4} k6 {:.4}",
+            i.fx, i.fy, i.cx, i.cy, c.distortion.k[0], c.distortion.k[1], c.distortion.k[5],
+            k[0][0], k[1][1], k[0][2], k[1][2], d[0], d[1], d[7]
         );
     }
     eprintln!(
-        "rotation {angle:.4}° from the reference, baseline {:.5} vs {:.5} ({db:+.3}%), rms {:.4} vs {:.4}, {} iterations",
-        s.baseline_m(), baseline(&t), s.rms_px, st["rms"].as_f64().unwrap(), s.a.iterations
+        "rotation {angle:.4}° from the reference, baseline {:.5} m vs {:.5} m ({db:+.3}%), rms {:.4} vs {want_rms:.4} \
+         px ({} iterations)",
+        s.baseline_m(),
+        baseline(&t),
+        s.rms_px,
+        s.a.iterations
     );
+    let (a, b) = (s.a.camera.intrinsics, s.b.camera.intrinsics);
+    let ratio0 = (ga.fx + gb.fx) / (ga.fy + gb.fy);
+    assert_eq!((a.fx, a.fy), (b.fx, b.fy), "same focal length");
+    assert!((a.fx / a.fy - ratio0).abs() < 1e-12, "aspect ratio {} vs {ratio0}", a.fx / a.fy);
+    for d in [&s.a.distortion, &s.b.distortion] {
+        assert_eq!([d.p1, d.p2, d.k[2], d.k[3], d.k[4]], [0.0; 5], "{d:?}");
+        assert!(d.k[5] != 0.0, "k6 is free: {d:?}");
+    }
+    assert!(db.abs() < 1.0, "baseline off by {db}%");
+    assert!(s.rms_px <= want_rms, "rms {} vs the reference's {want_rms}", s.rms_px);
+    assert!(angle < 2.5, "rotation {angle}° from the reference");
 }
+
+/// calibrateCamera with the rational model's k1, k2, k6 and both tangential terms free. With k1..k6 all free the
+/// 13 views do not determine the model (numerator and denominator cancel: both libraries wander to k2 ≈ 147).
+const MONO_FLAGS: &[&str] = &["RATIONAL_MODEL", "FIX_ASPECT_RATIO", "FIX_K3", "FIX_K4", "FIX_K5"];
 
 const SAMPLE_STEREO_FLAGS: [&str; 8] = [
     "FIX_ASPECT_RATIO",
@@ -312,7 +338,7 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
     };
     let left = detect_all(&r, "left");
     let right = detect_all(&r, "right");
-    let cv = opencv_flags(&py, &left, &right, &["RATIONAL_MODEL", "FIX_ASPECT_RATIO"], None);
+    let cv = opencv_flags(&py, &left, &right, MONO_FLAGS, None);
     let ours = stereo_calib_sample_spec(&left, &right);
     for (side, g) in [("K1", &ours.options().a), ("K2", &ours.options().b)] {
         let k = common::mat3(&cv["init"][side]);
@@ -336,26 +362,84 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
     })
     .unwrap();
     let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec).unwrap();
-    let cv2 = opencv_flags(&py, &left, &right, &["RATIONAL_MODEL", "FIX_ASPECT_RATIO"], Some(&s));
+    let cv2 = opencv_flags(&py, &left, &right, MONO_FLAGS, Some(&s));
     let report = |name: &str, c: &serde_json::Value| {
         let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&c["R"]));
         let db = (s.baseline_m() / baseline(&json_vec(&c["T"])) - 1.0) * 100.0;
         let k = common::mat3(&c["K1"]);
+        let d = json_vec(&c["D1"]);
         eprintln!(
             "vs OpenCV {name}: rotation {angle:.4}°, baseline {db:+.4}%, rms ours {:.5} OpenCV {:.5}; fx ours {:.3} \
-             OpenCV {:.3}; D1 {}",
+             OpenCV {:.3}; k1 k2 k6 ours {:.4} {:.4} {:.4} OpenCV {:.4} {:.4} {:.4}",
             s.rms_px,
             c["rms"].as_f64().unwrap(),
             s.a.camera.intrinsics.fx,
             k[0][0],
-            c["D1"]
+            s.a.distortion.k[0],
+            s.a.distortion.k[1],
+            s.a.distortion.k[5],
+            d[0],
+            d[1],
+            d[7]
         );
         (angle, db, c["rms"].as_f64().unwrap())
     };
-    eprintln!("ours D1 {:?}", s.a.distortion.opencv_coeffs());
     report("sample criteria (100, 1e-5)", &cv["stereo_sample_criteria"]);
     let (_, _, rms_cv) = report("converged", &cv["stereo"]);
-    let (angle, db, rms_from) = report("started at Sunlit's result", &cv2["from_sunlit"]);
-    report("intrinsics fixed at Sunlit's", &cv2["fixed_sunlit"]);
-    let _ = (angle, db, rms_from, rms_cv);
+    let (_, _, rms_from) = report("started at Sunlit's result", &cv2["from_sunlit"]);
+    let (angle_fixed, db_fixed, rms_fixed) =
+        report("with the intrinsics fixed at Sunlit's", &cv2["fixed_sunlit"]);
+    // Same cost: at Sunlit's intrinsics OpenCV's extrinsics and RMS are Sunlit's.
+    assert!(angle_fixed < 0.005 && db_fixed.abs() < 0.01, "{angle_fixed}°, {db_fixed}%");
+    assert!((rms_fixed - s.rms_px).abs() < 1e-4, "{rms_fixed} vs {}", s.rms_px);
+    // Sunlit reaches at least OpenCV's minimum, and OpenCV restarted there finds nothing lower.
+    assert!(s.rms_px <= rms_cv + 1e-4, "rms {} vs OpenCV {rms_cv}", s.rms_px);
+    assert!(rms_from >= s.rms_px - 1e-3, "OpenCV improved Sunlit's result: {rms_from} < {}", s.rms_px);
+    // Sunlit's result is a fixed point of its own optimiser (OpenCV's moves when restarted: CALIBRATION.md).
+    let again = |c: &sunlit_calib::IntrinsicsCalibration, spec: &sunlit_calib::IntrinsicsSpec| {
+        spec.with_guess(CameraGuess { intrinsics: c.camera.intrinsics, distortion: c.distortion }).unwrap()
+    };
+    let o = spec.options();
+    let spec2 = sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
+        a: again(&s.a, &o.a),
+        b: again(&s.b, &o.b),
+        ..*o
+    })
+    .unwrap();
+    let s2 = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec2).unwrap();
+    let moved = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), s2.b_from_a.rotation());
+    eprintln!("restarted at its own result Sunlit moves {moved:.5}°, rms {:.6} -> {:.6}", s.rms_px, s2.rms_px);
+    assert!(moved < 0.01 && (s2.rms_px - s.rms_px).abs() < 1e-5, "{moved}°, {} vs {}", s2.rms_px, s.rms_px);
+
+    // One camera, rational model (k1, k2, k6) with fx = fy: OpenCV's calibrateCamera minimum.
+    let mono = sunlit_calib::calibrate_intrinsics(
+        &common::board(),
+        &left,
+        640,
+        480,
+        &sunlit_calib::IntrinsicsSpec::new(sunlit_calib::IntrinsicsOptions {
+            model: sunlit_calib::DistortionModel::Rational,
+            fix_aspect_ratio: true,
+            fix_k: [false, false, true, true, true, false],
+            ..Default::default()
+        })
+        .unwrap(),
+    )
+    .unwrap();
+    let k = common::mat3(&cv["mono"]["K"]);
+    let d = json_vec(&cv["mono"]["D"]);
+    let rms_mono = cv["mono"]["rms"].as_f64().unwrap();
+    let i = mono.camera.intrinsics;
+    eprintln!(
+        "mono rational: ours fx {:.3} cx {:.3} cy {:.3} d {:?} rms {:.5}; OpenCV fx {:.3} cx {:.3} cy {:.3} d {:?} \
+         rms {rms_mono:.5}; nearest polynomial {:.3} px",
+        i.fx, i.cx, i.cy, mono.distortion.opencv_coeffs(), mono.rms_px, k[0][0], k[0][2], k[1][2], &d[..8],
+        mono.polynomial_fit_px
+    );
+    assert!(mono.rms_px <= rms_mono + 1e-4, "rms {} vs OpenCV {rms_mono}", mono.rms_px);
+    let dfx = (i.fx / k[0][0] - 1.0) * 100.0;
+    let dc = (i.cx - k[0][2]).hypot(i.cy - k[1][2]);
+    let dk = [(0, 0), (1, 1), (5, 7)].map(|(o, c)| (mono.distortion.k[o] - d[c]).abs());
+    assert!(dfx.abs() < 0.01 && dc < 0.05, "fx {dfx}%, principal point {dc} px");
+    assert!(dk.iter().all(|&e| e < 1e-3), "k1, k2, k6 differences {dk:?}");
 }

@@ -558,3 +558,224 @@ proptest::proptest! {
         let _ = sunlit_calib::find_circle_grid(&img, &sunlit_calib::CircleSpec::new(circles).unwrap());
     }
 }
+
+/// A strongly rational lens (an Azure Kinect depth-like radial profile over a narrower field): k1, k2 and k4
+/// (denominator) free, k3 = k5 = k6 = 0.
+fn rational_lens() -> sunlit_calib::LensDistortion {
+    sunlit_calib::LensDistortion {
+        k: [0.35, -0.02, 0.0, 0.62, 0.03, 0.0],
+        p1: 4e-4,
+        p2: -3e-4,
+    }
+}
+
+fn project_lens(
+    k: &Intrinsics,
+    d: &sunlit_calib::LensDistortion,
+    poses: &[RigidTransform],
+    noise: f64,
+    seed: u64,
+) -> Vec<Vec<[f64; 2]>> {
+    let mut g = Gauss::new(seed);
+    let obj = board().object_points();
+    poses
+        .iter()
+        .map(|p| {
+            obj.iter()
+                .map(|&x| {
+                    let q = p.apply(x);
+                    let (xd, yd) = d.distort(q[0] / q[2], q[1] / q[2]);
+                    [
+                        k.fx * xd + k.cx + noise * g.normal(),
+                        k.fy * yd + k.cy + noise * g.normal(),
+                    ]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn rational_spec(fix_aspect_ratio: bool) -> IntrinsicsSpec {
+    IntrinsicsSpec::new(IntrinsicsOptions {
+        model: sunlit_calib::DistortionModel::Rational,
+        fix_aspect_ratio,
+        fix_k: [false, false, true, false, true, true],
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// Worst pixel distance between two lenses over the field the boards covered (every corner's ray).
+fn lens_gap_px(
+    k: &Intrinsics,
+    a: &sunlit_calib::LensDistortion,
+    b: &sunlit_calib::LensDistortion,
+    poses: &[RigidTransform],
+) -> f64 {
+    let mut worst = 0f64;
+    for p in poses {
+        for x in board().object_points() {
+            let q = p.apply(x);
+            let (ax, ay) = a.distort(q[0] / q[2], q[1] / q[2]);
+            let (bx, by) = b.distort(q[0] / q[2], q[1] / q[2]);
+            worst = worst.max((k.fx * (ax - bx)).hypot(k.fy * (ay - by)));
+        }
+    }
+    worst
+}
+
+/// RMS of the 2D error an unbiased fit leaves: √2 σ per point, less the fitted degrees of freedom.
+fn expected_rms(noise: f64, residuals: usize, params: usize) -> f64 {
+    noise * std::f64::consts::SQRT_2 * ((residuals - params) as f64 / residuals as f64).sqrt()
+}
+
+#[test]
+fn rational_lens_recovered_within_noise() {
+    let lens = rational_lens();
+    let k = Intrinsics::new(1280, 720, 1000.0, 1004.0, 641.3, 358.2).unwrap();
+    // Poses chosen with the polynomial part of the lens: close enough for the image bounds.
+    let ps = poses(&camera(Distortion::default()), 20);
+    let noise = 0.15;
+    let views = project_lens(&k, &lens, &ps, noise, 11);
+    let c = calibrate_intrinsics(&board(), &views, 1280, 720, &rational_spec(false)).unwrap();
+    let got = c.camera.intrinsics;
+    let sd = c.std_dev;
+    let z = [
+        (got.fx - k.fx) / sd.fx,
+        (got.fy - k.fy) / sd.fy,
+        (got.cx - k.cx) / sd.cx,
+        (got.cy - k.cy) / sd.cy,
+        (c.distortion.k[0] - lens.k[0]) / sd.k1,
+        (c.distortion.k[1] - lens.k[1]) / sd.k2,
+        (c.distortion.k[3] - lens.k[3]) / sd.k4,
+        (c.distortion.p1 - lens.p1) / sd.p1,
+        (c.distortion.p2 - lens.p2) / sd.p2,
+    ];
+    let gap = lens_gap_px(&k, &lens, &c.distortion, &ps);
+    let want_rms = expected_rms(noise, 2 * 54 * 20, 9 + 6 * 20);
+    eprintln!(
+        "rational: rms {:.4} (expected {want_rms:.4}), error/σ {z:.2?}, lens gap {gap:.4} px over the boards, fixed \
+         k3 k5 k6 {:?}; nearest polynomial {:.3} px",
+        c.rms_px,
+        [c.distortion.k[2], c.distortion.k[4], c.distortion.k[5]],
+        c.polynomial_fit_px,
+    );
+    assert!((c.rms_px / want_rms - 1.0).abs() < 0.05, "rms {}", c.rms_px);
+    assert!(z.iter().all(|v| v.abs() < 4.0), "error / σ {z:?}");
+    // Less than one point's noise (√2 σ = 0.21 px) anywhere the boards were seen.
+    assert!(gap < 0.2, "lens {gap} px from the truth");
+    assert_eq!([c.distortion.k[2], c.distortion.k[4], c.distortion.k[5]], [0.0; 3]);
+    // Sunlit's own camera carries the nearest polynomial, which is not exact for this lens.
+    assert!(c.polynomial_fit_px > 0.1, "{}", c.polynomial_fit_px);
+}
+
+#[test]
+fn stereo_rational_pair_with_same_focal_length_recovers_the_rig() {
+    let lens_a = rational_lens();
+    let lens_b = sunlit_calib::LensDistortion {
+        k: [0.2, 0.01, 0.0, 0.45, 0.0, 0.0],
+        p1: -2e-4,
+        p2: 1e-4,
+    };
+    let ka = Intrinsics::new(1280, 720, 1000.0, 1000.0 / 1.004, 641.3, 358.2).unwrap();
+    let kb = Intrinsics::new(1280, 720, 1000.0, 1000.0 / 1.004, 628.0, 366.5).unwrap();
+    let b_from_a = RigidTransform::from_rodrigues([0.01, -0.02, 0.005], [-0.052, 0.001, 0.002]);
+    let ps = poses(&camera(Distortion::default()), 16);
+    let pb: Vec<RigidTransform> = ps.iter().map(|p| b_from_a.then(p)).collect();
+    let noise = 0.1;
+    let va = project_lens(&ka, &lens_a, &ps, noise, 21);
+    let vb = project_lens(&kb, &lens_b, &pb, noise, 22);
+    // The aspect ratio is known (fixed at the guess's), the focal length shared and refined.
+    let guess = |k: &Intrinsics| {
+        let g = Intrinsics::new(1280, 720, 960.0, 960.0 / 1.004, 639.5, 359.5).unwrap();
+        let _ = k;
+        rational_spec(true)
+            .with_guess(sunlit_calib::CameraGuess {
+                intrinsics: g,
+                distortion: Default::default(),
+            })
+            .unwrap()
+    };
+    let spec = StereoSpec::new(StereoOptions {
+        a: guess(&ka),
+        b: guess(&kb),
+        fix_intrinsics: false,
+        same_focal_length: true,
+    })
+    .unwrap();
+    let s = calibrate_stereo(&board(), &va, &vb, (1280, 720), (1280, 720), &spec).unwrap();
+    let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), b_from_a.rotation());
+    let t = s.b_from_a.translation();
+    let tw = b_from_a.translation();
+    let dt = ((t[0] - tw[0]).powi(2) + (t[1] - tw[1]).powi(2) + (t[2] - tw[2]).powi(2)).sqrt();
+    let (a, b) = (s.a.camera.intrinsics, s.b.camera.intrinsics);
+    let gaps = [
+        lens_gap_px(&ka, &lens_a, &s.a.distortion, &ps),
+        lens_gap_px(&kb, &lens_b, &s.b.distortion, &pb),
+    ];
+    let sr = s.b_from_a_std;
+    let sigma_rot = (sr[0] * sr[0] + sr[1] * sr[1] + sr[2] * sr[2]).sqrt().to_degrees();
+    let sigma_t = (sr[3] * sr[3] + sr[4] * sr[4] + sr[5] * sr[5]).sqrt();
+    // a: fx, cx, cy, k1, k2, k4, p1, p2; b: the same less fx.
+    let want_rms = expected_rms(noise, 4 * 54 * 16, 8 + 7 + 6 + 6 * 16);
+    eprintln!(
+        "stereo rational: rotation {angle:.4}°, translation {:.3} mm off, fx {:.3} (σ {:.3}), fy {:.3}, b cx {:.2} \
+         cy {:.2}, lens gaps {gaps:.3?} px, rms {:.4} (expected {want_rms:.4}); σ rotation {sigma_rot:.4}°, \
+         translation {:.3} mm",
+        dt * 1000.0,
+        a.fx,
+        s.a.std_dev.fx,
+        a.fy,
+        b.cx,
+        b.cy,
+        s.rms_px,
+        sigma_t * 1000.0
+    );
+    assert_eq!((a.fx, a.fy), (b.fx, b.fy));
+    assert!((a.fx / a.fy - 1.004).abs() < 1e-12);
+    assert!((a.fx - 1000.0).abs() < 4.0 * s.a.std_dev.fx, "fx {}", a.fx);
+    assert!(angle < 4.0 * sigma_rot && dt < 4.0 * sigma_t, "{angle}°, {dt} m");
+    assert!(gaps.iter().all(|&g| g < 0.2), "{gaps:?}");
+    assert!((s.rms_px / want_rms - 1.0).abs() < 0.05, "rms {}", s.rms_px);
+}
+
+#[test]
+fn bad_model_options_are_rejected() {
+    let e = IntrinsicsSpec::new(IntrinsicsOptions {
+        fix_k: [false, false, false, true, false, false],
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("rational"), "{e}");
+    let g = sunlit_calib::CameraGuess {
+        intrinsics: Intrinsics::new(1280, 720, 1000.0, 1000.0, 640.0, 360.0).unwrap(),
+        distortion: rational_lens(),
+    };
+    let poly = IntrinsicsSpec::new(IntrinsicsOptions::default()).unwrap();
+    assert!(poly.with_guess(g).is_err());
+    // A guess for another image size.
+    let spec = rational_spec(false).with_guess(g).unwrap();
+    let views = project_all(&camera(Distortion::default()), &poses(&camera(Distortion::default()), 5), 0.0, 1);
+    let e = calibrate_intrinsics(&board(), &views, 640, 480, &spec).unwrap_err();
+    assert!(e.to_string().contains("1280x720"), "{e}");
+    let one = IntrinsicsSpec::new(IntrinsicsOptions { fix_aspect_ratio: true, ..Default::default() }).unwrap();
+    let e = StereoSpec::new(StereoOptions { b: one, same_focal_length: true, ..StereoOptions::new(poly) }).unwrap_err();
+    assert!(e.to_string().contains("aspect"), "{e}");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(8))]
+    /// Noise-free corners through any moderate rational lens: the calibration reproduces every corner.
+    #[test]
+    fn rational_lenses_fit_noise_free_corners_exactly(k1 in -0.3..0.4f64, k2 in -0.05..0.05f64, k4 in 0.0..0.6f64,
+                                                      fy in 990.0..1010.0f64) {
+        let lens = sunlit_calib::LensDistortion { k: [k1, k2, 0.0, k4, 0.0, 0.0], p1: 0.0, p2: 0.0 };
+        let k = Intrinsics::new(1280, 720, 1000.0, fy, 641.3, 358.2).unwrap();
+        let ps = poses(&camera(Distortion::default()), 12);
+        let views = project_lens(&k, &lens, &ps, 0.0, 0);
+        let c = calibrate_intrinsics(&board(), &views, 1280, 720, &rational_spec(false)).unwrap();
+        proptest::prop_assert!(c.rms_px < 1e-4, "rms {}", c.rms_px);
+        proptest::prop_assert!(lens_gap_px(&k, &lens, &c.distortion, &ps) < 0.01);
+        proptest::prop_assert!((c.camera.intrinsics.fy - fy).abs() < 0.01);
+    }
+}
