@@ -4,8 +4,8 @@ use sunlit_camera::{CameraModel, Intrinsics, RigidTransform};
 
 use crate::board::BoardSpec;
 use crate::error::invalid;
-use crate::lens::{DistortionModel, LensDistortion};
 use crate::geom::{homography, pose_from_homography, rodrigues_log, smallest_right_singular};
+use crate::lens::{DistortionModel, LensDistortion};
 use crate::{lm, CalibError, Result};
 
 /// Which camera parameters the optimisation may move (OpenCV's `CALIB_*` flags of the same names).
@@ -85,7 +85,10 @@ impl IntrinsicsSpec {
     pub fn with_guess(mut self, guess: CameraGuess) -> Result<Self> {
         let d = guess.distortion;
         if d.k.iter().chain([&d.p1, &d.p2]).any(|v| !v.is_finite()) {
-            return Err(invalid("intrinsic guess", "non-finite distortion coefficient"));
+            return Err(invalid(
+                "intrinsic guess",
+                "non-finite distortion coefficient",
+            ));
         }
         if self.o.model == DistortionModel::Polynomial && !d.is_polynomial() {
             return Err(invalid(
@@ -403,11 +406,13 @@ pub(crate) fn initialise(
         let kk = [k.fx, k.fy, k.cx, k.cy];
         let mut poses = Vec::with_capacity(views.len());
         for (i, v) in views.iter().enumerate() {
-            poses.push(
-                pose_in(&kk, &g.distortion, &obj, v).ok_or_else(|| CalibError::Degenerate {
-                    reason: format!("view {i}: no board pose fits its corners in the guessed camera"),
-                })?,
-            );
+            poses.push(pose_in(&kk, &g.distortion, &obj, v).ok_or_else(|| {
+                CalibError::Degenerate {
+                    reason: format!(
+                        "view {i}: no board pose fits its corners in the guessed camera"
+                    ),
+                }
+            })?);
         }
         (k, g.distortion, poses)
     } else {
@@ -456,8 +461,8 @@ fn closed_form(
             (k[0], k[1], k[2], k[3])
         }
         _ => {
-            let (fx, fy) = focal_with_centre(hs, cx0, cy0, o.fix_aspect_ratio)
-                .ok_or_else(focal_degenerate)?;
+            let (fx, fy) =
+                focal_with_centre(hs, cx0, cy0, o.fix_aspect_ratio).ok_or_else(focal_degenerate)?;
             (fx, fy, cx0, cy0)
         }
     };

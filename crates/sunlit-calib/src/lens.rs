@@ -165,7 +165,10 @@ mod tests {
         assert!(p.is_polynomial());
         let k = Intrinsics::new(640, 480, 530.0, 530.0, 320.0, 240.0).unwrap();
         let (poly, err) = p.to_polynomial(&k);
-        assert_eq!((poly.coeffs(), err), ([-0.26, -0.01, 1e-3, -2e-4, 0.02], 0.0));
+        assert_eq!(
+            (poly.coeffs(), err),
+            ([-0.26, -0.01, 1e-3, -2e-4, 0.02], 0.0)
+        );
     }
 
     proptest! {

@@ -58,9 +58,7 @@ impl StereoSpec {
                 "has no effect with fixed intrinsics; drop one of the two",
             ));
         }
-        if o.same_focal_length
-            && o.a.options().fix_aspect_ratio != o.b.options().fix_aspect_ratio
-        {
+        if o.same_focal_length && o.a.options().fix_aspect_ratio != o.b.options().fix_aspect_ratio {
             return Err(invalid(
                 "same focal length",
                 "the two cameras share fx and fy, so fix-aspect-ratio must be set for both or neither",
@@ -299,7 +297,9 @@ fn start(
             .enumerate()
             .map(|(i, v)| {
                 pose_in(&kk, &d, obj, v).ok_or_else(|| CalibError::Degenerate {
-                    reason: format!("view {i}: no board pose fits its corners in the guessed camera"),
+                    reason: format!(
+                        "view {i}: no board pose fits its corners in the guessed camera"
+                    ),
                 })
             })
             .collect::<Result<Vec<_>>>()?;

@@ -242,8 +242,15 @@ fn stereo_calib_sample_flags_vs_reference() {
     let spec = stereo_calib_sample_spec(&left, &right);
     let ga = spec.options().a.guess().unwrap().intrinsics;
     let gb = spec.options().b.guess().unwrap().intrinsics;
-    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec)
-        .unwrap();
+    let s = sunlit_calib::calibrate_stereo(
+        &common::board(),
+        &left,
+        &right,
+        (640, 480),
+        (640, 480),
+        &spec,
+    )
+    .unwrap();
     let st = &r.json["stereo"];
     let t = json_vec(&st["T"]);
     let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&st["R"]));
@@ -271,19 +278,33 @@ fn stereo_calib_sample_flags_vs_reference() {
     let (a, b) = (s.a.camera.intrinsics, s.b.camera.intrinsics);
     let ratio0 = (ga.fx + gb.fx) / (ga.fy + gb.fy);
     assert_eq!((a.fx, a.fy), (b.fx, b.fy), "same focal length");
-    assert!((a.fx / a.fy - ratio0).abs() < 1e-12, "aspect ratio {} vs {ratio0}", a.fx / a.fy);
+    assert!(
+        (a.fx / a.fy - ratio0).abs() < 1e-12,
+        "aspect ratio {} vs {ratio0}",
+        a.fx / a.fy
+    );
     for d in [&s.a.distortion, &s.b.distortion] {
         assert_eq!([d.p1, d.p2, d.k[2], d.k[3], d.k[4]], [0.0; 5], "{d:?}");
         assert!(d.k[5] != 0.0, "k6 is free: {d:?}");
     }
     assert!(db.abs() < 1.0, "baseline off by {db}%");
-    assert!(s.rms_px <= want_rms, "rms {} vs the reference's {want_rms}", s.rms_px);
+    assert!(
+        s.rms_px <= want_rms,
+        "rms {} vs the reference's {want_rms}",
+        s.rms_px
+    );
     assert!(angle < 2.5, "rotation {angle}° from the reference");
 }
 
 /// calibrateCamera with the rational model's k1, k2, k6 and both tangential terms free. With k1..k6 all free the
 /// 13 views do not determine the model (numerator and denominator cancel: both libraries wander to k2 ≈ 147).
-const MONO_FLAGS: &[&str] = &["RATIONAL_MODEL", "FIX_ASPECT_RATIO", "FIX_K3", "FIX_K4", "FIX_K5"];
+const MONO_FLAGS: &[&str] = &[
+    "RATIONAL_MODEL",
+    "FIX_ASPECT_RATIO",
+    "FIX_K3",
+    "FIX_K4",
+    "FIX_K5",
+];
 
 const SAMPLE_STEREO_FLAGS: [&str; 8] = [
     "FIX_ASPECT_RATIO",
@@ -326,7 +347,11 @@ fn opencv_flags(
 }
 
 fn json_vec(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]
@@ -351,8 +376,13 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
     // Start from OpenCV's initial cameras so both fix the same aspect ratio.
     let with = |spec: &sunlit_calib::IntrinsicsSpec, side: &str| {
         let k = common::mat3(&cv["init"][side]);
-        let i = sunlit_camera::Intrinsics::new(640, 480, k[0][0], k[1][1], k[0][2], k[1][2]).unwrap();
-        spec.with_guess(CameraGuess { intrinsics: i, distortion: LensDistortion::default() }).unwrap()
+        let i =
+            sunlit_camera::Intrinsics::new(640, 480, k[0][0], k[1][1], k[0][2], k[1][2]).unwrap();
+        spec.with_guess(CameraGuess {
+            intrinsics: i,
+            distortion: LensDistortion::default(),
+        })
+        .unwrap()
     };
     let o = ours.options();
     let spec = sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
@@ -361,7 +391,15 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
         ..*o
     })
     .unwrap();
-    let s = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec).unwrap();
+    let s = sunlit_calib::calibrate_stereo(
+        &common::board(),
+        &left,
+        &right,
+        (640, 480),
+        (640, 480),
+        &spec,
+    )
+    .unwrap();
     let cv2 = opencv_flags(&py, &left, &right, MONO_FLAGS, Some(&s));
     let report = |name: &str, c: &serde_json::Value| {
         let angle = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), &common::mat3(&c["R"]));
@@ -387,17 +425,38 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
     report("sample criteria (100, 1e-5)", &cv["stereo_sample_criteria"]);
     let (_, _, rms_cv) = report("converged", &cv["stereo"]);
     let (_, _, rms_from) = report("started at Sunlit's result", &cv2["from_sunlit"]);
-    let (angle_fixed, db_fixed, rms_fixed) =
-        report("with the intrinsics fixed at Sunlit's", &cv2["fixed_sunlit"]);
+    let (angle_fixed, db_fixed, rms_fixed) = report(
+        "with the intrinsics fixed at Sunlit's",
+        &cv2["fixed_sunlit"],
+    );
     // Same cost: at Sunlit's intrinsics OpenCV's extrinsics and RMS are Sunlit's.
-    assert!(angle_fixed < 0.005 && db_fixed.abs() < 0.01, "{angle_fixed}°, {db_fixed}%");
-    assert!((rms_fixed - s.rms_px).abs() < 1e-4, "{rms_fixed} vs {}", s.rms_px);
+    assert!(
+        angle_fixed < 0.005 && db_fixed.abs() < 0.01,
+        "{angle_fixed}°, {db_fixed}%"
+    );
+    assert!(
+        (rms_fixed - s.rms_px).abs() < 1e-4,
+        "{rms_fixed} vs {}",
+        s.rms_px
+    );
     // Sunlit reaches at least OpenCV's minimum, and OpenCV restarted there finds nothing lower.
-    assert!(s.rms_px <= rms_cv + 1e-4, "rms {} vs OpenCV {rms_cv}", s.rms_px);
-    assert!(rms_from >= s.rms_px - 1e-3, "OpenCV improved Sunlit's result: {rms_from} < {}", s.rms_px);
+    assert!(
+        s.rms_px <= rms_cv + 1e-4,
+        "rms {} vs OpenCV {rms_cv}",
+        s.rms_px
+    );
+    assert!(
+        rms_from >= s.rms_px - 1e-3,
+        "OpenCV improved Sunlit's result: {rms_from} < {}",
+        s.rms_px
+    );
     // Sunlit's result is a fixed point of its own optimiser (OpenCV's moves when restarted: CALIBRATION.md).
     let again = |c: &sunlit_calib::IntrinsicsCalibration, spec: &sunlit_calib::IntrinsicsSpec| {
-        spec.with_guess(CameraGuess { intrinsics: c.camera.intrinsics, distortion: c.distortion }).unwrap()
+        spec.with_guess(CameraGuess {
+            intrinsics: c.camera.intrinsics,
+            distortion: c.distortion,
+        })
+        .unwrap()
     };
     let o = spec.options();
     let spec2 = sunlit_calib::StereoSpec::new(sunlit_calib::StereoOptions {
@@ -406,10 +465,26 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
         ..*o
     })
     .unwrap();
-    let s2 = sunlit_calib::calibrate_stereo(&common::board(), &left, &right, (640, 480), (640, 480), &spec2).unwrap();
+    let s2 = sunlit_calib::calibrate_stereo(
+        &common::board(),
+        &left,
+        &right,
+        (640, 480),
+        (640, 480),
+        &spec2,
+    )
+    .unwrap();
     let moved = sunlit_calib::rotation_angle_deg(s.b_from_a.rotation(), s2.b_from_a.rotation());
-    eprintln!("restarted at its own result Sunlit moves {moved:.5}°, rms {:.6} -> {:.6}", s.rms_px, s2.rms_px);
-    assert!(moved < 0.01 && (s2.rms_px - s.rms_px).abs() < 1e-5, "{moved}°, {} vs {}", s2.rms_px, s.rms_px);
+    eprintln!(
+        "restarted at its own result Sunlit moves {moved:.5}°, rms {:.6} -> {:.6}",
+        s.rms_px, s2.rms_px
+    );
+    assert!(
+        moved < 0.01 && (s2.rms_px - s.rms_px).abs() < 1e-5,
+        "{moved}°, {} vs {}",
+        s2.rms_px,
+        s.rms_px
+    );
 
     // One camera, rational model (k1, k2, k6) with fx = fy: OpenCV's calibrateCamera minimum.
     let mono = sunlit_calib::calibrate_intrinsics(
@@ -436,10 +511,20 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
         i.fx, i.cx, i.cy, mono.distortion.opencv_coeffs(), mono.rms_px, k[0][0], k[0][2], k[1][2], &d[..8],
         mono.polynomial_fit_px
     );
-    assert!(mono.rms_px <= rms_mono + 1e-4, "rms {} vs OpenCV {rms_mono}", mono.rms_px);
+    assert!(
+        mono.rms_px <= rms_mono + 1e-4,
+        "rms {} vs OpenCV {rms_mono}",
+        mono.rms_px
+    );
     let dfx = (i.fx / k[0][0] - 1.0) * 100.0;
     let dc = (i.cx - k[0][2]).hypot(i.cy - k[1][2]);
     let dk = [(0, 0), (1, 1), (5, 7)].map(|(o, c)| (mono.distortion.k[o] - d[c]).abs());
-    assert!(dfx.abs() < 0.01 && dc < 0.05, "fx {dfx}%, principal point {dc} px");
-    assert!(dk.iter().all(|&e| e < 1e-3), "k1, k2, k6 differences {dk:?}");
+    assert!(
+        dfx.abs() < 0.01 && dc < 0.05,
+        "fx {dfx}%, principal point {dc} px"
+    );
+    assert!(
+        dk.iter().all(|&e| e < 1e-3),
+        "k1, k2, k6 differences {dk:?}"
+    );
 }

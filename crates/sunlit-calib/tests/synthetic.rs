@@ -664,7 +664,10 @@ fn rational_lens_recovered_within_noise() {
     assert!(z.iter().all(|v| v.abs() < 4.0), "error / σ {z:?}");
     // Less than one point's noise (√2 σ = 0.21 px) anywhere the boards were seen.
     assert!(gap < 0.2, "lens {gap} px from the truth");
-    assert_eq!([c.distortion.k[2], c.distortion.k[4], c.distortion.k[5]], [0.0; 3]);
+    assert_eq!(
+        [c.distortion.k[2], c.distortion.k[4], c.distortion.k[5]],
+        [0.0; 3]
+    );
     // Sunlit's own camera carries the nearest polynomial, which is not exact for this lens.
     assert!(c.polynomial_fit_px > 0.1, "{}", c.polynomial_fit_px);
 }
@@ -714,7 +717,9 @@ fn stereo_rational_pair_with_same_focal_length_recovers_the_rig() {
         lens_gap_px(&kb, &lens_b, &s.b.distortion, &pb),
     ];
     let sr = s.b_from_a_std;
-    let sigma_rot = (sr[0] * sr[0] + sr[1] * sr[1] + sr[2] * sr[2]).sqrt().to_degrees();
+    let sigma_rot = (sr[0] * sr[0] + sr[1] * sr[1] + sr[2] * sr[2])
+        .sqrt()
+        .to_degrees();
     let sigma_t = (sr[3] * sr[3] + sr[4] * sr[4] + sr[5] * sr[5]).sqrt();
     // a: fx, cx, cy, k1, k2, k4, p1, p2; b: the same less fx.
     let want_rms = expected_rms(noise, 4 * 54 * 16, 8 + 7 + 6 + 6 * 16);
@@ -734,7 +739,10 @@ fn stereo_rational_pair_with_same_focal_length_recovers_the_rig() {
     assert_eq!((a.fx, a.fy), (b.fx, b.fy));
     assert!((a.fx / a.fy - 1.004).abs() < 1e-12);
     assert!((a.fx - 1000.0).abs() < 4.0 * s.a.std_dev.fx, "fx {}", a.fx);
-    assert!(angle < 4.0 * sigma_rot && dt < 4.0 * sigma_t, "{angle}°, {dt} m");
+    assert!(
+        angle < 4.0 * sigma_rot && dt < 4.0 * sigma_t,
+        "{angle}°, {dt} m"
+    );
     assert!(gaps.iter().all(|&g| g < 0.2), "{gaps:?}");
     assert!((s.rms_px / want_rms - 1.0).abs() < 0.05, "rms {}", s.rms_px);
 }
@@ -755,11 +763,25 @@ fn bad_model_options_are_rejected() {
     assert!(poly.with_guess(g).is_err());
     // A guess for another image size.
     let spec = rational_spec(false).with_guess(g).unwrap();
-    let views = project_all(&camera(Distortion::default()), &poses(&camera(Distortion::default()), 5), 0.0, 1);
+    let views = project_all(
+        &camera(Distortion::default()),
+        &poses(&camera(Distortion::default()), 5),
+        0.0,
+        1,
+    );
     let e = calibrate_intrinsics(&board(), &views, 640, 480, &spec).unwrap_err();
     assert!(e.to_string().contains("1280x720"), "{e}");
-    let one = IntrinsicsSpec::new(IntrinsicsOptions { fix_aspect_ratio: true, ..Default::default() }).unwrap();
-    let e = StereoSpec::new(StereoOptions { b: one, same_focal_length: true, ..StereoOptions::new(poly) }).unwrap_err();
+    let one = IntrinsicsSpec::new(IntrinsicsOptions {
+        fix_aspect_ratio: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let e = StereoSpec::new(StereoOptions {
+        b: one,
+        same_focal_length: true,
+        ..StereoOptions::new(poly)
+    })
+    .unwrap_err();
     assert!(e.to_string().contains("aspect"), "{e}");
 }
 

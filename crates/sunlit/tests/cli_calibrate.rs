@@ -122,6 +122,74 @@ fn stereo_on_opencv_pairs_writes_iai_pose() {
     );
 }
 
+/// OpenCV's stereo_calib sample flags: the exact rational model goes to opencv_calibration.yml.
+#[test]
+fn stereo_with_the_stereo_calib_sample_flags_writes_the_rational_model() {
+    let (Some(left), Some(right)) = (samples("left"), samples("right")) else {
+        return;
+    };
+    let tmp = TempDir::new("cli-calib-stereo-rational");
+    let out = tmp.path().join("out");
+    let out_s = out.display().to_string();
+    let mut args = vec![
+        "calibrate",
+        "stereo",
+        "--ir-is-8bit",
+        "--rational",
+        "--fix-aspect-ratio",
+        "--zero-tangential",
+        "--fix-k",
+        "3,4,5",
+        "--same-focal-length",
+        "--opencv-init",
+        "-o",
+        &out_s,
+        "--ir",
+    ];
+    args.extend(left.iter().map(String::as_str));
+    args.push("--color");
+    args.extend(right.iter().map(String::as_str));
+    let (ok, _, stderr) = sunlit(&args);
+    assert!(ok, "{stderr}");
+    let fs = sunlit_camera::formats::opencv::parse_yaml(
+        &std::fs::read_to_string(out.join("opencv_calibration.yml")).unwrap(),
+    )
+    .unwrap();
+    let m1 = fs.mat("M1").unwrap().mat3("M1").unwrap();
+    let m2 = fs.mat("M2").unwrap().mat3("M2").unwrap();
+    assert_eq!(
+        (m1[0][0], m1[1][1]),
+        (m2[0][0], m2[1][1]),
+        "same focal length"
+    );
+    let d1 = fs.mat("D1").unwrap().vector(8, "D1").unwrap().to_vec();
+    assert_eq!([d1[2], d1[3], d1[4], d1[5], d1[6]], [0.0; 5], "{d1:?}");
+    assert!(d1[7] != 0.0, "k6 is free: {d1:?}");
+    let t = fs.mat("T").unwrap().vector(3, "T").unwrap().to_vec();
+    let baseline = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    assert!(
+        (baseline / 0.083_568_6 - 1.0).abs() < 0.01,
+        "baseline {baseline}"
+    );
+    // Sunlit's own files hold the nearest polynomial and stay readable.
+    let pose =
+        iai::parse_calib_pose(&std::fs::read_to_string(out.join("calib_pose.yaml")).unwrap())
+            .unwrap();
+    assert!((pose.translation()[0] - t[0]).abs() < 1e-9);
+    let report = json(&out.join("report.json"));
+    assert!(
+        report["ir"]["camera"]["polynomial_fit_max_px"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("| k6 |") && md.contains("Rational model"),
+        "{md}"
+    );
+}
+
 #[test]
 fn bad_input_is_a_clear_error() {
     let tmp = TempDir::new("cli-calib-bad");
@@ -154,6 +222,10 @@ fn bad_input_is_a_clear_error() {
     );
     let (ok, _, stderr) = sunlit(&["calibrate", "intrinsics", "--board", "9by6", "-o", &out, &b]);
     assert!(!ok && stderr.contains("--board"), "{stderr}");
+    let (ok, _, stderr) = sunlit(&["calibrate", "intrinsics", "--fix-k", "7", "-o", &out, &b]);
+    assert!(!ok && stderr.contains("--fix-k 7"), "{stderr}");
+    let (ok, _, stderr) = sunlit(&["calibrate", "intrinsics", "--fix-k", "4", "-o", &out, &b]);
+    assert!(!ok && stderr.contains("rational"), "{stderr}");
     // Too few views: two good boards.
     let Some(images) = samples("left") else {
         return;

@@ -7,10 +7,11 @@ use anyhow::{bail, Context, Result};
 use serde_json::json;
 use sunlit_calib::{
     calibrate_intrinsics, calibrate_stereo, depth_offset, find_chessboard, find_circle_grid,
-    BoardKind, BoardSpec, ChessSpec, CircleSpec, IntrinsicsCalibration, IntrinsicsOptions,
-    IntrinsicsSpec, StereoSpec,
+    initial_intrinsics, BoardKind, BoardSpec, CameraGuess, ChessSpec, CircleSpec, DistortionModel,
+    IntrinsicsCalibration, IntrinsicsOptions, IntrinsicsSpec, LensDistortion, StereoOptions,
+    StereoSpec,
 };
-use sunlit_camera::formats::{iai, sunlit as sunlit_toml};
+use sunlit_camera::formats::{iai, opencv, sunlit as sunlit_toml};
 use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{Gray8, Image, Rgb8};
 use sunlit_io::image_io;
@@ -48,9 +49,15 @@ pub struct BoardArgs {
     pub subpix_window: usize,
 }
 
+/// OpenCV's calibrateCamera / stereoCalibrate flags (`CALIB_*` of the same names).
 #[derive(clap::Args, Debug, Clone)]
 pub struct FlagArgs {
-    /// Keep fy / fx = 1.
+    /// Rational radial model (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶) (CALIB_RATIONAL_MODEL). The
+    /// exact coefficients go to opencv_calibration.yml; Sunlit's own files get the nearest k1, k2, p1, p2, k3
+    /// (its worst pixel error is in the report).
+    #[arg(long)]
+    pub rational: bool,
+    /// Keep fx / fy at its initial value: 1, or the initial guess's with --opencv-init.
     #[arg(long)]
     pub fix_aspect_ratio: bool,
     /// Keep the principal point at the image centre.
@@ -59,9 +66,17 @@ pub struct FlagArgs {
     /// p1 = p2 = 0.
     #[arg(long)]
     pub zero_tangential: bool,
-    /// k3 = 0.
+    /// Keep these radial coefficients at their initial value (0), e.g. --fix-k 3,4,5 (k4..k6 need --rational).
+    #[arg(long, value_delimiter = ',', value_name = "N,...")]
+    pub fix_k: Vec<u8>,
+    /// k3 = 0 (same as --fix-k 3).
     #[arg(long)]
     pub fix_k3: bool,
+    /// Start from OpenCV's initCameraMatrix2D (principal point at the centre, focal lengths from the boards'
+    /// vanishing points) instead of Zhang's closed form / each camera's own calibration (CALIB_USE_INTRINSIC_GUESS
+    /// as OpenCV's stereo_calib sample uses it).
+    #[arg(long)]
+    pub opencv_init: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -90,6 +105,9 @@ pub struct StereoArgs {
     /// Keep each camera's own intrinsics and refine only the poses.
     #[arg(long)]
     pub fix_intrinsics: bool,
+    /// Both cameras share fx and fy (CALIB_SAME_FOCAL_LENGTH).
+    #[arg(long)]
+    pub same_focal_length: bool,
     /// The depth camera's images (16-bit IR PNG, or 8-bit), in pair order.
     #[arg(long, num_args = 1.., required = true)]
     pub ir: Vec<PathBuf>,
@@ -176,12 +194,43 @@ fn board_spec(b: &BoardArgs) -> Result<Detector> {
 }
 
 fn intrinsics_spec(f: &FlagArgs) -> Result<IntrinsicsSpec> {
+    let mut fix_k = [false; 6];
+    for &k in &f.fix_k {
+        if !(1..=6).contains(&k) {
+            bail!("--fix-k {k}: radial coefficients are k1..k6");
+        }
+        fix_k[usize::from(k) - 1] = true;
+    }
+    fix_k[2] |= f.fix_k3;
     Ok(IntrinsicsSpec::new(IntrinsicsOptions {
+        model: if f.rational {
+            DistortionModel::Rational
+        } else {
+            DistortionModel::Polynomial
+        },
         fix_aspect_ratio: f.fix_aspect_ratio,
         fix_principal_point: f.fix_principal_point,
         zero_tangential: f.zero_tangential,
-        fix_k3: f.fix_k3,
+        fix_k,
         ..Default::default()
+    })?)
+}
+
+/// `spec`, starting from initCameraMatrix2D when `--opencv-init` is given.
+fn with_init(
+    spec: IntrinsicsSpec,
+    f: &FlagArgs,
+    board: &BoardSpec,
+    views: &[Vec<[f64; 2]>],
+    size: (usize, usize),
+) -> Result<IntrinsicsSpec> {
+    if !f.opencv_init {
+        return Ok(spec);
+    }
+    let k = initial_intrinsics(board, views, size.0, size.1, None)?;
+    Ok(spec.with_guess(CameraGuess {
+        intrinsics: k,
+        distortion: LensDistortion::default(),
     })?)
 }
 
@@ -285,6 +334,7 @@ fn run_intrinsics(a: &IntrinsicsArgs) -> Result<()> {
         .iter()
         .filter_map(|d| d.corners.clone().ok())
         .collect();
+    let ispec = with_init(ispec, &a.flags, spec.board(), &views, size)?;
     let calib =
         calibrate_intrinsics(spec.board(), &views, size.0, size.1, &ispec).with_context(|| {
             format!(
@@ -305,13 +355,20 @@ fn run_intrinsics(a: &IntrinsicsArgs) -> Result<()> {
         &a.out.join("camera.toml"),
         &sunlit_toml::write_camera_toml(&calib.camera),
     )?;
+    write(
+        &a.out.join("opencv_calibration.yml"),
+        &opencv_yaml(vec![
+            ("camera_matrix", k_mat(&calib)?),
+            ("distortion_coefficients", d_mat(&calib)?),
+        ]),
+    )?;
     let per_image = views_report(&dets, &calib, &a.out, "")?;
     let report = json!({
         "command": "intrinsics",
         "board": board_json(spec.board()),
         "images": dets.len(),
         "used": found.len(),
-        "camera": camera_json(&calib.camera),
+        "camera": camera_json(&calib),
         "std_dev": calib.std_dev,
         "rms_px": calib.rms_px,
         "iterations": calib.iterations,
@@ -380,24 +437,21 @@ fn run_stereo(a: &StereoArgs) -> Result<()> {
         .iter()
         .filter_map(|&i| color[i].corners.clone().ok())
         .collect();
-    let s = calibrate_stereo(
-        spec.board(),
-        &va,
-        &vb,
-        size_ir,
-        size_color,
-        &StereoSpec {
-            intrinsics: ispec,
-            fix_intrinsics: a.fix_intrinsics,
-        },
-    )
-    .with_context(|| {
-        format!(
-            "stereo calibration from {} of {} pairs",
-            pairs.len(),
-            ir.len()
-        )
+    let sspec = StereoSpec::new(StereoOptions {
+        a: with_init(ispec, &a.flags, spec.board(), &va, size_ir)?,
+        b: with_init(ispec, &a.flags, spec.board(), &vb, size_color)?,
+        fix_intrinsics: a.fix_intrinsics,
+        same_focal_length: a.same_focal_length,
     })?;
+    let s = calibrate_stereo(spec.board(), &va, &vb, size_ir, size_color, &sspec).with_context(
+        || {
+            format!(
+                "stereo calibration from {} of {} pairs",
+                pairs.len(),
+                ir.len()
+            )
+        },
+    )?;
     std::fs::create_dir_all(a.out.join("views"))
         .with_context(|| format!("creating {}", a.out.display()))?;
     let rig = RgbdCalibration {
@@ -422,6 +476,19 @@ fn run_stereo(a: &StereoArgs) -> Result<()> {
         &a.out.join("calibration.toml"),
         &sunlit_toml::write_rgbd_toml(&rig),
     )?;
+    let r = s.b_from_a.rotation();
+    let t = s.b_from_a.translation();
+    write(
+        &a.out.join("opencv_calibration.yml"),
+        &opencv_yaml(vec![
+            ("M1", k_mat(&s.a)?),
+            ("D1", d_mat(&s.a)?),
+            ("M2", k_mat(&s.b)?),
+            ("D2", d_mat(&s.b)?),
+            ("R", fs_mat(3, 3, r.iter().flatten().copied().collect())?),
+            ("T", fs_mat(3, 1, t.to_vec())?),
+        ]),
+    )?;
     // Only the used pairs have fits; keep the per-image lists aligned with them.
     let ir_used: Vec<&Detection> = pairs.iter().map(|&i| &ir[i]).collect();
     let color_used: Vec<&Detection> = pairs.iter().map(|&i| &color[i]).collect();
@@ -433,8 +500,8 @@ fn run_stereo(a: &StereoArgs) -> Result<()> {
         "board": board_json(spec.board()),
         "pairs": ir.len(),
         "used_pairs": pairs.len(),
-        "ir": { "camera": camera_json(&s.a.camera), "std_dev": s.a.std_dev, "rms_px": s.a.rms_px, "per_image": ir_rep },
-        "color": { "camera": camera_json(&s.b.camera), "std_dev": s.b.std_dev, "rms_px": s.b.rms_px, "per_image": color_rep },
+        "ir": { "camera": camera_json(&s.a), "std_dev": s.a.std_dev, "rms_px": s.a.rms_px, "per_image": ir_rep },
+        "color": { "camera": camera_json(&s.b), "std_dev": s.b.std_dev, "rms_px": s.b.rms_px, "per_image": color_rep },
         "color_from_depth": { "rotation": s.b_from_a.rotation(), "translation_m": t, "std_dev_rodrigues_rad_translation_m": s.b_from_a_std },
         "baseline_m": s.baseline_m(),
         "rms_px": s.rms_px,
@@ -555,24 +622,61 @@ fn board_json(b: &BoardSpec) -> serde_json::Value {
     json!({ "cols": b.cols, "rows": b.rows, "square_m": b.spacing_m })
 }
 
-fn camera_json(c: &CameraModel) -> serde_json::Value {
-    let k = &c.intrinsics;
+fn camera_json(c: &IntrinsicsCalibration) -> serde_json::Value {
+    let k = &c.camera.intrinsics;
     json!({
         "width": k.width, "height": k.height, "fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy,
-        "distortion_k1_k2_p1_p2_k3": c.distortion.coeffs(),
+        "distortion_k1_k2_p1_p2_k3": c.camera.distortion.coeffs(),
+        "opencv_distortion_k1_k2_p1_p2_k3_k4_k5_k6": c.distortion.opencv_coeffs(),
+        "polynomial_fit_max_px": c.polynomial_fit_px,
     })
+}
+
+fn fs_mat(rows: usize, cols: usize, data: Vec<f64>) -> Result<opencv::FsNode> {
+    Ok(opencv::FsNode::Mat(opencv::FsMat::new(rows, cols, data)?))
+}
+
+fn k_mat(c: &IntrinsicsCalibration) -> Result<opencv::FsNode> {
+    let k = &c.camera.intrinsics;
+    fs_mat(3, 3, vec![k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0])
+}
+
+fn d_mat(c: &IntrinsicsCalibration) -> Result<opencv::FsNode> {
+    let d = c.distortion.opencv_coeffs();
+    let n = if c.distortion.is_polynomial() { 5 } else { 8 };
+    fs_mat(1, n, d[..n].to_vec())
+}
+
+/// The exact calibration as OpenCV FileStorage YAML: calibrateCamera's `camera_matrix` / `distortion_coefficients`,
+/// or stereo_calib's `M1 D1 M2 D2 R T` (8 coefficients with the rational model).
+fn opencv_yaml(entries: Vec<(&str, opencv::FsNode)>) -> String {
+    opencv::write_yaml(&opencv::FsNode::Map(
+        entries
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
+    ))
 }
 
 fn camera_md(c: &IntrinsicsCalibration) -> String {
     let k = &c.camera.intrinsics;
-    let d = &c.camera.distortion;
+    let d = &c.distortion;
     let s = &c.std_dev;
-    format!(
+    let mut md = format!(
         "| parameter | value | σ |\n|---|---|---|\n| fx | {:.3} | {:.3} |\n| fy | {:.3} | {:.3} |\n| cx | {:.3} | {:.3} |\n\
          | cy | {:.3} | {:.3} |\n| k1 | {:.5} | {:.5} |\n| k2 | {:.5} | {:.5} |\n| p1 | {:.6} | {:.6} |\n\
          | p2 | {:.6} | {:.6} |\n| k3 | {:.5} | {:.5} |\n",
-        k.fx, s.fx, k.fy, s.fy, k.cx, s.cx, k.cy, s.cy, d.k1, s.k1, d.k2, s.k2, d.p1, s.p1, d.p2, s.p2, d.k3, s.k3
-    )
+        k.fx, s.fx, k.fy, s.fy, k.cx, s.cx, k.cy, s.cy, d.k[0], s.k1, d.k[1], s.k2, d.p1, s.p1, d.p2, s.p2, d.k[2], s.k3
+    );
+    if !d.is_polynomial() {
+        md += &format!(
+            "| k4 | {:.5} | {:.5} |\n| k5 | {:.5} | {:.5} |\n| k6 | {:.5} | {:.5} |\n\n\
+             Rational model: exact coefficients in opencv_calibration.yml; Sunlit's files hold the nearest k1, k2, \
+             p1, p2, k3 = {:?}, at most **{:.3} px** from it over the image.\n",
+            d.k[3], s.k4, d.k[4], s.k5, d.k[5], s.k6, c.camera.distortion.coeffs(), c.polynomial_fit_px
+        );
+    }
+    md
 }
 
 fn views_report(
