@@ -544,7 +544,7 @@ pub fn initial_intrinsics(
         }
     }
     let det = m11 * m22 - m12 * m12;
-    if !(det.abs() > 1e-12 * (m11 * m22).abs().max(1e-300)) {
+    if det.is_nan() || det.abs() <= 1e-12 * (m11 * m22).abs().max(1e-300) {
         return Err(focal_degenerate());
     }
     let (ia, ib) = ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det);

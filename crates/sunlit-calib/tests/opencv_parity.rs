@@ -127,10 +127,9 @@ fn baseline(t: &[f64]) -> f64 {
     (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
 }
 
-/// The reference ran stereoCalibrate with the rational model (k4..k6) and SAME_FOCAL_LENGTH, which Sunlit's
-/// 5-coefficient camera cannot express. The baseline agrees; the rotation about the x axis trades off against the
-/// two principal points' cy and differs by ~0.9° — OpenCV itself lands 0.67-0.95° from it with 5 coefficients
-/// (see `stereo_matches_opencv_with_the_same_model`).
+/// Sunlit's default model (5 coefficients, fx = fy) against the reference, which ran stereoCalibrate with the
+/// stereo_calib sample's flags (see `stereo_calib_sample_flags_vs_reference` for those). The baseline agrees; the
+/// rotation about the x axis trades off against the two principal points' cy and differs by ~0.9°.
 #[test]
 fn stereo_baseline_matches_opencv_reference() {
     let Some(r) = common::reference() else { return };
@@ -231,7 +230,7 @@ fn stereo_calib_sample_spec(
 
 /// The reference is OpenCV 4.10's stereoCalibrate stopped by the sample's criteria (100 iterations, eps 1e-5):
 /// OpenCV 4.10 itself, run on to convergence, lowers its RMS from 0.635 to 0.613 px and turns the rotation by
-/// 1.15°, and 4.14 lands 0.39° from it (CALIBRATION.md). The rotation is weakly determined under these flags, so
+/// 1.15°, and 4.14 lands 0.39° from it (PARITY.md). The rotation is weakly determined under these flags, so
 /// the checks are: the flags' constraints hold exactly, the baseline agrees within 1 %, Sunlit fits the data at
 /// least as well as the reference, and the rotation stays within the spread OpenCV's own runs show.
 #[test]
@@ -450,7 +449,7 @@ fn stereo_matches_opencv_with_the_stereo_calib_flags() {
         "OpenCV improved Sunlit's result: {rms_from} < {}",
         s.rms_px
     );
-    // Sunlit's result is a fixed point of its own optimiser (OpenCV's moves when restarted: CALIBRATION.md).
+    // Sunlit's result is a fixed point of its own optimiser (OpenCV's moves when restarted: PARITY.md).
     let again = |c: &sunlit_calib::IntrinsicsCalibration, spec: &sunlit_calib::IntrinsicsSpec| {
         spec.with_guess(CameraGuess {
             intrinsics: c.camera.intrinsics,
