@@ -31,6 +31,9 @@ pub enum IoError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// The Rerun log (file or viewer connection) failed.
+    #[error("{target}: viewer log failed: {reason}")]
+    Viewer { target: String, reason: String },
 }
 
 impl IoError {

@@ -7,6 +7,7 @@
 //! - `annotations`: ground-truth and prediction files by path.
 //! - `recording`: recording folders (read, pair streams by timestamp, write).
 //! - `cloud`: point-cloud files.
+//! - `viewer` (feature `rerun`): logging a run to the Rerun viewer (`.rrd` files or a live viewer).
 //!
 //! Every error names the file (and the field or line where the format allows).
 
@@ -19,6 +20,8 @@ pub mod cloud;
 pub mod image_io;
 pub mod model;
 pub mod recording;
+#[cfg(feature = "rerun")]
+pub mod viewer;
 
 /// Result alias for this crate.
 pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -6,3 +6,5 @@ pub mod evaluate_model;
 pub mod register;
 pub mod run;
 pub mod train;
+#[cfg(feature = "rerun")]
+pub mod viewer;

@@ -94,6 +94,18 @@ pub struct Args {
     /// Do not show a progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Log the run to a Rerun `.rrd` file (open it with `rerun FILE.rrd`).
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "FILE.rrd", conflicts_with_all = ["rerun_connect", "rerun_spawn"])]
+    pub rerun: Option<PathBuf>,
+    /// Stream the run to a running Rerun viewer at this URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "URL", conflicts_with = "rerun_spawn")]
+    pub rerun_connect: Option<String>,
+    /// Start the Rerun viewer (`rerun` on PATH) and stream the run to it.
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rerun_spawn: bool,
 }
 
 fn detect_size_for(color: (usize, usize), arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
@@ -150,6 +162,12 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
                 0
             },
             quiet: false,
+            #[cfg(feature = "rerun")]
+            rerun: None,
+            #[cfg(feature = "rerun")]
+            rerun_connect: None,
+            #[cfg(feature = "rerun")]
+            rerun_spawn: false,
         };
         let summary = run_recording(&args)?;
         results.push((name, summary));
@@ -503,6 +521,20 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     let detect_size = detect_size_for(color_size, args.color_detect_size.as_deref())?;
     let spec = pipeline_spec(args, detect_size)?;
     let color_scale = color_size.0 as f64 / detect_size.0 as f64;
+    #[cfg(feature = "rerun")]
+    let mut viewer = {
+        use sunlit_io::viewer::ViewerTarget;
+        let target = match (&args.rerun, &args.rerun_connect, args.rerun_spawn) {
+            (Some(p), _, _) => Some(ViewerTarget::File(p.clone())),
+            (None, Some(u), _) => Some(ViewerTarget::Connect(u.clone())),
+            (None, None, true) => Some(ViewerTarget::Spawn),
+            _ => None,
+        };
+        match target {
+            Some(t) => Some(super::viewer::RunViewer::open(&t, &calib)?),
+            None => None,
+        }
+    };
     let mut pipeline = Pipeline::new(calib, model, spec.clone())?;
     let track_grid = pipeline.track_grid();
 
@@ -611,6 +643,10 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
                 .or_default() += 1;
         }
         out.write(&r)?;
+        #[cfg(feature = "rerun")]
+        if let Some(v) = viewer.as_mut() {
+            v.log(&frame, &r)?;
+        }
         if args.draw_every > 0 && (r.frame - 1) % args.draw_every == 0 {
             if let Some(img) = annotate(&frame, &r, pipeline.spec(), color_scale, track_grid) {
                 sunlit_io::image_io::write_png(
@@ -623,6 +659,10 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     let _ = loader.join();
     bar.finish_and_clear();
     out.finish()?;
+    #[cfg(feature = "rerun")]
+    if let Some(v) = viewer {
+        v.finish()?;
+    }
     s.tracks = track_ids.len();
     anyhow::ensure!(
         s.frames_processed > 0,
