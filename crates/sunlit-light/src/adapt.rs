@@ -1,0 +1,215 @@
+//! Lighting-adaptive preprocessing: what the analysis calls for, each step on its own switch.
+//!
+//! - [`denoise_gray`]: luma at 12-bit precision (averaging three noisy channels) smoothed by a separable binomial
+//!   filter in integer arithmetic, then mapped to 8 bits through a [`Tone`] curve: denoising before gradients,
+//!   and the dark frame's few codes spread over the full range without a second rounding.
+//! - [`Tone`] / [`tone_rgb`]: a contrast stretch with gamma, per channel through one table: lifts shadows in the
+//!   dark, removes the veiling-glare pedestal, expands the compressed highlights of an overexposed frame.
+//!
+//! All integer, one pass over the frame each: about a millisecond at 640x480 on one core (see `benches/light.rs`).
+
+use crate::color::luma;
+use crate::error::{check_range, LightError};
+use sunlit_core::{Gray8, Image, Rgb8};
+
+/// 12-bit tone curve: input `v · 16` (v in 0..=255, with 4 fractional bits) → 8-bit output.
+#[derive(Clone, PartialEq)]
+pub struct Tone {
+    lut: Box<[u8; 4096]>,
+}
+
+impl std::fmt::Debug for Tone {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tone")
+            .field("lut[0,1024,2048,4095]", &[self.lut[0], self.lut[1024], self.lut[2048], self.lut[4095]])
+            .finish()
+    }
+}
+
+impl Tone {
+    /// The identity (12-bit input rounded to 8 bits).
+    pub fn identity() -> Self {
+        let mut lut = Box::new([0u8; 4096]);
+        for (i, v) in lut.iter_mut().enumerate() {
+            *v = ((i + 8) / 16).min(255) as u8;
+        }
+        Self { lut }
+    }
+
+    /// Maps input codes `lo..=hi` onto 0..=255 with `out = 255 · t^gamma` (t the position in `lo..hi`);
+    /// below `lo` is 0, above `hi` is 255. `gamma` < 1 lifts shadows, > 1 expands highlights.
+    ///
+    /// ```
+    /// let t = sunlit_light::Tone::stretch(20.0, 120.0, 1.0).unwrap();
+    /// assert_eq!((t.map8(20), t.map8(70), t.map8(120), t.map8(200)), (0, 128, 255, 255));
+    /// assert!(sunlit_light::Tone::stretch(50.0, 50.0, 1.0).is_err());
+    /// ```
+    pub fn stretch(lo: f64, hi: f64, gamma: f64) -> Result<Self, LightError> {
+        check_range("tone lo", lo, 0.0, 254.0)?;
+        check_range("tone hi", hi, lo + 1.0, 255.0)?;
+        check_range("tone gamma", gamma, 0.1, 10.0)?;
+        let mut lut = Box::new([0u8; 4096]);
+        for (i, v) in lut.iter_mut().enumerate() {
+            let t = ((i as f64 / 16.0 - lo) / (hi - lo)).clamp(0.0, 1.0);
+            *v = (255.0 * t.powf(gamma)).round() as u8;
+        }
+        Ok(Self { lut })
+    }
+
+    /// The output for an 8-bit input code.
+    pub fn map8(&self, v: u8) -> u8 {
+        self.lut[v as usize * 16]
+    }
+    #[inline]
+    fn map12(&self, v: u16) -> u8 {
+        self.lut[(v as usize).min(4095)]
+    }
+}
+
+/// Luma of `img`, smoothed by the binomial filter of `radius` (0: none, 1: [1 2 1]/4, 2: [1 4 6 4 1]/16, in
+/// both directions; borders replicate), then through `tone`.
+pub fn denoise_gray(img: &Image<Rgb8>, radius: usize, tone: &Tone) -> Image<Gray8> {
+    let (w, h) = img.size();
+    // 12-bit luma: BT.601 weights scaled by 16 · 256.
+    let l12: Vec<u16> = img
+        .as_slice()
+        .chunks_exact(3)
+        .map(|p| ((p[0] as u32 * 1224 + p[1] as u32 * 2404 + p[2] as u32 * 467 + 128) >> 8) as u16)
+        .collect();
+    smooth_tone(&l12, w, h, radius, tone)
+}
+
+/// Grey input: as [`denoise_gray`].
+pub fn denoise_gray8(img: &Image<Gray8>, radius: usize, tone: &Tone) -> Image<Gray8> {
+    let (w, h) = img.size();
+    let l12: Vec<u16> = img.as_slice().iter().map(|&v| (v as u16) << 4).collect();
+    smooth_tone(&l12, w, h, radius, tone)
+}
+
+fn smooth_tone(l12: &[u16], w: usize, h: usize, radius: usize, tone: &Tone) -> Image<Gray8> {
+    if w == 0 || h == 0 {
+        return Image::new(w, h);
+    }
+    let (k, shift): (&[u16], u32) = match radius {
+        0 => (&[1], 0),
+        1 => (&[1, 2, 1], 2),
+        _ => (&[1, 4, 6, 4, 1], 4),
+    };
+    let r = k.len() / 2;
+    // Horizontal pass, back to 12 bits (max 4095 · 16 fits u16).
+    let mut hp = vec![0u16; w * h];
+    for y in 0..h {
+        let src = &l12[y * w..(y + 1) * w];
+        let dst = &mut hp[y * w..(y + 1) * w];
+        if w > 2 * r {
+            for x in r..w - r {
+                let mut s = 0u16;
+                for (j, &kj) in k.iter().enumerate() {
+                    s += kj * src[x + j - r];
+                }
+                dst[x] = s >> shift;
+            }
+        }
+        for x in (0..r.min(w)).chain(w.saturating_sub(r).max(r.min(w))..w) {
+            let mut s = 0u16;
+            for (j, &kj) in k.iter().enumerate() {
+                let xx = (x + j).saturating_sub(r).min(w - 1);
+                s += kj * src[xx];
+            }
+            dst[x] = s >> shift;
+        }
+    }
+    // Vertical pass straight into the tone table.
+    let mut out = vec![0u8; w * h];
+    let mut acc = vec![0u16; w];
+    for y in 0..h {
+        acc.iter_mut().for_each(|a| *a = 0);
+        for (j, &kj) in k.iter().enumerate() {
+            let yy = (y + j).saturating_sub(r).min(h - 1);
+            let row = &hp[yy * w..(yy + 1) * w];
+            for (a, &v) in acc.iter_mut().zip(row) {
+                *a += kj * v;
+            }
+        }
+        for (o, &a) in out[y * w..(y + 1) * w].iter_mut().zip(&acc) {
+            *o = tone.map12(a >> shift);
+        }
+    }
+    Image::from_vec(w, h, out).expect("size kept")
+}
+
+/// Every channel of `img` through `tone`.
+pub fn tone_rgb(img: &Image<Rgb8>, tone: &Tone) -> Image<Rgb8> {
+    let mut t8 = [0u8; 256];
+    for (v, t) in t8.iter_mut().enumerate() {
+        *t = tone.map8(v as u8);
+    }
+    let data = img.as_slice().iter().map(|&v| t8[v as usize]).collect();
+    Image::from_vec(img.width(), img.height(), data).expect("size kept")
+}
+
+/// Plain 8-bit luma (for callers that want the detector's grey path without smoothing).
+pub fn luma_gray(img: &Image<Rgb8>) -> Image<Gray8> {
+    let data = img
+        .as_slice()
+        .chunks_exact(3)
+        .map(|p| luma(p[0], p[1], p[2]))
+        .collect();
+    Image::from_vec(img.width(), img.height(), data).expect("size kept")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identity_without_smoothing_is_luma() {
+        let img = Image::<Rgb8>::from_vec(
+            7,
+            5,
+            (0..35 * 3).map(|i| ((i * 37) % 256) as u8).collect(),
+        )
+        .unwrap();
+        let g = denoise_gray(&img, 0, &Tone::identity());
+        let want = img.to_gray();
+        for (a, b) in g.as_slice().iter().zip(want.as_slice()) {
+            assert!((*a as i32 - *b as i32).abs() <= 1);
+        }
+    }
+
+    #[test]
+    fn smoothing_keeps_flat_images_and_reduces_noise() {
+        for r in 0..3 {
+            let flat = denoise_gray(&Image::filled(9, 4, 77), r, &Tone::identity());
+            assert!(flat.as_slice().iter().all(|&v| v == 77), "radius {r}");
+        }
+        let noisy = Image::<Gray8>::from_vec(
+            64,
+            64,
+            (0..64 * 64).map(|i| if (i * 7919) % 13 < 6 { 90 } else { 110 }).collect(),
+        )
+        .unwrap();
+        let sd = |g: &Image<Gray8>| {
+            let v: Vec<f64> = g.as_slice().iter().map(|&x| x as f64).collect();
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let s = denoise_gray8(&noisy, 2, &Tone::identity());
+        assert!(sd(&s) < 0.5 * sd(&noisy), "{} {}", sd(&s), sd(&noisy));
+        // Tiny images do not panic.
+        for (w, h) in [(1, 1), (2, 3), (4, 1)] {
+            assert_eq!(denoise_gray8(&Image::filled(w, h, 9), 2, &Tone::identity()).size(), (w, h));
+        }
+        assert_eq!(denoise_gray(&Image::new(0, 0), 2, &Tone::identity()).size(), (0, 0));
+    }
+
+    #[test]
+    fn tone_stretch_keeps_fractional_precision() {
+        // A dark ramp with half-code steps: 12-bit luma keeps them apart after stretching.
+        let t = Tone::stretch(0.0, 32.0, 1.0).unwrap();
+        assert!(t.lut[16] < t.lut[24] && t.lut[24] < t.lut[32]);
+        let rgb = tone_rgb(&Image::filled(2, 2, 16), &t);
+        assert_eq!(rgb.as_slice()[0], 128);
+        assert!(Tone::stretch(0.0, 10.0, f64::NAN).is_err());
+    }
+}

@@ -1,0 +1,515 @@
+//! Per-frame lighting analysis: exposure, noise, clipped and crushed shares, veiling glare and glare regions,
+//! and the condition they add up to.
+//!
+//! Cheap by design (well under a millisecond at 640x480): at most ~16k pixels are sampled on a regular grid into
+//! an integer luma histogram; the noise estimate (Immerkær's Laplacian difference) uses every other sample; glare
+//! regions are connected groups of coarse cells (4x4 samples each) that are mostly clipped.
+
+use crate::color::{luma, srgb_to_linear_lut};
+use crate::error::{check_range, nonempty, LightError};
+use serde::{Deserialize, Serialize};
+use sunlit_core::{BBox, Gray8, Image, Rgb8};
+
+/// What the light does to a colour camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LightingCondition {
+    /// Too little light: gradients drown in shot and read noise.
+    Dark,
+    Normal,
+    /// A bright source in or near the view (sun, lamp, sky behind the subject): clipped blobs, lifted blacks.
+    Glare,
+    /// Much of the image clipped.
+    Overexposed,
+}
+
+impl LightingCondition {
+    pub const ALL: [LightingCondition; 4] = [
+        LightingCondition::Dark,
+        LightingCondition::Normal,
+        LightingCondition::Glare,
+        LightingCondition::Overexposed,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            LightingCondition::Dark => "dark",
+            LightingCondition::Normal => "normal",
+            LightingCondition::Glare => "glare",
+            LightingCondition::Overexposed => "overexposed",
+        }
+    }
+    pub(crate) fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A connected bright, clipped area (coarse: cells of a few pixels), in image pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GlareRegion {
+    pub bbox: BBox,
+    /// Share of the image's cells that belong to the region.
+    pub share: f64,
+}
+
+/// Lighting statistics of one frame. Luma is BT.601 (0..=255). Every value is finite, for any input.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LightingStats {
+    pub mean_luminance: f64,
+    /// Exposure in stops relative to a mid-grey (18 %) mean in linear light: −3 is three stops under.
+    pub exposure_ev: f64,
+    /// 1st, 50th and 99th luma percentiles.
+    pub p01: f64,
+    pub p50: f64,
+    pub p99: f64,
+    /// Noise σ of the luma in grey levels (Immerkær's estimate; fine texture adds a little).
+    pub noise_sigma: f64,
+    /// Share of sampled pixels with a channel at ≥ 250 (clipped highlights).
+    pub clipped_share: f64,
+    /// Share of sampled pixels with luma ≤ 5 (crushed shadows).
+    pub crushed_share: f64,
+    /// Share of the image in [`GlareRegion`]s.
+    pub glare_share: f64,
+    /// The largest glare regions (at most 16), largest first.
+    pub glare_regions: Vec<GlareRegion>,
+    pub width: usize,
+    pub height: usize,
+    /// Pixels sampled.
+    pub samples: usize,
+}
+
+const MAX_SAMPLES: usize = 16_384;
+const CLIP: u8 = 250;
+const CRUSH: u8 = 5;
+/// Cells are CELL x CELL samples.
+const CELL: usize = 4;
+
+enum Src<'a> {
+    Rgb(&'a [u8]),
+    Gray(&'a [u8]),
+}
+
+impl LightingStats {
+    /// Measures a colour frame (errors only for an image with no pixels).
+    ///
+    /// ```
+    /// use sunlit_core::{Image, Rgb8};
+    /// use sunlit_light::{LightingCondition, LightingSpec, LightingStats};
+    /// let night = Image::<Rgb8>::filled(640, 480, 3);
+    /// let s = LightingStats::measure(&night).unwrap();
+    /// assert_eq!((s.mean_luminance, s.crushed_share), (3.0, 1.0));
+    /// assert_eq!(LightingSpec::default().classify(&s), LightingCondition::Dark);
+    /// ```
+    pub fn measure(image: &Image<Rgb8>) -> Result<Self, LightError> {
+        let (w, h) = image.size();
+        nonempty("colour image for lighting", w, h)?;
+        Ok(measure(Src::Rgb(image.as_slice()), w, h))
+    }
+
+    /// Measures a grey frame.
+    pub fn measure_gray(image: &Image<Gray8>) -> Result<Self, LightError> {
+        let (w, h) = image.size();
+        nonempty("grey image for lighting", w, h)?;
+        Ok(measure(Src::Gray(image.as_slice()), w, h))
+    }
+
+    /// Share of `b` (image pixels) covered by glare regions.
+    pub fn glare_overlap(&self, b: &BBox) -> f64 {
+        let a = b.area();
+        if a.is_nan() || a <= 0.0 {
+            return 0.0;
+        }
+        let covered: f64 = self.glare_regions.iter().map(|g| g.bbox.intersection(b)).sum();
+        (covered / a).clamp(0.0, 1.0)
+    }
+}
+
+fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
+    let stride = ((w * h) as f64 / MAX_SAMPLES as f64).sqrt().ceil().max(1.0) as usize;
+    // (luma, clipped) at (x, y).
+    let at = |x: usize, y: usize| -> (i32, bool) {
+        match &src {
+            Src::Rgb(d) => {
+                let p = &d[(y * w + x) * 3..(y * w + x) * 3 + 3];
+                (
+                    luma(p[0], p[1], p[2]) as i32,
+                    p[0].max(p[1]).max(p[2]) >= CLIP,
+                )
+            }
+            Src::Gray(d) => {
+                let v = d[y * w + x];
+                (v as i32, v >= CLIP)
+            }
+        }
+    };
+    let l_at = |x: usize, y: usize| at(x, y).0;
+    // Samples start half a stride in, but never past a thin image's last pixel.
+    let (sx, sy) = ((stride / 2).min(w - 1), (stride / 2).min(h - 1));
+    let (nx, ny) = ((w - sx).div_ceil(stride), (h - sy).div_ceil(stride));
+    let (cx, cy) = (nx.div_ceil(CELL), ny.div_ceil(CELL));
+    let mut cell_clip = vec![0u16; cx * cy];
+    let mut cell_n = vec![0u16; cx * cy];
+    let mut hist = [0u32; 256];
+    let (mut n, mut clipped) = (0usize, 0usize);
+    let (mut lap_sum, mut lap_n) = (0u64, 0usize);
+    for (iy, y) in (sy..h).step_by(stride).enumerate() {
+        for (ix, x) in (sx..w).step_by(stride).enumerate() {
+            let (l, c) = at(x, y);
+            hist[l as usize] += 1;
+            n += 1;
+            clipped += usize::from(c);
+            let k = (iy / CELL) * cx + ix / CELL;
+            cell_clip[k] += u16::from(c);
+            cell_n[k] += 1;
+            // The noise estimate needs 9 pixels per sample: a quarter of the samples is plenty.
+            if ix % 2 == 0 && iy % 2 == 0 && x >= 1 && y >= 1 && x + 1 < w && y + 1 < h && !c {
+                // Immerkær's mask [1 -2 1; -2 4 -2; 1 -2 1]: blind to linear gradients, so it sees noise.
+                let v = l_at(x - 1, y - 1) - 2 * l_at(x, y - 1) + l_at(x + 1, y - 1)
+                    - 2 * l_at(x - 1, y)
+                    + 4 * l
+                    - 2 * l_at(x + 1, y)
+                    + l_at(x - 1, y + 1)
+                    - 2 * l_at(x, y + 1)
+                    + l_at(x + 1, y + 1);
+                lap_sum += v.unsigned_abs() as u64;
+                lap_n += 1;
+            }
+        }
+    }
+    let nf = n.max(1) as f64;
+    let lin = srgb_to_linear_lut();
+    let (mut sum, mut sum_lin) = (0u64, 0f64);
+    for (v, &c) in hist.iter().enumerate() {
+        sum += v as u64 * c as u64;
+        sum_lin += lin[v] as f64 * c as f64;
+    }
+    let pct = |q: f64| -> f64 {
+        let target = (q * nf).ceil().max(1.0) as u64;
+        let mut acc = 0u64;
+        for (v, &c) in hist.iter().enumerate() {
+            acc += c as u64;
+            if acc >= target {
+                return v as f64;
+            }
+        }
+        255.0
+    };
+    let noise_sigma = if lap_n == 0 {
+        0.0
+    } else {
+        (std::f64::consts::PI / 2.0).sqrt() / 6.0 * lap_sum as f64 / lap_n as f64
+    };
+    let regions = glare_regions(&cell_clip, &cell_n, cx, cy, stride, w, h);
+    let cells = (cx * cy).max(1) as f64;
+    let glare_cells: usize = regions.iter().map(|r| r.1).sum();
+    let mut glare_regions: Vec<GlareRegion> = regions
+        .into_iter()
+        .map(|(bbox, k)| GlareRegion {
+            bbox,
+            share: k as f64 / cells,
+        })
+        .collect();
+    glare_regions.truncate(16);
+    LightingStats {
+        mean_luminance: sum as f64 / nf,
+        // Floor at 1/4096 of full scale so a black frame has a finite exposure (−9.5 stops).
+        exposure_ev: ((sum_lin / nf).max(1.0 / 4096.0) / 0.18).log2(),
+        p01: pct(0.01),
+        p50: pct(0.5),
+        p99: pct(0.99),
+        noise_sigma,
+        clipped_share: clipped as f64 / nf,
+        crushed_share: hist[..=CRUSH as usize].iter().sum::<u32>() as f64 / nf,
+        glare_share: glare_cells as f64 / cells,
+        glare_regions,
+        width: w,
+        height: h,
+        samples: n,
+    }
+}
+
+/// Connected (4-neighbour) groups of cells at least half clipped: (bbox in pixels, cells), largest first.
+fn glare_regions(
+    clip: &[u16],
+    n: &[u16],
+    cx: usize,
+    cy: usize,
+    stride: usize,
+    w: usize,
+    h: usize,
+) -> Vec<(BBox, usize)> {
+    let bright: Vec<bool> = clip
+        .iter()
+        .zip(n)
+        .map(|(&c, &k)| k > 0 && 2 * c >= k)
+        .collect();
+    let mut seen = vec![false; bright.len()];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    let cell_px = (CELL * stride) as f64;
+    for start in 0..bright.len() {
+        if !bright[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let (mut x0, mut y0, mut x1, mut y1, mut count) = (usize::MAX, usize::MAX, 0, 0, 0);
+        while let Some(k) = stack.pop() {
+            let (x, y) = (k % cx, k / cx);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            count += 1;
+            let mut push = |j: usize| {
+                if bright[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                push(k - 1);
+            }
+            if x + 1 < cx {
+                push(k + 1);
+            }
+            if y > 0 {
+                push(k - cx);
+            }
+            if y + 1 < cy {
+                push(k + cx);
+            }
+        }
+        let bx = x0 as f64 * cell_px;
+        let by = y0 as f64 * cell_px;
+        let bw = ((x1 + 1) as f64 * cell_px).min(w as f64) - bx;
+        let bh = ((y1 + 1) as f64 * cell_px).min(h as f64) - by;
+        out.push((BBox::new(bx, by, bw.max(1.0), bh.max(1.0)), count));
+    }
+    out.sort_by(|a, b| b.1.cmp(&a.1));
+    out
+}
+
+/// Thresholds of [`LightingCondition`] and the colour weight per condition, as read from a config file;
+/// validate with [`LightingSpec::new`]. IR, actively lit, always weighs 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LightingOptions {
+    /// Overexposed when more than this share is clipped ...
+    pub overexposed_share: f64,
+    /// ... or the median luma is above this.
+    pub overexposed_median: f64,
+    /// Dark when the exposure is below this many stops (relative to mid-grey) ...
+    pub dark_ev: f64,
+    /// ... and the 99th percentile is below this (a frame with bright highlights is not dark).
+    pub dark_p99: f64,
+    /// Glare when the glare regions cover more than this share ...
+    pub glare_share: f64,
+    /// ... or blacks are lifted by veiling glare: 1st percentile above this, with some clipping.
+    pub veil_p01: f64,
+    pub color_weight_dark: f64,
+    pub color_weight_glare: f64,
+    pub color_weight_overexposed: f64,
+}
+
+impl Default for LightingOptions {
+    fn default() -> Self {
+        Self {
+            overexposed_share: 0.25,
+            overexposed_median: 200.0,
+            dark_ev: -2.0,
+            dark_p99: 200.0,
+            glare_share: 0.004,
+            veil_p01: 35.0,
+            color_weight_dark: 0.0,
+            color_weight_glare: 0.5,
+            color_weight_overexposed: 0.0,
+        }
+    }
+}
+
+/// A validated lighting configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct LightingSpec {
+    o: LightingOptions,
+}
+
+/// How much each modality counts in a frame (0 = ignore, and no need to run its detector).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModalityWeights {
+    pub color: f64,
+    pub ir: f64,
+}
+
+impl LightingSpec {
+    /// Checks every threshold (luma in 0..=255, shares and weights in 0..=1, stops in −12..=12).
+    pub fn new(o: LightingOptions) -> Result<Self, LightError> {
+        check_range("overexposed_median", o.overexposed_median, 0.0, 255.0)?;
+        check_range("dark_p99", o.dark_p99, 0.0, 255.0)?;
+        check_range("veil_p01", o.veil_p01, 0.0, 255.0)?;
+        check_range("dark_ev", o.dark_ev, -12.0, 12.0)?;
+        for (f, v) in [
+            ("overexposed_share", o.overexposed_share),
+            ("glare_share", o.glare_share),
+            ("color_weight_dark", o.color_weight_dark),
+            ("color_weight_glare", o.color_weight_glare),
+            ("color_weight_overexposed", o.color_weight_overexposed),
+        ] {
+            check_range(f, v, 0.0, 1.0)?;
+        }
+        if o.glare_share > o.overexposed_share {
+            return Err(LightError::InvalidSpec {
+                field: "glare_share",
+                reason: "must not exceed overexposed_share".into(),
+            });
+        }
+        Ok(Self { o })
+    }
+
+    pub fn options(&self) -> &LightingOptions {
+        &self.o
+    }
+
+    /// The condition of a frame with statistics `s`.
+    pub fn classify(&self, s: &LightingStats) -> LightingCondition {
+        let o = &self.o;
+        if s.clipped_share > o.overexposed_share || s.p50 > o.overexposed_median {
+            LightingCondition::Overexposed
+        } else if s.exposure_ev < o.dark_ev && s.p99 < o.dark_p99 {
+            LightingCondition::Dark
+        } else if s.glare_share > o.glare_share
+            || (s.p01 > o.veil_p01 && s.clipped_share > 0.5 * o.glare_share)
+        {
+            LightingCondition::Glare
+        } else {
+            LightingCondition::Normal
+        }
+    }
+
+    /// Modality weights for condition `c`.
+    pub fn weights(&self, c: LightingCondition) -> ModalityWeights {
+        let o = &self.o;
+        let color = match c {
+            LightingCondition::Dark => o.color_weight_dark,
+            LightingCondition::Normal => 1.0,
+            LightingCondition::Glare => o.color_weight_glare,
+            LightingCondition::Overexposed => o.color_weight_overexposed,
+        };
+        ModalityWeights { color, ir: 1.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg_noise(w: usize, h: usize, base: f64, sigma: f64) -> Image<Rgb8> {
+        let mut s = 12345u64;
+        let mut u = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut data = Vec::with_capacity(w * h * 3);
+        for _ in 0..w * h {
+            let g: f64 = (0..12).map(|_| u()).sum::<f64>() - 6.0;
+            let v = (base + sigma * g).round().clamp(0.0, 255.0) as u8;
+            data.extend_from_slice(&[v, v, v]);
+        }
+        Image::from_vec(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn noise_estimate_is_close() {
+        for sigma in [2.0, 8.0] {
+            let s = LightingStats::measure(&lcg_noise(320, 240, 120.0, sigma)).unwrap();
+            assert!(
+                (s.noise_sigma - sigma).abs() < 0.15 * sigma + 0.3,
+                "{sigma}: {s:?}"
+            );
+            assert!((s.mean_luminance - 120.0).abs() < 1.0);
+        }
+        let ramp = Image::<Rgb8>::from_vec(
+            256,
+            8,
+            (0..256 * 8).flat_map(|i| [(i % 256) as u8; 3]).collect(),
+        )
+        .unwrap();
+        assert!(LightingStats::measure(&ramp).unwrap().noise_sigma < 0.5);
+    }
+
+    #[test]
+    fn percentiles_exposure_and_shares() {
+        let mid = LightingStats::measure(&Image::filled(100, 100, 118)).unwrap();
+        assert_eq!((mid.p01, mid.p50, mid.p99), (118.0, 118.0, 118.0));
+        assert!(mid.exposure_ev.abs() < 0.05, "{}", mid.exposure_ev);
+        let black = LightingStats::measure(&Image::filled(64, 64, 0)).unwrap();
+        assert!(black.exposure_ev.is_finite() && black.exposure_ev < -9.0);
+        assert_eq!(black.crushed_share, 1.0);
+        let white = LightingStats::measure_gray(&Image::filled(64, 64, 255)).unwrap();
+        assert_eq!(white.clipped_share, 1.0);
+        assert_eq!(white.glare_regions.len(), 1);
+        assert!((white.glare_share - 1.0).abs() < 1e-9);
+        assert!(LightingStats::measure(&Image::new(0, 4)).is_err());
+    }
+
+    #[test]
+    fn a_clipped_blob_is_one_glare_region_where_it_is() {
+        let img = Image::<Rgb8>::from_vec(
+            640,
+            480,
+            (0..640 * 480)
+                .flat_map(|i| {
+                    let (x, y) = (i % 640, i / 640);
+                    let sun = (x as i64 - 500).pow(2) + (y as i64 - 100).pow(2) < 40 * 40;
+                    if sun {
+                        [255u8; 3]
+                    } else {
+                        [100, 110, 90]
+                    }
+                })
+                .collect(),
+        )
+        .unwrap();
+        let s = LightingStats::measure(&img).unwrap();
+        assert_eq!(s.glare_regions.len(), 1, "{s:?}");
+        let g = s.glare_regions[0].bbox;
+        let (cx, cy) = g.center();
+        assert!((cx - 500.0).abs() < 20.0 && (cy - 100.0).abs() < 20.0, "{g:?}");
+        assert!(s.glare_overlap(&g) > 0.99);
+        assert_eq!(s.glare_overlap(&BBox::new(0.0, 300.0, 50.0, 100.0)), 0.0);
+        assert_eq!(
+            LightingSpec::default().classify(&s),
+            LightingCondition::Glare
+        );
+    }
+
+    #[test]
+    fn conditions_and_weights() {
+        let spec = LightingSpec::default();
+        let half = Image::<Rgb8>::from_vec(
+            200,
+            100,
+            (0..200 * 100)
+                .flat_map(|i| if i % 200 < 100 { [255u8; 3] } else { [90; 3] })
+                .collect(),
+        )
+        .unwrap();
+        let s = LightingStats::measure(&half).unwrap();
+        assert!((s.clipped_share - 0.5).abs() < 0.03, "{s:?}");
+        assert_eq!(spec.classify(&s), LightingCondition::Overexposed);
+        assert_eq!(spec.weights(LightingCondition::Overexposed).color, 0.0);
+        assert_eq!(
+            spec.classify(&LightingStats::measure(&Image::filled(50, 50, 118)).unwrap()),
+            LightingCondition::Normal
+        );
+        let defaults = LightingOptions::default();
+        assert!(LightingSpec::new(LightingOptions {
+            glare_share: 0.5,
+            ..defaults
+        })
+        .is_err());
+        assert!(LightingSpec::new(LightingOptions {
+            dark_ev: f64::NAN,
+            ..defaults
+        })
+        .is_err());
+    }
+}

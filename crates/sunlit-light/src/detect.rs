@@ -1,0 +1,291 @@
+//! Lighting-adaptive detection: analyse the frame, then do what its condition calls for before and after the
+//! HOG detector (`sunlit_hog::Detector`, untouched). A normal frame goes to the plain detector unchanged, so on
+//! well-lit images the adaptive detector *is* the plain one.
+
+use crate::adapt::{denoise_gray, denoise_gray8, tone_rgb, Tone};
+use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
+use crate::error::{check_range, LightError};
+use serde::Serialize;
+use sunlit_core::{Detection, Gray8, Image, Rgb8};
+use sunlit_hog::{Detector, DetectorSpec, Model};
+
+/// Which adaptive measures run, and their settings. Each can be switched off alone, to measure it alone.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AdaptiveOptions {
+    /// Dark: detect on luma smoothed by a binomial filter (radius 1 or 2 by the measured noise).
+    pub denoise: bool,
+    /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; glare frames lose the
+    /// veiling-glare pedestal; overexposed frames get their compressed highlights expanded.
+    pub tone: bool,
+    /// Glare and overexposure: drop detections whose box lies mostly inside clipped glare regions.
+    pub glare_mask: bool,
+    /// Per-condition hit thresholds: `hit_offset[c]` is added to the detector's threshold for condition `c`
+    /// (order: dark, normal, glare, overexposed).
+    pub thresholds: bool,
+    pub hit_offset: [f64; 4],
+    /// A detection is dropped when more than this share of its person box is glare.
+    pub max_glare_overlap: f64,
+    /// Gamma of the dark stretch (< 1 lifts shadows).
+    pub dark_gamma: f64,
+    /// Gamma of the overexposed highlight expansion (> 1).
+    pub over_gamma: f64,
+}
+
+impl Default for AdaptiveOptions {
+    fn default() -> Self {
+        Self {
+            denoise: true,
+            tone: true,
+            glare_mask: true,
+            thresholds: true,
+            hit_offset: [0.0, 0.0, 0.0, 0.0],
+            max_glare_overlap: 0.3,
+            dark_gamma: 0.7,
+            over_gamma: 1.6,
+        }
+    }
+}
+
+impl AdaptiveOptions {
+    /// Every measure off: the plain detector (the analysis still runs and is reported).
+    pub fn off() -> Self {
+        Self {
+            denoise: false,
+            tone: false,
+            glare_mask: false,
+            thresholds: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// What the adaptive detector found in a frame and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AdaptiveResult {
+    pub detections: Vec<Detection>,
+    pub stats: LightingStats,
+    pub condition: LightingCondition,
+    /// The measures that ran on this frame (`denoise`, `tone`, `glare_mask`, `threshold`).
+    pub applied: Vec<&'static str>,
+    /// Detections dropped by the glare mask.
+    pub masked: usize,
+}
+
+/// A HOG detector with lighting adaptation around it.
+///
+/// ```
+/// use sunlit_core::{Image, Rgb8};
+/// use sunlit_hog::{DetectorSpec, Model};
+/// use sunlit_light::{AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingSpec};
+/// let det = AdaptiveDetector::new(Model::builtin("opencv-default").unwrap(), DetectorSpec::default(),
+///     LightingSpec::default(), AdaptiveOptions::default()).unwrap();
+/// let black = Image::<Rgb8>::filled(320, 240, 0);
+/// let r = det.detect_rgb(&black).unwrap();
+/// assert_eq!((r.condition, r.detections.len()), (LightingCondition::Dark, 0));
+/// ```
+#[derive(Debug, Clone)]
+pub struct AdaptiveDetector {
+    /// One detector per condition (they differ only in hit threshold).
+    detectors: Vec<Detector>,
+    lighting: LightingSpec,
+    o: AdaptiveOptions,
+}
+
+fn with_threshold(s: &DetectorSpec, t: f64) -> Result<DetectorSpec, LightError> {
+    Ok(DetectorSpec::builder()
+        .scale(s.scale())
+        .max_levels(s.max_levels())
+        .win_stride(s.win_stride().0, s.win_stride().1)
+        .padding(s.padding().0, s.padding().1)
+        .hit_threshold(t)
+        .upscale(s.upscale())
+        .roi(s.roi())
+        .grouping(s.grouping())
+        .build()?)
+}
+
+impl AdaptiveDetector {
+    pub fn new(
+        model: Model,
+        spec: DetectorSpec,
+        lighting: LightingSpec,
+        o: AdaptiveOptions,
+    ) -> Result<Self, LightError> {
+        for v in o.hit_offset {
+            check_range("hit_offset", v, -5.0, 5.0)?;
+        }
+        check_range("max_glare_overlap", o.max_glare_overlap, 0.0, 1.0)?;
+        check_range("dark_gamma", o.dark_gamma, 0.1, 10.0)?;
+        check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
+        let mut detectors = Vec::with_capacity(4);
+        for c in LightingCondition::ALL {
+            let off = if o.thresholds {
+                o.hit_offset[c.index()]
+            } else {
+                0.0
+            };
+            let s = if off == 0.0 {
+                spec.clone()
+            } else {
+                with_threshold(&spec, spec.hit_threshold() + off)?
+            };
+            detectors.push(Detector::new(model.clone(), s)?);
+        }
+        Ok(Self {
+            detectors,
+            lighting,
+            o,
+        })
+    }
+
+    pub fn options(&self) -> &AdaptiveOptions {
+        &self.o
+    }
+    pub fn lighting(&self) -> &LightingSpec {
+        &self.lighting
+    }
+    /// The plain detector (normal condition).
+    pub fn plain(&self) -> &Detector {
+        &self.detectors[LightingCondition::Normal.index()]
+    }
+
+    fn detector(&self, c: LightingCondition, applied: &mut Vec<&'static str>) -> &Detector {
+        if self.o.thresholds && self.o.hit_offset[c.index()] != 0.0 {
+            applied.push("threshold");
+        }
+        &self.detectors[c.index()]
+    }
+
+    /// The dark-frame stretch: 1st..99.5th-ish percentile to the full range.
+    fn dark_tone(&self, s: &LightingStats) -> Tone {
+        let lo = s.p01.min(250.0);
+        let hi = s.p99.max(lo + 8.0).min(255.0);
+        Tone::stretch(lo, hi, self.o.dark_gamma).unwrap_or_else(|_| Tone::identity())
+    }
+
+    /// Glare: the lifted black level (veiling glare) is subtracted.
+    fn glare_tone(&self, s: &LightingStats) -> Tone {
+        Tone::stretch(s.p01.min(200.0), 255.0, 1.0).unwrap_or_else(|_| Tone::identity())
+    }
+
+    fn over_tone(&self, s: &LightingStats) -> Tone {
+        Tone::stretch(s.p01.min(200.0), 255.0, self.o.over_gamma)
+            .unwrap_or_else(|_| Tone::identity())
+    }
+
+    fn dark_radius(s: &LightingStats) -> usize {
+        // Noise relative to the frame's range decides: a −4-stop frame needs the wider filter.
+        let range = (s.p99 - s.p01).max(1.0);
+        if s.noise_sigma / range > 0.04 {
+            2
+        } else {
+            1
+        }
+    }
+
+    /// People in a colour frame.
+    pub fn detect_rgb(&self, img: &Image<Rgb8>) -> Result<AdaptiveResult, LightError> {
+        let stats = LightingStats::measure(img)?;
+        let condition = self.lighting.classify(&stats);
+        let mut applied = Vec::new();
+        let o = &self.o;
+        let detections = match condition {
+            LightingCondition::Normal => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Dark if o.denoise || o.tone => {
+                let radius = if o.denoise {
+                    applied.push("denoise");
+                    Self::dark_radius(&stats)
+                } else {
+                    0
+                };
+                let tone = if o.tone {
+                    applied.push("tone");
+                    self.dark_tone(&stats)
+                } else {
+                    Tone::identity()
+                };
+                let g = denoise_gray(img, radius, &tone);
+                self.detector(condition, &mut applied).detect_gray(&g)?
+            }
+            LightingCondition::Dark => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Glare | LightingCondition::Overexposed => {
+                let d = self.detector(condition, &mut applied);
+                if o.tone {
+                    applied.push("tone");
+                    let t = if condition == LightingCondition::Glare {
+                        self.glare_tone(&stats)
+                    } else {
+                        self.over_tone(&stats)
+                    };
+                    d.detect_rgb(&tone_rgb(img, &t))?
+                } else {
+                    d.detect_rgb(img)?
+                }
+            }
+        };
+        Ok(self.finish(detections, stats, condition, applied))
+    }
+
+    /// People in a grey frame (colour camera in grey, or IR already mapped to 8 bits).
+    pub fn detect_gray(&self, img: &Image<Gray8>) -> Result<AdaptiveResult, LightError> {
+        let stats = LightingStats::measure_gray(img)?;
+        let condition = self.lighting.classify(&stats);
+        let mut applied = Vec::new();
+        let o = &self.o;
+        let detections = match condition {
+            LightingCondition::Normal => self.detector(condition, &mut applied).detect_gray(img)?,
+            _ => {
+                let (radius, tone) = match condition {
+                    LightingCondition::Dark => (
+                        if o.denoise { Self::dark_radius(&stats) } else { 0 },
+                        if o.tone { self.dark_tone(&stats) } else { Tone::identity() },
+                    ),
+                    LightingCondition::Glare if o.tone => (0, self.glare_tone(&stats)),
+                    LightingCondition::Overexposed if o.tone => (0, self.over_tone(&stats)),
+                    _ => (0, Tone::identity()),
+                };
+                if radius > 0 {
+                    applied.push("denoise");
+                }
+                if o.tone {
+                    applied.push("tone");
+                }
+                let g = if radius > 0 || o.tone {
+                    denoise_gray8(img, radius, &tone)
+                } else {
+                    img.clone()
+                };
+                self.detector(condition, &mut applied).detect_gray(&g)?
+            }
+        };
+        Ok(self.finish(detections, stats, condition, applied))
+    }
+
+    fn finish(
+        &self,
+        mut detections: Vec<Detection>,
+        stats: LightingStats,
+        condition: LightingCondition,
+        mut applied: Vec<&'static str>,
+    ) -> AdaptiveResult {
+        let mut masked = 0;
+        if self.o.glare_mask
+            && matches!(
+                condition,
+                LightingCondition::Glare | LightingCondition::Overexposed
+            )
+        {
+            applied.push("glare_mask");
+            let before = detections.len();
+            detections.retain(|d| stats.glare_overlap(&d.person) <= self.o.max_glare_overlap);
+            masked = before - detections.len();
+        }
+        AdaptiveResult {
+            detections,
+            stats,
+            condition,
+            applied,
+            masked,
+        }
+    }
+}
