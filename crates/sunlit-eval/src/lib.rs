@@ -22,6 +22,7 @@
 //! - `frames`: the paper's frame metrics (properly labelled ratio, precision, recall, F1).
 //! - `curves`: precision–recall / AP, miss rate vs FPPI / log-average miss rate.
 //! - `mot`: CLEAR-MOT and IDF1 (py-motmetrics definitions).
+//! - `conditions`: one image set replicated per simulated lighting condition; classifier confusion matrix.
 //! - `evaluate`: ties it together: prediction sets against ground truth, by condition.
 //! - `report`: paper-shaped table, Markdown and JSON as strings.
 //! - `plot`: per-condition bars, PR and MR–FPPI curves as SVG strings / PNG bytes.
@@ -31,6 +32,7 @@ mod error;
 mod hungarian;
 
 pub mod annotations;
+pub mod conditions;
 pub mod curves;
 pub mod evaluate;
 pub mod frames;

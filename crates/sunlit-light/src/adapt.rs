@@ -148,6 +148,85 @@ pub fn tone_rgb(img: &Image<Rgb8>, tone: &Tone) -> Image<Rgb8> {
     Image::from_vec(img.width(), img.height(), data).expect("size kept")
 }
 
+/// Removes veiling glare, which is light *added* by the lens: in linear light, a smooth veil map is estimated from
+/// the darkest channel of coarse cells (16x16 pixels; eroded, then smoothed, so dark objects keep their
+/// darkness) and `strength` of it is subtracted, `(L − s·V) / (1 − s·V)`. It takes out the halo's gradient as
+/// well as the pedestal, which a global stretch cannot.
+pub fn remove_veil(img: &Image<Rgb8>, strength: f64) -> Image<Rgb8> {
+    const CELL: usize = 16;
+    let (w, h) = img.size();
+    if w == 0 || h == 0 {
+        return img.clone();
+    }
+    let src = img.as_slice();
+    let (nx, ny) = (w.div_ceil(CELL), h.div_ceil(CELL));
+    let mut dark = vec![255u8; nx * ny];
+    // Every other pixel and row is enough for a minimum that is eroded anyway.
+    for y in (0..h).step_by(2) {
+        let row = &src[y * w * 3..(y + 1) * w * 3];
+        let cy = (y / CELL) * nx;
+        for x in (0..w).step_by(2) {
+            let p = &row[x * 3..x * 3 + 3];
+            let m = p[0].min(p[1]).min(p[2]);
+            let d = &mut dark[cy + x / CELL];
+            *d = (*d).min(m);
+        }
+    }
+    let at = |v: &[f32], x: isize, y: isize| {
+        v[(y.clamp(0, ny as isize - 1) as usize) * nx + x.clamp(0, nx as isize - 1) as usize]
+    };
+    let lin = crate::color::srgb_to_linear_lut();
+    let d0: Vec<f32> = dark.iter().map(|&v| lin[v as usize]).collect();
+    let mut eroded = vec![0f32; nx * ny];
+    let mut veil = vec![0f32; nx * ny];
+    for pass in 0..2 {
+        let (from, to) = if pass == 0 {
+            (&d0, &mut eroded)
+        } else {
+            (&eroded.clone(), &mut veil)
+        };
+        for y in 0..ny as isize {
+            for x in 0..nx as isize {
+                let mut acc = if pass == 0 { f32::MAX } else { 0.0 };
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let v = at(from, x + dx, y + dy);
+                        acc = if pass == 0 { acc.min(v) } else { acc + v / 9.0 };
+                    }
+                }
+                to[y as usize * nx + x as usize] = acc;
+            }
+        }
+    }
+    let s = strength.clamp(0.0, 1.0) as f32;
+    let mut out = vec![0u8; src.len()];
+    let mut vrow = vec![0f32; w];
+    for y in 0..h {
+        // Bilinear between cell centres.
+        let fy = ((y as f32 + 0.5) / CELL as f32 - 0.5).clamp(0.0, (ny - 1) as f32);
+        let (y0, ty) = (fy.floor() as usize, fy.fract());
+        let y1 = (y0 + 1).min(ny - 1);
+        for (x, v) in vrow.iter_mut().enumerate() {
+            let fx = ((x as f32 + 0.5) / CELL as f32 - 0.5).clamp(0.0, (nx - 1) as f32);
+            let (x0, tx) = (fx.floor() as usize, fx.fract());
+            let x1 = (x0 + 1).min(nx - 1);
+            let top = veil[y0 * nx + x0] * (1.0 - tx) + veil[y0 * nx + x1] * tx;
+            let bot = veil[y1 * nx + x0] * (1.0 - tx) + veil[y1 * nx + x1] * tx;
+            *v = (s * (top * (1.0 - ty) + bot * ty)).min(0.95);
+        }
+        let r = y * w * 3;
+        for x in 0..w {
+            let v = vrow[x];
+            let k = 1.0 / (1.0 - v);
+            for c in 0..3 {
+                let i = r + x * 3 + c;
+                out[i] = crate::color::linear_to_srgb8((lin[src[i] as usize] - v) * k);
+            }
+        }
+    }
+    Image::from_vec(w, h, out).expect("size kept")
+}
+
 /// Plain 8-bit luma (for callers that want the detector's grey path without smoothing).
 pub fn luma_gray(img: &Image<Rgb8>) -> Image<Gray8> {
     let data = img
@@ -201,6 +280,39 @@ mod tests {
             assert_eq!(denoise_gray8(&Image::filled(w, h, 9), 2, &Tone::identity()).size(), (w, h));
         }
         assert_eq!(denoise_gray(&Image::new(0, 0), 2, &Tone::identity()).size(), (0, 0));
+    }
+
+    #[test]
+    fn veil_removal_restores_a_veiled_frame() {
+        let lin = crate::color::srgb_to_linear_lut();
+        let clean = Image::<Rgb8>::from_vec(
+            64,
+            64,
+            (0..64 * 64 * 3).map(|i| if (i / 3 / 8) % 2 == 0 { 10 } else { 120 }).collect(),
+        )
+        .unwrap();
+        let veiled = Image::<Rgb8>::from_vec(
+            64,
+            64,
+            clean
+                .as_slice()
+                .iter()
+                .map(|&v| crate::color::linear_to_srgb8(lin[v as usize] + 0.1))
+                .collect(),
+        )
+        .unwrap();
+        let back = remove_veil(&veiled, 1.0);
+        let err = |a: &Image<Rgb8>| {
+            a.as_slice()
+                .iter()
+                .zip(clean.as_slice())
+                .map(|(&x, &y)| (x as i32 - y as i32).abs())
+                .max()
+                .unwrap()
+        };
+        assert!(err(&back) <= 3, "{} vs veiled {}", err(&back), err(&veiled));
+        assert_eq!(remove_veil(&Image::new(0, 0), 1.0).size(), (0, 0));
+        assert_eq!(remove_veil(&Image::filled(1, 1, 255), 1.0).size(), (1, 1));
     }
 
     #[test]

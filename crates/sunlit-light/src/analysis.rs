@@ -75,6 +75,17 @@ pub struct LightingStats {
     pub height: usize,
     /// Pixels sampled.
     pub samples: usize,
+    /// Which coarse cells are mostly clipped (for [`LightingStats::glare_overlap`]).
+    #[serde(skip)]
+    cells: CellMap,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+struct CellMap {
+    nx: usize,
+    ny: usize,
+    cell_px: f64,
+    bright: Vec<bool>,
 }
 
 const MAX_SAMPLES: usize = 16_384;
@@ -112,14 +123,29 @@ impl LightingStats {
         Ok(measure(Src::Gray(image.as_slice()), w, h))
     }
 
-    /// Share of `b` (image pixels) covered by glare regions.
+    /// Share of `b` (image pixels) that is glare: of the coarse cells whose centre lies in `b`, the share that
+    /// is mostly clipped (0 for a box with no cell centre inside).
     pub fn glare_overlap(&self, b: &BBox) -> f64 {
-        let a = b.area();
-        if a.is_nan() || a <= 0.0 {
+        let m = &self.cells;
+        if m.nx == 0 || !(b.w > 0.0 && b.h > 0.0) || m.cell_px <= 0.0 {
             return 0.0;
         }
-        let covered: f64 = self.glare_regions.iter().map(|g| g.bbox.intersection(b)).sum();
-        (covered / a).clamp(0.0, 1.0)
+        let first = |lo: f64| ((lo / m.cell_px - 0.5).ceil().max(0.0)) as usize;
+        let last = |hi: f64, n: usize| (((hi / m.cell_px - 0.5).floor()) as isize).min(n as isize - 1);
+        let (x0, x1) = (first(b.x), last(b.right(), m.nx));
+        let (y0, y1) = (first(b.y), last(b.bottom(), m.ny));
+        let (mut n, mut k) = (0usize, 0usize);
+        for y in y0 as isize..=y1 {
+            for x in x0 as isize..=x1 {
+                n += 1;
+                k += usize::from(m.bright[y as usize * m.nx + x as usize]);
+            }
+        }
+        if n == 0 {
+            0.0
+        } else {
+            k as f64 / n as f64
+        }
     }
 }
 
@@ -198,7 +224,12 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
     } else {
         (std::f64::consts::PI / 2.0).sqrt() / 6.0 * lap_sum as f64 / lap_n as f64
     };
-    let regions = glare_regions(&cell_clip, &cell_n, cx, cy, stride, w, h);
+    let bright: Vec<bool> = cell_clip
+        .iter()
+        .zip(&cell_n)
+        .map(|(&c, &k)| k > 0 && 2 * c >= k)
+        .collect();
+    let regions = glare_regions(&bright, cx, cy, stride, w, h);
     let cells = (cx * cy).max(1) as f64;
     let glare_cells: usize = regions.iter().map(|r| r.1).sum();
     let mut glare_regions: Vec<GlareRegion> = regions
@@ -224,24 +255,24 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
         width: w,
         height: h,
         samples: n,
+        cells: CellMap {
+            nx: cx,
+            ny: cy,
+            cell_px: (CELL * stride) as f64,
+            bright,
+        },
     }
 }
 
 /// Connected (4-neighbour) groups of cells at least half clipped: (bbox in pixels, cells), largest first.
 fn glare_regions(
-    clip: &[u16],
-    n: &[u16],
+    bright: &[bool],
     cx: usize,
     cy: usize,
     stride: usize,
     w: usize,
     h: usize,
 ) -> Vec<(BBox, usize)> {
-    let bright: Vec<bool> = clip
-        .iter()
-        .zip(n)
-        .map(|(&c, &k)| k > 0 && 2 * c >= k)
-        .collect();
     let mut seen = vec![false; bright.len()];
     let mut out = Vec::new();
     let mut stack = Vec::new();
@@ -299,10 +330,12 @@ pub struct LightingOptions {
     pub dark_ev: f64,
     /// ... and the 99th percentile is below this (a frame with bright highlights is not dark).
     pub dark_p99: f64,
-    /// Glare when the glare regions cover more than this share ...
-    pub glare_share: f64,
-    /// ... or blacks are lifted by veiling glare: 1st percentile above this, with some clipping.
+    /// Glare when blacks are lifted by veiling glare (1st percentile above this) ...
     pub veil_p01: f64,
+    /// ... and a bright source is in view: more than this share clipped ...
+    pub glare_share: f64,
+    /// ... or the 99th percentile at least this. (Flat overcast light lifts blacks too, but has no highlights.)
+    pub glare_p99: f64,
     pub color_weight_dark: f64,
     pub color_weight_glare: f64,
     pub color_weight_overexposed: f64,
@@ -311,12 +344,15 @@ pub struct LightingOptions {
 impl Default for LightingOptions {
     fn default() -> Self {
         Self {
+            // Fitted on the simulated validation set (`sunlit eval --simulate all`, seed 0, first 40 images);
+            // checked on other images and seeds.
             overexposed_share: 0.25,
-            overexposed_median: 200.0,
-            dark_ev: -2.0,
-            dark_p99: 200.0,
-            glare_share: 0.004,
+            overexposed_median: 190.0,
+            dark_ev: -1.5,
+            dark_p99: 150.0,
             veil_p01: 35.0,
+            glare_share: 0.005,
+            glare_p99: 240.0,
             color_weight_dark: 0.0,
             color_weight_glare: 0.5,
             color_weight_overexposed: 0.0,
@@ -343,6 +379,7 @@ impl LightingSpec {
         check_range("overexposed_median", o.overexposed_median, 0.0, 255.0)?;
         check_range("dark_p99", o.dark_p99, 0.0, 255.0)?;
         check_range("veil_p01", o.veil_p01, 0.0, 255.0)?;
+        check_range("glare_p99", o.glare_p99, 0.0, 256.0)?;
         check_range("dark_ev", o.dark_ev, -12.0, 12.0)?;
         for (f, v) in [
             ("overexposed_share", o.overexposed_share),
@@ -373,9 +410,7 @@ impl LightingSpec {
             LightingCondition::Overexposed
         } else if s.exposure_ev < o.dark_ev && s.p99 < o.dark_p99 {
             LightingCondition::Dark
-        } else if s.glare_share > o.glare_share
-            || (s.p01 > o.veil_p01 && s.clipped_share > 0.5 * o.glare_share)
-        {
+        } else if s.p01 > o.veil_p01 && (s.clipped_share > o.glare_share || s.p99 >= o.glare_p99) {
             LightingCondition::Glare
         } else {
             LightingCondition::Normal
@@ -473,7 +508,8 @@ mod tests {
         let g = s.glare_regions[0].bbox;
         let (cx, cy) = g.center();
         assert!((cx - 500.0).abs() < 20.0 && (cy - 100.0).abs() < 20.0, "{g:?}");
-        assert!(s.glare_overlap(&g) > 0.99);
+        assert!(s.glare_overlap(&BBox::new(480.0, 80.0, 40.0, 40.0)) > 0.99);
+        assert!(s.glare_overlap(&g) > 0.5);
         assert_eq!(s.glare_overlap(&BBox::new(0.0, 300.0, 50.0, 100.0)), 0.0);
         assert_eq!(
             LightingSpec::default().classify(&s),

@@ -2,7 +2,7 @@
 //! HOG detector (`sunlit_hog::Detector`, untouched). A normal frame goes to the plain detector unchanged, so on
 //! well-lit images the adaptive detector *is* the plain one.
 
-use crate::adapt::{denoise_gray, denoise_gray8, tone_rgb, Tone};
+use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, tone_rgb, Tone};
 use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
 use crate::error::{check_range, LightError};
 use serde::Serialize;
@@ -29,6 +29,8 @@ pub struct AdaptiveOptions {
     pub dark_gamma: f64,
     /// Gamma of the overexposed highlight expansion (> 1).
     pub over_gamma: f64,
+    /// Glare: veiling-glare removal in linear light ([`crate::adapt::remove_veil`]) with this strength (0: off).
+    pub veil_removal: f64,
 }
 
 impl Default for AdaptiveOptions {
@@ -42,6 +44,7 @@ impl Default for AdaptiveOptions {
             max_glare_overlap: 0.3,
             dark_gamma: 0.7,
             over_gamma: 1.6,
+            veil_removal: 0.9,
         }
     }
 }
@@ -117,6 +120,7 @@ impl AdaptiveDetector {
         check_range("max_glare_overlap", o.max_glare_overlap, 0.0, 1.0)?;
         check_range("dark_gamma", o.dark_gamma, 0.1, 10.0)?;
         check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
+        check_range("veil_removal", o.veil_removal, 0.0, 1.0)?;
         let mut detectors = Vec::with_capacity(4);
         for c in LightingCondition::ALL {
             let off = if o.thresholds {
@@ -208,6 +212,11 @@ impl AdaptiveDetector {
                 self.detector(condition, &mut applied).detect_gray(&g)?
             }
             LightingCondition::Dark => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Glare if o.tone && o.veil_removal > 0.0 => {
+                applied.push("veil");
+                let d = self.detector(condition, &mut applied);
+                d.detect_rgb(&remove_veil(img, o.veil_removal))?
+            }
             LightingCondition::Glare | LightingCondition::Overexposed => {
                 let d = self.detector(condition, &mut applied);
                 if o.tone {

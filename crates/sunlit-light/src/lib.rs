@@ -38,4 +38,6 @@ pub use analysis::{
 #[cfg(feature = "detector")]
 pub use detect::{AdaptiveDetector, AdaptiveOptions, AdaptiveResult};
 pub use error::LightError;
-pub use simulate::{apply, render_ir, simulate, Degradation, SimCondition, Sun};
+pub use simulate::{
+    apply, apply_with_subjects, render_ir, simulate, simulate_with_subjects, Degradation, SimCondition, Sun,
+};

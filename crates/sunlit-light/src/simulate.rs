@@ -15,7 +15,7 @@ use crate::error::{check_range, nonempty, LightError};
 use crate::rng::Rng;
 use crate::LightingCondition;
 use serde::{Deserialize, Serialize};
-use sunlit_core::{Image, Ir16, Rgb8};
+use sunlit_core::{BBox, Image, Ir16, Rgb8};
 
 /// A simulated lighting condition (the paper's conditions and more).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -31,7 +31,7 @@ pub enum SimCondition {
     Diffuse,
     /// Light aimed into the lens: bloom, veiling glare, halo, lens-flare ghosts and streaks.
     Direct,
-    /// +1.5 … +3 stops, highlights clipped per channel.
+    /// +2 … +3.5 stops, highlights clipped per channel.
     Overexposed,
     /// A bright sky / sun behind the people: the background clips, the subjects fall into shadow.
     Backlit,
@@ -148,8 +148,6 @@ impl Degradation {
             SimCondition::Clean => {}
             SimCondition::Dark => {
                 d.exposure_stops = -r.range(2.0, 4.0);
-                // Night: the camera's gain leaves fewer electrons per code (a smaller effective well).
-                d.full_well_e = 1200.0;
                 d.read_noise_e = 4.0;
             }
             SimCondition::Dusk => {
@@ -172,7 +170,7 @@ impl Degradation {
                 d.sun = Some(sample_sun(&mut r, width, height, diag, -0.15, 0.5));
             }
             SimCondition::Overexposed => {
-                d.exposure_stops = r.range(1.5, 3.0);
+                d.exposure_stops = r.range(2.0, 3.5);
             }
             SimCondition::Backlit => {
                 d.exposure_stops = -r.range(1.0, 2.0);
@@ -243,11 +241,12 @@ fn sample_sun(r: &mut Rng, w: usize, h: usize, diag: f64, y_lo: f64, y_hi: f64) 
         streaks: (0..k)
             .map(|i| phase + i as f64 * std::f64::consts::PI / k as f64)
             .collect(),
-        streak_amp: r.range(0.1, 0.4),
+        streak_amp: r.range(0.03, 0.12),
     }
 }
 
-/// `image` under a freshly sampled degradation of `condition` (see [`Degradation::sample`]).
+/// `image` under a freshly sampled degradation of `condition` (see [`Degradation::sample`]); with
+/// `subjects`, see [`apply_with_subjects`].
 ///
 /// ```
 /// use sunlit_core::{Image, Rgb8};
@@ -263,12 +262,32 @@ pub fn simulate(
     condition: SimCondition,
     seed: u64,
 ) -> Result<Image<Rgb8>, LightError> {
+    simulate_with_subjects(image, condition, seed, &[])
+}
+
+/// [`simulate`] with the people's boxes known (see [`apply_with_subjects`]).
+pub fn simulate_with_subjects(
+    image: &Image<Rgb8>,
+    condition: SimCondition,
+    seed: u64,
+    subjects: &[BBox],
+) -> Result<Image<Rgb8>, LightError> {
     let d = Degradation::sample(condition, image.width(), image.height(), seed);
-    apply(image, &d)
+    apply_with_subjects(image, &d, subjects)
 }
 
 /// `image` under the degradation `d`.
 pub fn apply(image: &Image<Rgb8>, d: &Degradation) -> Result<Image<Rgb8>, LightError> {
+    apply_with_subjects(image, d, &[])
+}
+
+/// As [`apply`], knowing where the people are (person boxes, image pixels): a backlit sky lies *behind* them, so
+/// inside the ellipse of each box only the veil and the lens's glare reach the sensor, not the sky.
+pub fn apply_with_subjects(
+    image: &Image<Rgb8>,
+    d: &Degradation,
+    subjects: &[BBox],
+) -> Result<Image<Rgb8>, LightError> {
     let (w, h) = image.size();
     nonempty("image to degrade", w, h)?;
     d.validate()?;
@@ -309,7 +328,14 @@ pub fn apply(image: &Image<Rgb8>, d: &Degradation) -> Result<Image<Rgb8>, LightE
         };
         for x in 0..w {
             let i = (y * w + x) * 3;
-            let mut add = [d.veil as f32 + sky; 3];
+            let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+            let occluded = sky > 0.0
+                && subjects.iter().any(|b| {
+                    let (cx, cy) = b.center();
+                    let (ex, ey) = ((px - cx) / (0.5 * b.w), (py - cy) / (0.5 * b.h));
+                    ex * ex + ey * ey <= 1.0
+                });
+            let mut add = [d.veil as f32 + if occluded { 0.0 } else { sky }; 3];
             if let Some(s) = &d.sun {
                 let light = sun_light(s, x as f64 + 0.5, y as f64 + 0.5);
                 for c in 0..3 {
@@ -343,7 +369,7 @@ fn sun_light(s: &Sun, x: f64, y: f64) -> [f32; 3] {
     for &a in &s.streaks {
         // Distance across the ray through the source at angle `a`; the ray fades with distance.
         let across = (-dx * a.sin() + dy * a.cos()).abs();
-        streak += (-(across * across) / 2.0).exp() * (-r / (4.0 * s.halo_px)).exp();
+        streak += (-(across * across) / 2.0).exp() * (-r / (1.5 * s.halo_px)).exp();
     }
     let white = core + halo + s.streak_amp * streak;
     // The sun's light is a little warm.

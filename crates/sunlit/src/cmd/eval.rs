@@ -41,6 +41,35 @@ pub struct Args {
     /// Folder for report.md, report.json and plots (SVG + PNG); created if missing.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Simulated lighting (comma-separated: clean, dark, dusk, diffuse, direct, overexposed, backlit, or `all`):
+    /// the ground truth's images (Sunlit GT `image`, relative to the GT file) are degraded under each condition
+    /// and detected here, and the paper's table comes out per condition. No --pred needed.
+    #[arg(long, value_delimiter = ',')]
+    pub simulate: Vec<String>,
+    /// With --simulate: lighting modes to compare, each a column (off: the plain detector; auto: adaptive).
+    #[arg(long, value_delimiter = ',', default_values_t = vec!["off".to_string(), "auto".to_string()])]
+    pub lighting: Vec<String>,
+    /// With --simulate: detector model (built-in name or file).
+    #[arg(long, default_value = "opencv-default")]
+    pub model: String,
+    /// With --simulate: also the IR path (an IR rendering of each clean image; columns `ir` and `both`, the
+    /// pair fused by the measured lighting).
+    #[arg(long)]
+    pub ir: bool,
+    /// With --simulate: adaptive measures to switch off in `auto` (denoise, tone, glare_mask, thresholds), to
+    /// measure each one's effect.
+    #[arg(long, value_delimiter = ',')]
+    pub without: Vec<String>,
+    /// With --simulate: adaptive settings `KEY=VALUE` (dark_gamma, over_gamma, veil_removal, max_glare_overlap,
+    /// hit_dark, hit_normal, hit_glare, hit_overexposed: offsets added to the hit threshold per condition).
+    #[arg(long, value_delimiter = ',')]
+    pub adapt: Vec<String>,
+    /// With --simulate: seed of every degradation (image `i` uses `seed · 1000003 + i`).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// With --simulate: use only the first N ground-truth images.
+    #[arg(long)]
+    pub limit: Option<usize>,
 }
 
 fn default_label(path: &Path, preds: &Predictions) -> String {
@@ -119,8 +148,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(c) = &args.conditions {
         gt.apply_conditions(&sunlit_io::annotations::read_conditions(c)?);
     }
-    let sets = load_sets(args, &gt)?;
+    let (gt, sets, mut extra, samples) = if args.simulate.is_empty() {
+        let sets = load_sets(args, &gt)?;
+        (gt, sets, Vec::new(), Vec::new())
+    } else {
+        super::eval_light::simulated(args, &gt)?
+    };
     let r = evaluate(&gt, &sets, &spec)?;
+    if !args.simulate.is_empty() {
+        extra.insert(0, ("conditions.txt".into(), super::eval_light::condition_table(&r)));
+    }
     print!("{}", report::table(&r));
     for s in &r.sets {
         let c = &s.overall;
@@ -149,8 +186,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if warnings > 0 {
         eprintln!("warning: {warnings} doubtful line(s) in the inputs (listed in report.md)");
     }
+    for (name, text) in &extra {
+        if name.ends_with(".txt") {
+            print!("{text}");
+        }
+    }
     if let Some(out) = &args.out {
-        let files = render_outputs(&r)?;
+        let mut files = render_outputs(&r)?;
+        files.extend(extra.into_iter().map(|(n, t)| (n, t.into_bytes())));
+        for (name, img) in &samples {
+            files.push((format!("sample_{name}.png"), { use sunlit_io::image_io::PngImage; img.to_png()? }));
+        }
         std::fs::create_dir_all(out)
             .with_context(|| format!("{}: cannot create folder", out.display()))?;
         for (name, bytes) in &files {

@@ -2,6 +2,7 @@ pub mod calibrate;
 pub mod demo;
 pub mod detect;
 pub mod eval;
+pub mod eval_light;
 pub mod evaluate_model;
 pub mod register;
 pub mod run;

@@ -172,6 +172,14 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         min_score: None,
         conditions: None,
         out: Some(out.join("eval-ir")),
+        simulate: Vec::new(),
+        lighting: Vec::new(),
+        model: "opencv-default".into(),
+        ir: false,
+        without: Vec::new(),
+        adapt: Vec::new(),
+        seed: 0,
+        limit: None,
     })?;
     println!(
         "\nannotated frames: {}",

@@ -1,0 +1,328 @@
+//! `sunlit eval --simulate`: the ground truth's images under simulated light, detected with and without
+//! lighting adaptation (and on an IR rendering), scored per condition in the paper's table, plus the lighting
+//! analysis's confusion matrix.
+
+use super::eval::Args;
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+use sunlit_core::{Detection, Image, Rgb8};
+use sunlit_eval::annotations::{GroundTruth, PredBox, PredFormat, PredFrame, Predictions};
+use sunlit_eval::conditions::{replicate, Confusion};
+use sunlit_eval::evaluate::PredictionSet;
+use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping};
+use sunlit_light::{
+    render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingSpec,
+    SimCondition,
+};
+
+/// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
+/// over_gamma, veil_removal, max_glare_overlap, hit_dark, hit_normal, hit_glare, hit_overexposed).
+pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<AdaptiveOptions> {
+    let mut o = AdaptiveOptions::default();
+    for kv in set {
+        let (k, v) = kv
+            .split_once('=')
+            .with_context(|| format!("--adapt {kv}: expected KEY=VALUE"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .with_context(|| format!("--adapt {kv}: not a number"))?;
+        match k.trim() {
+            "dark_gamma" => o.dark_gamma = v,
+            "over_gamma" => o.over_gamma = v,
+            "veil_removal" => o.veil_removal = v,
+            "max_glare_overlap" => o.max_glare_overlap = v,
+            "hit_dark" => o.hit_offset[0] = v,
+            "hit_normal" => o.hit_offset[1] = v,
+            "hit_glare" => o.hit_offset[2] = v,
+            "hit_overexposed" => o.hit_offset[3] = v,
+            other => bail!("--adapt {other}: unknown setting"),
+        }
+    }
+    for w in without {
+        match w.trim() {
+            "denoise" => o.denoise = false,
+            "tone" => o.tone = false,
+            "glare_mask" | "glare-mask" => o.glare_mask = false,
+            "thresholds" => o.thresholds = false,
+            "" => {}
+            other => {
+                bail!("--without {other}: known measures are denoise, tone, glare_mask, thresholds")
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn conditions(names: &[String]) -> anyhow::Result<Vec<SimCondition>> {
+    let mut v = Vec::new();
+    for n in names {
+        if n.trim() == "all" {
+            v.extend(SimCondition::ALL);
+        } else {
+            v.push(SimCondition::parse(n)?);
+        }
+    }
+    v.dedup();
+    Ok(v)
+}
+
+fn pred_frame(frame: u64, dets: &[Detection]) -> PredFrame {
+    PredFrame {
+        frame: Some(frame),
+        image: None,
+        modality: None,
+        boxes: dets
+            .iter()
+            .map(|d| PredBox {
+                window: d.window,
+                bbox: d.person,
+                score: d.score,
+                track_id: None,
+            })
+            .collect(),
+        line: 0,
+    }
+}
+
+/// Image-level colour + IR fusion by the measured lighting (both images share one grid here): detections found
+/// by both count once (the higher score); a detection seen by one modality only is kept when that modality is
+/// trusted (colour weight ≥ 0.75 for colour, always for IR) and scores at least `lone_score`.
+pub fn fuse_by_weight(
+    color: &[Detection],
+    ir: &[Detection],
+    color_weight: f64,
+    lone_score: f64,
+) -> Vec<Detection> {
+    let mut out = Vec::new();
+    let mut ir_used = vec![false; ir.len()];
+    for c in color {
+        let best = ir
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !ir_used[*k])
+            .map(|(k, d)| (k, d.window.iou(&c.window)))
+            .filter(|(_, iou)| *iou >= 0.5)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((k, _)) => {
+                ir_used[k] = true;
+                let d = if ir[k].score >= c.score * color_weight { ir[k] } else { *c };
+                out.push(d);
+            }
+            None if color_weight >= 0.75 && c.score >= lone_score => out.push(*c),
+            None => {}
+        }
+    }
+    for (k, d) in ir.iter().enumerate() {
+        if !ir_used[k] && (d.score >= lone_score || color_weight < 0.75) {
+            out.push(*d);
+        }
+    }
+    out
+}
+
+/// Ground truth replicated per condition, the prediction sets, report texts (name, text) and one degraded
+/// example image per condition.
+pub type Simulated = (
+    GroundTruth,
+    Vec<PredictionSet>,
+    Vec<(String, String)>,
+    Vec<(&'static str, Image<Rgb8>)>,
+);
+
+/// Per condition and set: precision, recall and F1 (text).
+pub fn condition_table(r: &sunlit_eval::evaluate::EvalReport) -> String {
+    let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |v| format!("{v:.3}"));
+    let mut s = format!("\n{:<12} {:>6}", "condition", "people");
+    for l in &r.labels {
+        s.push_str(&format!("  {:>22}", format!("{l}: P / R / F1")));
+    }
+    s.push('\n');
+    for row in &r.conditions {
+        let people = row.counts.first().map_or(0, |c| c.tp + c.fn_);
+        s.push_str(&format!("{:<12} {:>6}", row.condition, people));
+        for c in &row.counts {
+            s.push_str(&format!(
+                "  {:>22}",
+                format!("{} / {} / {}", f(c.precision()), f(c.recall()), f(c.f1()))
+            ));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+
+pub fn simulated(
+    args: &Args,
+    gt: &GroundTruth,
+) -> anyhow::Result<Simulated> {
+    let conds = conditions(&args.simulate)?;
+    let model = sunlit_io::model::load_model(&args.model)?;
+    let plain = Detector::new(model.clone(), DetectorSpec::default())?;
+    let lighting = LightingSpec::default();
+    let adaptive = AdaptiveDetector::new(
+        model,
+        DetectorSpec::default(),
+        lighting,
+        adaptive_options(&args.without, &args.adapt)?,
+    )?;
+    for m in &args.lighting {
+        if m != "off" && m != "auto" {
+            bail!("--lighting {m}: use off, auto or off,auto");
+        }
+    }
+    let frames: Vec<_> = gt
+        .frames
+        .iter()
+        .take(args.limit.unwrap_or(usize::MAX))
+        .cloned()
+        .collect();
+    let base = GroundTruth {
+        frames,
+        ..gt.clone()
+    };
+    let root = args.gt.parent().unwrap_or(Path::new("."));
+    let names: Vec<&str> = conds.iter().map(|c| c.name()).collect();
+    let out_gt = replicate(&base, &names);
+    let n = base.frames.len();
+    let mut labels: Vec<String> = args.lighting.clone();
+    if args.ir {
+        labels.extend(["ir".to_string(), "both".to_string()]);
+    }
+    let mut per: Vec<Vec<PredFrame>> = vec![Vec::new(); labels.len()];
+    let mut confusion = Confusion::new(&LightingCondition::ALL.map(|c| c.name()));
+    let mut by_condition: Vec<Confusion> = conds
+        .iter()
+        .map(|_| Confusion::new(&LightingCondition::ALL.map(|c| c.name())))
+        .collect();
+    let bar = ProgressBar::new((n * conds.len()) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message("simulated lighting");
+    let mut samples = Vec::new();
+    let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
+    let (t_adapt, t_plain) = (std::cell::Cell::new(0.0), std::cell::Cell::new(0.0));
+    for (i, f) in base.frames.iter().enumerate() {
+        let Some(rel) = &f.image else {
+            bail!(
+                "{}: frame on line {} names no image (--simulate needs Sunlit GT with `image`)",
+                args.gt.display(),
+                f.line
+            );
+        };
+        let path = root.join(rel);
+        let img: Image<Rgb8> = sunlit_io::image_io::read_rgb8(&path)?;
+        let seed = args.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
+        // People occlude a backlit sky: the labelled boxes, shrunk to the person inside a detector window.
+        let subjects: Vec<sunlit_core::BBox> = f
+            .boxes
+            .iter()
+            .map(|b| {
+                let bb = b.bbox;
+                sunlit_core::BBox::from_center(bb.center().0, bb.center().1, bb.w * 0.6, bb.h * 0.8)
+            })
+            .collect();
+        let ir_dets = if args.ir {
+            let ir = render_ir(&img, seed)?;
+            plain.detect_gray(&ir_to_gray8(&ir, &IrMapping::default()))?
+        } else {
+            Vec::new()
+        };
+        for (ci, c) in conds.iter().enumerate() {
+            let frame = (ci * n + i + 1) as u64;
+            let deg = simulate_with_subjects(&img, *c, seed, &subjects)
+                .with_context(|| path.display().to_string())?;
+            if i == 0 {
+                samples.push((c.name(), deg.clone()));
+            }
+            let t = std::time::Instant::now();
+            let off = plain.detect_rgb(&deg)?;
+            t_plain.set(t_plain.get() + t.elapsed().as_secs_f64());
+            let t = std::time::Instant::now();
+            let auto = adaptive.detect_rgb(&deg)?;
+            t_adapt.set(t_adapt.get() + t.elapsed().as_secs_f64());
+            confusion.add(c.expected().name(), auto.condition.name());
+            let st = &auto.stats;
+            csv.push_str(&format!(
+                "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.4},{:.4},{:.4},{},{}\n",
+                rel,
+                c.name(),
+                auto.condition.name(),
+                st.mean_luminance,
+                st.exposure_ev,
+                st.p01,
+                st.p50,
+                st.p99,
+                st.noise_sigma,
+                st.clipped_share,
+                st.crushed_share,
+                st.glare_share,
+                st.glare_regions.len(),
+                auto.applied.join("+")
+            ));
+            by_condition[ci].add(c.expected().name(), auto.condition.name());
+            let mut k = 0;
+            for m in &args.lighting {
+                let d = if m == "off" { &off } else { &auto.detections };
+                per[k].push(pred_frame(frame, d));
+                k += 1;
+            }
+            if args.ir {
+                per[k].push(pred_frame(frame, &ir_dets));
+                let w = lighting.weights(auto.condition).color;
+                per[k + 1].push(pred_frame(
+                    frame,
+                    &fuse_by_weight(&auto.detections, &ir_dets, w, 0.5),
+                ));
+            }
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    let sets = labels
+        .iter()
+        .zip(per)
+        .map(|(l, frames)| {
+            PredictionSet::new(
+                l.clone(),
+                Predictions {
+                    format: PredFormat::Detect,
+                    frames,
+                    warnings: Vec::new(),
+                },
+            )
+        })
+        .collect();
+    let mut text = format!(
+        "\nlighting analysis on the simulated frames (expected label per condition: {}):\n{}",
+        conds
+            .iter()
+            .map(|c| format!("{}→{}", c.name(), c.expected().name()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        confusion.table()
+    );
+    for (c, m) in conds.iter().zip(&by_condition) {
+        let row: Vec<String> = LightingCondition::ALL
+            .iter()
+            .enumerate()
+            .map(|(j, l)| format!("{} {}", l.name(), m.counts[c.expected() as usize][j]))
+            .collect();
+        text.push_str(&format!("  {:<12} {}\n", c.name(), row.join(", ")));
+    }
+    text.push_str(&format!(
+        "detection wall time per frame: plain {:.1} ms, adaptive (analysis + adaptation + detection) {:.1} ms\n",
+        1e3 * t_plain.get() / (n * conds.len()).max(1) as f64,
+        1e3 * t_adapt.get() / (n * conds.len()).max(1) as f64
+    ));
+    let extra = vec![
+        ("lighting.txt".to_string(), text),
+        ("lighting.csv".to_string(), csv),
+    ];
+    Ok((out_gt, sets, extra, samples))
+}
