@@ -17,7 +17,7 @@ pub struct AdaptiveOptions {
     /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; glare frames lose the
     /// veiling-glare pedestal; overexposed frames get their compressed highlights expanded.
     pub tone: bool,
-    /// Glare and overexposure: drop detections whose box lies mostly inside clipped glare regions.
+    /// Glare: drop detections whose box lies mostly inside clipped glare regions.
     pub glare_mask: bool,
     /// Per-condition hit thresholds: `hit_offset[c]` is added to the detector's threshold for condition `c`
     /// (order: dark, normal, glare, overexposed).
@@ -27,7 +27,7 @@ pub struct AdaptiveOptions {
     pub max_glare_overlap: f64,
     /// Gamma of the dark stretch (< 1 lifts shadows).
     pub dark_gamma: f64,
-    /// Gamma of the overexposed highlight expansion (> 1).
+    /// Gamma of the overexposed highlight expansion (> 1; 1 leaves overexposed frames alone).
     pub over_gamma: f64,
     /// Glare: veiling-glare removal in linear light ([`crate::adapt::remove_veil`]) with this strength (0: off).
     pub veil_removal: f64,
@@ -43,7 +43,9 @@ impl Default for AdaptiveOptions {
             hit_offset: [0.0, 0.0, 0.0, 0.0],
             max_glare_overlap: 0.3,
             dark_gamma: 0.7,
-            over_gamma: 1.6,
+            // Measured: expanding highlights (1.6) and masking clipped cells both cost F1 on overexposed frames;
+            // the plain detector does best there, so 1 (off) is the default.
+            over_gamma: 1.0,
             veil_removal: 0.9,
         }
     }
@@ -219,7 +221,8 @@ impl AdaptiveDetector {
             }
             LightingCondition::Glare | LightingCondition::Overexposed => {
                 let d = self.detector(condition, &mut applied);
-                if o.tone {
+                let over = condition == LightingCondition::Overexposed;
+                if o.tone && !(over && o.over_gamma == 1.0) {
                     applied.push("tone");
                     let t = if condition == LightingCondition::Glare {
                         self.glare_tone(&stats)
@@ -250,16 +253,20 @@ impl AdaptiveDetector {
                         if o.tone { self.dark_tone(&stats) } else { Tone::identity() },
                     ),
                     LightingCondition::Glare if o.tone => (0, self.glare_tone(&stats)),
-                    LightingCondition::Overexposed if o.tone => (0, self.over_tone(&stats)),
+                    LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
+                        (0, self.over_tone(&stats))
+                    }
                     _ => (0, Tone::identity()),
                 };
                 if radius > 0 {
                     applied.push("denoise");
                 }
-                if o.tone {
+                let toned = o.tone
+                    && (condition != LightingCondition::Overexposed || o.over_gamma != 1.0);
+                if toned {
                     applied.push("tone");
                 }
-                let g = if radius > 0 || o.tone {
+                let g = if radius > 0 || toned {
                     denoise_gray8(img, radius, &tone)
                 } else {
                     img.clone()
@@ -278,12 +285,9 @@ impl AdaptiveDetector {
         mut applied: Vec<&'static str>,
     ) -> AdaptiveResult {
         let mut masked = 0;
-        if self.o.glare_mask
-            && matches!(
-                condition,
-                LightingCondition::Glare | LightingCondition::Overexposed
-            )
-        {
+        // Only for glare: in an overexposed frame the people themselves are often clipped (measured: masking
+        // there costs most of the recall).
+        if self.o.glare_mask && condition == LightingCondition::Glare {
             applied.push("glare_mask");
             let before = detections.len();
             detections.retain(|d| stats.glare_overlap(&d.person) <= self.o.max_glare_overlap);

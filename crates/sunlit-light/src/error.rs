@@ -14,7 +14,7 @@ pub enum LightError {
     UnknownCondition { name: String, known: String },
     /// The detector refused the image or its options.
     #[cfg(feature = "detector")]
-    #[error("detector: {0}")]
+    #[error(transparent)]
     Hog(#[from] sunlit_hog::HogError),
 }
 

@@ -7,7 +7,7 @@
 //!   a [`FilterOutcome`] with a [`RejectReason`] for every rejection.
 //! - [`locate`] → [`Person3d`]: torso point in the camera frame, ground position on a [`GroundPlane`] (from camera
 //!   height and tilt, or [`estimate_ground`] by seeded RANSAC on the depth), covariance from [`DepthNoise`].
-//! - [`LightingStats::measure`] → [`LightingCondition`] → [`ModalityWeights`]; [`map_box`] between the depth and
+//! - [`LightingStats::measure`] (from `sunlit-light`) → [`LightingCondition`] → [`ModalityWeights`]; [`map_box`] between the depth and
 //!   colour grids; [`fuse`] so a person seen in both modalities counts once.
 //! - [`Tracker`]: constant-velocity Kalman filters on the ground, gated Hungarian ([`assign`]) assignment.
 //! - [`FollowTarget`]: the person to follow, with a [`ColorHistogram`] appearance cue; a [`FollowState`] per frame.
@@ -63,7 +63,8 @@ pub use ground::{
     estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d,
 };
 pub use lighting::{
-    LightingCondition, LightingOptions, LightingSpec, LightingStats, ModalityWeights,
+    GlareRegion, LightError, LightingCondition, LightingOptions, LightingSpec, LightingStats,
+    ModalityWeights,
 };
 pub use pipeline::{
     ColorInput, GroundSource, People, PeopleFrame, PeopleResult, PeopleSpec, PersonOut,

@@ -56,7 +56,7 @@ proptest! {
         let _ = DepthNoise::new(a, b, c);
         let _ = TrackerSpec::new(TrackerOptions { accel_sigma: a, gate_chi2: b, max_coast_s: c, appearance_gate: d, ..Default::default() });
         let _ = FollowSpec::new(FollowOptions { gate_m: a, max_gate_m: b, max_occluded_s: c, max_lost_s: d, ..Default::default() });
-        let _ = LightingSpec::new(LightingOptions { dark_mean: a, glare_share: b, ..Default::default() });
+        let _ = LightingSpec::new(LightingOptions { dark_ev: a, glare_share: b, ..Default::default() });
         let _ = FusionSpec::new(a);
         if let Ok(s) = DepthFilterSpec::band(a, b, c, d) {
             prop_assert!(a < b && (0.0..=1.0).contains(&c) && d > 0.0);

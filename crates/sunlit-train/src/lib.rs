@@ -7,10 +7,12 @@
 //! - [`data`]: positive / random negative windows; [`split`]: train/validation split by source image.
 //! - [`metrics`]: DET curve, miss rate at a FPPW, F1 on whole images; [`scenes`]: validation scenes.
 //! - [`model`]: Sunlit's JSON model file (OpenCV YAML export via `sunlit_hog::Model`).
+//! - [`augment`]: transformed copies of an image set (the hook of `sunlit train --augment lighting`).
 //! - [`rng`]: the seeded generator every random choice goes through (same seed, same model bytes).
 //!
 //! No IO, nothing printed: images come in decoded, progress goes out through a callback.
 
+pub mod augment;
 pub mod builtin;
 pub mod data;
 mod error;

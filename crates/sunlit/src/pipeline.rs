@@ -6,7 +6,8 @@
 //! 1. depth is cleaned (range limits, flying pixels; `sunlit_register::denoise`);
 //! 2. the colour image's lighting is measured first, so a modality the light makes useless is not even run;
 //! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG on the depth grid;
-//!    colour: downscaled to the detection size → HOG, with depth registered onto that grid;
+//!    colour: downscaled to the detection size → HOG (with `adaptive_lighting`, `sunlit_light::AdaptiveDetector`:
+//!    denoising in the dark, veiling-glare removal and glare masking), with depth registered onto that grid;
 //! 4. `People::process` judges every detection by depth, locates, fuses, tracks and follows.
 //!
 //! Track boxes live on the depth grid for `--modality ir` and on the full-resolution colour grid otherwise.
@@ -15,6 +16,7 @@ use serde::Serialize;
 use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
+use sunlit_light::{AdaptiveDetector, AdaptiveOptions};
 use sunlit_people::{
     ColorInput, FilterOutcome, FollowState, LightingCondition, LightingSpec, LightingStats,
     ModalityWeights, People, PeopleFrame, PeopleSpec, TrackStatus,
@@ -58,6 +60,8 @@ pub enum PipelineError {
     People(#[from] sunlit_people::PeopleError),
     #[error("camera: {0}")]
     Camera(#[from] sunlit_camera::CameraError),
+    #[error("lighting: {0}")]
+    Light(#[from] sunlit_light::LightError),
 }
 
 /// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full resolution).
@@ -163,6 +167,8 @@ pub struct Pipeline {
     color_detect_cam: CameraModel,
     ir_detector: Detector,
     color_detector: Detector,
+    /// The colour detector with lighting adaptation around it (when `adaptive_lighting`).
+    color_adaptive: Option<AdaptiveDetector>,
     registration: Option<Registration>,
     registered: Image<DepthMm>,
     /// Stands in for a missing or unusable depth frame: every detection is then rejected for lack of depth and
@@ -206,7 +212,18 @@ impl Pipeline {
                 ..Default::default()
             })?;
         }
+        let color_adaptive = if spec.adaptive_lighting {
+            Some(AdaptiveDetector::new(
+                model.clone(),
+                spec.color_detector.clone(),
+                spec.people.lighting,
+                AdaptiveOptions::default(),
+            )?)
+        } else {
+            None
+        };
         Ok(Self {
+            color_adaptive,
             ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
             color_detector: Detector::new(model, spec.color_detector.clone())?,
             registered: Image::new(dw, dh),
@@ -333,7 +350,10 @@ impl Pipeline {
                 tm.color_register = ms(t);
                 registered = Some(&self.registered);
                 let t = std::time::Instant::now();
-                color_dets = self.color_detector.detect_rgb(&small)?;
+                color_dets = match &self.color_adaptive {
+                    Some(a) => a.detect_rgb(&small)?.detections,
+                    None => self.color_detector.detect_rgb(&small)?,
+                };
                 tm.color_detect = ms(t);
             }
         }

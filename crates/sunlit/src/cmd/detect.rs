@@ -2,7 +2,8 @@
 //!
 //! Defaults equal OpenCV's `detectMultiScale` (scale 1.05, stride 8, padding 0, hit threshold 0, groupRectangles
 //! with threshold 2), so results carry over from OpenCV. Coordinates are in the input image (after undoing
-//! `--upscale`). An image that cannot be read is reported on stderr with its name; the others still run, and the
+//! `--upscale`). Each line also carries the image's lighting analysis (`lighting`: exposure, noise, clipped and
+//! crushed shares, glare regions, condition); `--lighting auto` acts on it. An image that cannot be read is reported on stderr with its name; the others still run, and the
 //! exit status is non-zero.
 
 use anyhow::Context;
@@ -13,6 +14,9 @@ use sunlit_core::{Detection, Image, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_hog::{Detector, DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;
+use sunlit_light::{AdaptiveDetector, AdaptiveResult, LightingCondition, LightingSpec, LightingStats};
+
+use super::run::LightingMode;
 
 /// How raw hits are grouped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -63,6 +67,16 @@ pub struct Args {
     /// Write annotated images here (windows thin, person boxes thick).
     #[arg(long)]
     pub draw: Option<PathBuf>,
+    /// Lighting adaptation: `off` is the plain detector (OpenCV's results); `auto` analyses each image and
+    /// denoises dark ones, removes veiling glare and masks glare regions. The analysis is reported either way.
+    #[arg(long, value_enum, default_value_t = LightingMode::Off)]
+    pub lighting: LightingMode,
+    /// With --lighting auto: adaptive measures to switch off (denoise, tone, glare_mask, thresholds).
+    #[arg(long, value_delimiter = ',')]
+    pub without: Vec<String>,
+    /// With --lighting auto: settings KEY=VALUE (see `sunlit eval --adapt`).
+    #[arg(long, value_delimiter = ',')]
+    pub adapt: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -74,10 +88,20 @@ struct DetOut {
 }
 
 #[derive(Serialize)]
+struct LightingOut {
+    #[serde(flatten)]
+    stats: LightingStats,
+    condition: LightingCondition,
+    /// Adaptive measures that ran (empty with --lighting off).
+    applied: Vec<&'static str>,
+}
+
+#[derive(Serialize)]
 struct ImageOut<'a> {
     image: &'a str,
     width: usize,
     height: usize,
+    lighting: LightingOut,
     detections: Vec<DetOut>,
 }
 
@@ -116,7 +140,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .grouping(grouping(args)?)
         .build()
         .context("detector options")?;
+    let lighting = LightingSpec::default();
+    let adaptive = match args.lighting {
+        LightingMode::Auto => Some(AdaptiveDetector::new(
+            model.clone(),
+            spec.clone(),
+            lighting,
+            super::eval_light::adaptive_options(&args.without, &args.adapt)?,
+        )?),
+        LightingMode::Off => None,
+    };
     let detector = Detector::new(model, spec)?;
+    // The plain detector, reporting the analysis it did not act on.
+    let plain = |stats: LightingStats, dets: Vec<Detection>| AdaptiveResult {
+        condition: lighting.classify(&stats),
+        stats,
+        detections: dets,
+        applied: Vec::new(),
+        masked: 0,
+    };
     if let Some(d) = &args.draw {
         std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
     }
@@ -124,32 +166,37 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut failures = 0;
     let stdout = std::io::stdout();
     for path in &args.images {
-        let result = (|| -> anyhow::Result<(Image<Rgb8>, Vec<Detection>)> {
-            if args.ir {
+        let result = (|| -> anyhow::Result<(Image<Rgb8>, AdaptiveResult)> {
+            let ctx = || path.display().to_string();
+            let grey = if args.ir {
                 let ir = sunlit_io::image_io::read_ir16(path)?;
-                let grey = ir_to_gray8(&ir, &mapping);
-                let dets = detector
-                    .detect_gray(&grey)
-                    .with_context(|| path.display().to_string())?;
-                Ok((grey.to_rgb(), dets))
+                Some(ir_to_gray8(&ir, &mapping))
             } else {
                 match sunlit_io::image_io::read_image8(path)? {
-                    Image8::Gray(grey) => {
-                        let dets = detector
-                            .detect_gray(&grey)
-                            .with_context(|| path.display().to_string())?;
-                        Ok((grey.to_rgb(), dets))
-                    }
+                    Image8::Gray(grey) => Some(grey),
                     Image8::Rgb(rgb) => {
-                        let dets = detector
-                            .detect_rgb(&rgb)
-                            .with_context(|| path.display().to_string())?;
-                        Ok((rgb, dets))
+                        let r = match &adaptive {
+                            Some(a) => a.detect_rgb(&rgb).with_context(ctx)?,
+                            None => plain(
+                                LightingStats::measure(&rgb).with_context(ctx)?,
+                                detector.detect_rgb(&rgb).with_context(ctx)?,
+                            ),
+                        };
+                        return Ok((rgb, r));
                     }
                 }
-            }
+            };
+            let grey = grey.expect("grey branch");
+            let r = match &adaptive {
+                Some(a) => a.detect_gray(&grey).with_context(ctx)?,
+                None => plain(
+                    LightingStats::measure_gray(&grey).with_context(ctx)?,
+                    detector.detect_gray(&grey).with_context(ctx)?,
+                ),
+            };
+            Ok((grey.to_rgb(), r))
         })();
-        let (img, dets) = match result {
+        let (img, r) = match result {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {e:#}");
@@ -157,10 +204,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 continue;
             }
         };
+        let dets = r.detections;
         let out = ImageOut {
             image: &path.to_string_lossy(),
             width: img.width(),
             height: img.height(),
+            lighting: LightingOut {
+                stats: r.stats,
+                condition: r.condition,
+                applied: r.applied,
+            },
             detections: dets
                 .iter()
                 .map(|d| DetOut {

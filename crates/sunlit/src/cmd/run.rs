@@ -82,7 +82,8 @@ pub struct Args {
     /// SVM hit threshold of the detectors.
     #[arg(long, default_value_t = 0.0)]
     pub hit_threshold: f64,
-    /// Lighting adaptation (colour/IR weights from the measured lighting).
+    /// Lighting adaptation: colour/IR weights from the measured lighting, and lighting-adaptive colour detection
+    /// (denoising in the dark, veiling-glare removal and glare masking; see `sunlit detect --lighting`).
     #[arg(long, value_enum, default_value_t = LightingMode::Auto)]
     pub lighting: LightingMode,
     /// Follow this track id instead of the nearest person.
@@ -316,7 +317,7 @@ impl Outputs {
             o.follow,
             "frame,timestamp_ns,status,track_id,x_m,z_m,vx_mps,vz_mps,people_in_view"
         )?;
-        writeln!(o.lighting, "frame,timestamp_ns,mean_luminance,saturated_share,dark_share,noise_sigma,condition,weight_color,weight_ir")?;
+        writeln!(o.lighting, "frame,timestamp_ns,mean_luminance,exposure_ev,clipped_share,crushed_share,noise_sigma,glare_share,condition,weight_color,weight_ir")?;
         Ok(o)
     }
 
@@ -354,13 +355,15 @@ impl Outputs {
             let s = &l.stats;
             writeln!(
                 self.lighting,
-                "{},{},{:.2},{:.4},{:.4},{:.3},{},{:.2},{:.2}",
+                "{},{},{:.2},{:.3},{:.4},{:.4},{:.3},{:.4},{},{:.2},{:.2}",
                 r.frame,
                 r.timestamp_ns,
                 s.mean_luminance,
-                s.saturated_share,
-                s.dark_share,
+                s.exposure_ev,
+                s.clipped_share,
+                s.crushed_share,
                 s.noise_sigma,
+                s.glare_share,
                 serde_json::to_value(l.condition)?.as_str().unwrap_or("?"),
                 l.weights.color,
                 l.weights.ir

@@ -10,6 +10,7 @@ use sunlit_hog::HogParams;
 use sunlit_train::hog::HogFeatures;
 use sunlit_train::model::SunlitModel;
 use sunlit_train::svm::{Loss, SvmOptions};
+use sunlit_train::augment::Augmented;
 use sunlit_train::train::{train, ImageSet, Progress, TrainOptions};
 
 /// Options of `sunlit train`.
@@ -72,6 +73,20 @@ pub struct Args {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Augmentation: `lighting` adds, for every positive and negative image, one copy per
+    /// --augment-conditions under simulated light (seeded by --seed), so the SVM learns people in the dark and
+    /// against the sun, and that flare and noise are not people.
+    #[arg(long, value_enum, default_value_t = AugmentArg::None)]
+    pub augment: AugmentArg,
+    /// Simulated conditions of --augment lighting.
+    #[arg(long, value_delimiter = ',', default_values_t = vec!["dark".to_string(), "direct".to_string(), "overexposed".to_string()])]
+    pub augment_conditions: Vec<String>,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AugmentArg {
+    None,
+    Lighting,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -204,6 +219,39 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let ns = ImageSet {
         names: neg.iter().map(|p| file_name(p)).collect(),
         load: &nl,
+    };
+    let conds: Vec<sunlit_light::SimCondition> = if args.augment == AugmentArg::Lighting {
+        args.augment_conditions
+            .iter()
+            .map(|c| sunlit_light::SimCondition::parse(c))
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let tags: Vec<&str> = conds.iter().map(|c| c.name()).collect();
+    let seed = args.seed;
+    let relight = |img: Image<Rgb8>, item: usize, copy: usize| {
+        let s = seed.wrapping_mul(0x9E37_79B9).wrapping_add((item * 64 + copy) as u64);
+        sunlit_light::simulate(&img, conds[copy], s).unwrap_or(img)
+    };
+    let (pa, na) = (
+        Augmented::new(&ps, &tags, &relight),
+        Augmented::new(&ns, &tags, &relight),
+    );
+    let (pal, nal) = (|i: usize| pa.load(i), |i: usize| na.load(i));
+    let (ps, ns) = if conds.is_empty() {
+        (ps, ns)
+    } else {
+        (
+            ImageSet {
+                names: pa.names(),
+                load: &pal,
+            },
+            ImageSet {
+                names: na.names(),
+                load: &nal,
+            },
+        )
     };
     let data = format!(
         "positives: {} ({} files); negatives: {} ({} files)",
