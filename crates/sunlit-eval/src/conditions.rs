@@ -71,7 +71,12 @@ impl Confusion {
     /// Share on the diagonal (`None` when empty).
     pub fn accuracy(&self) -> Option<f64> {
         let t = self.total();
-        (t > 0).then(|| (0..self.labels.len()).map(|i| self.counts[i][i]).sum::<usize>() as f64 / t as f64)
+        (t > 0).then(|| {
+            (0..self.labels.len())
+                .map(|i| self.counts[i][i])
+                .sum::<usize>() as f64
+                / t as f64
+        })
     }
 
     /// Aligned text: rows expected, columns predicted, then the accuracy.
@@ -84,7 +89,13 @@ impl Confusion {
     /// assert!(c.table().contains("accuracy 0.500"));
     /// ```
     pub fn table(&self) -> String {
-        let w = self.labels.iter().map(|l| l.len()).max().unwrap_or(0).max(8);
+        let w = self
+            .labels
+            .iter()
+            .map(|l| l.len())
+            .max()
+            .unwrap_or(0)
+            .max(8);
         let mut s = format!("{:<w$}", "expected \\ got");
         for l in &self.labels {
             let _ = write!(s, "  {l:>w$}");
@@ -100,7 +111,8 @@ impl Confusion {
         let _ = writeln!(
             s,
             "accuracy {} ({} frames)",
-            self.accuracy().map_or_else(|| "–".into(), |a| format!("{a:.3}")),
+            self.accuracy()
+                .map_or_else(|| "–".into(), |a| format!("{a:.3}")),
             self.total()
         );
         s

@@ -70,7 +70,11 @@ fn veil_removal_640x480(b: Bencher) {
 #[divan::bench(args = ["clean", "dark", "direct", "overexposed"])]
 fn plain_detect_640x480(b: Bencher, c: &str) {
     let img = frame(SimCondition::parse(c).unwrap());
-    let d = Detector::new(Model::builtin("opencv-default").unwrap(), DetectorSpec::default()).unwrap();
+    let d = Detector::new(
+        Model::builtin("opencv-default").unwrap(),
+        DetectorSpec::default(),
+    )
+    .unwrap();
     b.bench(|| d.detect_rgb(black_box(&img)).unwrap());
 }
 

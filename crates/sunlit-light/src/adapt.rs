@@ -21,7 +21,10 @@ pub struct Tone {
 impl std::fmt::Debug for Tone {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Tone")
-            .field("lut[0,1024,2048,4095]", &[self.lut[0], self.lut[1024], self.lut[2048], self.lut[4095]])
+            .field(
+                "lut[0,1024,2048,4095]",
+                &[self.lut[0], self.lut[1024], self.lut[2048], self.lut[4095]],
+            )
             .finish()
     }
 }
@@ -243,12 +246,9 @@ mod tests {
 
     #[test]
     fn identity_without_smoothing_is_luma() {
-        let img = Image::<Rgb8>::from_vec(
-            7,
-            5,
-            (0..35 * 3).map(|i| ((i * 37) % 256) as u8).collect(),
-        )
-        .unwrap();
+        let img =
+            Image::<Rgb8>::from_vec(7, 5, (0..35 * 3).map(|i| ((i * 37) % 256) as u8).collect())
+                .unwrap();
         let g = denoise_gray(&img, 0, &Tone::identity());
         let want = img.to_gray();
         for (a, b) in g.as_slice().iter().zip(want.as_slice()) {
@@ -265,7 +265,9 @@ mod tests {
         let noisy = Image::<Gray8>::from_vec(
             64,
             64,
-            (0..64 * 64).map(|i| if (i * 7919) % 13 < 6 { 90 } else { 110 }).collect(),
+            (0..64 * 64)
+                .map(|i| if (i * 7919) % 13 < 6 { 90 } else { 110 })
+                .collect(),
         )
         .unwrap();
         let sd = |g: &Image<Gray8>| {
@@ -277,9 +279,15 @@ mod tests {
         assert!(sd(&s) < 0.5 * sd(&noisy), "{} {}", sd(&s), sd(&noisy));
         // Tiny images do not panic.
         for (w, h) in [(1, 1), (2, 3), (4, 1)] {
-            assert_eq!(denoise_gray8(&Image::filled(w, h, 9), 2, &Tone::identity()).size(), (w, h));
+            assert_eq!(
+                denoise_gray8(&Image::filled(w, h, 9), 2, &Tone::identity()).size(),
+                (w, h)
+            );
         }
-        assert_eq!(denoise_gray(&Image::new(0, 0), 2, &Tone::identity()).size(), (0, 0));
+        assert_eq!(
+            denoise_gray(&Image::new(0, 0), 2, &Tone::identity()).size(),
+            (0, 0)
+        );
     }
 
     #[test]
@@ -288,7 +296,9 @@ mod tests {
         let clean = Image::<Rgb8>::from_vec(
             64,
             64,
-            (0..64 * 64 * 3).map(|i| if (i / 3 / 8) % 2 == 0 { 10 } else { 120 }).collect(),
+            (0..64 * 64 * 3)
+                .map(|i| if (i / 3 / 8) % 2 == 0 { 10 } else { 120 })
+                .collect(),
         )
         .unwrap();
         let veiled = Image::<Rgb8>::from_vec(
@@ -311,7 +321,12 @@ mod tests {
                 .unwrap()
         };
         // The darkest surface's own light is taken for veil too (dark-channel prior): code 10 may go to 0.
-        assert!(err(&back) <= 10, "{} vs veiled {}", err(&back), err(&veiled));
+        assert!(
+            err(&back) <= 10,
+            "{} vs veiled {}",
+            err(&back),
+            err(&veiled)
+        );
         assert!(err(&veiled) > 50);
         assert_eq!(remove_veil(&Image::new(0, 0), 1.0).size(), (0, 0));
         assert_eq!(remove_veil(&Image::filled(1, 1, 255), 1.0).size(), (1, 1));

@@ -131,7 +131,8 @@ impl LightingStats {
             return 0.0;
         }
         let first = |lo: f64| ((lo / m.cell_px - 0.5).ceil().max(0.0)) as usize;
-        let last = |hi: f64, n: usize| (((hi / m.cell_px - 0.5).floor()) as isize).min(n as isize - 1);
+        let last =
+            |hi: f64, n: usize| (((hi / m.cell_px - 0.5).floor()) as isize).min(n as isize - 1);
         let (x0, x1) = (first(b.x), last(b.right(), m.nx));
         let (y0, y1) = (first(b.y), last(b.bottom(), m.ny));
         let (mut n, mut k) = (0usize, 0usize);
@@ -507,7 +508,10 @@ mod tests {
         assert_eq!(s.glare_regions.len(), 1, "{s:?}");
         let g = s.glare_regions[0].bbox;
         let (cx, cy) = g.center();
-        assert!((cx - 500.0).abs() < 20.0 && (cy - 100.0).abs() < 20.0, "{g:?}");
+        assert!(
+            (cx - 500.0).abs() < 20.0 && (cy - 100.0).abs() < 20.0,
+            "{g:?}"
+        );
         assert!(s.glare_overlap(&BBox::new(480.0, 80.0, 40.0, 40.0)) > 0.99);
         assert!(s.glare_overlap(&g) > 0.5);
         assert_eq!(s.glare_overlap(&BBox::new(0.0, 300.0, 50.0, 100.0)), 0.0);

@@ -249,8 +249,16 @@ impl AdaptiveDetector {
             _ => {
                 let (radius, tone) = match condition {
                     LightingCondition::Dark => (
-                        if o.denoise { Self::dark_radius(&stats) } else { 0 },
-                        if o.tone { self.dark_tone(&stats) } else { Tone::identity() },
+                        if o.denoise {
+                            Self::dark_radius(&stats)
+                        } else {
+                            0
+                        },
+                        if o.tone {
+                            self.dark_tone(&stats)
+                        } else {
+                            Tone::identity()
+                        },
                     ),
                     LightingCondition::Glare if o.tone => (0, self.glare_tone(&stats)),
                     LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
@@ -261,8 +269,8 @@ impl AdaptiveDetector {
                 if radius > 0 {
                     applied.push("denoise");
                 }
-                let toned = o.tone
-                    && (condition != LightingCondition::Overexposed || o.over_gamma != 1.0);
+                let toned =
+                    o.tone && (condition != LightingCondition::Overexposed || o.over_gamma != 1.0);
                 if toned {
                     applied.push("tone");
                 }

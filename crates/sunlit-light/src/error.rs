@@ -18,12 +18,7 @@ pub enum LightError {
     Hog(#[from] sunlit_hog::HogError),
 }
 
-pub(crate) fn check_range(
-    field: &'static str,
-    v: f64,
-    lo: f64,
-    hi: f64,
-) -> Result<(), LightError> {
+pub(crate) fn check_range(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), LightError> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {

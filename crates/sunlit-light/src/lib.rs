@@ -39,5 +39,6 @@ pub use analysis::{
 pub use detect::{AdaptiveDetector, AdaptiveOptions, AdaptiveResult};
 pub use error::LightError;
 pub use simulate::{
-    apply, apply_with_subjects, render_ir, simulate, simulate_with_subjects, Degradation, SimCondition, Sun,
+    apply, apply_with_subjects, render_ir, simulate, simulate_with_subjects, Degradation,
+    SimCondition, Sun,
 };

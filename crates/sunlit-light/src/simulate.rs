@@ -215,7 +215,12 @@ fn sample_sun(r: &mut Rng, w: usize, h: usize, diag: f64, y_lo: f64, y_hi: f64) 
     let (x, y) = (r.range(0.1, 0.9) * wf, r.range(y_lo, y_hi) * hf);
     let (cx, cy) = (wf / 2.0, hf / 2.0);
     let n = 3 + (r.unit() * 3.0) as usize;
-    let tints = [[1.0, 0.6, 0.3], [0.4, 1.0, 0.5], [0.6, 0.45, 1.0], [1.0, 0.9, 0.6]];
+    let tints = [
+        [1.0, 0.6, 0.3],
+        [0.4, 1.0, 0.5],
+        [0.6, 0.45, 1.0],
+        [1.0, 0.9, 0.6],
+    ];
     let ghosts = (0..n)
         .map(|_| {
             // Ghosts lie on the line from the source through the optical centre.
@@ -489,7 +494,10 @@ mod tests {
         let v: Vec<f64> = dark.as_slice().iter().map(|&v| v as f64).collect();
         let m = v.iter().sum::<f64>() / v.len() as f64;
         let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-        assert!(sd / m > 0.05, "dark frame should be visibly noisy: mean {m} sd {sd}");
+        assert!(
+            sd / m > 0.05,
+            "dark frame should be visibly noisy: mean {m} sd {sd}"
+        );
         let over = simulate(&ramp(200, 100), SimCondition::Overexposed, 1).unwrap();
         let clipped = over.as_slice().iter().filter(|&&v| v == 255).count();
         assert!(clipped as f64 > 0.3 * over.as_slice().len() as f64);
@@ -501,7 +509,10 @@ mod tests {
         let d = Degradation::sample(SimCondition::Direct, 160, 120, 5);
         let s = d.sun.clone().unwrap();
         let out = apply(&img, &d).unwrap();
-        let (sx, sy) = (s.x.clamp(0.0, 159.0) as usize, s.y.clamp(0.0, 119.0) as usize);
+        let (sx, sy) = (
+            s.x.clamp(0.0, 159.0) as usize,
+            s.y.clamp(0.0, 119.0) as usize,
+        );
         let near = out.pixel(sx, sy).unwrap()[0];
         assert!(near > 200, "{near}");
         assert!(mean_luma(&out) > 35.0);

@@ -45,7 +45,7 @@ fn black_white_and_single_colour_frames_give_a_report_and_nothing() {
     }
     assert!(d.detect_rgb(&Image::new(0, 0)).is_err());
     assert!(d.detect_gray(&Image::<Gray8>::new(10, 10)).is_err()); // smaller than the window
-    // Thin frames: the analysis copes.
+                                                                   // Thin frames: the analysis copes.
     for (w, h) in [(1, 1), (1, 5000), (5000, 1)] {
         let s = LightingStats::measure(&Image::filled(w, h, 77)).unwrap();
         assert!(finite(&serde_json::to_value(&s).unwrap()));
@@ -70,7 +70,11 @@ fn scene(seed: u64) -> Image<Rgb8> {
                 (r / 300 % 200) as usize,
                 20 + (r / 60_000 % 60) as usize,
                 20 + (r / 3_600_000 % 90) as usize,
-                [(r >> 40) as u8 / 2 + 30, (r >> 48) as u8 / 2 + 30, (r >> 56) as u8 / 2 + 30],
+                [
+                    (r >> 40) as u8 / 2 + 30,
+                    (r >> 48) as u8 / 2 + 30,
+                    (r >> 56) as u8 / 2 + 30,
+                ],
             )
         })
         .collect();
@@ -104,7 +108,8 @@ fn accuracy(images: &[Image<Rgb8>]) -> (f64, Vec<(SimCondition, LightingConditio
     let (mut ok, mut n, mut wrong) = (0, 0, Vec::new());
     for (i, img) in images.iter().enumerate() {
         for c in conds {
-            let got = spec.classify(&LightingStats::measure(&simulate(img, c, i as u64).unwrap()).unwrap());
+            let got = spec
+                .classify(&LightingStats::measure(&simulate(img, c, i as u64).unwrap()).unwrap());
             n += 1;
             if got == c.expected() {
                 ok += 1;
@@ -146,7 +151,11 @@ fn analysis_tells_simulated_conditions_apart_on_photographs() {
     // Raw photographs (no people pasted) are harder than the validation scenes: some are hazy with bright
     // highlights and read as glare when clean. Measured 0.81 at the default thresholds.
     let (acc, wrong) = accuracy(&imgs);
-    assert!(acc >= 0.75, "accuracy {acc} on {} photos: {wrong:?}", imgs.len());
+    assert!(
+        acc >= 0.75,
+        "accuracy {acc} on {} photos: {wrong:?}",
+        imgs.len()
+    );
 }
 
 #[test]
@@ -177,5 +186,8 @@ fn adaptive_detection_finds_a_person_in_the_dark_that_plain_detection_misses_les
         assert!(r.applied.contains(&"denoise"));
         auto_hits += hit(&r.detections);
     }
-    assert!(auto_hits >= plain_hits, "auto {auto_hits} plain {plain_hits}");
+    assert!(
+        auto_hits >= plain_hits,
+        "auto {auto_hits} plain {plain_hits}"
+    );
 }

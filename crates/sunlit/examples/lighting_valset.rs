@@ -22,7 +22,10 @@ fn images(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             matches!(
-                p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
                 Some("png" | "jpg" | "jpeg")
             )
         })
@@ -35,7 +38,9 @@ fn images(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 fn name(p: &Path) -> String {
-    p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 fn main() -> anyhow::Result<()> {
@@ -51,7 +56,9 @@ fn main() -> anyhow::Result<()> {
             "--seed" => seed = val()?.parse()?,
             "--passes" => passes = val()?.parse()?,
             "--people" => people = val()?.parse()?,
-            other => bail!("unknown argument {other} (--pos --neg --out [--seed --passes --people])"),
+            other => {
+                bail!("unknown argument {other} (--pos --neg --out [--seed --passes --people])")
+            }
         }
     }
     let (pos, neg, out) = (
@@ -64,8 +71,16 @@ fn main() -> anyhow::Result<()> {
     let nn: Vec<String> = neg.iter().map(|p| name(p)).collect();
     let (_, held) = split_sets(&pn, &nn, 0.2, seed)?;
     let read = |p: &Path| -> anyhow::Result<Image<Rgb8>> { Ok(sunlit_io::image_io::read_rgb8(p)?) };
-    let crops: Vec<Image<Rgb8>> = held.positives.iter().map(|&i| read(&pos[i])).collect::<Result<_, _>>()?;
-    let bgs: Vec<Image<Rgb8>> = held.negatives.iter().map(|&i| read(&neg[i])).collect::<Result<_, _>>()?;
+    let crops: Vec<Image<Rgb8>> = held
+        .positives
+        .iter()
+        .map(|&i| read(&pos[i]))
+        .collect::<Result<_, _>>()?;
+    let bgs: Vec<Image<Rgb8>> = held
+        .negatives
+        .iter()
+        .map(|&i| read(&neg[i]))
+        .collect::<Result<_, _>>()?;
     std::fs::create_dir_all(out.join("images"))?;
     let mut gt = String::new();
     let mut frame = 0;
@@ -84,7 +99,9 @@ fn main() -> anyhow::Result<()> {
                 .iter()
                 .map(|b| serde_json::json!({"box": [b.x, b.y, b.w, b.h]}))
                 .collect();
-            gt.push_str(&serde_json::json!({"frame": frame, "image": file, "boxes": boxes}).to_string());
+            gt.push_str(
+                &serde_json::json!({"frame": frame, "image": file, "boxes": boxes}).to_string(),
+            );
             gt.push('\n');
         }
     }

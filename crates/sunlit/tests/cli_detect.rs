@@ -105,3 +105,50 @@ fn detects_people_in_colour_and_ir_and_reports_bad_files() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("opencv-default"));
 }
+
+#[test]
+fn lighting_auto_reports_the_analysis_and_survives_black_white_and_flat_frames() {
+    let tmp = TempDir::new("cli-detect-light");
+    let mut files = Vec::new();
+    for (name, rgb) in [
+        ("black", [0u8; 3]),
+        ("white", [255; 3]),
+        ("teal", [0, 128, 128]),
+    ] {
+        let img =
+            sunlit_core::Image::<sunlit_core::Rgb8>::from_vec(640, 480, rgb.repeat(640 * 480))
+                .unwrap();
+        let p = tmp.path().join(format!("{name}.png"));
+        sunlit_io::image_io::write_png(&p, &img).unwrap();
+        files.push(p);
+    }
+    for mode in ["off", "auto"] {
+        let mut args = vec!["detect", "--lighting", mode];
+        args.extend(files.iter().map(|p| p.to_str().unwrap()));
+        let o = sunlit(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = lines(&o.stdout);
+        assert_eq!(out.len(), 3);
+        let want = ["dark", "overexposed", "normal"];
+        for (v, cond) in out.iter().zip(want) {
+            assert_eq!(v["detections"].as_array().unwrap().len(), 0, "{v}");
+            assert_eq!(v["lighting"]["condition"], cond, "{v}");
+            for k in [
+                "mean_luminance",
+                "exposure_ev",
+                "noise_sigma",
+                "clipped_share",
+                "crushed_share",
+            ] {
+                assert!(
+                    v["lighting"][k].as_f64().is_some_and(f64::is_finite),
+                    "{k}: {v}"
+                );
+            }
+        }
+        assert_eq!(
+            out[0]["lighting"]["applied"].as_array().unwrap().is_empty(),
+            mode == "off"
+        );
+    }
+}

@@ -14,7 +14,9 @@ use sunlit_core::{Detection, Image, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_hog::{Detector, DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;
-use sunlit_light::{AdaptiveDetector, AdaptiveResult, LightingCondition, LightingSpec, LightingStats};
+use sunlit_light::{
+    AdaptiveDetector, AdaptiveResult, LightingCondition, LightingSpec, LightingStats,
+};
 
 use super::run::LightingMode;
 

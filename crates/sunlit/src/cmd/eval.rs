@@ -156,7 +156,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let r = evaluate(&gt, &sets, &spec)?;
     if !args.simulate.is_empty() {
-        extra.insert(0, ("conditions.txt".into(), super::eval_light::condition_table(&r)));
+        extra.insert(
+            0,
+            (
+                "conditions.txt".into(),
+                super::eval_light::condition_table(&r),
+            ),
+        );
     }
     print!("{}", report::table(&r));
     for s in &r.sets {
@@ -195,7 +201,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let mut files = render_outputs(&r)?;
         files.extend(extra.into_iter().map(|(n, t)| (n, t.into_bytes())));
         for (name, img) in &samples {
-            files.push((format!("sample_{name}.png"), { use sunlit_io::image_io::PngImage; img.to_png()? }));
+            files.push((format!("sample_{name}.png"), {
+                use sunlit_io::image_io::PngImage;
+                img.to_png()?
+            }));
         }
         std::fs::create_dir_all(out)
             .with_context(|| format!("{}: cannot create folder", out.display()))?;

@@ -12,8 +12,8 @@ use sunlit_eval::conditions::{replicate, Confusion};
 use sunlit_eval::evaluate::PredictionSet;
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping};
 use sunlit_light::{
-    render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingSpec,
-    SimCondition,
+    render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition,
+    LightingSpec, SimCondition,
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
@@ -108,7 +108,11 @@ pub fn fuse_by_weight(
         match best {
             Some((k, _)) => {
                 ir_used[k] = true;
-                let d = if ir[k].score >= c.score * color_weight { ir[k] } else { *c };
+                let d = if ir[k].score >= c.score * color_weight {
+                    ir[k]
+                } else {
+                    *c
+                };
                 out.push(d);
             }
             None if color_weight >= 0.75 && c.score >= lone_score => out.push(*c),
@@ -154,11 +158,7 @@ pub fn condition_table(r: &sunlit_eval::evaluate::EvalReport) -> String {
     s
 }
 
-
-pub fn simulated(
-    args: &Args,
-    gt: &GroundTruth,
-) -> anyhow::Result<Simulated> {
+pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let conds = conditions(&args.simulate)?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let plain = Detector::new(model.clone(), DetectorSpec::default())?;

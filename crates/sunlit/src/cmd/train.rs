@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunlit_core::{Image, Rgb8};
 use sunlit_hog::HogParams;
+use sunlit_train::augment::Augmented;
 use sunlit_train::hog::HogFeatures;
 use sunlit_train::model::SunlitModel;
 use sunlit_train::svm::{Loss, SvmOptions};
-use sunlit_train::augment::Augmented;
 use sunlit_train::train::{train, ImageSet, Progress, TrainOptions};
 
 /// Options of `sunlit train`.
@@ -231,7 +231,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let tags: Vec<&str> = conds.iter().map(|c| c.name()).collect();
     let seed = args.seed;
     let relight = |img: Image<Rgb8>, item: usize, copy: usize| {
-        let s = seed.wrapping_mul(0x9E37_79B9).wrapping_add((item * 64 + copy) as u64);
+        let s = seed
+            .wrapping_mul(0x9E37_79B9)
+            .wrapping_add((item * 64 + copy) as u64);
         sunlit_light::simulate(&img, conds[copy], s).unwrap_or(img)
     };
     let (pa, na) = (
