@@ -218,8 +218,7 @@ pub fn remove_veil(img: &Image<Rgb8>, strength: f64) -> Image<Rgb8> {
             *v = (s * (top * (1.0 - ty) + bot * ty)).min(0.95);
         }
         let r = y * w * 3;
-        for x in 0..w {
-            let v = vrow[x];
+        for (x, &v) in vrow.iter().enumerate() {
             let k = 1.0 / (1.0 - v);
             for c in 0..3 {
                 let i = r + x * 3 + c;

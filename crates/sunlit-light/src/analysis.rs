@@ -314,7 +314,7 @@ fn glare_regions(
         let bh = ((y1 + 1) as f64 * cell_px).min(h as f64) - by;
         out.push((BBox::new(bx, by, bw.max(1.0), bh.max(1.0)), count));
     }
-    out.sort_by(|a, b| b.1.cmp(&a.1));
+    out.sort_by_key(|r| std::cmp::Reverse(r.1));
     out
 }
 

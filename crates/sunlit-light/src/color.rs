@@ -38,9 +38,12 @@ pub fn linear_to_srgb8(v: f32) -> u8 {
             .collect()
     });
     // The darkest codes matter in the dark: below the table's first bin use the exact linear segment.
-    // `!(v >= ..)` also sends NaN to 0.
-    if !(v >= 1.0 / (1usize << ENC_BITS) as f32) {
-        return (v.max(0.0) * 12.92 * 255.0).round() as u8;
+    if v.is_nan() || v < 1.0 / (1usize << ENC_BITS) as f32 {
+        return if v.is_nan() {
+            0
+        } else {
+            (v.max(0.0) * 12.92 * 255.0).round() as u8
+        };
     }
     let i = ((v.min(1.0) * (1usize << ENC_BITS) as f32) as usize).min((1usize << ENC_BITS) - 1);
     lut[i]
