@@ -14,8 +14,8 @@ use sunlit_hog::{Detector, DetectorSpec, Model};
 pub struct AdaptiveOptions {
     /// Dark: detect on luma smoothed by a binomial filter (radius 1 or 2 by the measured noise).
     pub denoise: bool,
-    /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; glare frames lose the
-    /// veiling-glare pedestal; overexposed frames get their compressed highlights expanded.
+    /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; overexposed frames get
+    /// their compressed highlights expanded when `over_gamma` ≠ 1.
     pub tone: bool,
     /// Glare: drop detections whose box lies mostly inside clipped glare regions.
     pub glare_mask: bool,
@@ -46,7 +46,9 @@ impl Default for AdaptiveOptions {
             // Measured: expanding highlights (1.6) and masking clipped cells both cost F1 on overexposed frames;
             // the plain detector does best there, so 1 (off) is the default.
             over_gamma: 1.0,
-            veil_removal: 0.9,
+            // Measured on the validation scenes: +0.03 / +0.05 F1 (direct / backlit) on the 40 tuning images,
+            // −0.03 / −0.02 on all 102 with another seed. Not robust, so off by default.
+            veil_removal: 0.0,
         }
     }
 }
@@ -169,11 +171,6 @@ impl AdaptiveDetector {
         Tone::stretch(lo, hi, self.o.dark_gamma).unwrap_or_else(|_| Tone::identity())
     }
 
-    /// Glare: the lifted black level (veiling glare) is subtracted.
-    fn glare_tone(&self, s: &LightingStats) -> Tone {
-        Tone::stretch(s.p01.min(200.0), 255.0, 1.0).unwrap_or_else(|_| Tone::identity())
-    }
-
     fn over_tone(&self, s: &LightingStats) -> Tone {
         Tone::stretch(s.p01.min(200.0), 255.0, self.o.over_gamma)
             .unwrap_or_else(|_| Tone::identity())
@@ -219,17 +216,13 @@ impl AdaptiveDetector {
                 let d = self.detector(condition, &mut applied);
                 d.detect_rgb(&remove_veil(img, o.veil_removal))?
             }
-            LightingCondition::Glare | LightingCondition::Overexposed => {
+            // A global black-level stretch of glare frames measured worse than nothing (it is not offered).
+            LightingCondition::Glare => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Overexposed => {
                 let d = self.detector(condition, &mut applied);
-                let over = condition == LightingCondition::Overexposed;
-                if o.tone && !(over && o.over_gamma == 1.0) {
+                if o.tone && o.over_gamma != 1.0 {
                     applied.push("tone");
-                    let t = if condition == LightingCondition::Glare {
-                        self.glare_tone(&stats)
-                    } else {
-                        self.over_tone(&stats)
-                    };
-                    d.detect_rgb(&tone_rgb(img, &t))?
+                    d.detect_rgb(&tone_rgb(img, &self.over_tone(&stats)))?
                 } else {
                     d.detect_rgb(img)?
                 }
@@ -260,7 +253,6 @@ impl AdaptiveDetector {
                             Tone::identity()
                         },
                     ),
-                    LightingCondition::Glare if o.tone => (0, self.glare_tone(&stats)),
                     LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
                         (0, self.over_tone(&stats))
                     }
