@@ -326,3 +326,44 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     ];
     Ok((out_gt, sets, extra, samples))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn det(x: f64, score: f64) -> Detection {
+        let b = sunlit_core::BBox::new(x, 0.0, 64.0, 128.0);
+        Detection {
+            window: b,
+            person: b,
+            score,
+        }
+    }
+
+    #[test]
+    fn fusion_follows_the_colour_weight() {
+        let color = [det(0.0, 1.0), det(200.0, 0.9)];
+        let ir = [det(2.0, 0.8), det(400.0, 0.7)];
+        // Trusted colour: the shared person once, plus each lone detection.
+        let all = fuse_by_weight(&color, &ir, 1.0, 0.5);
+        assert_eq!(all.len(), 3);
+        // Untrusted colour (dark): IR alone, whatever colour says.
+        let dark = fuse_by_weight(&color, &ir, 0.0, 0.5);
+        assert_eq!(dark.len(), 2);
+        assert!(dark.iter().all(|d| d.window.x != 200.0));
+        // Weak lone detections are dropped when both modalities are trusted.
+        assert_eq!(fuse_by_weight(&[det(0.0, 0.2)], &[], 1.0, 0.5).len(), 0);
+    }
+
+    #[test]
+    fn measures_switch_off_by_name_and_settings_parse() {
+        let o = adaptive_options(&["denoise".into()], &["hit_dark=-0.2".into()]).unwrap();
+        assert!(!o.denoise && o.tone);
+        assert_eq!(o.hit_offset[0], -0.2);
+        assert!(adaptive_options(&["magic".into()], &[]).is_err());
+        assert!(adaptive_options(&[], &["dark_gamma".into()]).is_err());
+        assert!(adaptive_options(&[], &["hit_dark=x".into()]).is_err());
+        assert!(conditions(&["all".into()]).unwrap().len() == 7);
+        assert!(conditions(&["fog".into()]).is_err());
+    }
+}
