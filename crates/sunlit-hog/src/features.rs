@@ -223,7 +223,22 @@ fn bin_row(
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::simd::has_avx2() {
+        if crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); the kernel touches indices < n - n % 16 of slices of length >= n.
+            unsafe {
+                bin_row_avx512(
+                    &dx[..n],
+                    &dy[..n],
+                    angle_scale,
+                    nbins,
+                    &mut g0[..n],
+                    &mut g1[..n],
+                    &mut q0[..n],
+                    &mut q1[..n],
+                )
+            };
+            done = n - n % 16;
+        } else if crate::simd::has_avx2() {
             // SAFETY: AVX2/FMA present (checked); the kernel touches indices < n - n % 8 of slices of length >= n.
             unsafe {
                 bin_row_avx2(
@@ -250,6 +265,125 @@ fn bin_row(
         &mut q0[done..n],
         &mut q1[done..n],
     );
+}
+
+/// The AVX-512 form of [`bin_row_impl`]'s arithmetic on 16 pixels (same operations, same order).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Bin16 {
+    angle_scale: f32,
+    nbins: i32,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Bin16 {
+    fn new(angle_scale: f32, nbins: i32) -> Self {
+        Self { angle_scale, nbins }
+    }
+
+    /// `(g0, g1, bin, next bin)` of gradients `(x, y)` whose squared magnitude is `m2` (`x * x + y * y`).
+    #[inline(always)]
+    unsafe fn votes(
+        self,
+        x: std::arch::x86_64::__m512,
+        y: std::arch::x86_64::__m512,
+        m2: std::arch::x86_64::__m512,
+    ) -> (
+        std::arch::x86_64::__m512,
+        std::arch::x86_64::__m512,
+        std::arch::x86_64::__m512i,
+        std::arch::x86_64::__m512i,
+    ) {
+        use std::arch::x86_64::*;
+        let ax = _mm512_abs_ps(x);
+        let ay = _mm512_abs_ps(y);
+        let mag = _mm512_sqrt_ps(m2);
+        let c = _mm512_div_ps(
+            _mm512_min_ps(ax, ay),
+            _mm512_add_ps(_mm512_max_ps(ax, ay), _mm512_set1_ps(f64::EPSILON as f32)),
+        );
+        let c2 = _mm512_mul_ps(c, c);
+        let mut a = _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(P7), c2), _mm512_set1_ps(P5));
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P3));
+        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P1));
+        a = _mm512_mul_ps(a, c);
+        let zero = _mm512_setzero_ps();
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay),
+            _mm512_set1_ps(90.0),
+            a,
+        );
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero),
+            _mm512_set1_ps(180.0),
+            a,
+        );
+        a = _mm512_mask_sub_ps(
+            a,
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero),
+            _mm512_set1_ps(360.0),
+            a,
+        );
+        let t = _mm512_sub_ps(
+            _mm512_mul_ps(
+                _mm512_mul_ps(a, _mm512_set1_ps(DEG2RAD)),
+                _mm512_set1_ps(self.angle_scale),
+            ),
+            _mm512_set1_ps(0.5),
+        );
+        let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
+        let frac = _mm512_sub_ps(t, f);
+        let nb = _mm512_set1_epi32(self.nbins);
+        let izero = _mm512_setzero_si512();
+        let mut h = _mm512_cvttps_epi32(f);
+        h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
+        h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
+        h = _mm512_min_epi32(
+            _mm512_max_epi32(h, izero),
+            _mm512_set1_epi32(self.nbins - 1),
+        );
+        let h1 = _mm512_add_epi32(h, _mm512_set1_epi32(1));
+        let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
+        (
+            _mm512_mul_ps(mag, _mm512_sub_ps(_mm512_set1_ps(1.0), frac)),
+            _mm512_mul_ps(mag, frac),
+            h,
+            h1,
+        )
+    }
+}
+
+/// [`Bin16`] over a row, whole groups of 16 pixels.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn bin_row_avx512(
+    dx: &[f32],
+    dy: &[f32],
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let n16 = dx.len() - dx.len() % 16;
+    let k16 = Bin16::new(angle_scale, nbins);
+    let mut k = 0;
+    while k < n16 {
+        let x = _mm512_loadu_ps(dx.as_ptr().add(k));
+        let y = _mm512_loadu_ps(dy.as_ptr().add(k));
+        let m2 = _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y));
+        let (a, b, h, h1) = k16.votes(x, y, m2);
+        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
+        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+        k += 16;
+    }
 }
 
 /// The AVX2 form of [`bin_row_impl`] on whole groups of 8 pixels (same operations, same order).
@@ -344,7 +478,7 @@ unsafe fn bin_row_avx2(
 /// OpenCV's tie rules: its SIMD path (columns below `simd_end`) lets B win ties, its scalar tail lets R win.
 /// `d` holds dx then dy for channels R, G, B (6 slices).
 #[inline(always)]
-fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
+fn select_rgb_impl(d: &mut [Vec<f32>; 6], from: usize, simd_end: usize) {
     let [rx, ry, gx, gy, bx, by] = d;
     let n = rx
         .len()
@@ -353,7 +487,7 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
         .min(gy.len())
         .min(bx.len())
         .min(by.len());
-    for k in 0..n {
+    for k in from..n {
         let mr = rx[k] * rx[k] + ry[k] * ry[k];
         let mg = gx[k] * gx[k] + gy[k] * gy[k];
         let mb = bx[k] * bx[k] + by[k] * by[k];
@@ -383,7 +517,7 @@ fn select_rgb_impl(d: &mut [Vec<f32>; 6], simd_end: usize) {
         ry[k] = y;
     }
 }
-dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], simd_end: usize) -> () = select_rgb_impl);
+dispatch!(fn select_rgb(d: &mut [Vec<f32>; 6], from: usize, simd_end: usize) -> () = select_rgb_impl);
 
 /// Horizontal pass for one row: every pixel adds its two weighted orientation votes to each (block column,
 /// cell column) histogram it belongs to. `starts`/`entries` are CSR: pixel `x` owns
@@ -450,6 +584,251 @@ fn scatter_row(votes: &Votes, step: usize, g0: &[f32], g1: &[f32], q0: &[u32], h
     }
 }
 
+/// The horizontal weights regrouped by pixel phase, for the AVX-512 horizontal pass: pixel `x = g * step + r`
+/// belongs to block columns `g - k` (`k < bw / step`) at in-block offset `k * step + r`, and adds `w[r][a]` times
+/// its vote to accumulator `a = k * ncx + c` (cell column `c` of block column `g - k`).
+struct Phases {
+    step: usize,
+    /// Blocks a pixel belongs to (`bw / step`).
+    m: usize,
+    ncx: usize,
+    w: Vec<[f32; 4]>,
+    /// OpenCV's default geometry (16-pixel blocks of 8-pixel cells, step 8): in the first half of a group the
+    /// second cell of the first block gets no weight, in the second half the first cell of the second block.
+    tent8: bool,
+}
+
+impl Phases {
+    /// `None` when the geometry does not fit the kernel (block width not a multiple of the step, more than four
+    /// block phases or cell columns than two, more than 15 bins) or the CPU lacks AVX-512: the scatter pass handles those.
+    fn new(spec: &HogSpec, step: usize) -> Option<Self> {
+        let bw = spec.params.block.0;
+        let ncx = spec.ncells.0;
+        let nbins = spec.params.nbins;
+        if !crate::simd::has_avx512()
+            || step == 0
+            || bw % step != 0
+            || bw / step > 2
+            || ncx > 2
+            || nbins + 1 > 16
+        {
+            return None;
+        }
+        let mut w = vec![[0f32; 4]; step];
+        for &(t, c, wt) in &spec.taps_x {
+            w[t % step][(t / step) * ncx + c] += wt;
+        }
+        let tent8 = step == 8
+            && bw == 16
+            && ncx == 2
+            && w.iter()
+                .enumerate()
+                .all(|(r, wr)| if r < 4 { wr[1] == 0.0 } else { wr[2] == 0.0 });
+        Some(Self {
+            step,
+            m: bw / step,
+            ncx,
+            w,
+            tent8,
+        })
+    }
+}
+
+/// Horizontal pass for one row without scatter: each pixel's two-bin vote becomes a 16-lane vector (bins in
+/// lanes, spare bin `nbins` for the wrap) and is multiply-added into one register accumulator per
+/// (block phase, cell column); after each group of `step` pixels the accumulators are folded (spare lane into
+/// bin 0) and written to, or added into, their block columns' histograms. Every histogram of `h` is written.
+fn hsum_row(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    let n = g0.len().min(g1.len()).min(q0.len());
+    let cell = nbins + 1;
+    let ok = h.len() == nbx * ph.ncx * cell
+        && n >= (nbx - 1) * ph.step + ph.m * ph.step
+        && q0[..n].iter().all(|&b| (b as usize) < nbins)
+        && ph.w.len() == ph.step;
+    if !ok {
+        h.fill(0.0);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `Phases::new` checked AVX-512F; bins are < nbins <= 15 (checked above) so the two vote lanes are
+    // inside the 16-lane vector; pixel indices are < n; each histogram store starts at `(bx * ncx + c) * cell`
+    // with bx < nbx, c < ncx and covers 16 floats where those fit in `h` (length checked above), else `cell`.
+    unsafe {
+        hsum_row_avx512(ph, nbx, nbins, &g0[..n], &g1[..n], &q0[..n], h)
+    };
+}
+
+/// Picks the kernel specialised for the phase count and cell columns (accumulators stay in registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_avx512(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    if ph.tent8 && g0.len() % 8 == 0 {
+        return hsum_row_tent8(ph, nbx, nbins, g0, g1, q0, h);
+    }
+    match (ph.m, ph.ncx) {
+        (1, 1) => hsum_row_k::<1, 1>(ph, nbx, nbins, g0, g1, q0, h),
+        (1, _) => hsum_row_k::<1, 2>(ph, nbx, nbins, g0, g1, q0, h),
+        (_, 1) => hsum_row_k::<2, 1>(ph, nbx, nbins, g0, g1, q0, h),
+        _ => hsum_row_k::<2, 2>(ph, nbx, nbins, g0, g1, q0, h),
+    }
+}
+
+/// [`hsum_row_k`] for OpenCV's default geometry with its zero taps left out: three multiply-adds per pixel
+/// instead of four (the multiply-adds are this pass's limit). `g0.len()` is a multiple of 8.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_tent8(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let cell = nbins + 1;
+    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
+    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
+    let hp = h.as_mut_ptr();
+    let hlen = h.len();
+    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+    let vote = |x: usize| {
+        let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+        let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+        _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)))
+    };
+    let mut carry = [_mm512_setzero_ps(); 2];
+    for g in 0..nbx + 1 {
+        // a: first block (cells 0, 1), b: second block (cells 0, 1).
+        let (mut a0, mut a1, mut b0, mut b1) = (
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+            _mm512_setzero_ps(),
+        );
+        let x0 = g * 8;
+        for r in 0..4 {
+            let v = vote(x0 + r);
+            let w = &*wp.add(r);
+            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+            b0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[2]), b0);
+            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+        }
+        for r in 4..8 {
+            let v = vote(x0 + r);
+            let w = &*wp.add(r);
+            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+            a1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[1]), a1);
+            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+        }
+        let done = [_mm512_add_ps(carry[0], b0), _mm512_add_ps(carry[1], b1)];
+        carry = [a0, a1];
+        let Some(bx) = g.checked_sub(1) else {
+            continue;
+        };
+        for (c, a) in done.into_iter().enumerate() {
+            let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
+            let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+            let o = (bx * 2 + c) * cell;
+            if o + 16 > hlen {
+                _mm512_mask_storeu_ps(hp.add(o), store_mask, a);
+            } else {
+                _mm512_storeu_ps(hp.add(o), a);
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
+    ph: &Phases,
+    nbx: usize,
+    nbins: usize,
+    g0: &[f32],
+    g1: &[f32],
+    q0: &[u32],
+    h: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let n = g0.len();
+    let step = ph.step;
+    let cell = nbins + 1;
+    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
+    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
+    let hp = h.as_mut_ptr();
+    let hlen = h.len();
+    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+    let groups = (nbx - 1) + M;
+    let mut carry = [_mm512_setzero_ps(); NCX];
+    for g in 0..groups {
+        let mut acc0 = [_mm512_setzero_ps(); NCX];
+        let mut acc1 = [_mm512_setzero_ps(); NCX];
+        let x0 = g * step;
+        let r_end = step.min(n - x0);
+        for r in 0..r_end {
+            let x = x0 + r;
+            let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+            let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+            let v = _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)));
+            let w = &*wp.add(r);
+            for c in 0..NCX {
+                acc0[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[c]), acc0[c]);
+                if M == 2 {
+                    acc1[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[NCX + c]), acc1[c]);
+                }
+            }
+        }
+        // Block column g - 1 is complete once group g is in: its first half (carried) plus this group's
+        // second-phase part. Summing in registers avoids reading back a masked store (those do not forward).
+        let bx = if M == 1 { Some(g) } else { g.checked_sub(1) };
+        let bx = bx.filter(|&b| b < nbx);
+        for c in 0..NCX {
+            let a = if M == 1 {
+                acc0[c]
+            } else {
+                let done = _mm512_add_ps(carry[c], acc1[c]);
+                carry[c] = acc0[c];
+                done
+            };
+            if let Some(bx) = bx {
+                // Fold the wrap-around vote (spare lane) into bin 0 and clear the spare lane.
+                let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
+                let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+                // Histograms are written in address order, so a full 16-lane store's extra lanes land on
+                // the following histograms and are overwritten by their own stores; a store that would pass
+                // the row's end is masked (masked stores are slow, and past the row another thread writes).
+                let o = (bx * NCX + c) * cell;
+                let p = hp.add(o);
+                if o + 16 > hlen {
+                    _mm512_mask_storeu_ps(p, store_mask, a);
+                } else {
+                    _mm512_storeu_ps(p, a);
+                }
+            }
+        }
+    }
+}
+
 /// `acc += w * row`, vectorised.
 #[inline(always)]
 fn axpy_impl(acc: &mut [f32], w: f32, row: &[f32]) {
@@ -480,6 +859,270 @@ pub(crate) fn l2hys(h: &mut [f32], thr: f32) {
     let scale = 1.0 / (((s[0] + s[1]) + (s[2] + s[3])).sqrt() + 1e-3);
     for v in h.iter_mut() {
         *v *= scale;
+    }
+}
+
+/// Block `bx`'s cells from the vertical sums (`ncy` rows of `hlen`), in OpenCV's in-block order.
+#[inline(always)]
+fn gather_block_impl(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    block: &mut [f32],
+) {
+    for cx in 0..ncx {
+        for cy in 0..ncy {
+            let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
+            let dst = (cx * ncy + cy) * nbins;
+            block[dst..dst + nbins].copy_from_slice(&acc[src..src + nbins]);
+        }
+    }
+}
+dispatch!(fn gather_block(acc: &[f32], hlen: usize, bx: usize, ncx: usize, ncy: usize, nbins: usize, block: &mut [f32]) -> () = gather_block_impl);
+
+/// Gathers block `bx` from the vertical sums and applies [`l2hys`] in registers, one 16-lane register per cell
+/// (AVX-512, at most four cells of at most 16 bins). Returns false (nothing written) where that does not apply.
+/// Reading the cells straight from the sums avoids copying them first: a masked load of just-copied values
+/// would wait for the copy's stores.
+#[allow(clippy::too_many_arguments)]
+fn normalise_block_fast(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    thr: f32,
+    block: &mut [f32],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let cells = ncx * ncy;
+        let fits = cells <= 4
+            && nbins <= 16
+            && block.len() == cells * nbins
+            && acc.len() >= ncy * hlen
+            && (bx + 1) * ncx * (nbins + 1) <= hlen;
+        if fits && crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); every masked load reads `nbins` values of one cell inside
+            // `acc` (cell ranges checked above); stores write 16 values where they fit in `block`, else `nbins`.
+            unsafe { normalise_block_avx512(acc, hlen, bx, ncx, ncy, nbins, thr, block) };
+            return true;
+        }
+    }
+    let _ = (acc, hlen, bx, ncx, ncy, nbins, thr, block);
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn normalise_block_avx512(
+    acc: &[f32],
+    hlen: usize,
+    bx: usize,
+    ncx: usize,
+    ncy: usize,
+    nbins: usize,
+    thr: f32,
+    block: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let m: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+    let cells = ncx * ncy;
+    let mut v = [_mm512_setzero_ps(); 4];
+    let mut ss = _mm512_setzero_ps();
+    for cx in 0..ncx {
+        for cy in 0..ncy {
+            let k = cx * ncy + cy;
+            let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
+            v[k] = _mm512_maskz_loadu_ps(m, acc.as_ptr().add(src));
+            ss = _mm512_fmadd_ps(v[k], v[k], ss);
+        }
+    }
+    let len = (cells * nbins) as f32;
+    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 0.1 * len));
+    let t = _mm512_set1_ps(thr);
+    let mut ss = _mm512_setzero_ps();
+    for x in v.iter_mut().take(cells) {
+        *x = _mm512_min_ps(_mm512_mul_ps(*x, scale), t);
+        ss = _mm512_fmadd_ps(*x, *x, ss);
+    }
+    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 1e-3));
+    // Cells in address order: a full store's extra lanes are overwritten by the following cells' own stores;
+    // a store that would pass the block's end is masked.
+    for (k, x) in v.iter().enumerate().take(cells) {
+        let p = block.as_mut_ptr().add(k * nbins);
+        if k * nbins + 16 > block.len() {
+            _mm512_mask_storeu_ps(p, m, _mm512_mul_ps(*x, scale));
+        } else {
+            _mm512_storeu_ps(p, _mm512_mul_ps(*x, scale));
+        }
+    }
+}
+
+/// [`l2hys`] on one block, in three masked 16-lane registers when AVX-512 is there (blocks up to 48 values).
+fn l2hys_block(h: &mut [f32], thr: f32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if h.len() <= 48 && crate::simd::has_avx512() {
+            // SAFETY: AVX-512 F present (checked); the masked loads and stores touch only lanes < h.len().
+            unsafe { l2hys_avx512(h, thr) };
+            return;
+        }
+    }
+    l2hys(h, thr)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn l2hys_avx512(h: &mut [f32], thr: f32) {
+    use std::arch::x86_64::*;
+    let n = h.len();
+    let p = h.as_mut_ptr();
+    let mask = |i: usize| -> __mmask16 {
+        let k = n.saturating_sub(16 * i).min(16);
+        ((1u32 << k) - 1) as __mmask16
+    };
+    let (m0, m1, m2) = (mask(0), mask(1), mask(2));
+    let v0 = _mm512_maskz_loadu_ps(m0, p);
+    let v1 = _mm512_maskz_loadu_ps(m1, p.add(16.min(n)));
+    let v2 = _mm512_maskz_loadu_ps(m2, p.add(32.min(n)));
+    let sq = |a: __m512, b: __m512, c: __m512| {
+        _mm512_reduce_add_ps(_mm512_fmadd_ps(
+            c,
+            c,
+            _mm512_fmadd_ps(b, b, _mm512_mul_ps(a, a)),
+        ))
+    };
+    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 0.1 * n as f32));
+    let t = _mm512_set1_ps(thr);
+    let v0 = _mm512_min_ps(_mm512_mul_ps(v0, scale), t);
+    let v1 = _mm512_min_ps(_mm512_mul_ps(v1, scale), t);
+    let v2 = _mm512_min_ps(_mm512_mul_ps(v2, scale), t);
+    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 1e-3));
+    _mm512_mask_storeu_ps(p, m0, _mm512_mul_ps(v0, scale));
+    _mm512_mask_storeu_ps(p.add(16.min(n)), m1, _mm512_mul_ps(v1, scale));
+    _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
+}
+
+/// The gamma-corrected source rows above, at and below the current one (`nch` planes each).
+type RowsAround<'a> = (&'a [Vec<f32>], &'a [Vec<f32>], &'a [Vec<f32>]);
+
+/// Gradients, colour channel choice and two-bin votes of one row from the gamma-corrected rows above, at and below
+/// (`nch` planes each). With AVX-512 the three steps run fused on 16 pixels at a time (no intermediate rows); the
+/// rest of the row, and CPUs without it, go through [`diff`], [`select_rgb`] and [`bin_row`].
+#[allow(clippy::too_many_arguments)]
+fn grad_bin_row(
+    (prev, cur, next): RowsAround<'_>,
+    simd_end: usize,
+    angle_scale: f32,
+    nbins: i32,
+    d: &mut [Vec<f32>; 6],
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    let nch = cur.len();
+    let w = g0.len().min(g1.len()).min(q0.len()).min(q1.len());
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        let rows_ok = (nch == 1 || nch == 3)
+            && prev.len() == nch
+            && next.len() == nch
+            && [prev, cur, next]
+                .iter()
+                .all(|r| r.iter().all(|p| p.len() >= w + 2));
+        if rows_ok && crate::simd::has_avx512() {
+            // OpenCV's tie rule for colour changes at `simd_end`: fuse only before it.
+            let end = if nch == 3 { w.min(simd_end) } else { w };
+            let n16 = end - end % 16;
+            // SAFETY: AVX-512 F present (checked); pixel k < n16 <= w reads planes at k..k + 18 <= w + 2 (lengths
+            // checked above) and writes outputs at k < w.
+            unsafe { grad_bin_avx512((prev, cur, next), n16, angle_scale, nbins, g0, g1, q0, q1) };
+            done = n16;
+        }
+    }
+    if done >= w {
+        return;
+    }
+    for c in 0..nch.min(3) {
+        let [dx, dy] = &mut d[2 * c..2 * c + 2] else {
+            continue;
+        };
+        diff(
+            &prev[c][done..],
+            &cur[c][done..],
+            &next[c][done..],
+            &mut dx[done..],
+            &mut dy[done..],
+        );
+    }
+    if nch == 3 {
+        select_rgb(d, done, simd_end);
+    }
+    bin_row(
+        &d[0][done..w],
+        &d[1][done..w],
+        angle_scale,
+        nbins,
+        &mut g0[done..w],
+        &mut g1[done..w],
+        &mut q0[done..w],
+        &mut q1[done..w],
+    );
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn grad_bin_avx512(
+    (prev, cur, next): RowsAround<'_>,
+    n16: usize,
+    angle_scale: f32,
+    nbins: i32,
+    g0: &mut [f32],
+    g1: &mut [f32],
+    q0: &mut [u32],
+    q1: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let nch = cur.len();
+    let k16 = Bin16::new(angle_scale, nbins);
+    let grad = |c: usize, k: usize| {
+        let (p, q, n) = (prev[c].as_ptr(), cur[c].as_ptr(), next[c].as_ptr());
+        let dx = _mm512_sub_ps(_mm512_loadu_ps(q.add(k + 2)), _mm512_loadu_ps(q.add(k)));
+        let dy = _mm512_sub_ps(_mm512_loadu_ps(n.add(k + 1)), _mm512_loadu_ps(p.add(k + 1)));
+        let m = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+        (dx, dy, m)
+    };
+    let mut k = 0;
+    while k < n16 {
+        let (mut x, mut y, mut m) = grad(0, k);
+        if nch == 3 {
+            // OpenCV's SIMD rule: R against G (G wins ties), the winner against B (B wins ties).
+            let (gx, gy, gm) = grad(1, k);
+            let (bx, by, bm) = grad(2, k);
+            let r_wins = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, gm);
+            x = _mm512_mask_blend_ps(r_wins, gx, x);
+            y = _mm512_mask_blend_ps(r_wins, gy, y);
+            m = _mm512_mask_blend_ps(r_wins, gm, m);
+            let top = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, bm);
+            x = _mm512_mask_blend_ps(top, bx, x);
+            y = _mm512_mask_blend_ps(top, by, y);
+            m = _mm512_mask_blend_ps(top, bm, m);
+        }
+        let (a, b, h, h1) = k16.votes(x, y, m);
+        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
+        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+        k += 16;
     }
 }
 
@@ -531,26 +1174,52 @@ fn lut_row(
     }
     if k1 <= w && k0 < k1 && (first + (k1 - k0)) * nch <= row.len() {
         let src = &row[first * nch..(first + (k1 - k0)) * nch];
+        // The table is sqrt or identity (`HogParams::validate`): computing it vectorises, looking it up does not.
+        let sqrt = lut[4] == 2.0;
         if nch == 3 {
             if let [p0, p1, p2] = out {
-                for (((px, a), b), c) in src
-                    .chunks_exact(3)
-                    .zip(&mut p0[k0..k1])
-                    .zip(&mut p1[k0..k1])
-                    .zip(&mut p2[k0..k1])
-                {
-                    *a = lut[px[0] as usize];
-                    *b = lut[px[1] as usize];
-                    *c = lut[px[2] as usize];
-                }
+                planes_rgb(src, sqrt, &mut p0[k0..k1], &mut p1[k0..k1], &mut p2[k0..k1]);
             }
         } else if let Some(p0) = out.first_mut() {
-            for (a, &v) in p0[k0..k1].iter_mut().zip(src) {
-                *a = lut[v as usize];
-            }
+            plane_gray(src, sqrt, &mut p0[k0..k1]);
         }
     }
 }
+
+/// Interleaved R,G,B bytes to three float planes, through sqrt (gamma correction) or as they are.
+#[inline(always)]
+fn planes_rgb_impl(src: &[u8], sqrt: bool, p0: &mut [f32], p1: &mut [f32], p2: &mut [f32]) {
+    let it = src.chunks_exact(3).zip(p0).zip(p1).zip(p2);
+    if sqrt {
+        for (((px, a), b), c) in it {
+            *a = (px[0] as f32).sqrt();
+            *b = (px[1] as f32).sqrt();
+            *c = (px[2] as f32).sqrt();
+        }
+    } else {
+        for (((px, a), b), c) in it {
+            *a = px[0] as f32;
+            *b = px[1] as f32;
+            *c = px[2] as f32;
+        }
+    }
+}
+dispatch!(fn planes_rgb(src: &[u8], sqrt: bool, p0: &mut [f32], p1: &mut [f32], p2: &mut [f32]) -> () = planes_rgb_impl);
+
+/// Grey bytes to a float plane, through sqrt (gamma correction) or as they are.
+#[inline(always)]
+fn plane_gray_impl(src: &[u8], sqrt: bool, p0: &mut [f32]) {
+    if sqrt {
+        for (a, &v) in p0.iter_mut().zip(src) {
+            *a = (v as f32).sqrt();
+        }
+    } else {
+        for (a, &v) in p0.iter_mut().zip(src) {
+            *a = v as f32;
+        }
+    }
+}
+dispatch!(fn plane_gray(src: &[u8], sqrt: bool, p0: &mut [f32]) -> () = plane_gray_impl);
 
 /// The longest run of `xm` that is the identity shifted: `(k0, k1, xm[k0])`.
 fn inner_run(xm: &[usize]) -> (usize, usize, usize) {
@@ -687,6 +1356,7 @@ pub(crate) fn block_map(
     let xm: Vec<usize> = (0..region.w + 2)
         .map(|k| reflect101(region.x0 - 1 + k as isize, width))
         .collect();
+    let phases = Phases::new(spec, step.0);
     let (starts, entries) = column_taps(spec, region.w, step.0, nbx);
     let votes = Votes::new(starts, entries, nbins, hlen).ok_or(HogError::InvalidParam {
         field: "block geometry",
@@ -735,32 +1405,26 @@ pub(crate) fn block_map(
                     y.rem_euclid(3) as usize,
                     (y + 1).rem_euclid(3) as usize,
                 );
-                for c in 0..nch {
-                    let [dx, dy] = &mut s.d[2 * c..2 * c + 2] else {
-                        continue;
-                    };
-                    diff(
-                        &s.ring[sp * nch + c],
-                        &s.ring[sc * nch + c],
-                        &s.ring[sn * nch + c],
-                        dx,
-                        dy,
-                    );
-                }
-                if nch == 3 {
-                    select_rgb(&mut s.d, simd_end);
-                }
-                bin_row(
-                    &s.d[0],
-                    &s.d[1],
+                let rings = (
+                    &s.ring[sp * nch..(sp + 1) * nch],
+                    &s.ring[sc * nch..(sc + 1) * nch],
+                    &s.ring[sn * nch..(sn + 1) * nch],
+                );
+                grad_bin_row(
+                    rings,
+                    simd_end,
                     spec.angle_scale,
                     nbins as i32,
+                    &mut s.d,
                     &mut s.g0,
                     &mut s.g1,
                     &mut s.q0,
                     &mut s.q1,
                 );
-                scatter_row(&votes, step.0, &s.g0, &s.g1, &s.q0, h);
+                match &phases {
+                    Some(ph) => hsum_row(ph, nbx, nbins, &s.g0, &s.g1, &s.q0, h),
+                    None => scatter_row(&votes, step.0, &s.g0, &s.g1, &s.q0, h),
+                }
             }
         });
     let l = spec.block_len;
@@ -781,14 +1445,10 @@ pub(crate) fn block_map(
                 }
             }
             for (bx, block) in orow.chunks_mut(l).enumerate() {
-                for cx in 0..ncx {
-                    for cy in 0..ncy {
-                        let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
-                        let dst = (cx * ncy + cy) * nbins;
-                        block[dst..dst + nbins].copy_from_slice(&acc[src..src + nbins]);
-                    }
+                if !normalise_block_fast(acc, hlen, bx, ncx, ncy, nbins, thr, block) {
+                    gather_block(acc, hlen, bx, ncx, ncy, nbins, block);
+                    l2hys_block(block, thr);
                 }
-                l2hys(block, thr);
             }
         },
     );
@@ -841,51 +1501,93 @@ mod tests {
 
     #[test]
     fn simd_binning_equals_scalar() {
-        let n = 203;
+        // Every kernel this CPU can run (AVX-512, AVX2) against the scalar form, on 192 pixels (whole groups).
+        let n = 192;
         let dx: Vec<f32> = (0..n)
             .map(|i| ((i * 37 % 29) as f32 - 14.0) * 0.7)
             .collect();
         let dy: Vec<f32> = (0..n)
             .map(|i| ((i * 11 % 23) as f32 - 11.0) * 0.9)
             .collect();
-        let run = |simd: bool| {
+        type Kernel =
+            unsafe fn(&[f32], &[f32], f32, i32, &mut [f32], &mut [f32], &mut [u32], &mut [u32]);
+        let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::simd::has_avx512() {
+                kernels.push(("avx512", bin_row_avx512));
+            }
+            if crate::simd::has_avx2() {
+                kernels.push(("avx2", bin_row_avx2));
+            }
+        }
+        let run = |k: Option<Kernel>| {
             let (mut g0, mut g1, mut q0, mut q1) =
                 (vec![0f32; n], vec![0f32; n], vec![0u32; n], vec![0u32; n]);
-            if simd {
-                bin_row(
-                    &dx,
-                    &dy,
-                    9.0 / std::f32::consts::PI,
-                    9,
-                    &mut g0,
-                    &mut g1,
-                    &mut q0,
-                    &mut q1,
-                );
-            } else {
-                bin_row_impl(
-                    &dx,
-                    &dy,
-                    9.0 / std::f32::consts::PI,
-                    9,
-                    &mut g0,
-                    &mut g1,
-                    &mut q0,
-                    &mut q1,
-                );
+            let scale = 9.0 / std::f32::consts::PI;
+            match k {
+                // SAFETY: only kernels whose CPU features were detected above are run.
+                Some(k) => unsafe { k(&dx, &dy, scale, 9, &mut g0, &mut g1, &mut q0, &mut q1) },
+                None => bin_row_impl(&dx, &dy, scale, 9, &mut g0, &mut g1, &mut q0, &mut q1),
             }
             (g0, g1, q0, q1)
         };
-        let (a, b) = (run(true), run(false));
-        assert_eq!(a.2, b.2);
-        assert_eq!(a.3, b.3);
-        let d =
-            a.0.iter()
-                .zip(&b.0)
-                .chain(a.1.iter().zip(&b.1))
+        let b = run(None);
+        for (name, k) in kernels {
+            let a = run(Some(k));
+            assert_eq!(a.2, b.2, "{name}");
+            assert_eq!(a.3, b.3, "{name}");
+            let d =
+                a.0.iter()
+                    .zip(&b.0)
+                    .chain(a.1.iter().zip(&b.1))
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0f32, f32::max);
+            assert!(d < 1e-5, "{name}: {d}");
+        }
+    }
+
+    #[test]
+    fn register_pass_equals_scatter_pass() {
+        // Both horizontal passes on the same row, default geometry and a one-cell-column one.
+        // Widths: a multiple of 8 (default geometry takes the tent8 kernel) and not (the generic kernel).
+        for (block, cell, w) in [
+            ((16, 16), (8, 8), 136),
+            ((16, 16), (8, 8), 139),
+            ((8, 8), (8, 8), 136),
+        ] {
+            let params = crate::HogParams {
+                block,
+                cell,
+                block_stride: (8, 8),
+                window: (64, 128),
+                ..crate::HogParams::default()
+            };
+            let spec = params.validate().unwrap();
+            let Some(ph) = Phases::new(&spec, 8) else {
+                eprintln!("SKIP: no AVX-512 on this CPU, only the scatter pass runs");
+                return;
+            };
+            let nbins = spec.params.nbins;
+            let nbx = (w - block.0) / 8 + 1;
+            let hlen = nbx * spec.ncells.0 * (nbins + 1);
+            let g0: Vec<f32> = (0..w).map(|i| ((i * 37 % 29) as f32) * 0.3).collect();
+            let g1: Vec<f32> = (0..w).map(|i| ((i * 11 % 23) as f32) * 0.2).collect();
+            let q0: Vec<u32> = (0..w).map(|i| (i * 7 % nbins) as u32).collect();
+            let (starts, entries) = column_taps(&spec, w, 8, nbx);
+            let votes = Votes::new(starts, entries, nbins, hlen).unwrap();
+            let mut a = vec![0f32; hlen];
+            let mut b = vec![f32::NAN; hlen];
+            scatter_row(&votes, 8, &g0, &g1, &q0, &mut a);
+            hsum_row(&ph, nbx, nbins, &g0, &g1, &q0, &mut b);
+            let d = a
+                .iter()
+                .zip(&b)
                 .map(|(x, y)| (x - y).abs())
                 .fold(0f32, f32::max);
-        assert!(d < 1e-5, "{d}");
+            assert!(d < 1e-4, "{block:?}: max diff {d}");
+            assert!(a.iter().any(|&v| v > 1.0));
+        }
     }
 
     #[test]

@@ -42,6 +42,9 @@ pub enum IoError {
         field: String,
         reason: String,
     },
+    /// The Rerun log (file or viewer connection) failed.
+    #[error("{target}: viewer log failed: {reason}")]
+    Viewer { target: String, reason: String },
 }
 
 impl IoError {

@@ -10,6 +10,7 @@
 //! - `bag`: ROS 2 MCAP and ROS 1 bags (indexed random-access reader, writers).
 //! - `ros2` (feature `ros2`): a ROS 2 node over DDS (ros2-client), the serde forms of the messages `sunlit node` uses.
 //! - `ros`: ROS messages (CDR and ROS 1 wire formats) and their conversion to typed images / camera models.
+//! - `viewer` (feature `rerun`): logging a run to the Rerun viewer (`.rrd` files or a live viewer).
 //!
 //! Every error names the file (and the field or line where the format allows).
 
@@ -26,6 +27,8 @@ pub mod recording;
 pub mod ros;
 #[cfg(feature = "ros2")]
 pub mod ros2;
+#[cfg(feature = "rerun")]
+pub mod viewer;
 
 /// Result alias for this crate.
 pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -3,9 +3,12 @@ pub mod convert;
 pub mod demo;
 pub mod detect;
 pub mod eval;
+pub mod eval_light;
 pub mod evaluate_model;
 #[cfg(feature = "ros2")]
 pub mod node;
 pub mod register;
 pub mod run;
 pub mod train;
+#[cfg(feature = "rerun")]
+pub mod viewer;
