@@ -48,7 +48,9 @@ fn pct(v: &mut [f64], q: f64) -> f64 {
 #[test]
 fn node_across_processes_survives_a_restart() {
     let tmp = TempDir::new("ros2-node");
-    let rec = generate(tmp.path(), "15");
+    // Camera rate: the demo's 15 Hz, or SUNLIT_NODE_HZ (e.g. 30, the latency condition).
+    let hz = std::env::var("SUNLIT_NODE_HZ").unwrap_or_else(|_| "15".into());
+    let rec = generate(tmp.path(), &hz);
     let calib = rec.join("calibration.toml");
     // offline reference: kept boxes per frame
     let offline = tmp.path().join("offline");
@@ -83,7 +85,11 @@ fn node_across_processes_survives_a_restart() {
             .collect();
         want.insert(frame, boxes);
     }
-    assert_eq!(want.len(), 90);
+    let hz_f: f64 = hz.parse().expect("SUNLIT_NODE_HZ is a number");
+    assert_eq!(
+        want.len(),
+        (sunlit::demo::DURATION_S * hz_f).round() as usize
+    );
 
     let domain = (150 + std::process::id() % 80).to_string();
     let d = domain.as_str();
@@ -125,7 +131,7 @@ fn node_across_processes_survives_a_restart() {
             "--domain-id",
             d,
             "--rate",
-            "15",
+            &hz,
             "--repeat",
             "3",
             "--log",
