@@ -201,7 +201,12 @@ fn bin_row_impl(
         q1[k] = h1 as u32;
     }
 }
-/// Magnitude and two-bin orientation split of one row (explicit AVX2 when available).
+/// A SIMD binning kernel: (dx, dy, angle scale, bins, g0, g1, bin, next bin).
+#[cfg(target_arch = "x86_64")]
+type BinKernel =
+    unsafe fn(&[f32], &[f32], f32, i32, &mut [f32], &mut [f32], &mut [u32], &mut [u32]);
+
+/// Magnitude and two-bin orientation split of one row (explicit AVX-512 or AVX2 when available).
 #[allow(clippy::too_many_arguments)]
 fn bin_row(
     dx: &[f32],
@@ -223,25 +228,19 @@ fn bin_row(
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::simd::has_avx512() {
-            // SAFETY: AVX-512 F present (checked); the kernel touches indices < n - n % 16 of slices of length >= n.
-            unsafe {
-                bin_row_avx512(
-                    &dx[..n],
-                    &dy[..n],
-                    angle_scale,
-                    nbins,
-                    &mut g0[..n],
-                    &mut g1[..n],
-                    &mut q0[..n],
-                    &mut q1[..n],
-                )
-            };
-            done = n - n % 16;
+        // The widest kernel the CPU has, and the pixels per step it handles.
+        let kernel: Option<(BinKernel, usize)> = if crate::simd::has_avx512() {
+            Some((bin_row_avx512, 16))
         } else if crate::simd::has_avx2() {
-            // SAFETY: AVX2/FMA present (checked); the kernel touches indices < n - n % 8 of slices of length >= n.
+            Some((bin_row_avx2, 8))
+        } else {
+            None
+        };
+        if let Some((kernel, lanes)) = kernel {
+            // SAFETY: the kernel's CPU features are present (checked above); it touches indices < n - n % lanes
+            // of slices of length >= n.
             unsafe {
-                bin_row_avx2(
+                kernel(
                     &dx[..n],
                     &dy[..n],
                     angle_scale,
@@ -252,7 +251,7 @@ fn bin_row(
                     &mut q1[..n],
                 )
             };
-            done = n - n % 8;
+            done = n - n % lanes;
         }
     }
     bin_row_impl(
