@@ -97,43 +97,17 @@ impl LensDistortion {
     /// Inverts [`LensDistortion::distort`] by damped Newton steps (numeric Jacobian); `None` when it does not
     /// converge (far outside the lens's valid field).
     pub fn undistort(&self, xd: f64, yd: f64) -> Option<(f64, f64)> {
-        let (mut x, mut y) = (xd, yd);
-        let res = |x: f64, y: f64| {
-            let (a, b) = self.distort(x, y);
-            (a - xd, b - yd)
-        };
-        let (mut ex, mut ey) = res(x, y);
-        for _ in 0..60 {
-            let err = ex * ex + ey * ey;
-            if err <= 1e-26 {
-                return Some((x, y));
-            }
+        let d = |x: f64, y: f64| self.distort(x, y);
+        let jacobian = |x: f64, y: f64| {
             let h = 1e-7;
-            let (ax, ay) = res(x + h, y);
-            let (bx, by) = res(x, y + h);
-            let (j00, j10, j01, j11) = ((ax - ex) / h, (ay - ey) / h, (bx - ex) / h, (by - ey) / h);
-            let det = j00 * j11 - j01 * j10;
-            if !det.is_finite() || det.abs() < 1e-12 {
-                return None;
-            }
-            let dx = (j11 * ex - j01 * ey) / det;
-            let dy = (-j10 * ex + j00 * ey) / det;
-            let mut step = 1.0;
-            let mut moved = false;
-            for _ in 0..30 {
-                let (nx, ny) = (x - step * dx, y - step * dy);
-                let (nex, ney) = res(nx, ny);
-                if nex * nex + ney * ney < err {
-                    (x, y, ex, ey, moved) = (nx, ny, nex, ney, true);
-                    break;
-                }
-                step *= 0.5;
-            }
-            if !moved {
-                break;
-            }
-        }
-        (ex * ex + ey * ey <= 1e-20).then_some((x, y))
+            let (e0, a, b) = (d(x, y), d(x + h, y), d(x, y + h));
+            [
+                [(a.0 - e0.0) / h, (b.0 - e0.0) / h],
+                [(a.1 - e0.1) / h, (b.1 - e0.1) / h],
+            ]
+        };
+        let (x, y, err) = sunlit_camera::newton_2d((xd, yd), d, jacobian, 60, 1e-26);
+        (err <= 1e-20).then_some((x, y))
     }
 
     /// Sunlit's 5-coefficient [`Distortion`]: exact for the polynomial model, else the polynomial closest to the

@@ -132,40 +132,13 @@ impl Distortion {
         if self.is_zero() {
             return (xd, yd);
         }
-        let residual = |x: f64, y: f64| {
-            let (a, b) = self.distort(x, y);
-            (a - xd, b - yd)
-        };
-        let (mut x, mut y) = (xd, yd);
-        let (mut ex, mut ey) = residual(x, y);
-        for _ in 0..50 {
-            let err = ex * ex + ey * ey;
-            if err.is_nan() || err <= 1e-24 {
-                break;
-            }
-            let [[a, b], [c, d]] = self.jacobian(x, y);
-            let det = a * d - b * c;
-            if !det.is_finite() || det == 0.0 {
-                break;
-            }
-            let dx = (d * ex - b * ey) / det;
-            let dy = (-c * ex + a * ey) / det;
-            // Halve the step until the residual shrinks (keeps Newton from jumping to another branch).
-            let mut step = 1.0;
-            let mut moved = false;
-            for _ in 0..30 {
-                let (nx, ny) = (x - step * dx, y - step * dy);
-                let (nex, ney) = residual(nx, ny);
-                if nex * nex + ney * ney < err {
-                    (x, y, ex, ey, moved) = (nx, ny, nex, ney, true);
-                    break;
-                }
-                step *= 0.5;
-            }
-            if !moved {
-                break;
-            }
-        }
+        let (x, y, _) = newton_2d(
+            (xd, yd),
+            |x, y| self.distort(x, y),
+            |x, y| self.jacobian(x, y),
+            50,
+            1e-24,
+        );
         (x, y)
     }
 
@@ -260,6 +233,53 @@ pub struct RgbdCalibration {
     pub color_from_depth: RigidTransform,
     /// Added to every raw depth value before use (iai_kinect2's `depthShift`, millimetres).
     pub depth_shift_mm: f64,
+}
+
+/// Solves `f(x, y) = target` by damped Newton steps from `target` (each step halved until the residual shrinks,
+/// which keeps it from jumping to another branch of a strong lens), for at most `iterations` steps or until the
+/// squared residual is at most `tol_sq`. Returns the point and its squared residual (check it: a singular or
+/// non-finite Jacobian, or no step that helps, stops early).
+pub fn newton_2d(
+    target: (f64, f64),
+    f: impl Fn(f64, f64) -> (f64, f64),
+    jacobian: impl Fn(f64, f64) -> [[f64; 2]; 2],
+    iterations: usize,
+    tol_sq: f64,
+) -> (f64, f64, f64) {
+    let residual = |x: f64, y: f64| {
+        let (a, b) = f(x, y);
+        (a - target.0, b - target.1)
+    };
+    let (mut x, mut y) = target;
+    let (mut ex, mut ey) = residual(x, y);
+    for _ in 0..iterations {
+        let err = ex * ex + ey * ey;
+        if err.is_nan() || err <= tol_sq {
+            break;
+        }
+        let [[a, b], [c, d]] = jacobian(x, y);
+        let det = a * d - b * c;
+        if !det.is_finite() || det == 0.0 {
+            break;
+        }
+        let dx = (d * ex - b * ey) / det;
+        let dy = (-c * ex + a * ey) / det;
+        let mut step = 1.0;
+        let mut moved = false;
+        for _ in 0..30 {
+            let (nx, ny) = (x - step * dx, y - step * dy);
+            let (nex, ney) = residual(nx, ny);
+            if nex * nex + ney * ney < err {
+                (x, y, ex, ey, moved) = (nx, ny, nex, ney, true);
+                break;
+            }
+            step *= 0.5;
+        }
+        if !moved {
+            break;
+        }
+    }
+    (x, y, ex * ex + ey * ey)
 }
 
 #[cfg(test)]
