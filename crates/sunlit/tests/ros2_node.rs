@@ -174,7 +174,7 @@ fn node_across_processes_survives_a_restart() {
             frame_of.insert(f[2].parse().unwrap(), f[0].parse().unwrap());
         }
     }
-    assert_eq!(frame_of.len(), 270);
+    assert_eq!(frame_of.len(), 3 * want.len()); // played three times
     let mut lat = Vec::new();
     let mut after_restart = 0;
     let mut det_msgs = 0;
