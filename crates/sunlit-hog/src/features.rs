@@ -688,6 +688,31 @@ unsafe fn hsum_row_avx512(
     }
 }
 
+/// Writes one cell histogram of the horizontal pass at `o` in the row `hp[..hlen]`: the spare lane (the
+/// wrap-around vote) folded into bin 0 and cleared. Histograms are written in address order, so a full 16-lane
+/// store's extra lanes land on the following histograms and are overwritten by their own stores; a store that
+/// would pass the row's end is masked (masked stores are slow, and past the row another thread writes).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn store_cell(
+    hp: *mut f32,
+    hlen: usize,
+    o: usize,
+    nbins: usize,
+    a: std::arch::x86_64::__m512,
+) {
+    use std::arch::x86_64::*;
+    let keep_bins = ((1u32 << nbins) - 1) as __mmask16;
+    let wrapped = _mm512_maskz_permutexvar_ps(1, _mm512_set1_epi32(nbins as i32), a);
+    let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+    if o + 16 > hlen {
+        _mm512_mask_storeu_ps(hp.add(o), ((1u32 << (nbins + 1)) - 1) as __mmask16, a);
+    } else {
+        _mm512_storeu_ps(hp.add(o), a);
+    }
+}
+
 /// [`hsum_row_k`] for OpenCV's default geometry with its zero taps left out: three multiply-adds per pixel
 /// instead of four (the multiply-adds are this pass's limit). `g0.len()` is a multiple of 8.
 #[cfg(target_arch = "x86_64")]
@@ -703,9 +728,6 @@ unsafe fn hsum_row_tent8(
 ) {
     use std::arch::x86_64::*;
     let cell = nbins + 1;
-    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
-    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
-    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
     let hp = h.as_mut_ptr();
     let hlen = h.len();
     let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
@@ -744,14 +766,7 @@ unsafe fn hsum_row_tent8(
             continue;
         };
         for (c, a) in done.into_iter().enumerate() {
-            let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
-            let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
-            let o = (bx * 2 + c) * cell;
-            if o + 16 > hlen {
-                _mm512_mask_storeu_ps(hp.add(o), store_mask, a);
-            } else {
-                _mm512_storeu_ps(hp.add(o), a);
-            }
+            store_cell(hp, hlen, (bx * 2 + c) * cell, nbins, a);
         }
     }
 }
@@ -771,9 +786,6 @@ unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
     let n = g0.len();
     let step = ph.step;
     let cell = nbins + 1;
-    let store_mask: __mmask16 = ((1u32 << cell) - 1) as __mmask16;
-    let keep_bins: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
-    let spare_to_0 = _mm512_set1_epi32(nbins as i32);
     let hp = h.as_mut_ptr();
     let hlen = h.len();
     let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
@@ -810,19 +822,7 @@ unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
                 done
             };
             if let Some(bx) = bx {
-                // Fold the wrap-around vote (spare lane) into bin 0 and clear the spare lane.
-                let wrapped = _mm512_maskz_permutexvar_ps(1, spare_to_0, a);
-                let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
-                // Histograms are written in address order, so a full 16-lane store's extra lanes land on
-                // the following histograms and are overwritten by their own stores; a store that would pass
-                // the row's end is masked (masked stores are slow, and past the row another thread writes).
-                let o = (bx * NCX + c) * cell;
-                let p = hp.add(o);
-                if o + 16 > hlen {
-                    _mm512_mask_storeu_ps(p, store_mask, a);
-                } else {
-                    _mm512_storeu_ps(p, a);
-                }
+                store_cell(hp, hlen, (bx * NCX + c) * cell, nbins, a);
             }
         }
     }

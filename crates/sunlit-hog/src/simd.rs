@@ -157,11 +157,6 @@ pub(crate) fn dot4_impl(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
 pub(crate) fn dot4(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
     #[cfg(target_arch = "x86_64")]
     {
-        if has_avx512() && off.iter().all(|&o| o + w.len() <= a.len()) {
-            // SAFETY: AVX-512 F is present (checked) and every load stays inside `w` and `a` (checked; the tail
-            // is a masked load of the remaining lanes only).
-            return unsafe { dot4_avx512(w, a, off) };
-        }
         if has_avx2() && off.iter().all(|&o| o + w.len() <= a.len()) {
             // SAFETY: AVX2 and FMA are present (checked) and every load stays inside `w` and `a` (checked).
             return unsafe { dot4_avx2(w, a, off) };
@@ -230,41 +225,6 @@ unsafe fn window_dots4_avx512(
                 c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail_mask, p[i].add(k)), wk, c[i]);
             }
         }
-    }
-    [
-        _mm512_reduce_add_ps(c[0]),
-        _mm512_reduce_add_ps(c[1]),
-        _mm512_reduce_add_ps(c[2]),
-        _mm512_reduce_add_ps(c[3]),
-    ]
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn dot4_avx512(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
-    use std::arch::x86_64::*;
-    let n = w.len();
-    let wp = w.as_ptr();
-    let ap = a.as_ptr();
-    let p = [
-        ap.add(off[0]),
-        ap.add(off[1]),
-        ap.add(off[2]),
-        ap.add(off[3]),
-    ];
-    let mut c = [_mm512_setzero_ps(); 4];
-    let mut k = 0;
-    while k < n {
-        let m: __mmask16 = if n - k >= 16 {
-            0xffff
-        } else {
-            ((1u32 << (n - k)) - 1) as __mmask16
-        };
-        let wk = _mm512_maskz_loadu_ps(m, wp.add(k));
-        for i in 0..4 {
-            c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(m, p[i].add(k)), wk, c[i]);
-        }
-        k += 16;
     }
     [
         _mm512_reduce_add_ps(c[0]),
