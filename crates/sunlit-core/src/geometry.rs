@@ -46,6 +46,10 @@ impl BBox {
             && self.w > 0.0
             && self.h > 0.0
     }
+    /// True when the point lies inside the box (left and top edges included, right and bottom excluded).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.x && x < self.right() && y >= self.y && y < self.bottom()
+    }
     /// Area of the overlap with `other`.
     pub fn intersection(&self, other: &BBox) -> f64 {
         let w = self.right().min(other.right()) - self.x.max(other.x);
@@ -108,6 +112,7 @@ mod tests {
     #[test]
     fn iou_cases() {
         let a = BBox::new(0.0, 0.0, 10.0, 10.0);
+        assert!(a.contains(0.0, 9.9) && !a.contains(10.0, 5.0) && !a.contains(5.0, -0.1));
         assert_eq!(a.iou(&a), 1.0);
         assert_eq!(a.iou(&BBox::new(10.0, 0.0, 5.0, 5.0)), 0.0);
         assert_eq!(a.iou(&BBox::new(0.0, 0.0, 0.0, 0.0)), 0.0);

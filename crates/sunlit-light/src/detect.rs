@@ -25,6 +25,9 @@ pub struct AdaptiveOptions {
     pub hit_offset: [f64; 4],
     /// A detection is dropped when more than this share of its person box is glare.
     pub max_glare_overlap: f64,
+    /// A detection is dropped when its person box holds the centre of a glare region covering at least this
+    /// share of the frame (> 1: never).
+    pub min_source_share: f64,
     /// Gamma of the dark stretch (< 1 lifts shadows).
     pub dark_gamma: f64,
     /// Gamma of the overexposed highlight expansion (> 1; 1 leaves overexposed frames alone).
@@ -40,8 +43,11 @@ impl Default for AdaptiveOptions {
             tone: true,
             glare_mask: true,
             thresholds: true,
-            hit_offset: [0.0, 0.0, 0.0, 0.0],
+            // Tuned on scenes from the training split (`lighting_valset --split train`, seed 0): OpenCV's hit
+            // threshold 0 is conservative on every condition but overexposure (RESULTS.md has the grid).
+            hit_offset: [-0.2, -0.2, -0.6, 0.0],
             max_glare_overlap: 0.3,
+            min_source_share: 0.0,
             dark_gamma: 0.7,
             // Measured: expanding highlights (1.6) and masking clipped cells both cost F1 on overexposed frames;
             // the plain detector does best there, so 1 (off) is the default.
@@ -111,6 +117,21 @@ fn with_threshold(s: &DetectorSpec, t: f64) -> Result<DetectorSpec, LightError> 
         .build()?)
 }
 
+/// True when a person box in a glare frame is the glare itself: mostly clipped cells, or around a light source —
+/// a source cannot shine through a person, so a box holding a glare region's centre is the bloom, its streaks
+/// and halo, not someone standing in front of it.
+fn is_glare(stats: &LightingStats, person: &sunlit_core::BBox, o: &AdaptiveOptions) -> bool {
+    stats.glare_overlap(person) > o.max_glare_overlap
+        || stats
+            .glare_regions
+            .iter()
+            .filter(|r| r.share >= o.min_source_share)
+            .any(|r| {
+                let (x, y) = r.bbox.center();
+                person.contains(x, y)
+            })
+}
+
 impl AdaptiveDetector {
     pub fn new(
         model: Model,
@@ -122,6 +143,7 @@ impl AdaptiveDetector {
             check_range("hit_offset", v, -5.0, 5.0)?;
         }
         check_range("max_glare_overlap", o.max_glare_overlap, 0.0, 1.0)?;
+        check_range("min_source_share", o.min_source_share, 0.0, 2.0)?;
         check_range("dark_gamma", o.dark_gamma, 0.1, 10.0)?;
         check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
         check_range("veil_removal", o.veil_removal, 0.0, 1.0)?;
@@ -290,7 +312,7 @@ impl AdaptiveDetector {
         if self.o.glare_mask && condition == LightingCondition::Glare {
             applied.push("glare_mask");
             let before = detections.len();
-            detections.retain(|d| stats.glare_overlap(&d.person) <= self.o.max_glare_overlap);
+            detections.retain(|d| !is_glare(&stats, &d.person, &self.o));
             masked = before - detections.len();
         }
         AdaptiveResult {
@@ -300,5 +322,39 @@ impl AdaptiveDetector {
             applied,
             masked,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sunlit_core::BBox;
+
+    #[test]
+    fn boxes_around_a_light_source_or_on_clipped_cells_are_glare() {
+        // Grey frame with a clipped 48x48 "sun" centred at (400, 120).
+        let mut img = Image::<Rgb8>::filled(640, 480, 90);
+        for y in 96..144 {
+            if let Some(row) = img.row_mut(y) {
+                row[376 * 3..424 * 3].fill(255);
+            }
+        }
+        let stats = LightingStats::measure(&img).unwrap();
+        assert!(!stats.glare_regions.is_empty());
+        let o = AdaptiveOptions::default();
+        // A tall box whose middle holds the sun, only ~10 % clipped: glare by the source rule alone.
+        let around = BBox::new(360.0, 20.0, 90.0, 200.0);
+        assert!(stats.glare_overlap(&around) <= o.max_glare_overlap);
+        assert!(is_glare(&stats, &around, &o));
+        let off = AdaptiveOptions {
+            min_source_share: 2.0,
+            ..o
+        };
+        assert!(!is_glare(&stats, &around, &off));
+        // Beside the sun, and far away: people.
+        assert!(!is_glare(&stats, &BBox::new(440.0, 60.0, 60.0, 150.0), &o));
+        assert!(!is_glare(&stats, &BBox::new(50.0, 200.0, 80.0, 200.0), &o));
+        // Mostly on the clipped block: glare by the overlap rule.
+        assert!(is_glare(&stats, &BBox::new(378.0, 98.0, 40.0, 40.0), &off));
     }
 }

@@ -156,6 +156,18 @@ impl ImageScore {
     /// Adds one image: detections (box, score) are matched greedily, highest score first, to the unmatched truth
     /// box of largest IoU, which must be at least `min_iou` (PASCAL's 0.5).
     pub fn add_image(&mut self, detections: &[(BBox, f64)], truth: &[BBox], min_iou: f64) {
+        self.add_image_ignoring(detections, truth, &[], min_iou);
+    }
+
+    /// As [`ImageScore::add_image`], but an unmatched detection with at least half of its area inside one of
+    /// `ignore` (Caltech's intersection-over-detection rule) is not counted.
+    pub fn add_image_ignoring(
+        &mut self,
+        detections: &[(BBox, f64)],
+        truth: &[BBox],
+        ignore: &[BBox],
+        min_iou: f64,
+    ) {
         let mut order: Vec<usize> = (0..detections.len()).collect();
         order.sort_by(|&a, &b| detections[b].1.total_cmp(&detections[a].1));
         let mut used = vec![false; truth.len()];
@@ -172,7 +184,15 @@ impl ImageScore {
                     used[j] = true;
                     self.true_positives += 1;
                 }
-                None => self.false_positives += 1,
+                None => {
+                    let d = &detections[i].0;
+                    let inside = ignore
+                        .iter()
+                        .any(|r| d.area() > 0.0 && d.intersection(r) >= 0.5 * d.area());
+                    if !inside {
+                        self.false_positives += 1;
+                    }
+                }
             }
         }
         self.false_negatives += used.iter().filter(|u| !**u).count();
@@ -232,5 +252,17 @@ mod tests {
         assert!((s.f1 - 0.4).abs() < 1e-12);
         s.add_image(&[], &[], 0.5);
         assert!((s.f1 - 0.4).abs() < 1e-12);
+
+        // The far detection inside an ignore region is not counted; the duplicate, only 45 % inside, still is.
+        let ignore = [
+            BBox::new(195.0, -5.0, 30.0, 40.0),
+            BBox::new(5.5, 0.0, 100.0, 100.0),
+        ];
+        let mut s = ImageScore::default();
+        s.add_image_ignoring(&d, &t, &ignore, 0.5);
+        assert_eq!(
+            (s.true_positives, s.false_positives, s.false_negatives),
+            (1, 1, 1)
+        );
     }
 }

@@ -1,6 +1,11 @@
 //! Whole validation images: held-out person crops pasted, with their own 96x160 context, into held-out
 //! person-free photos at known places and sizes, so detectors can be scored by F1 with the full multi-scale
 //! search and grouping.
+//!
+//! INRIA crops carry the photo they were cut from, and that context often holds other people (crowds, couples)
+//! who are not labelled. Each scene therefore also lists the pasted rectangles ([`Scene::context`]); scoring
+//! treats them as ignore regions (Caltech's rule): an unmatched detection lying mostly inside one is neither right
+//! nor wrong. Detections on the background photo still count as false positives.
 
 use crate::data::centre_origin;
 use crate::features::resize_rgb;
@@ -13,6 +18,8 @@ use sunlit_core::{BBox, Image, Rgb8};
 pub struct Scene {
     pub image: Image<Rgb8>,
     pub truth: Vec<BBox>,
+    /// The pasted crops (each holds one labelled window and unlabelled context): ignore regions for scoring.
+    pub context: Vec<BBox>,
 }
 
 /// Options of [`compose_scenes`].
@@ -25,6 +32,9 @@ pub struct SceneOptions {
     pub min_scale: f64,
     pub max_scale: f64,
     pub seed: u64,
+    /// Share of the crop's margin (outside the labelled window) over which the paste fades into the background:
+    /// a hard-edged rectangle is a pair of strong vertical edges that no real photo has, and HOG fires on them.
+    pub feather: f64,
 }
 
 impl Default for SceneOptions {
@@ -35,6 +45,7 @@ impl Default for SceneOptions {
             min_scale: 1.0,
             max_scale: 2.0,
             seed: 0,
+            feather: 0.75,
         }
     }
 }
@@ -95,8 +106,10 @@ pub fn compose_scenes(
                     continue;
                 }
                 let scaled = resize_rgb(crop, cw, ch)?;
-                paste(&mut image, &scaled, x, y);
                 let (ox, oy) = centre_origin(crop.size(), window).unwrap_or((0, 0));
+                // Feather inside the crop's margin only, so the labelled window itself is the crop's pixels.
+                let ramp = (ox.min(oy) as f64 * s * o.feather).floor() as usize;
+                paste(&mut image, &scaled, x, y, ramp);
                 truth.push(BBox::new(
                     x as f64 + ox as f64 * s,
                     y as f64 + oy as f64 * s,
@@ -107,17 +120,39 @@ pub fn compose_scenes(
                 break;
             }
         }
-        scenes.push(Scene { image, truth });
+        scenes.push(Scene {
+            image,
+            truth,
+            context: placed,
+        });
     }
     Ok(scenes)
 }
 
-fn paste(dst: &mut Image<Rgb8>, src: &Image<Rgb8>, x: usize, y: usize) {
-    let w = src.width();
+/// Copies `src` to (x, y), blending linearly into `dst` over the outer `ramp` pixels.
+fn paste(dst: &mut Image<Rgb8>, src: &Image<Rgb8>, x: usize, y: usize, ramp: usize) {
+    let (w, h) = src.size();
+    let weight = |d: usize| {
+        if d >= ramp {
+            1.0
+        } else {
+            (d as f64 + 0.5) / ramp as f64
+        }
+    };
     for (j, row) in src.rows().enumerate() {
+        let wy = weight(j.min(h - 1 - j));
         if let Some(d) = dst.row_mut(y + j) {
             if let Some(slot) = d.get_mut(x * 3..(x + w) * 3) {
-                slot.copy_from_slice(row);
+                for (i, (dp, sp)) in slot
+                    .chunks_exact_mut(3)
+                    .zip(row.chunks_exact(3))
+                    .enumerate()
+                {
+                    let a = wy.min(weight(i.min(w - 1 - i)));
+                    for (dv, &sv) in dp.iter_mut().zip(sp) {
+                        *dv = (a * sv as f64 + (1.0 - a) * *dv as f64).round() as u8;
+                    }
+                }
             }
         }
     }
@@ -149,6 +184,16 @@ mod tests {
             );
         }
         assert!(s[0].truth[0].intersection(&s[0].truth[1]) == 0.0);
+        assert_eq!(s[0].context.len(), 2);
+        for (t, c) in s[0].truth.iter().zip(&s[0].context) {
+            assert_eq!((c.w, c.h), (144.0, 240.0));
+            assert!(t.intersection(c) == t.area());
+            // The paste fades in over its margin: the outer pixel is mostly background, the window is all crop.
+            let edge = s[0].image.pixel(c.x as usize, c.y as usize + 100).unwrap()[0];
+            let inner = s[0].image.pixel(t.x as usize, t.y as usize).unwrap()[0];
+            assert!(edge > 0 && edge < 20, "{edge}");
+            assert_eq!(inner, 200);
+        }
         assert!(compose_scenes(&[], &[], (64, 128), &o).is_err());
     }
 }

@@ -616,7 +616,12 @@ pub fn calibrate_bias(
                 .filter(|h| h.1 + d >= 0.0)
                 .map(|h| (h.0, h.1 + d))
                 .collect();
-            score.add_image(&group_rectangles(&shifted, 2, 0.2), &scene.truth, 0.5);
+            score.add_image_ignoring(
+                &group_rectangles(&shifted, 2, 0.2),
+                &scene.truth,
+                &scene.context,
+                0.5,
+            );
         }
         if score.f1 > best.1 + 1e-12
             || ((score.f1 - best.1).abs() <= 1e-12 && d.abs() < best.0.abs())

@@ -1,6 +1,7 @@
 //! Builds the lighting validation set: held-out INRIA person crops pasted into held-out person-free photos at
 //! known places (`sunlit_train::scenes::compose_scenes`), written as PNGs plus Sunlit GT JSON lines whose boxes
-//! are the 64x128 detector windows (score with `--match window`).
+//! are the 64x128 detector windows (score with `--match window`). Each pasted crop is also an ignore region: its
+//! context holds unlabelled people (see `sunlit_train::scenes`), so detections inside it are neither right nor wrong.
 //!
 //! The held-out side is the split `sunlit train` uses with the same `--seed` and `--validation` (by source image),
 //! so a model trained with those settings has seen none of these crops or backgrounds.
@@ -47,6 +48,9 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let (mut pos, mut neg, mut out) = (None, None, None);
     let (mut seed, mut passes, mut people) = (0u64, 2usize, 3usize);
+    // `held-out` (default): the evaluation set. `train`: scenes from the training side, to tune settings on
+    // crops and backgrounds that the evaluation never shows.
+    let mut split = String::from("held-out");
     while let Some(a) = args.next() {
         let mut val = || args.next().with_context(|| format!("{a} needs a value"));
         match a.as_str() {
@@ -56,8 +60,9 @@ fn main() -> anyhow::Result<()> {
             "--seed" => seed = val()?.parse()?,
             "--passes" => passes = val()?.parse()?,
             "--people" => people = val()?.parse()?,
+            "--split" => split = val()?,
             other => {
-                bail!("unknown argument {other} (--pos --neg --out [--seed --passes --people])")
+                bail!("unknown argument {other} (--pos --neg --out [--seed --passes --people --split])")
             }
         }
     }
@@ -69,7 +74,12 @@ fn main() -> anyhow::Result<()> {
     let (pos, neg) = (images(&pos)?, images(&neg)?);
     let pn: Vec<String> = pos.iter().map(|p| name(p)).collect();
     let nn: Vec<String> = neg.iter().map(|p| name(p)).collect();
-    let (_, held) = split_sets(&pn, &nn, 0.2, seed)?;
+    let (train, held) = split_sets(&pn, &nn, 0.2, seed)?;
+    let held = match split.as_str() {
+        "held-out" => held,
+        "train" => train,
+        other => bail!("--split {other}: use held-out or train"),
+    };
     let read = |p: &Path| -> anyhow::Result<Image<Rgb8>> { Ok(sunlit_io::image_io::read_rgb8(p)?) };
     let crops: Vec<Image<Rgb8>> = held
         .positives
@@ -99,8 +109,11 @@ fn main() -> anyhow::Result<()> {
                 .iter()
                 .map(|b| serde_json::json!({"box": [b.x, b.y, b.w, b.h]}))
                 .collect();
+            let ignore: Vec<[f64; 4]> = s.context.iter().map(|b| [b.x, b.y, b.w, b.h]).collect();
             gt.push_str(
-                &serde_json::json!({"frame": frame, "image": file, "boxes": boxes}).to_string(),
+                &serde_json::json!({"frame": frame, "image": file, "boxes": boxes,
+                    "ignore_regions": ignore})
+                .to_string(),
             );
             gt.push('\n');
         }

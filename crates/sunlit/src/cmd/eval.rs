@@ -70,6 +70,10 @@ pub struct Args {
     /// With --simulate: use only the first N ground-truth images.
     #[arg(long)]
     pub limit: Option<usize>,
+    /// With --simulate: also write every degraded image as DIR/CONDITION/FRAME.png, to look at what was scored
+    /// (`detections.csv` in --out lists every detection by the same frame numbers).
+    #[arg(long, value_name = "DIR")]
+    pub save_images: Option<PathBuf>,
 }
 
 fn default_label(path: &Path, preds: &Predictions) -> String {

@@ -33,6 +33,7 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
             "over_gamma" => o.over_gamma = v,
             "veil_removal" => o.veil_removal = v,
             "max_glare_overlap" => o.max_glare_overlap = v,
+            "min_source_share" => o.min_source_share = v,
             "hit_dark" => o.hit_offset[0] = v,
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
@@ -206,6 +207,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     bar.set_message("simulated lighting");
     let mut samples = Vec::new();
     let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
+    let mut dets_csv = String::from("frame,image,simulated,label,x,y,w,h,score\n");
     let (t_adapt, t_plain) = (std::cell::Cell::new(0.0), std::cell::Cell::new(0.0));
     for (i, f) in base.frames.iter().enumerate() {
         let Some(rel) = &f.image else {
@@ -240,6 +242,12 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
             if i == 0 {
                 samples.push((c.name(), deg.clone()));
             }
+            if let Some(dir) = &args.save_images {
+                let d = dir.join(c.name());
+                std::fs::create_dir_all(&d)
+                    .with_context(|| format!("{}: cannot create folder", d.display()))?;
+                sunlit_io::image_io::write_png(&d.join(format!("{frame:05}.png")), &deg)?;
+            }
             let t = std::time::Instant::now();
             let off = plain.detect_rgb(&deg)?;
             t_plain.set(t_plain.get() + t.elapsed().as_secs_f64());
@@ -266,19 +274,30 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 auto.applied.join("+")
             ));
             by_condition[ci].add(c.expected().name(), auto.condition.name());
-            let mut k = 0;
+            let mut outputs: Vec<(&str, Vec<Detection>)> = Vec::new();
             for m in &args.lighting {
                 let d = if m == "off" { &off } else { &auto.detections };
-                per[k].push(pred_frame(frame, d));
-                k += 1;
+                outputs.push((m, d.clone()));
             }
             if args.ir {
-                per[k].push(pred_frame(frame, &ir_dets));
                 let w = lighting.weights(auto.condition).color;
-                per[k + 1].push(pred_frame(
-                    frame,
-                    &fuse_by_weight(&auto.detections, &ir_dets, w, 0.5),
-                ));
+                outputs.push(("ir", ir_dets.clone()));
+                outputs.push(("both", fuse_by_weight(&auto.detections, &ir_dets, w, 0.5)));
+            }
+            for (k, (label, d)) in outputs.iter().enumerate() {
+                per[k].push(pred_frame(frame, d));
+                for det in d {
+                    let b = det.window;
+                    dets_csv.push_str(&format!(
+                        "{frame},{rel},{},{label},{:.1},{:.1},{:.1},{:.1},{:.4}\n",
+                        c.name(),
+                        b.x,
+                        b.y,
+                        b.w,
+                        b.h,
+                        det.score
+                    ));
+                }
             }
             bar.inc(1);
         }
@@ -323,6 +342,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let extra = vec![
         ("lighting.txt".to_string(), text),
         ("lighting.csv".to_string(), csv),
+        ("detections.csv".to_string(), dets_csv),
     ];
     Ok((out_gt, sets, extra, samples))
 }

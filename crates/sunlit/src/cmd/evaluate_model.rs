@@ -230,7 +230,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let mut score = ImageScore::default();
             for s in &scenes {
                 let found = features.detect(&s.image, &m.svm)?;
-                score.add_image(&found, &s.truth, 0.5);
+                score.add_image_ignoring(&found, &s.truth, &s.context, 0.5);
                 progress(sunlit_train::train::Progress::Step);
             }
             Some(score)

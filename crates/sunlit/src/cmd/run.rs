@@ -228,6 +228,7 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         adapt: Vec::new(),
         seed: 0,
         limit: None,
+        save_images: None,
     })?;
     println!(
         "\nannotated frames: {}",
