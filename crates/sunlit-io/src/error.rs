@@ -45,6 +45,9 @@ pub enum IoError {
     /// The Rerun log (file or viewer connection) failed.
     #[error("{target}: viewer log failed: {reason}")]
     Viewer { target: String, reason: String },
+    /// A live camera failed (not found, would not start, stopped delivering); `device` names it.
+    #[error("{device}: {reason}")]
+    Device { device: String, reason: String },
 }
 
 impl IoError {

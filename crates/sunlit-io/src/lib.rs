@@ -6,6 +6,8 @@
 //! - `model`: HOG model files by path.
 //! - `annotations`: ground-truth and prediction files by path.
 //! - `recording`: recording folders (read, pair streams by timestamp, write).
+//! - `stream`: the frame-source interface (`FrameStream`) shared by recordings and live cameras.
+//! - `kinect2` (feature `freenect2`): a live Kinect v2 through libfreenect2 (C++ shim in `freenect2/`).
 //! - `cloud`: point-cloud files.
 //! - `bag`: ROS 2 MCAP and ROS 1 bags (indexed random-access reader, writers).
 //! - `ros2` (feature `ros2`): a ROS 2 node over DDS (ros2-client), the serde forms of the messages `sunlit node` uses.
@@ -22,11 +24,14 @@ pub mod bag;
 pub mod calib;
 pub mod cloud;
 pub mod image_io;
+#[cfg(feature = "freenect2")]
+pub mod kinect2;
 pub mod model;
 pub mod recording;
 pub mod ros;
 #[cfg(feature = "ros2")]
 pub mod ros2;
+pub mod stream;
 #[cfg(feature = "rerun")]
 pub mod viewer;
 

@@ -23,13 +23,15 @@ enum Command {
     /// Score detections or tracks against ground truth.
     Eval(cmd::eval::Args),
     /// Run detection, depth filter, tracking and the follow target on a recording.
-    Run(cmd::run::Args),
+    Run(cmd::run::Cli),
     /// Train a HOG + linear SVM detector with hard-negative mining.
     Train(cmd::train::Args),
     /// Score detector models on validation windows (DET curve, miss rate at 1e-4 FPPW).
     EvaluateModel(cmd::evaluate_model::Args),
     /// Convert between recording folders and ROS bags (ROS 2 MCAP, ROS 1 .bag).
     Convert(cmd::convert::Args),
+    /// Record a live camera (or re-record a recording or bag) into a recording folder.
+    Record(cmd::record::Args),
     /// ROS 2 node over DDS: subscribe to camera topics, publish people (feature `ros2`).
     #[cfg(feature = "ros2")]
     Node(cmd::node::Args),
@@ -49,6 +51,7 @@ fn main() -> std::process::ExitCode {
         Command::EvaluateModel(a) => cmd::evaluate_model::run(a),
         Command::Calibrate(a) => cmd::calibrate::run(a),
         Command::Convert(a) => cmd::convert::run(a),
+        Command::Record(a) => cmd::record::run(a),
         #[cfg(feature = "ros2")]
         Command::Node(a) => cmd::node::run(a),
     };
@@ -58,5 +61,15 @@ fn main() -> std::process::ExitCode {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn command_line_is_consistent() {
+        super::Cli::command().debug_assert();
     }
 }

@@ -5,8 +5,10 @@ pub mod detect;
 pub mod eval;
 pub mod eval_light;
 pub mod evaluate_model;
+pub mod live;
 #[cfg(feature = "ros2")]
 pub mod node;
+pub mod record;
 pub mod register;
 pub mod run;
 pub mod train;

@@ -1,4 +1,5 @@
-//! `sunlit run RECORDING`: detection, depth filter, tracking and the follow target over a recording.
+//! `sunlit run RECORDING`: detection, depth filter, tracking and the follow target over a recording, or over a
+//! live camera (`--device`); both are a `sunlit_io::stream::FrameStream`.
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -14,6 +15,7 @@ use sunlit_hog::DetectorSpec;
 use sunlit_hog::IrMapping;
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::recording::{PairingStats, Recording, Stream};
+use sunlit_io::stream::{FrameStream, RecordingStream};
 use sunlit_people::{
     DepthFilterOptions, DepthFilterSpec, FollowMode, FollowOptions, FollowSpec, GroundFitSpec,
     GroundPlane, GroundSource, PeopleSpec, RuleName,
@@ -62,11 +64,28 @@ impl TopicArgs {
     }
 }
 
+/// `sunlit run`'s command line: the run options, and a live camera instead of a recording.
+#[derive(clap::Args, Debug)]
+pub struct Cli {
+    #[command(flatten)]
+    pub args: Args,
+    #[command(flatten)]
+    pub device: super::live::DeviceArgs,
+    #[command(flatten)]
+    pub limits: super::live::LimitArgs,
+}
+
+// With `--device` there is no recording path: it stays empty (clap's path parser refuses an empty default).
+fn any_path(s: &str) -> Result<PathBuf, std::convert::Infallible> {
+    Ok(PathBuf::from(s))
+}
+
 /// Options of `sunlit run`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Recording folder (color/, depth/, ir/ named by timestamp_ns, or frames.csv; see `sunlit_io::recording`),
-    /// or a ROS bag (.mcap ROS 2, .bag ROS 1).
+    /// or a ROS bag (.mcap ROS 2, .bag ROS 1). Not with --device (a live camera).
+    #[arg(required_unless_present = "device", conflicts_with = "device", value_parser = any_path, default_value = "")]
     pub recording: PathBuf,
     #[command(flatten)]
     pub topics: TopicArgs,
@@ -148,9 +167,20 @@ fn detect_size_for(color: (usize, usize), arg: Option<&str>) -> anyhow::Result<(
     })
 }
 
-/// Runs the pipeline over a recording folder and writes every output into `out`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let summary = run_recording(args)?;
+/// Runs the pipeline over a recording folder or a live camera and writes every output into `out`.
+pub fn run(cli: &Cli) -> anyhow::Result<()> {
+    let summary = match cli.device.device {
+        Some(kind) => {
+            let stream = super::live::open_device(kind, &cli.device)?;
+            super::live::stop_on_ctrl_c();
+            let stream = super::live::Limited::new(stream, &cli.limits)?;
+            run_live(&cli.args, Box::new(stream))?
+        }
+        None if cli.limits.frames.is_some() || cli.limits.seconds.is_some() => {
+            anyhow::bail!("--frames and --seconds limit a live camera (--device)")
+        }
+        None => run_recording(&cli.args)?,
+    };
     print_summary(&summary);
     Ok(())
 }
@@ -560,6 +590,49 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
             .unwrap_or_else(|| load_calibration(&args.recording, hint)),
     }
     .with_context(|| format!("calibration for {}", args.recording.display()))?;
+    let planned = Planned {
+        recording: args.recording.clone(),
+        frames: Some(plans.len()),
+        pairing,
+        without_color,
+    };
+    let stream = RecordingStream::new(rec, plans, Some(calib));
+    run_stream(args, Box::new(stream), calib, planned)
+}
+
+/// Runs a live camera: its own calibration (factory parameters) unless `--calib` gives one.
+pub fn run_live(args: &Args, stream: Box<dyn FrameStream>) -> anyhow::Result<Summary> {
+    let calib = match &args.calib {
+        Some(p) => load_calibration(p, stream.sizes())?,
+        None => stream
+            .calibration()
+            .copied()
+            .with_context(|| format!("{} carries no calibration: give --calib", stream.name()))?,
+    };
+    let planned = Planned {
+        recording: PathBuf::from(stream.name()),
+        frames: None,
+        pairing: PairingStats::default(),
+        without_color: 0,
+    };
+    run_stream(args, stream, calib, planned)
+}
+
+/// What is known of a source before the run.
+struct Planned {
+    recording: PathBuf,
+    /// Frames a recording will deliver (`None` live).
+    frames: Option<usize>,
+    pairing: PairingStats,
+    without_color: usize,
+}
+
+fn run_stream(
+    args: &Args,
+    mut stream: Box<dyn FrameStream>,
+    calib: sunlit_camera::RgbdCalibration,
+    planned: Planned,
+) -> anyhow::Result<Summary> {
     let model = sunlit_io::model::load_model(&args.model)?;
     let color_size = (calib.color.width(), calib.color.height());
     let detect_size = detect_size_for(color_size, args.color_detect_size.as_deref())?;
@@ -588,10 +661,10 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         std::fs::create_dir_all(&frames_dir)
             .with_context(|| format!("creating {}", frames_dir.display()))?;
     }
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(plans.len() as u64)
+    let bar = match (args.quiet, planned.frames) {
+        (true, _) => ProgressBar::hidden(),
+        (false, Some(n)) => ProgressBar::new(n as u64),
+        (false, None) => ProgressBar::no_length(),
     };
     bar.set_style(
         ProgressStyle::with_template("{msg:8} {bar:30} {pos}/{len} frames {per_sec} {eta}")
@@ -599,30 +672,32 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
     );
     bar.set_message(format!("{:?}", args.modality).to_lowercase());
 
-    // Decode on a second thread so IO overlaps detection.
+    // Decode (or wait for the camera) on a second thread so IO overlaps detection.
     let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Result<Frame, String>)>(4);
-    let rec2 = rec.clone();
-    let plans2 = plans.clone();
     let loader = std::thread::spawn(move || {
-        for (i, p) in plans2.iter().enumerate() {
-            let r = rec2.load(p).map_err(|e| e.to_string());
-            if tx.send((i, r)).is_err() {
+        for i in 0.. {
+            let (r, end) = match stream.next_frame() {
+                Ok(Some(f)) => (Ok(f), false),
+                Ok(None) => break,
+                Err(e) => (Err(e.to_string()), e.ends_stream()),
+            };
+            if tx.send((i, r)).is_err() || end {
                 break;
             }
         }
     });
 
     let mut s = Summary {
-        recording: args.recording.clone(),
+        recording: planned.recording,
         modality: args.modality,
         track_grid,
-        frames_planned: plans.len(),
+        frames_planned: planned.frames.unwrap_or(0),
         frames_processed: 0,
         frames_skipped: 0,
         skipped: Vec::new(),
-        frames_without_color: without_color,
+        frames_without_color: planned.without_color,
         warnings: BTreeMap::new(),
-        pairing,
+        pairing: planned.pairing,
         detections: 0,
         kept: 0,
         rejected: BTreeMap::new(),
@@ -708,10 +783,13 @@ pub fn run_recording(args: &Args) -> anyhow::Result<Summary> {
         v.finish()?;
     }
     s.tracks = track_ids.len();
+    if planned.frames.is_none() {
+        s.frames_planned = s.frames_processed + s.frames_skipped;
+    }
     anyhow::ensure!(
         s.frames_processed > 0,
         "no frame of {} could be processed: {:?}",
-        args.recording.display(),
+        s.recording.display(),
         s.skipped.first()
     );
     s.mean_stage_ms = s.mean_stage_ms.mean(s.frames_processed);

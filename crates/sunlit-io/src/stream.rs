@@ -1,0 +1,134 @@
+//! The frame-source interface shared by recordings and live cameras.
+//!
+//! A [`FrameStream`] hands out paired [`Frame`]s one at a time, in capture order. A recording walks its pairing
+//! plan ([`RecordingStream`]); a live camera (feature `freenect2`: `crate::kinect2`) waits for the device. The
+//! consumers (`sunlit run`, `sunlit record`) see no difference.
+
+use crate::calib::SizeHint;
+use crate::recording::{FramePlan, Recording};
+use crate::{IoError, Result};
+use sunlit_camera::RgbdCalibration;
+use sunlit_core::Frame;
+
+/// A source of paired frames: a recording walked in order, or a live camera.
+///
+/// `next_frame` returns `Ok(None)` when the source has ended. An `Err` concerns one frame (an undecodable file);
+/// the stream stays usable and the next call moves on — except [`IoError::Device`], after which a live source
+/// cannot go on (see [`IoError::ends_stream`]).
+pub trait FrameStream: Send {
+    /// What the frames come from (a path, a device and its serial number), for messages.
+    fn name(&self) -> &str;
+    /// The rig's calibration the source carries (a recording's file, a device's factory parameters), if any.
+    fn calibration(&self) -> Option<&RgbdCalibration>;
+    /// Image sizes, where known before the first frame.
+    fn sizes(&self) -> SizeHint;
+    /// How many frames are left, where known (recordings); `None` for live sources.
+    fn remaining(&self) -> Option<usize>;
+    /// The next frame, in capture order.
+    fn next_frame(&mut self) -> Result<Option<Frame>>;
+}
+
+/// A recording as a [`FrameStream`]: the frames of a pairing plan, decoded one by one.
+///
+/// ```no_run
+/// use sunlit_io::recording::{Recording, Stream};
+/// use sunlit_io::stream::{FrameStream, RecordingStream};
+/// # fn main() -> sunlit_io::Result<()> {
+/// let rec = Recording::open(std::path::Path::new("rec"))?;
+/// let (plans, _) = rec.pair(Stream::Depth, &[Stream::Ir, Stream::Color], 30_000_000)?;
+/// let mut s = RecordingStream::new(rec, plans, None);
+/// while let Some(frame) = s.next_frame()? {
+///     println!("{}", frame.timestamp_ns);
+/// }
+/// # Ok(()) }
+/// ```
+#[derive(Debug, Clone)]
+pub struct RecordingStream {
+    rec: Recording,
+    plans: Vec<FramePlan>,
+    next: usize,
+    calibration: Option<RgbdCalibration>,
+    name: String,
+}
+
+impl RecordingStream {
+    /// Streams `plans` (from [`Recording::pair`], possibly filtered) of `rec`, with the calibration to report.
+    pub fn new(
+        rec: Recording,
+        plans: Vec<FramePlan>,
+        calibration: Option<RgbdCalibration>,
+    ) -> Self {
+        let name = rec.root.display().to_string();
+        Self {
+            rec,
+            plans,
+            next: 0,
+            calibration,
+            name,
+        }
+    }
+
+    pub fn recording(&self) -> &Recording {
+        &self.rec
+    }
+}
+
+impl FrameStream for RecordingStream {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn calibration(&self) -> Option<&RgbdCalibration> {
+        self.calibration.as_ref()
+    }
+    fn sizes(&self) -> SizeHint {
+        SizeHint::default()
+    }
+    fn remaining(&self) -> Option<usize> {
+        Some(self.plans.len() - self.next)
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>> {
+        let Some(plan) = self.plans.get(self.next) else {
+            return Ok(None);
+        };
+        // Advance first: a frame that fails to decode is skipped, not retried.
+        self.next += 1;
+        self.rec.load(plan).map(Some)
+    }
+}
+
+impl IoError {
+    /// Whether a [`FrameStream`] cannot go on after this error (a device that stopped delivering).
+    pub fn ends_stream(&self) -> bool {
+        matches!(self, IoError::Device { .. })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::{RecordingWriter, Stream};
+    use sunlit_core::{DepthMm, Image};
+    use sunlit_testdata::TempDir;
+
+    #[test]
+    fn a_recording_streams_its_plan_and_skips_a_bad_frame() {
+        let dir = TempDir::new("stream");
+        let mut w = RecordingWriter::create(dir.path()).unwrap();
+        for k in 0..3u64 {
+            let d = Image::<DepthMm>::filled(4, 3, 100 + k as u16);
+            w.write_stream(Stream::Depth, 10 + k, Some(&d)).unwrap();
+        }
+        std::fs::write(dir.path().join("depth").join("11.png"), b"not a png").unwrap();
+        let rec = Recording::open(dir.path()).unwrap();
+        let (plans, _) = rec.pair(Stream::Depth, &[], 0).unwrap();
+        let mut s = RecordingStream::new(rec, plans, None);
+        assert_eq!(s.remaining(), Some(3));
+        assert_eq!(s.next_frame().unwrap().unwrap().timestamp_ns, 10);
+        let e = s.next_frame().unwrap_err();
+        assert!(e.to_string().contains("11.png") && !e.ends_stream(), "{e}");
+        let f = s.next_frame().unwrap().unwrap();
+        assert_eq!((f.index, f.depth_mm.unwrap().get(0, 0)), (2, Some(102)));
+        assert!(s.next_frame().unwrap().is_none());
+        assert_eq!(s.remaining(), Some(0));
+    }
+}
