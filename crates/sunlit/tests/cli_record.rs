@@ -113,6 +113,30 @@ fn a_re_recorded_recording_gives_the_same_people() {
         (count(&part.join("color")), count(&part.join("depth"))),
         (0, 4)
     );
+
+    // re-timed: played at its own pace (2 fps), stamped with the wall clock
+    let retimed = tmp.path().join("retimed");
+    let before = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    let t0 = std::time::Instant::now();
+    ok(sunlit(&[
+        "record",
+        "--from",
+        s(&rec),
+        s(&retimed),
+        "--retime",
+        "--frames",
+        "3",
+        "--quiet",
+    ]));
+    assert!(t0.elapsed().as_millis() >= 1000, "paced at 2 fps");
+    let r = Recording::open(&retimed).unwrap();
+    let d = r.stream(Stream::Depth);
+    assert_eq!(d.len(), 3);
+    assert!(d[0].timestamp_ns >= before, "wall clock");
+    assert_eq!(d[1].timestamp_ns - d[0].timestamp_ns, 500_000_000);
 }
 
 #[test]
@@ -185,6 +209,26 @@ fn the_synthetic_camera_records_and_runs_live() {
     assert!((66_000_000..67_000_000).contains(&step), "{step}");
     let cal = sunlit_io::calib::load_calibration(&out, Default::default()).unwrap();
     assert_eq!(cal.depth.width(), 512);
+    let timed = tmp.path().join("timed");
+    let msg = ok(sunlit(&[
+        "record",
+        "--device",
+        "synthetic",
+        "--seconds",
+        "0.2",
+        s(&timed),
+        "--quiet",
+    ]));
+    assert!(count(&timed.join("depth")) >= 1, "{msg}");
+    let e = fails(sunlit(&[
+        "record",
+        "--device",
+        "synthetic",
+        "--seconds",
+        "nan",
+        s(&timed),
+    ]));
+    assert!(e.contains("--seconds"), "{e}");
 
     // sunlit run straight from the camera
     let run_dir = tmp.path().join("run");

@@ -137,15 +137,22 @@ pub struct Limited {
     seconds: Option<f64>,
 }
 
-impl Limited {
-    pub fn new(inner: Box<dyn FrameStream>, limits: &LimitArgs) -> anyhow::Result<Self> {
-        if let Some(s) = limits.seconds {
+impl LimitArgs {
+    pub fn validate(&self) -> anyhow::Result<()> {
+        if let Some(s) = self.seconds {
             anyhow::ensure!(
                 s.is_finite() && s > 0.0 && s < 1e9,
                 "--seconds must be a positive number, got {s}"
             );
         }
-        anyhow::ensure!(limits.frames != Some(0), "--frames must be at least 1");
+        anyhow::ensure!(self.frames != Some(0), "--frames must be at least 1");
+        Ok(())
+    }
+}
+
+impl Limited {
+    pub fn new(inner: Box<dyn FrameStream>, limits: &LimitArgs) -> anyhow::Result<Self> {
+        limits.validate()?;
         Ok(Self {
             inner,
             frames_left: limits.frames,

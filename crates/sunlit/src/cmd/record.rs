@@ -155,6 +155,7 @@ impl FrameStream for Retimed {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let streams = wanted(args);
+    args.limits.validate()?;
     // fail on the output before a device spends seconds opening
     if args.out.exists()
         && std::fs::read_dir(&args.out)

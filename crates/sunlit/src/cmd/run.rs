@@ -171,6 +171,7 @@ fn detect_size_for(color: (usize, usize), arg: Option<&str>) -> anyhow::Result<(
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
     let summary = match cli.device.device {
         Some(kind) => {
+            cli.limits.validate()?;
             let stream = super::live::open_device(kind, &cli.device)?;
             super::live::stop_on_ctrl_c();
             let stream = super::live::Limited::new(stream, &cli.limits)?;
