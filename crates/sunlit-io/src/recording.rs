@@ -405,6 +405,10 @@ fn nearest(frames: &[StreamFrame], t: u64) -> Option<usize> {
 }
 
 /// Writes a recording folder in the format above (PNG for every stream; 16-bit for depth and IR).
+///
+/// Clones write into the same folder, so several threads can encode frames at once; each file is written
+/// atomically (a temporary name, then a rename), so a reader never sees half a file.
+#[derive(Debug, Clone)]
 pub struct RecordingWriter {
     root: PathBuf,
 }

@@ -8,12 +8,16 @@
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use sunlit_camera::RgbdCalibration;
 use sunlit_core::Frame;
 use sunlit_io::calib::{load_calibration, write_calibration_toml, SizeHint};
 use sunlit_io::recording::{Recording, RecordingWriter, Stream};
 use sunlit_io::stream::{FrameStream, RecordingStream};
+use sunlit_io::IoError;
 
 use super::live::{DeviceArgs, LimitArgs, Limited};
 
@@ -153,6 +157,70 @@ impl FrameStream for Retimed {
     }
 }
 
+/// PNG encoding on every core behind a short queue: one thread takes ~100 ms for a 1080p colour frame, a third of a
+/// Kinect's frame rate. Files are named by timestamp, so the order they land in does not matter.
+struct Writers {
+    tx: Option<SyncSender<Frame>>,
+    threads: Vec<JoinHandle<()>>,
+    error: Arc<Mutex<Option<IoError>>>,
+}
+
+impl Writers {
+    fn start(w: &RecordingWriter) -> Self {
+        let n = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2)
+            .clamp(1, 8);
+        let (tx, rx) = sync_channel::<Frame>(n);
+        let rx = Arc::new(Mutex::new(rx));
+        let error = Arc::new(Mutex::new(None));
+        let threads = (0..n)
+            .map(|_| {
+                let (rx, mut w, error) = (rx.clone(), w.clone(), error.clone());
+                std::thread::spawn(move || loop {
+                    let next = match rx.lock() {
+                        Ok(r) => r.recv(),
+                        Err(_) => return,
+                    };
+                    let Ok(f) = next else { return };
+                    if let Err(e) = w.write_frame(&f) {
+                        if let Ok(mut slot) = error.lock() {
+                            slot.get_or_insert(e);
+                        }
+                        return;
+                    }
+                })
+            })
+            .collect();
+        Self {
+            tx: Some(tx),
+            threads,
+            error,
+        }
+    }
+
+    fn failed(&self) -> bool {
+        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
+    }
+
+    /// Queues a frame (waits while the queue is full); false once writing has failed.
+    fn send(&self, f: Frame) -> bool {
+        !self.failed() && self.tx.as_ref().is_some_and(|tx| tx.send(f).is_ok())
+    }
+
+    /// Writes what is queued, then reports the first write error.
+    fn finish(mut self) -> Result<(), IoError> {
+        self.tx = None;
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        match self.error.lock() {
+            Ok(mut e) => e.take().map_or(Ok(()), Err),
+            Err(_) => Ok(()),
+        }
+    }
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let streams = wanted(args);
     args.limits.validate()?;
@@ -191,7 +259,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut source = Limited::new(source, &args.limits)?;
     let name = source.name().to_string();
 
-    let mut w = RecordingWriter::create(&args.out)?;
+    let w = RecordingWriter::create(&args.out)?;
     if let Some(c) = &calib {
         write_calibration_toml(&w.root().join("calibration.toml"), c)?;
     }
@@ -206,6 +274,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let (mut frames, mut skipped, mut per_stream) = (0usize, 0usize, [0usize; 3]);
     let mut failure = None;
+    let writers = Writers::start(&w);
     loop {
         let mut f = match source.next_frame() {
             Ok(Some(f)) => f,
@@ -236,12 +305,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         {
             *n += present as usize;
         }
-        w.write_frame(&f)
-            .with_context(|| format!("writing {}", args.out.display()))?;
+        if !writers.send(f) {
+            break;
+        }
         frames += 1;
         pb.inc(1);
     }
+    let written = writers.finish();
     pb.finish_and_clear();
+    written.with_context(|| format!("writing {}", args.out.display()))?;
     println!(
         "{}: {frames} frames from {name} (color {}, depth {}, ir {}), {skipped} skipped{}{}",
         args.out.display(),

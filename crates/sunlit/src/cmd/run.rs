@@ -85,7 +85,13 @@ fn any_path(s: &str) -> Result<PathBuf, std::convert::Infallible> {
 pub struct Args {
     /// Recording folder (color/, depth/, ir/ named by timestamp_ns, or frames.csv; see `sunlit_io::recording`),
     /// or a ROS bag (.mcap ROS 2, .bag ROS 1). Not with --device (a live camera).
-    #[arg(required_unless_present = "device", conflicts_with = "device", value_parser = any_path, default_value = "")]
+    #[arg(
+        required_unless_present = "device",
+        conflicts_with = "device",
+        value_parser = any_path,
+        default_value = "",
+        hide_default_value = true
+    )]
     pub recording: PathBuf,
     #[command(flatten)]
     pub topics: TopicArgs,
