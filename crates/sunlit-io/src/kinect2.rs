@@ -5,9 +5,10 @@
 //! - colour BGRX (or RGBX) 1920x1080 → [`Rgb8`];
 //! - IR float 512x424 → [`Ir16`], rounded and clamped to 0..=65535 (NaN → 0);
 //! - depth float millimetres 512x424 → [`DepthMm`], rounded; NaN, infinite, ≤ 0 or > 65535 → 0 (no measurement);
-//! - timestamps: the device clock (32-bit, 0.125 ms units, wraps every 6.2 days) unwrapped and anchored to the
-//!   host's wall clock at the first frame, so they are nanoseconds since the UNIX epoch and never go back. All three
-//!   images of a set carry the ToF frame's time (colour is exposed a few ms apart).
+//! - timestamps: the device clock (32-bit, wraps every 6.2 days) unwrapped and anchored to the host's wall clock
+//!   at the first frame, so they are nanoseconds since the UNIX epoch and never go back. A tick is taken as
+//!   0.125 ms (8 kHz; libfreenect2's header says only "roughly or exactly 0.1 millisecond" — not checked on a
+//!   device here). All three images of a set carry the ToF frame's time (colour is exposed a few ms apart).
 //!
 //! Images are kept as libfreenect2 delivers them, mirrored left-right like its Protonect viewer (iai_kinect2's
 //! bridge flips them), with factory parameters that match that orientation.
@@ -17,8 +18,8 @@
 //! distortion plus libfreenect2's depth→colour mapping: a cubic polynomial from depth to colour coordinates at a
 //! reference depth (`shift_d`, mm) and a horizontal disparity term `shift_m / z`. That is not a rigid pose; Sunlit
 //! uses its pinhole part, an identity rotation and a translation of `shift_m` mm along x (the disparity term is
-//! exactly that baseline), and ignores the polynomial. Registration is then off by a few colour pixels; calibrate
-//! the rig (`sunlit calibrate stereo`) and pass `--calib` where that matters.
+//! exactly that baseline), and ignores the polynomial (its rotation and lens terms; how far off that registers
+//! has not been measured). Calibrate the rig (`sunlit calibrate stereo`) and pass `--calib` where that matters.
 //!
 //! Tested against Sunlit's stand-in for libfreenect2 (`freenect2/standin/`, `SUNLIT_FREENECT2_STANDIN=1`),
 //! written from libfreenect2's API documentation — not against the real library or a device.
