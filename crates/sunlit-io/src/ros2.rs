@@ -11,7 +11,10 @@
 //! publishers only: image publishers on `sensor_data` best-effort QoS need `--best-effort`); outputs reliable,
 //! keep-last 10, volatile.
 
-use crate::ros::{Header as RosHeader, ImageMsg, Time as RosTime};
+use crate::ros::{
+    CameraInfoMsg, CompressedImageMsg, Header as RosHeader, ImageMsg, PointCloud2Msg, Roi,
+    TfMessage, Time as RosTime, TransformStampedMsg,
+};
 use crate::{IoError, Result};
 use ros2_client::{
     Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
@@ -257,6 +260,68 @@ pub mod msg {
         pub const ADD: i32 = 0;
         pub const DELETEALL: i32 = 3;
     }
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+    pub struct RegionOfInterest {
+        pub x_offset: u32,
+        pub y_offset: u32,
+        pub height: u32,
+        pub width: u32,
+        pub do_rectify: bool,
+    }
+    /// sensor_msgs/msg/CameraInfo
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    pub struct CameraInfo {
+        pub header: Header,
+        pub height: u32,
+        pub width: u32,
+        pub distortion_model: String,
+        pub d: Vec<f64>,
+        pub k: [f64; 9],
+        pub r: [f64; 9],
+        pub p: [f64; 12],
+        pub binning_x: u32,
+        pub binning_y: u32,
+        pub roi: RegionOfInterest,
+    }
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+    pub struct Transform {
+        pub translation: Point,
+        pub rotation: Quaternion,
+    }
+    /// geometry_msgs/msg/TransformStamped
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    pub struct TransformStamped {
+        pub header: Header,
+        pub child_frame_id: String,
+        pub transform: Transform,
+    }
+    /// tf2_msgs/msg/TFMessage
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    pub struct TfMessage {
+        pub transforms: Vec<TransformStamped>,
+    }
+    /// sensor_msgs/msg/PointField
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    pub struct PointField {
+        pub name: String,
+        pub offset: u32,
+        pub datatype: u8,
+        pub count: u32,
+    }
+    /// sensor_msgs/msg/PointCloud2
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    pub struct PointCloud2 {
+        pub header: Header,
+        pub height: u32,
+        pub width: u32,
+        pub fields: Vec<PointField>,
+        pub is_bigendian: bool,
+        pub point_step: u32,
+        pub row_step: u32,
+        #[serde(with = "serde_bytes")]
+        pub data: Vec<u8>,
+        pub is_dense: bool,
+    }
     /// visualization_msgs/msg/MarkerArray
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct MarkerArray {
@@ -301,6 +366,163 @@ impl msg::Image {
             data: m.data.into_owned(),
         }
     }
+}
+
+fn header_from(h: &RosHeader) -> msg::Header {
+    msg::Header {
+        stamp: msg::Time {
+            sec: h.stamp.sec.clamp(i32::MIN as i64, i32::MAX as i64) as i32,
+            nanosec: h.stamp.nanosec,
+        },
+        frame_id: h.frame_id.clone(),
+    }
+}
+
+fn header_to(h: &msg::Header) -> RosHeader {
+    RosHeader {
+        stamp: RosTime {
+            sec: h.stamp.sec as i64,
+            nanosec: h.stamp.nanosec,
+        },
+        frame_id: h.frame_id.clone(),
+        seq: 0,
+    }
+}
+
+impl msg::CompressedImage {
+    /// As a borrowed [`CompressedImageMsg`] for the decoders in `crate::ros` (the bag readers' decoders).
+    pub fn as_compressed_msg(&self) -> CompressedImageMsg<'_> {
+        CompressedImageMsg {
+            header: header_to(&self.header),
+            format: self.format.clone(),
+            data: Cow::Borrowed(&self.data),
+        }
+    }
+}
+
+impl msg::CameraInfo {
+    pub fn from_msg(m: &CameraInfoMsg) -> Self {
+        Self {
+            header: header_from(&m.header),
+            height: m.height,
+            width: m.width,
+            distortion_model: m.distortion_model.clone(),
+            d: m.d.clone(),
+            k: m.k,
+            r: m.r,
+            p: m.p,
+            binning_x: m.binning_x,
+            binning_y: m.binning_y,
+            roi: msg::RegionOfInterest {
+                x_offset: m.roi.x_offset,
+                y_offset: m.roi.y_offset,
+                height: m.roi.height,
+                width: m.roi.width,
+                do_rectify: m.roi.do_rectify,
+            },
+        }
+    }
+    pub fn to_msg(&self) -> CameraInfoMsg {
+        CameraInfoMsg {
+            header: header_to(&self.header),
+            height: self.height,
+            width: self.width,
+            distortion_model: self.distortion_model.clone(),
+            d: self.d.clone(),
+            k: self.k,
+            r: self.r,
+            p: self.p,
+            binning_x: self.binning_x,
+            binning_y: self.binning_y,
+            roi: Roi {
+                x_offset: self.roi.x_offset,
+                y_offset: self.roi.y_offset,
+                height: self.roi.height,
+                width: self.roi.width,
+                do_rectify: self.roi.do_rectify,
+            },
+        }
+    }
+}
+
+impl msg::TfMessage {
+    pub fn from_msg(m: &TfMessage) -> Self {
+        Self {
+            transforms: m
+                .transforms
+                .iter()
+                .map(|t| msg::TransformStamped {
+                    header: header_from(&t.header),
+                    child_frame_id: t.child_frame_id.clone(),
+                    transform: msg::Transform {
+                        translation: msg::Point {
+                            x: t.translation[0],
+                            y: t.translation[1],
+                            z: t.translation[2],
+                        },
+                        rotation: msg::Quaternion {
+                            x: t.rotation[0],
+                            y: t.rotation[1],
+                            z: t.rotation[2],
+                            w: t.rotation[3],
+                        },
+                    },
+                })
+                .collect(),
+        }
+    }
+    pub fn to_msg(&self) -> TfMessage {
+        TfMessage {
+            transforms: self
+                .transforms
+                .iter()
+                .map(|t| {
+                    let (p, q) = (t.transform.translation, t.transform.rotation);
+                    TransformStampedMsg {
+                        header: header_to(&t.header),
+                        child_frame_id: t.child_frame_id.clone(),
+                        translation: [p.x, p.y, p.z],
+                        rotation: [q.x, q.y, q.z, q.w],
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+impl msg::PointCloud2 {
+    pub fn from_msg(m: PointCloud2Msg) -> Self {
+        Self {
+            header: header_from(&m.header),
+            height: m.height,
+            width: m.width,
+            fields: m
+                .fields
+                .into_iter()
+                .map(|f| msg::PointField {
+                    name: f.name,
+                    offset: f.offset,
+                    datatype: f.datatype,
+                    count: f.count,
+                })
+                .collect(),
+            is_bigendian: m.is_bigendian,
+            point_step: m.point_step,
+            row_step: m.row_step,
+            data: m.data.into_owned(),
+            is_dense: m.is_dense,
+        }
+    }
+}
+
+/// QoS of the camera calibration the player publishes (`camera_info`, `/tf_static`): reliable, transient-local,
+/// keep last 1 — ROS 1's latched topics, so a node that starts late still gets it (tf2's static listener asks for
+/// exactly this on `/tf_static`).
+pub fn latched_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
+        .durability(ros2_client::qos::Durability::TransientLocal)
+        .history(ros2_client::qos::History::KeepLast { depth: 1 })
 }
 
 /// QoS of camera topics: reliable, keep last 5 (or best effort, for `sensor_data` publishers).
@@ -452,5 +674,97 @@ mod tests {
         theirs.extend(cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&s).unwrap());
         assert_eq!(theirs, ours);
         assert_eq!(s.as_image_msg(), m);
+    }
+
+    fn serde_cdr<M: Serialize>(m: &M) -> Vec<u8> {
+        let mut b = vec![0u8, 1, 0, 0];
+        b.extend(cdr_encoding::to_vec::<_, byteorder::LittleEndian>(m).unwrap());
+        b
+    }
+
+    fn hdr(frame: &str) -> RosHeader {
+        RosHeader {
+            stamp: RosTime::from_ns(7_000_000_123),
+            frame_id: frame.into(),
+            seq: 0,
+        }
+    }
+
+    /// CameraInfo, TFMessage and PointCloud2 as ros2-client sends them are the hand-written codec's bytes, and
+    /// decode back with it.
+    #[test]
+    fn serde_calibration_and_cloud_are_the_cdr_codec_layout() {
+        use crate::ros::{camera_info_msg, point_cloud2_msg};
+        use sunlit_camera::{CameraModel, Distortion, Intrinsics};
+        let cam = CameraModel::new(
+            Intrinsics::new(512, 424, 365.1, 364.9, 255.5, 211.25).unwrap(),
+            Distortion::from_coeffs(&[0.09, -0.27, 0.001, -0.002, 0.1], "d").unwrap(),
+        );
+        let info = camera_info_msg(&cam, hdr("kinect2_ir_optical_frame"));
+        let s = msg::CameraInfo::from_msg(&info);
+        assert_eq!(serde_cdr(&s), info.encode(Wire::Cdr));
+        assert_eq!(s.to_msg(), info);
+        let back: msg::CameraInfo =
+            cdr_encoding::from_bytes::<_, byteorder::LittleEndian>(&info.encode(Wire::Cdr)[4..])
+                .unwrap()
+                .0;
+        assert_eq!(back, s);
+
+        let tf = TfMessage {
+            transforms: vec![TransformStampedMsg {
+                header: hdr("kinect2_rgb_optical_frame"),
+                child_frame_id: "kinect2_ir_optical_frame".into(),
+                translation: [-0.052, 0.001, 0.002],
+                rotation: [0.001, -0.002, 0.0005, 0.99999],
+            }],
+        };
+        let s = msg::TfMessage::from_msg(&tf);
+        assert_eq!(serde_cdr(&s), tf.encode(Wire::Cdr));
+        assert_eq!(s.to_msg(), tf);
+
+        let cloud = sunlit_register::PointCloud {
+            points: vec![[0.25, -0.5, 1.5], [1.0, 2.0, 3.0], [0.0, 0.0, 0.5]],
+            colors: Some(vec![[10, 20, 30], [255, 255, 255], [0, 1, 2]]),
+        };
+        let m = point_cloud2_msg(&cloud, hdr("kinect2_ir_optical_frame"));
+        let bytes = m.encode(Wire::Cdr);
+        let s = msg::PointCloud2::from_msg(m.clone());
+        assert_eq!(serde_cdr(&s), bytes);
+        assert_eq!(PointCloud2Msg::decode(&bytes, Wire::Cdr).unwrap(), m);
+    }
+
+    /// A CompressedImage as the node receives it decodes through the bag readers' decoders (PNG 16-bit depth,
+    /// image_transport's compressedDepth with its 12-byte header, JPEG colour); garbage is an error, not a panic.
+    #[test]
+    fn compressed_images_decode() {
+        use crate::ros::{color_from_compressed, depth_from_compressed};
+        let d = Image::<DepthMm>::from_fn(6, 4, |x, y| (x * 1000 + y * 7) as u16);
+        let mut png = Vec::new();
+        image::ImageBuffer::<image::Luma<u16>, _>::from_raw(6, 4, d.as_slice().to_vec())
+            .unwrap()
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mk = |format: &str, data: Vec<u8>| msg::CompressedImage {
+            header: msg::Header::default(),
+            format: format.into(),
+            data,
+        };
+        let m = mk("16UC1; png compressed", png.clone());
+        assert_eq!(depth_from_compressed(&m.as_compressed_msg()).unwrap(), d);
+        let mut cd = vec![0u8; 12];
+        cd.extend(&png);
+        let m = mk("16UC1; compressedDepth png", cd);
+        assert_eq!(depth_from_compressed(&m.as_compressed_msg()).unwrap(), d);
+        let mut jpg = Vec::new();
+        image::RgbImage::from_pixel(8, 8, image::Rgb([200, 100, 50]))
+            .write_to(
+                &mut std::io::Cursor::new(&mut jpg),
+                image::ImageFormat::Jpeg,
+            )
+            .unwrap();
+        let c = color_from_compressed(&mk("rgb8; jpeg compressed bgr8", jpg).as_compressed_msg())
+            .unwrap();
+        assert_eq!(c.size(), (8, 8));
+        assert!(depth_from_compressed(&mk("png", vec![1, 2, 3]).as_compressed_msg()).is_err());
     }
 }

@@ -171,6 +171,10 @@ pub struct Pipeline {
     color_adaptive: Option<AdaptiveDetector>,
     registration: Option<Registration>,
     registered: Image<DepthMm>,
+    /// `registered` holds the last frame's depth (the colour path registered it).
+    registered_fresh: bool,
+    /// The last frame's depth after denoising (for outputs beyond the people: registered depth, point clouds).
+    last_depth: Option<Image<DepthMm>>,
     /// Stands in for a missing or unusable depth frame: every detection is then rejected for lack of depth and
     /// the tracks coast.
     no_depth: Image<DepthMm>,
@@ -227,6 +231,8 @@ impl Pipeline {
             ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
             color_detector: Detector::new(model, spec.color_detector.clone())?,
             registered: Image::new(dw, dh),
+            registered_fresh: false,
+            last_depth: None,
             no_depth: Image::new(calib.depth.width(), calib.depth.height()),
             registration,
             people: People::new(spec.people, calib)?.with_color_camera(color_detect_cam),
@@ -238,6 +244,46 @@ impl Pipeline {
 
     pub fn spec(&self) -> &PipelineSpec {
         &self.spec
+    }
+
+    pub fn calibration(&self) -> &RgbdCalibration {
+        &self.calib
+    }
+
+    /// The colour camera at the detection size (the grid of [`Pipeline::registered_depth`]).
+    pub fn color_detect_camera(&self) -> &CameraModel {
+        &self.color_detect_cam
+    }
+
+    /// The last processed frame's depth, denoised as the people stage used it; `None` when it had none.
+    pub fn depth(&self) -> Option<&Image<DepthMm>> {
+        self.last_depth.as_ref()
+    }
+
+    /// The last processed frame's depth registered onto the colour camera at the detection size: the colour
+    /// path's registration when it ran on this frame, else computed now (IR-only runs, colour weighed 0).
+    /// `None` when the frame had no depth.
+    pub fn registered_depth(&mut self) -> Result<Option<&Image<DepthMm>>, PipelineError> {
+        let Some(d) = &self.last_depth else {
+            return Ok(None);
+        };
+        if !self.registered_fresh {
+            if self.registration.is_none() {
+                self.registration = Some(Registration::new(
+                    &RgbdCalibration {
+                        color: self.color_detect_cam,
+                        ..self.calib
+                    },
+                    RegisterSpec::with_upsample(Upsample::Nearest),
+                )?);
+            }
+            let Some(reg) = self.registration.as_mut() else {
+                return Ok(None);
+            };
+            reg.depth_to_color_into(d, None, &mut self.registered)?;
+            self.registered_fresh = true;
+        }
+        Ok(Some(&self.registered))
     }
 
     /// Which grid track boxes are on.
@@ -340,6 +386,7 @@ impl Pipeline {
             self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
         let mut color_dets = Vec::new();
         let mut registered = None;
+        self.registered_fresh = false;
         if let (Some(c), Some(d), Some(reg)) = (color, &depth, self.registration.as_mut()) {
             if color_weight > 0.0 {
                 let t = std::time::Instant::now();
@@ -347,6 +394,7 @@ impl Pipeline {
                 tm.color_resize = ms(t);
                 let t = std::time::Instant::now();
                 reg.depth_to_color_into(d, None, &mut self.registered)?;
+                self.registered_fresh = true;
                 tm.color_register = ms(t);
                 registered = Some(&self.registered);
                 let t = std::time::Instant::now();
@@ -433,6 +481,7 @@ impl Pipeline {
             });
         }
         tm.people = ms(t);
+        self.last_depth = depth;
         let lighting = match (r.lighting, r.condition) {
             (Some(stats), Some(condition)) => Some(LightingRecord {
                 stats,

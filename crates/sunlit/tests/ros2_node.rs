@@ -1,6 +1,8 @@
 //! `sunlit node` across processes on loopback DDS (feature `ros2`): `sunlit node play` publishes the generated
-//! recording as camera topics, `sunlit node run` detects people, `sunlit node echo` records what arrives. The node
-//! is killed and restarted mid-stream; player and listener keep running and the listener receives again. Every
+//! recording as camera topics (raw and compressed, with `CameraInfo` and `/tf_static`), `sunlit node run` detects
+//! people, `sunlit node echo` records what arrives. The node is killed and restarted mid-stream; player and
+//! listener keep running and the listener receives again. The first node reads `--calib` and the compressed
+//! topics; the restarted one has no `--calib` (its calibration comes from `camera_info`) and reads raw images. Every
 //! detection message must carry exactly the boxes `sunlit run` finds offline on that frame, and every output the
 //! node published must arrive (no loss at the documented QoS). Latency and CPU are printed (not asserted: timings
 //! go in benchmarks; see README for the release figures).
@@ -99,24 +101,25 @@ fn node_across_processes_survives_a_restart() {
         &tmp.path().join("echo.err"),
     );
     let stats1 = tmp.path().join("stats1.json");
-    let node_args = |stats: &Path| -> Vec<String> {
+    let node_args = |stats: &Path, extra: &[&str]| -> Vec<String> {
         [
             "node",
             "run",
             "--domain-id",
             d,
-            "--calib",
-            s(&calib),
             "--modality",
             "ir",
             "--stats",
             s(stats),
         ]
         .iter()
+        .chain(extra)
         .map(|x| x.to_string())
         .collect()
     };
-    let a1 = node_args(&stats1);
+    // SUNLIT_NODE_OPTIONAL=1: the restarted node also publishes registered depth and the point cloud
+    let optional = std::env::var("SUNLIT_NODE_OPTIONAL").is_ok_and(|v| v == "1");
+    let a1 = node_args(&stats1, &["--calib", s(&calib), "--compressed"]);
     let node1 = spawn(
         &a1.iter().map(String::as_str).collect::<Vec<_>>(),
         &tmp.path().join("node1.err"),
@@ -136,6 +139,7 @@ fn node_across_processes_survives_a_restart() {
             "3",
             "--log",
             s(&play_log),
+            "--compressed",
         ],
         &tmp.path().join("play.err"),
     );
@@ -149,7 +153,12 @@ fn node_across_processes_survives_a_restart() {
         .unwrap()
         .as_nanos() as u64;
     let stats2 = tmp.path().join("stats2.json");
-    let a2 = node_args(&stats2);
+    let extra2: &[&str] = if optional {
+        &["--publish-registered-depth", "--publish-cloud"]
+    } else {
+        &[]
+    };
+    let a2 = node_args(&stats2, extra2);
     let node2 = spawn(
         &a2.iter().map(String::as_str).collect::<Vec<_>>(),
         &tmp.path().join("node2.err"),
@@ -175,20 +184,34 @@ fn node_across_processes_survives_a_restart() {
         }
     }
     assert_eq!(frame_of.len(), 3 * want.len()); // played three times
-    let mut lat = Vec::new();
+    let (mut lat1, mut lat2) = (Vec::new(), Vec::new());
     let mut after_restart = 0;
     let mut det_msgs = 0;
+    let (mut clouds, mut registered) = (Vec::new(), 0);
     for l in std::fs::read_to_string(&echo_out).unwrap().lines() {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        if v["topic"] == "/sunlit/cloud" {
+            assert_eq!(v["frame_id"], "kinect2_ir_optical_frame");
+            assert_eq!(v["size"][1], 1, "unorganised cloud");
+            clouds.push(v["size"][0].as_u64().unwrap());
+        }
+        if v["topic"] == "/sunlit/registered/image_depth" {
+            assert_eq!(v["frame_id"], "kinect2_rgb_optical_frame");
+            assert_eq!(v["size"], serde_json::json!([480, 270]));
+            registered += 1;
+        }
         if v["topic"] != "/sunlit/detections" {
             continue;
         }
         det_msgs += 1;
         let stamp = v["stamp_ns"].as_u64().unwrap();
         let recv = v["recv_ns"].as_u64().unwrap();
-        lat.push((recv - stamp) as f64 / 1e6);
+        let ms = (recv - stamp) as f64 / 1e6;
         if stamp > restart_wall_ns {
             after_restart += 1;
+            lat2.push(ms);
+        } else {
+            lat1.push(ms);
         }
         let frame = frame_of[&stamp];
         let got: Vec<[f64; 4]> = v["boxes"]
@@ -224,14 +247,40 @@ fn node_across_processes_survives_a_restart() {
         det_msgs as u64 >= processed,
         "{det_msgs} detection messages received, {processed} frames processed"
     );
+    // the restarted node had no --calib: it waited for camera_info, then ran on it
+    assert!(
+        s2["calibration"]
+            .as_str()
+            .unwrap()
+            .contains("/kinect2/sd/camera_info"),
+        "{s2}"
+    );
+    assert!(s1["calibration"]
+        .as_str()
+        .unwrap()
+        .ends_with("calibration.toml"));
+    assert_eq!(s2["camera_info_rejected"], 0, "{s2}");
+    assert_eq!(s1["decode_errors"], 0, "{s1}");
+    if optional {
+        assert!(
+            clouds.len() >= 10 && registered >= 10,
+            "{} clouds, {registered} registered",
+            clouds.len()
+        );
+        assert!(clouds.iter().all(|&n| n > 1000), "{clouds:?}");
+    }
     let received = s2["images_received"]["depth"].as_u64().unwrap();
     eprintln!(
-        "node: {det_msgs} detection messages, {after_restart} after the restart; second node received {received} depth frames, processed {}, dropped behind {}; \
-         latency median {:.1} ms p95 {:.1} ms; CPU {:.0} % (median processing {:.1} ms)",
+        "node: {det_msgs} detection messages, {after_restart} after the restart; second node received {received} depth frames, processed {}, dropped behind {}, \
+         without calibration {}; latency median {:.1} ms p95 {:.1} ms (restarted node, raw, camera_info calibration{}); \
+         first node (compressed, --calib) median {:.1} ms; CPU {:.0} % (median processing {:.1} ms)",
         s2["frames_processed"],
         s2["frames_dropped_behind"],
-        pct(&mut lat.clone(), 0.5),
-        pct(&mut lat, 0.95),
+        s2["frames_without_calibration"],
+        pct(&mut lat2.clone(), 0.5),
+        pct(&mut lat2, 0.95),
+        if optional { ", + registered depth + cloud" } else { "" },
+        pct(&mut lat1, 0.5),
         s2["cpu_percent"].as_f64().unwrap(),
         s2["median_process_ms"].as_f64().unwrap()
     );

@@ -19,7 +19,7 @@ use crate::recording::{Recording, Stream, StreamImage};
 use crate::ros::*;
 use crate::{IoError, Result};
 use std::path::Path;
-use sunlit_camera::{CameraModel, RgbdCalibration, RigidTransform};
+use sunlit_camera::{RgbdCalibration, RigidTransform};
 
 /// Topic choice; `None` = the defaults above.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -246,8 +246,6 @@ impl BagSource {
 
     /// Looks up `parent_from_child` on `/tf_static` and `/tf` (one hop, either direction).
     fn transform(&self, parent: &str, child: &str) -> Result<Option<RigidTransform>> {
-        let norm = |s: &str| s.trim_start_matches('/').to_string();
-        let (parent, child) = (norm(parent), norm(child));
         for (i, m) in self.bag.messages.iter().enumerate() {
             let c = &self.bag.connections[m.conn];
             if c.kind != Some(MsgKind::Tf) {
@@ -258,20 +256,18 @@ impl BagSource {
                 .bag
                 .with_message(i, |b| TfMessage::decode(b, wire))?
                 .map_err(|e| e.at(self.bag.describe(i)))?;
-            for t in &tf.transforms {
-                let (p, ch) = (norm(&t.header.frame_id), norm(&t.child_frame_id));
-                let forward = p == parent && ch == child;
-                if forward || (p == child && ch == parent) {
-                    let x = transform_from_tf(t).map_err(|e| e.at(self.bag.describe(i)))?;
-                    return Ok(Some(if forward { x } else { x.inverse() }));
-                }
+            if let Some(x) = find_transform(&tf.transforms, parent, child)
+                .map_err(|e| e.at(self.bag.describe(i)))?
+            {
+                return Ok(Some(x));
             }
         }
         Ok(None)
     }
 
-    /// The rig calibration the bag's `CameraInfo` and TF messages give, checked against the image sizes in `hint`.
-    /// Without a colour stream the colour camera is taken to be the depth camera (an IR + depth rig).
+    /// The rig calibration the bag's `CameraInfo` and TF messages give, checked against the image sizes in `hint`
+    /// (built by [`rig_calibration`], as the live node builds it). Without a colour stream the colour camera is
+    /// taken to be the depth camera (an IR + depth rig).
     pub fn calibration(&self, hint: SizeHint) -> Result<RgbdCalibration> {
         let invalid = |reason: String| IoError::Invalid {
             path: self.bag.path.clone(),
@@ -282,90 +278,43 @@ impl BagSource {
             .as_ref()
             .or(self.ir.as_ref())
             .ok_or_else(|| invalid("a calibration needs a depth or IR stream".into()))?;
-        let info = self.camera_info(&grid.topic)?.ok_or_else(|| {
-            invalid(format!(
-                "no CameraInfo on {} for {}; give a calibration file (--calib)",
-                info_topic(&grid.topic),
-                grid.topic
-            ))
-        })?;
-        let at = |t: &str| format!("{}: {}", self.bag.path.display(), info_topic(t));
-        if let Some(size) = hint.depth {
-            check_info_size(&info, "depth", size).map_err(|e| e.at(at(&grid.topic)))?;
-        }
-        let depth = camera_info_from_msg(&info)
-            .map_err(|e| e.at(at(&grid.topic)))?
-            .model;
-        let Some(cs) = &self.color else {
-            return Ok(RgbdCalibration {
-                color: depth,
-                depth,
-                color_from_depth: RigidTransform::identity(),
-                depth_shift_mm: 0.0,
-            });
+        let info_of = |s: &BagStream| -> Result<CameraInfoMsg> {
+            self.camera_info(&s.topic)?.ok_or_else(|| {
+                invalid(format!(
+                    "no CameraInfo on {} for {}; give a calibration file (--calib)",
+                    info_topic(&s.topic),
+                    s.topic
+                ))
+            })
         };
-        let cinfo = self.camera_info(&cs.topic)?.ok_or_else(|| {
-            invalid(format!(
-                "no CameraInfo on {} for {}; give a calibration file (--calib)",
-                info_topic(&cs.topic),
-                cs.topic
-            ))
-        })?;
-        if let Some(size) = hint.color {
-            check_info_size(&cinfo, "colour", size).map_err(|e| e.at(at(&cs.topic)))?;
-        }
-        let color: CameraModel = camera_info_from_msg(&cinfo)
-            .map_err(|e| e.at(at(&cs.topic)))?
-            .model;
+        let at = |t: &str| format!("{}: {}", self.bag.path.display(), info_topic(t));
+        let info = info_of(grid)?;
         let df = self.first_header(grid)?.frame_id;
+        let grid_at = at(&grid.topic);
+        let depth = RigCamera {
+            info: &info,
+            frame_id: &df,
+            origin: &grid_at,
+        };
+        let Some(cs) = &self.color else {
+            return rig_calibration(depth, None, hint, |_, _| Ok(RigidTransform::identity()));
+        };
+        let cinfo = info_of(cs)?;
         let cf = self.first_header(cs)?.frame_id;
-        let color_from_depth = if df == cf {
-            RigidTransform::identity()
-        } else {
-            self.transform(&cf, &df)?.ok_or_else(|| {
+        let color_at = at(&cs.topic);
+        let color = RigCamera {
+            info: &cinfo,
+            frame_id: &cf,
+            origin: &color_at,
+        };
+        rig_calibration(depth, Some(color), hint, |cf, df| {
+            self.transform(cf, df)?.ok_or_else(|| {
                 invalid(format!(
                     "no transform between `{cf}` and `{df}` on /tf or /tf_static; give a calibration file (--calib)"
                 ))
-            })?
-        };
-        Ok(RgbdCalibration {
-            color,
-            depth,
-            color_from_depth,
-            depth_shift_mm: 0.0,
+            })
         })
     }
-}
-
-fn transform_from_tf(t: &TransformStampedMsg) -> Result<RigidTransform> {
-    let [x, y, z, w] = t.rotation;
-    let n = (x * x + y * y + z * z + w * w).sqrt();
-    let bad = |reason: String| crate::ros::msg_error(TfMessage::TYPE, "transform.rotation", reason);
-    if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
-        return Err(bad(format!(
-            "quaternion {:?} is not a unit quaternion",
-            t.rotation
-        )));
-    }
-    let (x, y, z, w) = (x / n, y / n, z / n, w / n);
-    let r = [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ];
-    RigidTransform::new(r, t.translation, "transform").map_err(|e| bad(e.to_string()))
 }
 
 /// The quaternion `x, y, z, w` of a rotation matrix.

@@ -10,11 +10,14 @@
 //! `compressedDepth` PNG (its 12-byte config header is skipped). Big-endian 16-bit data and padded rows (`step`)
 //! are handled; any size mismatch is an error naming the field.
 
-use super::msgs::{CameraInfoMsg, CompressedImageMsg, Header, ImageMsg, Roi};
+use super::msgs::{
+    CameraInfoMsg, CompressedImageMsg, Header, ImageMsg, PointCloud2Msg, PointField, Roi,
+};
 use crate::IoError;
 use sunlit_camera::formats::ros::CameraInfo;
 use sunlit_camera::{CameraModel, Distortion, Intrinsics};
 use sunlit_core::{DepthMm, Image, Ir16, Rgb8};
+use sunlit_register::PointCloud;
 
 fn msg_err(ty: &str, field: &str, reason: String) -> IoError {
     super::wire::msg_error(ty, field, reason)
@@ -206,6 +209,50 @@ pub fn image_from_rgb(img: &Image<Rgb8>, header: Header) -> ImageMsg<'static> {
         is_bigendian: false,
         step: img.width() as u32 * 3,
         data: img.as_slice().to_vec().into(),
+    }
+}
+
+/// A point cloud as an unorganised `PointCloud2` (height 1, every point finite, so `is_dense`): `x y z` float32 in
+/// metres, plus `rgb` when the cloud has colours — a float32 whose bits are `0x00RRGGBB` (PCL's and rviz's packing;
+/// the top byte 0 keeps the float finite), 16 bytes a point.
+pub fn point_cloud2_msg(cloud: &PointCloud, header: Header) -> PointCloud2Msg<'static> {
+    let f = |name: &str, offset: u32| PointField {
+        name: name.into(),
+        offset,
+        datatype: PointField::FLOAT32,
+        count: 1,
+    };
+    let mut fields = vec![f("x", 0), f("y", 4), f("z", 8)];
+    let colors = cloud
+        .colors
+        .as_deref()
+        .filter(|c| c.len() == cloud.points.len());
+    if colors.is_some() {
+        fields.push(f("rgb", 12));
+    }
+    let step = if colors.is_some() { 16 } else { 12 };
+    let mut data = Vec::with_capacity(cloud.points.len() * step);
+    for (i, p) in cloud.points.iter().enumerate() {
+        for v in p {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+        if let Some(c) = colors {
+            let [r, g, b] = c[i];
+            data.extend_from_slice(
+                &(((r as u32) << 16) | ((g as u32) << 8) | b as u32).to_le_bytes(),
+            );
+        }
+    }
+    PointCloud2Msg {
+        header,
+        height: 1,
+        width: cloud.points.len() as u32,
+        fields,
+        is_bigendian: false,
+        point_step: step as u32,
+        row_step: (step * cloud.points.len()) as u32,
+        data: data.into(),
+        is_dense: true,
     }
 }
 
@@ -531,5 +578,54 @@ mod tests {
             .contains("equidistant"));
         assert!(check_info_size(&m, "depth", (640, 480)).is_err());
         assert!(check_info_size(&m, "depth", (512, 424)).is_ok());
+    }
+
+    #[test]
+    fn point_cloud2_packs_xyz_and_rgb() {
+        let c = PointCloud {
+            points: vec![[0.5, -1.0, 2.0], [0.0, 0.0, 1.25]],
+            colors: Some(vec![[255, 128, 1], [0, 0, 0]]),
+        };
+        let m = point_cloud2_msg(&c, hdr());
+        assert_eq!(
+            (m.height, m.width, m.point_step, m.row_step),
+            (1, 2, 16, 32)
+        );
+        let names: Vec<(&str, u32, u8, u32)> = m
+            .fields
+            .iter()
+            .map(|f| (f.name.as_str(), f.offset, f.datatype, f.count))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("x", 0, 7, 1),
+                ("y", 4, 7, 1),
+                ("z", 8, 7, 1),
+                ("rgb", 12, 7, 1)
+            ]
+        );
+        assert!(m.is_dense && !m.is_bigendian);
+        let mut want = Vec::new();
+        for v in [0.5f32, -1.0, 2.0] {
+            want.extend(v.to_le_bytes());
+        }
+        want.extend([1, 128, 255, 0]); // 0x00FF8001 little-endian: b, g, r, 0
+        for v in [0.0f32, 0.0, 1.25] {
+            want.extend(v.to_le_bytes());
+        }
+        want.extend([0, 0, 0, 0]);
+        assert_eq!(&m.data[..], &want[..]);
+        let rgb = f32::from_le_bytes([1, 128, 255, 0]);
+        assert!(rgb.is_finite());
+        // without colours: x y z only
+        let m = point_cloud2_msg(
+            &PointCloud {
+                points: c.points,
+                colors: None,
+            },
+            hdr(),
+        );
+        assert_eq!((m.fields.len(), m.point_step, m.data.len()), (3, 12, 24));
     }
 }

@@ -4,9 +4,10 @@
 
 mod convert;
 mod msgs;
+mod rig;
 mod wire;
 
 pub use convert::*;
 pub use msgs::*;
-pub(crate) use wire::msg_error;
+pub use rig::*;
 pub use wire::Wire;

@@ -314,6 +314,93 @@ impl TfMessage {
     }
 }
 
+/// `sensor_msgs/PointField`: one field of a point (`datatype` one of the `PointField::*` constants).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PointField {
+    pub name: String,
+    pub offset: u32,
+    pub datatype: u8,
+    pub count: u32,
+}
+
+impl PointField {
+    pub const UINT8: u8 = 2;
+    pub const UINT32: u8 = 6;
+    pub const FLOAT32: u8 = 7;
+    pub const FLOAT64: u8 = 8;
+}
+
+/// `sensor_msgs/PointCloud2`: `height` rows of `width` points, `point_step` bytes each, laid out by `fields`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PointCloud2Msg<'a> {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub fields: Vec<PointField>,
+    pub is_bigendian: bool,
+    pub point_step: u32,
+    pub row_step: u32,
+    pub data: Cow<'a, [u8]>,
+    /// No invalid (NaN) points.
+    pub is_dense: bool,
+}
+
+impl<'a> PointCloud2Msg<'a> {
+    pub const TYPE: &'static str = "sensor_msgs/PointCloud2";
+    pub fn decode(buf: &'a [u8], wire: Wire) -> Result<Self, IoError> {
+        typed(
+            (|| {
+                let mut r = Reader::new(buf, wire)?;
+                let header = Header::read(&mut r)?;
+                let height = r.u32("height")?;
+                let width = r.u32("width")?;
+                // a field is at least a length, an offset, a type and a count
+                let n = r.len("fields", 13)?;
+                let mut fields = Vec::with_capacity(n);
+                for _ in 0..n {
+                    fields.push(PointField {
+                        name: r.string("fields.name")?,
+                        offset: r.u32("fields.offset")?,
+                        datatype: r.u8("fields.datatype")?,
+                        count: r.u32("fields.count")?,
+                    });
+                }
+                Ok(Self {
+                    header,
+                    height,
+                    width,
+                    fields,
+                    is_bigendian: r.bool("is_bigendian")?,
+                    point_step: r.u32("point_step")?,
+                    row_step: r.u32("row_step")?,
+                    data: Cow::Borrowed(r.bytes("data")?),
+                    is_dense: r.bool("is_dense")?,
+                })
+            })(),
+            Self::TYPE,
+        )
+    }
+    pub fn encode(&self, wire: Wire) -> Vec<u8> {
+        let mut w = Writer::new(wire, self.data.len() + 32 * self.fields.len());
+        self.header.write(&mut w);
+        w.u32(self.height);
+        w.u32(self.width);
+        w.u32(self.fields.len() as u32);
+        for f in &self.fields {
+            w.string(&f.name);
+            w.u32(f.offset);
+            w.u8(f.datatype);
+            w.u32(f.count);
+        }
+        w.bool(self.is_bigendian);
+        w.u32(self.point_step);
+        w.u32(self.row_step);
+        w.bytes(&self.data);
+        w.bool(self.is_dense);
+        w.buf
+    }
+}
+
 /// The message types Sunlit knows, with their names in both ROS versions, ROS 1 MD5 sums and definitions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum MsgKind {
@@ -465,6 +552,64 @@ mod tests {
                 CompressedImageMsg::decode(&c.encode(wire), wire).unwrap(),
                 c
             );
+        }
+    }
+
+    /// One XYZ point by hand: every offset of the CDR layout (little-endian, aligned from after the 4-byte header).
+    #[test]
+    fn point_cloud2_cdr_layout_by_hand() {
+        let m = PointCloud2Msg {
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 2 },
+                frame_id: "f".into(),
+                seq: 0,
+            },
+            height: 1,
+            width: 1,
+            fields: vec![PointField {
+                name: "x".into(),
+                offset: 0,
+                datatype: PointField::FLOAT32,
+                count: 1,
+            }],
+            is_bigendian: false,
+            point_step: 4,
+            row_step: 4,
+            data: 1.5f32.to_le_bytes().to_vec().into(),
+            is_dense: true,
+        };
+        let b = m.encode(Wire::Cdr);
+        let mut want: Vec<u8> = vec![0, 1, 0, 0];
+        let u = |v: u32| v.to_le_bytes();
+        want.extend(u(1)); // stamp.sec            @0
+        want.extend(u(2)); // stamp.nanosec        @4
+        want.extend(u(2)); // frame_id length      @8
+        want.extend(b"f\0"); //                    @12
+        want.extend([0, 0]); // pad to 4           @14
+        want.extend(u(1)); // height               @16
+        want.extend(u(1)); // width                @20
+        want.extend(u(1)); // fields length        @24
+        want.extend(u(2)); // name length          @28
+        want.extend(b"x\0"); //                    @32
+        want.extend([0, 0]); // pad                @34
+        want.extend(u(0)); // offset               @36
+        want.push(7); // datatype FLOAT32          @40
+        want.extend([0, 0, 0]); // pad             @41
+        want.extend(u(1)); // count                @44
+        want.push(0); // is_bigendian              @48
+        want.extend([0, 0, 0]); // pad             @49
+        want.extend(u(4)); // point_step           @52
+        want.extend(u(4)); // row_step             @56
+        want.extend(u(4)); // data length          @60
+        want.extend(1.5f32.to_le_bytes()); //      @64
+        want.push(1); // is_dense                  @68
+        assert_eq!(b, want);
+        for wire in [Wire::Cdr, Wire::Ros1] {
+            assert_eq!(PointCloud2Msg::decode(&m.encode(wire), wire).unwrap(), m);
+        }
+        // truncated: an error naming the field, never a panic
+        for cut in 0..b.len() {
+            assert!(PointCloud2Msg::decode(&b[..cut], Wire::Cdr).is_err());
         }
     }
 

@@ -225,6 +225,9 @@ impl Writer {
     pub fn bool(&mut self, v: bool) {
         self.buf.push(v as u8);
     }
+    pub fn u8(&mut self, v: u8) {
+        self.buf.push(v);
+    }
     pub fn u32(&mut self, v: u32) {
         self.align(4);
         self.buf.extend_from_slice(&v.to_le_bytes());

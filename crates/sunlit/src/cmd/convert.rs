@@ -52,7 +52,7 @@ fn bar(args: &Args, n: usize) -> ProgressBar {
     b
 }
 
-fn size_hint(rec: &Recording) -> SizeHint {
+pub(super) fn size_hint(rec: &Recording) -> SizeHint {
     let size = |s: Stream| {
         rec.stream(s)
             .first()

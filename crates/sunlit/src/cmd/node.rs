@@ -1,8 +1,11 @@
 //! `sunlit node`: Sunlit as a ROS 2 node over DDS, without a ROS install (feature `ros2`).
 //!
-//! - `sunlit node run --calib CAL`: subscribes to the camera topics, runs the pipeline on every depth frame (paired
-//!   with IR of the same stamp and the nearest colour within `--tolerance-ms`), publishes people.
-//! - `sunlit node play RECORDING`: publishes a recording (folder or bag) as camera topics, like a live Kinect v2.
+//! - `sunlit node run [--calib CAL]`: subscribes to the camera topics, runs the pipeline on every depth frame (paired
+//!   with IR of the same stamp and the nearest colour within `--tolerance-ms`), publishes people. Without `--calib`
+//!   the rig calibration comes from the image topics' `camera_info` and `/tf_static`, built as a bag's is
+//!   (`sunlit_io::ros::rig_calibration`); frames before it is complete are skipped and counted.
+//! - `sunlit node play RECORDING`: publishes a recording (folder or bag) as camera topics, like a live Kinect v2,
+//!   with `CameraInfo` beside every image and the depth camera's pose on `/tf_static`.
 //! - `sunlit node echo`: subscribes to Sunlit's outputs and writes one JSON line per message (for tests and tools).
 //!
 //! Topics (namespace `--namespace`, default `/sunlit`):
@@ -14,6 +17,11 @@
 //! | `tracks/markers` | `visualization_msgs/MarkerArray` | a cylinder and an id label per track, for rviz |
 //! | `follow/target` | `geometry_msgs/PointStamped` | the followed person in `sunlit_ground` (REP 103 body axes: origin on the ground under the ToF camera, x forward, y left, z up) |
 //! | `follow/state` | `std_msgs/String` | JSON `{"status", "track_id", "people_in_view"}` |
+//! | `registered/image_depth` | `sensor_msgs/Image` (`16UC1`, mm) | `--publish-registered-depth`: depth registered onto the colour camera at the detection size, colour optical frame; its `CameraInfo` on `registered/camera_info` |
+//! | `cloud` | `sensor_msgs/PointCloud2` | `--publish-cloud`: measured depth pixels as `x y z rgb` float32 (metres; rgb packed `0x00RRGGBB`), ToF optical frame, unorganised (height 1, dense); colour from the colour frame where it sees the point, else IR grey |
+//!
+//! Image topics ending in `/compressed` (or `/compressedDepth`) are `sensor_msgs/CompressedImage` (JPEG / PNG
+//! colour, 16-bit PNG or compressedDepth depth and IR); `--compressed` appends `/compressed` to each image topic.
 //!
 //! Every output carries the input depth frame's `header.stamp`, so the latency of a message is its receive time
 //! minus its stamp (camera clock = system clock on one machine). QoS: `sunlit_io::ros2::{camera_qos, output_qos}`.
@@ -26,12 +34,17 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use sunlit::pipeline::{ModalityChoice, Pipeline};
-use sunlit_core::{Frame, Modality};
+use sunlit_camera::RgbdCalibration;
+use sunlit_core::{DepthMm, Frame, Image, Ir16, Modality, Rgb8};
+use sunlit_hog::ir_to_gray8;
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::recording::{Recording, Stream, StreamImage};
-use sunlit_io::ros::{self, color_from_image, depth_from_image, ir_from_image};
+use sunlit_io::ros;
 use sunlit_io::ros2::msg::{self, Marker};
-use sunlit_io::ros2::{camera_qos, output_qos, take_all, Publisher, Ros2Node};
+use sunlit_io::ros2::{
+    camera_qos, latched_qos, output_qos, take_all, Publisher, Ros2Node, Subscription,
+};
+use sunlit_register::{ColorOnDepth, RegisterSpec, Registration, Upsample};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -63,9 +76,10 @@ pub struct Common {
 pub struct RunArgs {
     #[command(flatten)]
     pub common: Common,
-    /// Rig calibration (file or folder, as `sunlit run --calib`).
+    /// Rig calibration (file or folder, as `sunlit run --calib`). Default: from the image topics' `camera_info`
+    /// and `/tf_static` (frames before they arrive are skipped).
     #[arg(long)]
-    pub calib: PathBuf,
+    pub calib: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = ModalityChoice::Ir)]
     pub modality: ModalityChoice,
     #[arg(long, default_value = "/kinect2/sd/image_depth")]
@@ -77,6 +91,15 @@ pub struct RunArgs {
     /// Subscribe best-effort (for cameras publishing with the `sensor_data` QoS).
     #[arg(long)]
     pub best_effort: bool,
+    /// Subscribe `sensor_msgs/CompressedImage` on `<topic>/compressed` for every image topic.
+    #[arg(long)]
+    pub compressed: bool,
+    /// Also publish the depth registered onto the colour camera (`registered/image_depth` + `camera_info`).
+    #[arg(long)]
+    pub publish_registered_depth: bool,
+    /// Also publish the depth frame as a `sensor_msgs/PointCloud2` (`cloud`).
+    #[arg(long)]
+    pub publish_cloud: bool,
     /// Colour is paired to depth frames within this many milliseconds.
     #[arg(long, default_value_t = 30.0)]
     pub tolerance_ms: f64,
@@ -112,6 +135,13 @@ pub struct PlayArgs {
     /// Write `frame,stream,stamp_ns` of every published image here.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Calibration published as `CameraInfo` + `/tf_static` (default: the recording's own).
+    #[arg(long)]
+    pub calib: Option<PathBuf>,
+    /// Also publish each stream as `sensor_msgs/CompressedImage` on `<topic>/compressed` (16-bit PNG depth and
+    /// IR, JPEG colour), as image_transport does beside the raw topic.
+    #[arg(long)]
+    pub compressed: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -141,6 +171,10 @@ fn now_ns() -> u64 {
         .unwrap_or(0)
 }
 
+fn publish_err(e: impl std::fmt::Debug) -> anyhow::Error {
+    anyhow::anyhow!("publish: {e:?}")
+}
+
 fn topic(ns: &str, t: &str) -> String {
     format!("{}/{t}", ns.trim_end_matches('/'))
 }
@@ -168,6 +202,12 @@ struct NodeStats {
     frames_dropped_behind: usize,
     /// Depth frames that never got their IR partner (discarded after 1 s).
     frames_incomplete: usize,
+    /// Complete frames skipped because the calibration (`camera_info`, `/tf_static`) was not complete yet.
+    frames_without_calibration: usize,
+    /// `CameraInfo` messages rejected (size disagreeing with the images, unusable model); each is waited past.
+    camera_info_rejected: usize,
+    /// `--calib FILE`, or the topics the calibration was built from.
+    calibration: String,
     mean_process_ms: f64,
     median_process_ms: f64,
     cpu_percent: f64,
@@ -410,20 +450,247 @@ impl Outputs {
 
 #[derive(Default)]
 struct Pending {
-    depth: Option<msg::Image>,
-    ir: Option<msg::Image>,
+    depth: Option<CamMsg>,
+    ir: Option<CamMsg>,
     first_seen: Option<Instant>,
 }
 
-fn run_node(a: &RunArgs) -> anyhow::Result<()> {
-    let calib = load_calibration(&a.calib, SizeHint::default())
-        .with_context(|| format!("calibration {}", a.calib.display()))?;
+/// A camera image as it arrived: raw or compressed (decoded by the same converters the bag readers use).
+enum CamMsg {
+    Raw(msg::Image),
+    Compressed(msg::CompressedImage),
+}
+
+impl CamMsg {
+    fn header(&self) -> &msg::Header {
+        match self {
+            CamMsg::Raw(m) => &m.header,
+            CamMsg::Compressed(m) => &m.header,
+        }
+    }
+    fn stamp(&self) -> u64 {
+        self.header().stamp.to_ns()
+    }
+    fn depth(&self) -> Result<Image<DepthMm>, sunlit_io::IoError> {
+        match self {
+            CamMsg::Raw(m) => ros::depth_from_image(&m.as_image_msg()),
+            CamMsg::Compressed(m) => ros::depth_from_compressed(&m.as_compressed_msg()),
+        }
+    }
+    fn ir(&self) -> Result<Image<Ir16>, sunlit_io::IoError> {
+        match self {
+            CamMsg::Raw(m) => ros::ir_from_image(&m.as_image_msg()),
+            CamMsg::Compressed(m) => ros::ir_from_compressed(&m.as_compressed_msg()),
+        }
+    }
+    fn color(&self) -> Result<Image<Rgb8>, sunlit_io::IoError> {
+        match self {
+            CamMsg::Raw(m) => ros::color_from_image(&m.as_image_msg()),
+            CamMsg::Compressed(m) => ros::color_from_compressed(&m.as_compressed_msg()),
+        }
+    }
+}
+
+/// image_transport's convention: the transport is the last name of the topic.
+fn is_compressed_topic(t: &str) -> bool {
+    t.ends_with("/compressed") || t.ends_with("/compressedDepth")
+}
+
+enum ImageSub {
+    Raw(Subscription<msg::Image>),
+    Compressed(Subscription<msg::CompressedImage>),
+}
+
+impl ImageSub {
+    fn new(node: &mut Ros2Node, topic: &str, q: &ros2_client::QosProfile) -> anyhow::Result<Self> {
+        Ok(if is_compressed_topic(topic) {
+            ImageSub::Compressed(node.subscription(
+                topic,
+                "sensor_msgs",
+                "CompressedImage",
+                q.clone(),
+            )?)
+        } else {
+            ImageSub::Raw(node.subscription(topic, "sensor_msgs", "Image", q.clone())?)
+        })
+    }
+    fn take(&self, errors: &mut usize) -> Vec<CamMsg> {
+        match self {
+            ImageSub::Raw(s) => take_all(s, errors).into_iter().map(CamMsg::Raw).collect(),
+            ImageSub::Compressed(s) => take_all(s, errors)
+                .into_iter()
+                .map(CamMsg::Compressed)
+                .collect(),
+        }
+    }
+}
+
+/// The rig calibration as it arrives on `camera_info` and `/tf_static` (no `--calib`).
+struct CalibInbox {
+    depth_topic: String,
+    depth_info: Subscription<msg::CameraInfo>,
+    /// The colour camera's `camera_info` (when colour is used or registered depth is published).
+    color: Option<(String, Subscription<msg::CameraInfo>)>,
+    tf: Subscription<msg::TfMessage>,
+    last_depth: Option<ros::CameraInfoMsg>,
+    last_color: Option<ros::CameraInfoMsg>,
+    transforms: Vec<ros::TransformStampedMsg>,
+    warned: std::collections::BTreeSet<String>,
+}
+
+impl CalibInbox {
+    fn new(
+        node: &mut Ros2Node,
+        depth_topic: &str,
+        color_topic: Option<&str>,
+        best_effort: bool,
+    ) -> anyhow::Result<Self> {
+        // volatile camera_info (matches per-frame publishers, latched ones too); /tf_static transient-local as
+        // tf2's static listener asks, since it is published once
+        let q = camera_qos(best_effort);
+        let depth_topic = ros_info_topic(depth_topic);
+        let depth_info = node.subscription(&depth_topic, "sensor_msgs", "CameraInfo", q.clone())?;
+        let color = if let Some(ct) = color_topic {
+            let t = ros_info_topic(ct);
+            let s = node.subscription(&t, "sensor_msgs", "CameraInfo", q)?;
+            Some((t, s))
+        } else {
+            None
+        };
+        let tf = node.subscription("/tf_static", "tf2_msgs", "TFMessage", latched_qos())?;
+        Ok(Self {
+            depth_topic,
+            depth_info,
+            color,
+            tf,
+            last_depth: None,
+            last_color: None,
+            transforms: Vec::new(),
+            warned: Default::default(),
+        })
+    }
+
+    fn poll(&mut self, errors: &mut usize) {
+        if let Some(m) = take_all(&self.depth_info, errors).pop() {
+            self.last_depth = Some(m.to_msg());
+        }
+        if let Some((_, s)) = &self.color {
+            if let Some(m) = take_all(s, errors).pop() {
+                self.last_color = Some(m.to_msg());
+            }
+        }
+        for m in take_all(&self.tf, errors) {
+            self.transforms.extend(m.to_msg().transforms);
+        }
+    }
+
+    fn describe(&self) -> String {
+        let mut v = vec![self.depth_topic.clone()];
+        if let Some((t, _)) = &self.color {
+            v.push(t.clone());
+            v.push("/tf_static".into());
+        }
+        v.join(" + ")
+    }
+
+    /// The calibration for a frame with these images, once every part has arrived. A `CameraInfo` that does not
+    /// fit the images is dropped (counted, warned once per reason) and a newer one awaited.
+    fn try_build(
+        &mut self,
+        frame: &Frame,
+        depth_frame: &str,
+        color_frame: Option<&str>,
+        stats: &mut NodeStats,
+    ) -> Option<RgbdCalibration> {
+        let depth_info = self.last_depth.as_ref()?;
+        let color_info = match &self.color {
+            Some(_) => Some(self.last_color.as_ref()?),
+            None => None,
+        };
+        let color_frame = color_frame
+            .map(str::to_string)
+            .or_else(|| color_info.map(|c| c.header.frame_id.clone()))
+            .unwrap_or_default();
+        // the transform not there yet: wait (rig_calibration would call it an error)
+        if color_info.is_some()
+            && color_frame != depth_frame
+            && matches!(
+                ros::find_transform(&self.transforms, &color_frame, depth_frame),
+                Ok(None)
+            )
+        {
+            return None;
+        }
+        let color_topic = self
+            .color
+            .as_ref()
+            .map(|(t, _)| t.clone())
+            .unwrap_or_default();
+        let hint = SizeHint {
+            depth: frame.depth_mm.as_ref().map(|d| d.size()),
+            color: frame.color.as_ref().map(|c| c.size()),
+        };
+        let transforms = &self.transforms;
+        let r = ros::rig_calibration(
+            ros::RigCamera {
+                info: depth_info,
+                frame_id: depth_frame,
+                origin: &self.depth_topic,
+            },
+            color_info.map(|info| ros::RigCamera {
+                info,
+                frame_id: &color_frame,
+                origin: &color_topic,
+            }),
+            hint,
+            |cf, df| {
+                ros::find_transform(transforms, cf, df)?.ok_or_else(|| {
+                    sunlit_io::IoError::Invalid {
+                        path: "/tf_static".into(),
+                        reason: format!("no transform between `{cf}` and `{df}`"),
+                    }
+                })
+            },
+        );
+        match r {
+            Ok(c) => Some(c),
+            Err(e) => {
+                stats.camera_info_rejected += 1;
+                let e = e.to_string();
+                if self.warned.insert(e.clone()) {
+                    eprintln!("warning: camera_info rejected, waiting for another: {e}");
+                }
+                // both infos may be at fault; a fresh pair is awaited
+                self.last_depth = None;
+                self.last_color = None;
+                None
+            }
+        }
+    }
+}
+
+fn ros_info_topic(image_topic: &str) -> String {
+    let t = image_topic
+        .strip_suffix("/compressedDepth")
+        .unwrap_or(image_topic);
+    sunlit_io::bag::info_topic(t)
+}
+
+fn with_compressed(t: &str, on: bool) -> String {
+    if on && !is_compressed_topic(t) {
+        format!("{}/compressed", t.trim_end_matches('/'))
+    } else {
+        t.to_string()
+    }
+}
+
+fn build_pipeline(a: &RunArgs, calib: RgbdCalibration) -> anyhow::Result<Pipeline> {
     let run_args = super::run::Args {
         recording: PathBuf::new(),
         topics: Default::default(),
         modality: a.modality,
         out: PathBuf::new(),
-        calib: Some(a.calib.clone()),
+        calib: a.calib.clone(),
         model: a.model.clone(),
         color_detect_size: None,
         tolerance_ms: a.tolerance_ms,
@@ -447,58 +714,213 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
     };
     let spec = super::run::pipeline_spec(&run_args, detect)?;
     let model = sunlit_io::model::load_model(&a.model)?;
-    let mut pipeline = Pipeline::new(calib, model, spec)?;
+    Ok(Pipeline::new(calib, model, spec)?)
+}
+
+/// The optional outputs: registered depth and the point cloud.
+struct Extras {
+    registered: Option<(Publisher<msg::Image>, Publisher<msg::CameraInfo>)>,
+    cloud: Option<Publisher<msg::PointCloud2>>,
+    /// Depth-grid rays and colour-on-depth sampling for the cloud (full-size colour camera).
+    cloud_reg: Option<Registration>,
+}
+
+impl Extras {
+    fn new(node: &mut Ros2Node, a: &RunArgs) -> anyhow::Result<Self> {
+        let ns = &a.common.namespace;
+        let registered = if a.publish_registered_depth {
+            Some((
+                node.publisher(
+                    &topic(ns, "registered/image_depth"),
+                    "sensor_msgs",
+                    "Image",
+                    output_qos(),
+                )?,
+                node.publisher(
+                    &topic(ns, "registered/camera_info"),
+                    "sensor_msgs",
+                    "CameraInfo",
+                    output_qos(),
+                )?,
+            ))
+        } else {
+            None
+        };
+        let cloud = if a.publish_cloud {
+            Some(node.publisher(
+                &topic(ns, "cloud"),
+                "sensor_msgs",
+                "PointCloud2",
+                output_qos(),
+            )?)
+        } else {
+            None
+        };
+        Ok(Self {
+            registered,
+            cloud,
+            cloud_reg: None,
+        })
+    }
+
+    fn publish(
+        &mut self,
+        pipeline: &mut Pipeline,
+        frame: &Frame,
+        depth_frame: &str,
+        color_frame: &str,
+    ) -> anyhow::Result<()> {
+        let h = |f: &str| ros::Header {
+            stamp: ros::Time::from_ns(frame.timestamp_ns),
+            frame_id: f.into(),
+            seq: 0,
+        };
+        if let Some((img, info)) = &self.registered {
+            let cam = *pipeline.color_detect_camera();
+            if let Some(r) = pipeline.registered_depth()? {
+                img.publish(msg::Image::from_image_msg(ros::image_from_u16(
+                    r,
+                    h(color_frame),
+                )))
+                .map_err(publish_err)?;
+                info.publish(msg::CameraInfo::from_msg(&ros::camera_info_msg(
+                    &cam,
+                    h(color_frame),
+                )))
+                .map_err(publish_err)?;
+            }
+        }
+        if let Some(p) = &self.cloud {
+            let Some(depth) = pipeline.depth() else {
+                return Ok(());
+            };
+            if self.cloud_reg.is_none() {
+                self.cloud_reg = Some(Registration::new(
+                    pipeline.calibration(),
+                    RegisterSpec::with_upsample(Upsample::Nearest),
+                )?);
+            }
+            let Some(reg) = self.cloud_reg.as_mut() else {
+                return Ok(());
+            };
+            let ck = pipeline.calibration().color.intrinsics;
+            let colors = match (&frame.color, &frame.ir) {
+                (Some(c), _) if c.size() == (ck.width, ck.height) => {
+                    Some(reg.color_on_depth(depth, c)?)
+                }
+                (_, Some(ir)) if ir.size() == depth.size() => {
+                    // no colour: IR as grey, as the IR detector sees it
+                    let g = ir_to_gray8(ir, &pipeline.spec().ir_mapping);
+                    let rgb: Vec<u8> = g.as_slice().iter().flat_map(|&v| [v, v, v]).collect();
+                    Some(ColorOnDepth {
+                        color: Image::from_vec(ir.width(), ir.height(), rgb)?,
+                        valid: Image::filled(ir.width(), ir.height(), 255),
+                    })
+                }
+                _ => None,
+            };
+            let cloud = reg.point_cloud(depth, colors.as_ref())?;
+            p.publish(msg::PointCloud2::from_msg(ros::point_cloud2_msg(
+                &cloud,
+                h(depth_frame),
+            )))
+            .map_err(publish_err)?;
+        }
+        Ok(())
+    }
+}
+
+fn run_node(a: &RunArgs) -> anyhow::Result<()> {
+    let mut pipeline = match &a.calib {
+        Some(p) => {
+            let calib = load_calibration(p, SizeHint::default())
+                .with_context(|| format!("calibration {}", p.display()))?;
+            Some(build_pipeline(a, calib)?)
+        }
+        None => None,
+    };
 
     let mut node = Ros2Node::new(&a.common.namespace, "sunlit_node", a.common.domain_id)?;
     let q = camera_qos(a.best_effort);
     let want_ir = a.modality != ModalityChoice::Color;
     let want_color = a.modality != ModalityChoice::Ir;
-    let depth_sub =
-        node.subscription::<msg::Image>(&a.depth_topic, "sensor_msgs", "Image", q.clone())?;
+    let depth_topic = with_compressed(&a.depth_topic, a.compressed);
+    let ir_topic = with_compressed(&a.ir_topic, a.compressed);
+    let color_topic = with_compressed(&a.color_topic, a.compressed);
+    let depth_sub = ImageSub::new(&mut node, &depth_topic, &q)?;
     let ir_sub = if want_ir {
-        Some(node.subscription::<msg::Image>(&a.ir_topic, "sensor_msgs", "Image", q.clone())?)
+        Some(ImageSub::new(&mut node, &ir_topic, &q)?)
     } else {
         None
     };
     let color_sub = if want_color {
-        Some(node.subscription::<msg::Image>(&a.color_topic, "sensor_msgs", "Image", q)?)
+        Some(ImageSub::new(&mut node, &color_topic, &q)?)
+    } else {
+        None
+    };
+    let mut inbox = if a.calib.is_none() {
+        let with_color = want_color || a.publish_registered_depth;
+        Some(CalibInbox::new(
+            &mut node,
+            &depth_topic,
+            with_color.then_some(color_topic.as_str()),
+            a.best_effort,
+        )?)
     } else {
         None
     };
     let out = Outputs::new(&mut node, &a.common.namespace)?;
+    let mut extras = Extras::new(&mut node, a)?;
     eprintln!(
-        "sunlit node: domain {}, {} -> {}/{{detections,people,tracks/markers,follow/target,follow/state}}",
-        a.common.domain_id, a.depth_topic, a.common.namespace
+        "sunlit node: domain {}, {} -> {}/{{detections,people,tracks/markers,follow/target,follow/state}}; calibration: {}",
+        a.common.domain_id,
+        depth_topic,
+        a.common.namespace,
+        match (&a.calib, &inbox) {
+            (Some(p), _) => p.display().to_string(),
+            (None, Some(i)) => i.describe(),
+            (None, None) => String::new(),
+        }
     );
 
     let tol_ns = (a.tolerance_ms * 1e6) as u64;
     let mut pending: BTreeMap<u64, Pending> = BTreeMap::new();
-    let mut colors: VecDeque<msg::Image> = VecDeque::new();
-    let mut stats = NodeStats::default();
+    let mut colors: VecDeque<CamMsg> = VecDeque::new();
+    let mut stats = NodeStats {
+        calibration: match (&a.calib, &inbox) {
+            (Some(p), _) => p.display().to_string(),
+            (None, Some(i)) => i.describe(),
+            (None, None) => String::new(),
+        },
+        ..Default::default()
+    };
     let mut times: Vec<f64> = Vec::new();
     let (t0, cpu0) = (Instant::now(), cpu_seconds());
     let mut index = 0usize;
     let mut last_stats = Instant::now();
     loop {
         let mut got = false;
-        for m in take_all(&depth_sub, &mut stats.take_errors) {
+        if let Some(i) = inbox.as_mut() {
+            i.poll(&mut stats.take_errors);
+        }
+        for m in depth_sub.take(&mut stats.take_errors) {
             got = true;
             *stats.images_received.entry("depth".into()).or_default() += 1;
-            let e = pending.entry(m.header.stamp.to_ns()).or_default();
+            let e = pending.entry(m.stamp()).or_default();
             e.first_seen.get_or_insert_with(Instant::now);
             e.depth = Some(m);
         }
         if let Some(s) = &ir_sub {
-            for m in take_all(s, &mut stats.take_errors) {
+            for m in s.take(&mut stats.take_errors) {
                 got = true;
                 *stats.images_received.entry("ir".into()).or_default() += 1;
-                let e = pending.entry(m.header.stamp.to_ns()).or_default();
+                let e = pending.entry(m.stamp()).or_default();
                 e.first_seen.get_or_insert_with(Instant::now);
                 e.ir = Some(m);
             }
         }
         if let Some(s) = &color_sub {
-            for m in take_all(s, &mut stats.take_errors) {
+            for m in s.take(&mut stats.take_errors) {
                 got = true;
                 *stats.images_received.entry("color".into()).or_default() += 1;
                 colors.push_back(m);
@@ -527,27 +949,23 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
                 keep
             });
             let Some(d) = p.depth else { continue };
-            let depth_frame = d.header.frame_id.clone();
+            let depth_frame = d.header().frame_id.clone();
+            let color_msg = colors
+                .iter()
+                .filter(|c| c.stamp().abs_diff(t) <= tol_ns)
+                .min_by_key(|c| c.stamp().abs_diff(t));
             let decoded = (|| -> Result<Frame, sunlit_io::IoError> {
-                let color = colors
-                    .iter()
-                    .filter(|c| c.header.stamp.to_ns().abs_diff(t) <= tol_ns)
-                    .min_by_key(|c| c.header.stamp.to_ns().abs_diff(t));
                 Ok(Frame {
                     index,
                     timestamp_ns: t,
-                    depth_mm: Some(
-                        depth_from_image(&d.as_image_msg()).map_err(|e| e.at(&a.depth_topic))?,
-                    ),
+                    depth_mm: Some(d.depth().map_err(|e| e.at(&depth_topic))?),
                     ir: p
                         .ir
                         .as_ref()
-                        .map(|m| ir_from_image(&m.as_image_msg()).map_err(|e| e.at(&a.ir_topic)))
+                        .map(|m| m.ir().map_err(|e| e.at(&ir_topic)))
                         .transpose()?,
-                    color: color
-                        .map(|m| {
-                            color_from_image(&m.as_image_msg()).map_err(|e| e.at(&a.color_topic))
-                        })
+                    color: color_msg
+                        .map(|m| m.color().map_err(|e| e.at(&color_topic)))
                         .transpose()?,
                 })
             })();
@@ -561,12 +979,38 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             };
             let color_frame = colors
                 .back()
-                .map(|c| c.header.frame_id.clone())
-                .unwrap_or_default();
+                .map(|c| c.header().frame_id.clone())
+                .or_else(|| {
+                    inbox
+                        .as_ref()
+                        .and_then(|i| i.last_color.as_ref())
+                        .map(|c| c.header.frame_id.clone())
+                })
+                .unwrap_or_else(|| sunlit_io::bag::COLOR_FRAME.into());
+            if pipeline.is_none() {
+                let calib = inbox.as_mut().and_then(|i| {
+                    let cf = colors.back().map(|c| c.header().frame_id.clone());
+                    i.try_build(&frame, &depth_frame, cf.as_deref(), &mut stats)
+                });
+                match calib {
+                    Some(c) => {
+                        eprintln!("calibration from {}", stats.calibration);
+                        pipeline = Some(build_pipeline(a, c)?);
+                    }
+                    None => {
+                        stats.frames_without_calibration += 1;
+                        continue;
+                    }
+                }
+            }
+            let Some(pl) = pipeline.as_mut() else {
+                continue;
+            };
             let start = Instant::now();
-            match pipeline.process(&frame) {
+            match pl.process(&frame) {
                 Ok(r) => {
                     out.publish(&r, &depth_frame, &color_frame)?;
+                    extras.publish(pl, &frame, &depth_frame, &color_frame)?;
                     times.push(start.elapsed().as_secs_f64() * 1e3);
                     stats.frames_processed += 1;
                     index += 1;
@@ -606,15 +1050,44 @@ fn write_stats(
     Ok(())
 }
 
+/// One image of the recording, ready to publish (stamped when published).
+struct PlayEvent {
+    offset_ns: u64,
+    publisher: usize,
+    frame: usize,
+    raw: msg::Image,
+    compressed: Option<msg::CompressedImage>,
+}
+
 fn play(a: &PlayArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         a.rate.is_finite() && a.rate > 0.0,
         "--rate must be positive"
     );
     let rec = Recording::open(&a.recording)?;
+    let hint = super::convert::size_hint(&rec);
+    let calib = match &a.calib {
+        Some(p) => Some(load_calibration(p, hint)?),
+        None => match rec
+            .bag_calibration(hint)
+            .unwrap_or_else(|| load_calibration(&a.recording, hint))
+        {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("warning: no CameraInfo or /tf_static published: {e}");
+                None
+            }
+        },
+    };
     let mut node = Ros2Node::new("/", "sunlit_player", a.common.domain_id)?;
     let q = camera_qos(false);
-    let mut pubs: Vec<(Stream, &str, Publisher<msg::Image>)> = Vec::new();
+    type Pubs<'a> = Vec<(
+        Stream,
+        &'a str,
+        Publisher<msg::Image>,
+        Option<Publisher<msg::CompressedImage>>,
+    )>;
+    let mut pubs: Pubs = Vec::new();
     for s in &a.streams {
         let (stream, t, frame) = match s.as_str() {
             "depth" => (
@@ -634,12 +1107,75 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
             ),
             other => anyhow::bail!("unknown stream `{other}` (depth, ir, color)"),
         };
+        let compressed = if a.compressed {
+            Some(node.publisher(
+                &format!("{t}/compressed"),
+                "sensor_msgs",
+                "CompressedImage",
+                q.clone(),
+            )?)
+        } else {
+            None
+        };
         pubs.push((
             stream,
             frame,
             node.publisher(t, "sensor_msgs", "Image", q.clone())?,
+            compressed,
         ));
     }
+    anyhow::ensure!(!pubs.is_empty(), "--streams: nothing to publish");
+    // the rig's calibration as a camera driver publishes it: CameraInfo of both cameras with every frame (latched
+    // too, for late subscribers that ask for it) and the depth camera's pose in the colour camera on /tf_static
+    let infos = match &calib {
+        Some(c) => {
+            let h = |f: &str| ros::Header {
+                frame_id: f.into(),
+                ..Default::default()
+            };
+            let tf = node.publisher::<msg::TfMessage>(
+                "/tf_static",
+                "tf2_msgs",
+                "TFMessage",
+                latched_qos(),
+            )?;
+            let tf_msg = ros::TfMessage {
+                transforms: vec![ros::TransformStampedMsg {
+                    header: ros::Header {
+                        stamp: ros::Time::from_ns(now_ns()),
+                        ..h(sunlit_io::bag::COLOR_FRAME)
+                    },
+                    child_frame_id: sunlit_io::bag::DEPTH_FRAME.into(),
+                    translation: *c.color_from_depth.translation(),
+                    rotation: sunlit_io::bag::quaternion(c.color_from_depth.rotation()),
+                }],
+            };
+            tf.publish(msg::TfMessage::from_msg(&tf_msg))
+                .map_err(|e| anyhow::anyhow!("publish /tf_static: {e:?}"))?;
+            let mut v = Vec::new();
+            for (t, cam, f) in [
+                (
+                    "/kinect2/sd/camera_info",
+                    c.depth,
+                    sunlit_io::bag::DEPTH_FRAME,
+                ),
+                (
+                    "/kinect2/hd/camera_info",
+                    c.color,
+                    sunlit_io::bag::COLOR_FRAME,
+                ),
+            ] {
+                let p: Publisher<msg::CameraInfo> =
+                    node.publisher(t, "sensor_msgs", "CameraInfo", latched_qos())?;
+                v.push((
+                    p,
+                    msg::CameraInfo::from_msg(&ros::camera_info_msg(&cam, h(f))),
+                ));
+            }
+            Some((tf, v))
+        }
+        None => None,
+    };
     // decode everything up front so publishing keeps the rate
     let depth = rec.stream(Stream::Depth);
     anyhow::ensure!(
@@ -654,8 +1190,8 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
     } else {
         period
     };
-    let mut events: Vec<(u64, usize, usize, ros::ImageMsg<'static>)> = Vec::new();
-    for (pi, (s, frame, _)) in pubs.iter().enumerate() {
+    let mut events: Vec<PlayEvent> = Vec::new();
+    for (pi, (s, frame, _, cpub)) in pubs.iter().enumerate() {
         for (k, f) in rec.stream(*s).iter().enumerate() {
             let offset =
                 ((f.timestamp_ns.saturating_sub(t_first)) as f64 / src_period * period) as u64;
@@ -664,24 +1200,56 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
                 frame_id: (*frame).into(),
                 seq: 0,
             };
-            let m = match rec.load_one(*s, &f.source)? {
-                StreamImage::Depth(d) => ros::image_from_u16(&d, h),
-                StreamImage::Ir(d) => ros::image_from_u16(&d, h),
-                StreamImage::Color(c) => ros::image_from_rgb(&c, h),
+            let img = rec.load_one(*s, &f.source)?;
+            let m = match &img {
+                StreamImage::Depth(d) => ros::image_from_u16(d, h.clone()),
+                StreamImage::Ir(d) => ros::image_from_u16(d, h.clone()),
+                StreamImage::Color(c) => ros::image_from_rgb(c, h.clone()),
             };
-            events.push((offset, pi, k, m));
+            // lossless PNG for every stream, so a compressed subscriber sees exactly the raw images
+            let compressed = match cpub {
+                Some(_) => {
+                    use sunlit_io::image_io::PngImage;
+                    let (format, data) = match &img {
+                        StreamImage::Depth(d) => ("16UC1; png compressed", d.to_png()?),
+                        StreamImage::Ir(d) => ("16UC1; png compressed", d.to_png()?),
+                        StreamImage::Color(c) => ("rgb8; png compressed rgb8", c.to_png()?),
+                    };
+                    Some(msg::CompressedImage {
+                        header: msg::Header {
+                            stamp: msg::Time::default(),
+                            frame_id: (*frame).into(),
+                        },
+                        format: format.into(),
+                        data,
+                    })
+                }
+                None => None,
+            };
+            events.push(PlayEvent {
+                offset_ns: offset,
+                publisher: pi,
+                frame: k,
+                raw: msg::Image::from_image_msg(m),
+                compressed,
+            });
         }
     }
-    events.sort_by_key(|e| (e.0, e.1));
+    events.sort_by_key(|e| (e.offset_ns, e.publisher));
+    // a subscriber of the first stream, raw or compressed
+    let subscribers = || {
+        let (_, _, p, c) = &pubs[0];
+        p.get_subscription_count(node_ref(&node))
+            + c.as_ref()
+                .map_or(0, |c| c.get_subscription_count(node_ref(&node)))
+    };
     let start_wait = Instant::now();
-    while pubs[0].2.get_subscription_count(node_ref(&node)) == 0
-        && start_wait.elapsed().as_secs_f64() < a.wait_s
-    {
+    while subscribers() == 0 && start_wait.elapsed().as_secs_f64() < a.wait_s {
         std::thread::sleep(Duration::from_millis(20));
     }
     eprintln!(
         "{} subscriber(s) after {:.1} s",
-        pubs[0].2.get_subscription_count(node_ref(&node)),
+        subscribers(),
         start_wait.elapsed().as_secs_f64()
     );
     let mut log = match &a.log {
@@ -693,31 +1261,42 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
     if let Some(l) = log.as_mut() {
         writeln!(l, "frame,stream,stamp_ns")?;
     }
-    let cycle = events.last().map(|e| e.0).unwrap_or(0) + period as u64;
+    let cycle = events.last().map(|e| e.offset_ns).unwrap_or(0) + period as u64;
     let t0 = Instant::now();
     let mut published = 0usize;
     let mut tick = ((usize::MAX, 0u64), 0u64);
     for rep in 0..a.repeat {
-        for (offset, pi, k, m) in &events {
-            let due = Duration::from_nanos(rep as u64 * cycle + offset);
+        for ev in &events {
+            let due = Duration::from_nanos(rep as u64 * cycle + ev.offset_ns);
             if let Some(w) = due.checked_sub(t0.elapsed()) {
                 std::thread::sleep(w);
             }
             // like a live camera: stamped with the clock at capture (now); one stamp for all streams of a tick
-            let key = (rep, *offset);
+            let key = (rep, ev.offset_ns);
             if tick.0 != key {
                 let n = now_ns();
                 tick = (key, n - n % 1000);
+                if let Some((_, v)) = &infos {
+                    for (p, info) in v {
+                        let mut info = info.clone();
+                        info.header.stamp = msg::Time::from_ns(tick.1);
+                        p.publish(info).map_err(publish_err)?;
+                    }
+                }
             }
             let stamp = tick.1;
-            let mut msg = sunlit_io::ros2::msg::Image::from_image_msg(m.clone());
-            msg.header.stamp = msg::Time::from_ns(stamp);
-            let (s, _, p) = &pubs[*pi];
-            p.publish(msg)
-                .map_err(|e| anyhow::anyhow!("publish: {e:?}"))?;
+            let (s, _, p, cp) = &pubs[ev.publisher];
+            let mut raw = ev.raw.clone();
+            raw.header.stamp = msg::Time::from_ns(stamp);
+            p.publish(raw).map_err(publish_err)?;
+            if let (Some(cp), Some(c)) = (cp, &ev.compressed) {
+                let mut c = c.clone();
+                c.header.stamp = msg::Time::from_ns(stamp);
+                cp.publish(c).map_err(publish_err)?;
+            }
             published += 1;
             if let Some(l) = log.as_mut() {
-                writeln!(l, "{},{},{}", k, s.dir_name(), stamp)?;
+                writeln!(l, "{},{},{}", ev.frame, s.dir_name(), stamp)?;
             }
         }
     }
@@ -745,6 +1324,11 @@ struct EchoLine<'a> {
     points: Option<Vec<[f64; 3]>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     state: Option<serde_json::Value>,
+    /// Images and clouds: `[width, height]`, and the frame id.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    size: Option<[u32; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frame_id: Option<String>,
 }
 
 fn echo(a: &EchoArgs) -> anyhow::Result<()> {
@@ -773,8 +1357,14 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
         &topic(ns, "tracks/markers"),
         "visualization_msgs",
         "MarkerArray",
-        q,
+        q.clone(),
     )?;
+    let reg_topic = topic(ns, "registered/image_depth");
+    let cloud_topic = topic(ns, "cloud");
+    let registered =
+        node.subscription::<msg::Image>(&reg_topic, "sensor_msgs", "Image", q.clone())?;
+    let cloud =
+        node.subscription::<msg::PointCloud2>(&cloud_topic, "sensor_msgs", "PointCloud2", q)?;
     let mut out: Box<dyn Write> = match &a.out {
         Some(p) => {
             Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
@@ -813,6 +1403,8 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
                 ),
                 points: None,
                 state: None,
+                size: None,
+                frame_id: None,
             };
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
         }
@@ -830,6 +1422,8 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
                         .collect(),
                 ),
                 state: None,
+                size: None,
+                frame_id: None,
             };
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
         }
@@ -844,7 +1438,29 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
                 boxes: None,
                 points: None,
                 state: Some(v),
+                size: None,
+                frame_id: None,
             };
+            writeln!(out, "{}", serde_json::to_string(&line)?)?;
+        }
+        let sized = |topic, h: &msg::Header, size| EchoLine {
+            topic,
+            stamp_ns: h.stamp.to_ns(),
+            recv_ns: now_ns(),
+            boxes: None,
+            points: None,
+            state: None,
+            size: Some(size),
+            frame_id: Some(h.frame_id.clone()),
+        };
+        for m in take_all(&registered, &mut errors) {
+            got = true;
+            let line = sized(&reg_topic, &m.header, [m.width, m.height]);
+            writeln!(out, "{}", serde_json::to_string(&line)?)?;
+        }
+        for m in take_all(&cloud, &mut errors) {
+            got = true;
+            let line = sized(&cloud_topic, &m.header, [m.width, m.height]);
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
         }
         if got {
