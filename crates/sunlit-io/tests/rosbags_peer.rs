@@ -112,6 +112,60 @@ fn rosbags_reads_what_sunlit_writes() {
     }
 }
 
+/// The `PointCloud2` `sunlit node --publish-cloud` sends (Sunlit's CDR bytes; the same as ros2-client's serde
+/// layout, see `ros2.rs`) deserialises in rosbags with the documented fields, and rosbags writes it back byte for byte.
+#[test]
+fn rosbags_reads_our_point_cloud2() {
+    let Some(py) = peer_python(&["rosbags", "numpy"]) else {
+        return;
+    };
+    let dir = TempDir::new("rosbags-cloud");
+    let cloud = sunlit_register::PointCloud {
+        points: vec![[0.25, -0.5, 1.5], [1.0, 2.0, 3.0], [0.0, 0.0, 0.5]],
+        colors: Some(vec![[10, 20, 30], [255, 255, 255], [0, 1, 2]]),
+    };
+    let h = Header {
+        stamp: Time::from_ns(1_700_000_000_000_000_001),
+        frame_id: "kinect2_ir_optical_frame".into(),
+        seq: 0,
+    };
+    let p = dir.path().join("cloud.cdr");
+    std::fs::write(&p, point_cloud2_msg(&cloud, h).encode(Wire::Cdr)).unwrap();
+    let out = run_peer(
+        &py,
+        &script(),
+        &[&"cdr", &"sensor_msgs/msg/PointCloud2", &p],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(v["same_bytes"], true, "{v}");
+    assert_eq!(v["frame_id"], "kinect2_ir_optical_frame");
+    assert_eq!(
+        (&v["height"], &v["width"], &v["point_step"], &v["row_step"]),
+        (&1.into(), &3.into(), &16.into(), &48.into())
+    );
+    assert_eq!(
+        (&v["is_dense"], &v["is_bigendian"]),
+        (&true.into(), &false.into())
+    );
+    assert_eq!(
+        v["fields"],
+        serde_json::json!([
+            ["x", 0, 7, 1],
+            ["y", 4, 7, 1],
+            ["z", 8, 7, 1],
+            ["rgb", 12, 7, 1]
+        ])
+    );
+    assert_eq!(
+        v["points"],
+        serde_json::json!([
+            [0.25, -0.5, 1.5, 0x0a141e],
+            [1.0, 2.0, 3.0, 0xffffff],
+            [0.0, 0.0, 0.5, 0x000102]
+        ])
+    );
+}
+
 #[test]
 fn sunlit_reads_what_rosbags_writes() {
     let Some(py) = peer_python(&["rosbags", "numpy"]) else {

@@ -2,6 +2,8 @@
 
   python rosbags_peer.py dump BAG          one JSON line per message (images with their data in hex)
   python rosbags_peer.py write ROS1.bag ROS2_DIR   a ROS 1 bag and a ROS 2 MCAP bag (folder) of known content
+  python rosbags_peer.py cdr TYPE FILE     one CDR message deserialised (JSON), and whether rosbags serialises
+                                           it back to the same bytes
 """
 import json
 import sys
@@ -98,8 +100,26 @@ def write(ros1_path, ros2_dir):
             w.write(conns[topic], t, TS2.serialize_cdr(m, ty))
 
 
+def cdr(ty, path):
+    raw = Path(path).read_bytes()
+    m = TS2.deserialize_cdr(raw, ty)
+    out = {"same_bytes": bytes(TS2.serialize_cdr(m, ty)) == raw, "frame_id": m.header.frame_id}
+    if ty == "sensor_msgs/msg/PointCloud2":
+        out.update(height=m.height, width=m.width, point_step=m.point_step, row_step=m.row_step,
+                   is_dense=bool(m.is_dense), is_bigendian=bool(m.is_bigendian),
+                   fields=[[f.name, f.offset, f.datatype, f.count] for f in m.fields])
+        # the points as numpy reads them: x y z float32, rgb as the uint32 under the float
+        dt = np.dtype({"names": ["x", "y", "z", "rgb"], "formats": ["<f4", "<f4", "<f4", "<u4"],
+                       "offsets": [0, 4, 8, 12], "itemsize": m.point_step})
+        pts = np.frombuffer(bytes(m.data), dtype=dt)
+        out["points"] = [[float(p["x"]), float(p["y"]), float(p["z"]), int(p["rgb"])] for p in pts]
+    print(json.dumps(out))
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "dump":
         dump(sys.argv[2])
+    elif sys.argv[1] == "cdr":
+        cdr(sys.argv[2], sys.argv[3])
     else:
         write(sys.argv[2], sys.argv[3])
