@@ -117,8 +117,10 @@ fn node_across_processes_survives_a_restart() {
         .map(|x| x.to_string())
         .collect()
     };
-    // SUNLIT_NODE_OPTIONAL=1: the restarted node also publishes registered depth and the point cloud
-    let optional = std::env::var("SUNLIT_NODE_OPTIONAL").is_ok_and(|v| v == "1");
+    // SUNLIT_NODE_OPTIONAL=N: the restarted node also publishes registered depth and the point cloud (every Nth
+    // depth pixel in x and y)
+    let stride = std::env::var("SUNLIT_NODE_OPTIONAL").unwrap_or_default();
+    let optional = stride.parse::<u32>().is_ok_and(|n| n >= 1);
     let a1 = node_args(&stats1, &["--calib", s(&calib), "--compressed"]);
     let node1 = spawn(
         &a1.iter().map(String::as_str).collect::<Vec<_>>(),
@@ -154,7 +156,12 @@ fn node_across_processes_survives_a_restart() {
         .as_nanos() as u64;
     let stats2 = tmp.path().join("stats2.json");
     let extra2: &[&str] = if optional {
-        &["--publish-registered-depth", "--publish-cloud"]
+        &[
+            "--publish-registered-depth",
+            "--publish-cloud",
+            "--cloud-stride",
+            &stride,
+        ]
     } else {
         &[]
     };
@@ -279,7 +286,11 @@ fn node_across_processes_survives_a_restart() {
         s2["frames_without_calibration"],
         pct(&mut lat2.clone(), 0.5),
         pct(&mut lat2, 0.95),
-        if optional { ", + registered depth + cloud" } else { "" },
+        if optional {
+            format!(", + registered depth + cloud with stride {stride}; extras skipped busy {}", s2["extras_skipped_busy"])
+        } else {
+            String::new()
+        },
         pct(&mut lat1, 0.5),
         s2["cpu_percent"].as_f64().unwrap(),
         s2["median_process_ms"].as_f64().unwrap()

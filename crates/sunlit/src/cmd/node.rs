@@ -18,7 +18,7 @@
 //! | `follow/target` | `geometry_msgs/PointStamped` | the followed person in `sunlit_ground` (REP 103 body axes: origin on the ground under the ToF camera, x forward, y left, z up) |
 //! | `follow/state` | `std_msgs/String` | JSON `{"status", "track_id", "people_in_view"}` |
 //! | `registered/image_depth` | `sensor_msgs/Image` (`16UC1`, mm) | `--publish-registered-depth`: depth registered onto the colour camera at the detection size, colour optical frame; its `CameraInfo` on `registered/camera_info` |
-//! | `cloud` | `sensor_msgs/PointCloud2` | `--publish-cloud`: measured depth pixels as `x y z rgb` float32 (metres; rgb packed `0x00RRGGBB`), ToF optical frame, unorganised (height 1, dense); colour from the colour frame where it sees the point, else IR grey |
+//! | `cloud` | `sensor_msgs/PointCloud2` | `--publish-cloud`: measured depth pixels (every `--cloud-stride`th in x and y) as `x y z rgb` float32 (metres; rgb packed `0x00RRGGBB`), ToF optical frame, unorganised (height 1, dense); colour from the colour frame where it sees the point, else IR grey |
 //!
 //! Image topics ending in `/compressed` (or `/compressedDepth`) are `sensor_msgs/CompressedImage` (JPEG / PNG
 //! colour, 16-bit PNG or compressedDepth depth and IR); `--compressed` appends `/compressed` to each image topic.
@@ -34,9 +34,9 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use sunlit::pipeline::{ModalityChoice, Pipeline};
-use sunlit_camera::RgbdCalibration;
+use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Frame, Image, Ir16, Modality, Rgb8};
-use sunlit_hog::ir_to_gray8;
+use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::recording::{Recording, Stream, StreamImage};
 use sunlit_io::ros;
@@ -100,6 +100,10 @@ pub struct RunArgs {
     /// Also publish the depth frame as a `sensor_msgs/PointCloud2` (`cloud`).
     #[arg(long)]
     pub publish_cloud: bool,
+    /// Every Nth depth pixel in x and y goes into the cloud (2: a quarter of the points; a full Kinect v2
+    /// cloud is 3.5 MB a frame).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub cloud_stride: u32,
     /// Colour is paired to depth frames within this many milliseconds.
     #[arg(long, default_value_t = 30.0)]
     pub tolerance_ms: f64,
@@ -206,6 +210,8 @@ struct NodeStats {
     frames_without_calibration: usize,
     /// `CameraInfo` messages rejected (size disagreeing with the images, unusable model); each is waited past.
     camera_info_rejected: usize,
+    /// Frames whose registered depth / cloud were not published: the previous ones were still being sent.
+    extras_skipped_busy: usize,
     /// `--calib FILE`, or the topics the calibration was built from.
     calibration: String,
     mean_process_ms: f64,
@@ -717,12 +723,33 @@ fn build_pipeline(a: &RunArgs, calib: RgbdCalibration) -> anyhow::Result<Pipelin
     Ok(Pipeline::new(calib, model, spec)?)
 }
 
-/// The optional outputs: registered depth and the point cloud.
+/// One frame's inputs of the optional outputs, handed to their publishing thread.
+struct ExtrasJob {
+    stamp: u64,
+    depth_frame: String,
+    color_frame: String,
+    /// The depth registered onto the colour camera at the detection size, and that camera.
+    registered: Option<(Image<DepthMm>, CameraModel)>,
+    cloud: Option<CloudJob>,
+}
+
+struct CloudJob {
+    stride: usize,
+    calib: RgbdCalibration,
+    ir_mapping: IrMapping,
+    depth: Image<DepthMm>,
+    ir: Option<Image<Ir16>>,
+    color: Option<Image<Rgb8>>,
+}
+
+/// The optional outputs (registered depth, point cloud), built and published on a thread of their own so the
+/// people outputs never wait for a 3 MB cloud; a frame arriving while the previous one is still being sent is
+/// skipped for them (counted in `extras_skipped_busy`).
 struct Extras {
-    registered: Option<(Publisher<msg::Image>, Publisher<msg::CameraInfo>)>,
-    cloud: Option<Publisher<msg::PointCloud2>>,
-    /// Depth-grid rays and colour-on-depth sampling for the cloud (full-size colour camera).
-    cloud_reg: Option<Registration>,
+    tx: Option<std::sync::mpsc::SyncSender<ExtrasJob>>,
+    registered: bool,
+    cloud: bool,
+    cloud_stride: usize,
 }
 
 impl Extras {
@@ -730,13 +757,13 @@ impl Extras {
         let ns = &a.common.namespace;
         let registered = if a.publish_registered_depth {
             Some((
-                node.publisher(
+                node.publisher::<msg::Image>(
                     &topic(ns, "registered/image_depth"),
                     "sensor_msgs",
                     "Image",
                     output_qos(),
                 )?,
-                node.publisher(
+                node.publisher::<msg::CameraInfo>(
                     &topic(ns, "registered/camera_info"),
                     "sensor_msgs",
                     "CameraInfo",
@@ -747,7 +774,7 @@ impl Extras {
             None
         };
         let cloud = if a.publish_cloud {
-            Some(node.publisher(
+            Some(node.publisher::<msg::PointCloud2>(
                 &topic(ns, "cloud"),
                 "sensor_msgs",
                 "PointCloud2",
@@ -756,78 +783,153 @@ impl Extras {
         } else {
             None
         };
+        let (want_registered, want_cloud) = (registered.is_some(), cloud.is_some());
+        if !want_registered && !want_cloud {
+            return Ok(Self {
+                tx: None,
+                registered: false,
+                cloud: false,
+                cloud_stride: 1,
+            });
+        }
+        let (tx, rx) = std::sync::mpsc::sync_channel::<ExtrasJob>(1);
+        std::thread::Builder::new()
+            .name("sunlit-extras".into())
+            .spawn(move || {
+                let mut reg: Option<Registration> = None;
+                let mut warned = false;
+                for job in rx {
+                    if let Err(e) =
+                        publish_extras(&job, registered.as_ref(), cloud.as_ref(), &mut reg)
+                    {
+                        if !warned {
+                            eprintln!("warning: registered depth / cloud not published: {e}");
+                            warned = true;
+                        }
+                    }
+                }
+            })?;
         Ok(Self {
-            registered,
-            cloud,
-            cloud_reg: None,
+            tx: Some(tx),
+            registered: want_registered,
+            cloud: want_cloud,
+            cloud_stride: a.cloud_stride as usize,
         })
     }
 
-    fn publish(
-        &mut self,
+    /// Hands this frame to the publishing thread; `false` when it was still busy (the frame is skipped for them).
+    fn send(
+        &self,
         pipeline: &mut Pipeline,
         frame: &Frame,
         depth_frame: &str,
         color_frame: &str,
-    ) -> anyhow::Result<()> {
-        let h = |f: &str| ros::Header {
-            stamp: ros::Time::from_ns(frame.timestamp_ns),
-            frame_id: f.into(),
-            seq: 0,
-        };
-        if let Some((img, info)) = &self.registered {
+    ) -> anyhow::Result<bool> {
+        let Some(tx) = &self.tx else { return Ok(true) };
+        let registered = if self.registered {
             let cam = *pipeline.color_detect_camera();
-            if let Some(r) = pipeline.registered_depth()? {
-                img.publish(msg::Image::from_image_msg(ros::image_from_u16(
-                    r,
-                    h(color_frame),
-                )))
-                .map_err(publish_err)?;
-                info.publish(msg::CameraInfo::from_msg(&ros::camera_info_msg(
-                    &cam,
-                    h(color_frame),
-                )))
-                .map_err(publish_err)?;
+            pipeline.registered_depth()?.map(|r| (r.clone(), cam))
+        } else {
+            None
+        };
+        let cloud = match (self.cloud, pipeline.depth()) {
+            (true, Some(d)) => Some(CloudJob {
+                stride: self.cloud_stride,
+                calib: *pipeline.calibration(),
+                ir_mapping: pipeline.spec().ir_mapping,
+                depth: d.clone(),
+                ir: frame.ir.clone(),
+                color: frame.color.clone(),
+            }),
+            _ => None,
+        };
+        let job = ExtrasJob {
+            stamp: frame.timestamp_ns,
+            depth_frame: depth_frame.into(),
+            color_frame: color_frame.into(),
+            registered,
+            cloud,
+        };
+        match tx.try_send(job) {
+            Ok(()) => Ok(true),
+            Err(std::sync::mpsc::TrySendError::Full(_)) => Ok(false),
+            Err(std::sync::mpsc::TrySendError::Disconnected(_)) => {
+                anyhow::bail!("the registered depth / cloud thread ended")
             }
         }
-        if let Some(p) = &self.cloud {
-            let Some(depth) = pipeline.depth() else {
-                return Ok(());
-            };
-            if self.cloud_reg.is_none() {
-                self.cloud_reg = Some(Registration::new(
-                    pipeline.calibration(),
-                    RegisterSpec::with_upsample(Upsample::Nearest),
-                )?);
-            }
-            let Some(reg) = self.cloud_reg.as_mut() else {
-                return Ok(());
-            };
-            let ck = pipeline.calibration().color.intrinsics;
-            let colors = match (&frame.color, &frame.ir) {
-                (Some(c), _) if c.size() == (ck.width, ck.height) => {
-                    Some(reg.color_on_depth(depth, c)?)
-                }
-                (_, Some(ir)) if ir.size() == depth.size() => {
-                    // no colour: IR as grey, as the IR detector sees it
-                    let g = ir_to_gray8(ir, &pipeline.spec().ir_mapping);
-                    let rgb: Vec<u8> = g.as_slice().iter().flat_map(|&v| [v, v, v]).collect();
-                    Some(ColorOnDepth {
-                        color: Image::from_vec(ir.width(), ir.height(), rgb)?,
-                        valid: Image::filled(ir.width(), ir.height(), 255),
-                    })
-                }
-                _ => None,
-            };
-            let cloud = reg.point_cloud(depth, colors.as_ref())?;
-            p.publish(msg::PointCloud2::from_msg(ros::point_cloud2_msg(
-                &cloud,
-                h(depth_frame),
-            )))
-            .map_err(publish_err)?;
-        }
-        Ok(())
     }
+}
+
+fn publish_extras(
+    job: &ExtrasJob,
+    registered: Option<&(Publisher<msg::Image>, Publisher<msg::CameraInfo>)>,
+    cloud: Option<&Publisher<msg::PointCloud2>>,
+    reg: &mut Option<Registration>,
+) -> anyhow::Result<()> {
+    let h = |f: &str| ros::Header {
+        stamp: ros::Time::from_ns(job.stamp),
+        frame_id: f.into(),
+        seq: 0,
+    };
+    if let (Some((img, info)), Some((r, cam))) = (registered, &job.registered) {
+        img.publish(msg::Image::from_image_msg(ros::image_from_u16(
+            r,
+            h(&job.color_frame),
+        )))
+        .map_err(publish_err)?;
+        info.publish(msg::CameraInfo::from_msg(&ros::camera_info_msg(
+            cam,
+            h(&job.color_frame),
+        )))
+        .map_err(publish_err)?;
+    }
+    let (Some(p), Some(c)) = (cloud, &job.cloud) else {
+        return Ok(());
+    };
+    if reg.is_none() {
+        *reg = Some(Registration::new(
+            &c.calib,
+            RegisterSpec::with_upsample(Upsample::Nearest),
+        )?);
+    }
+    let Some(reg) = reg.as_mut() else {
+        return Ok(());
+    };
+    let ck = c.calib.color.intrinsics;
+    let colors = match (&c.color, &c.ir) {
+        (Some(col), _) if col.size() == (ck.width, ck.height) => {
+            Some(reg.color_on_depth(&c.depth, col)?)
+        }
+        (_, Some(ir)) if ir.size() == c.depth.size() => {
+            // no colour: IR as grey, as the IR detector sees it
+            let g = ir_to_gray8(ir, &c.ir_mapping);
+            let rgb: Vec<u8> = g.as_slice().iter().flat_map(|&v| [v, v, v]).collect();
+            Some(ColorOnDepth {
+                color: Image::from_vec(ir.width(), ir.height(), rgb)?,
+                valid: Image::filled(ir.width(), ir.height(), 255),
+            })
+        }
+        _ => None,
+    };
+    let points = if c.stride > 1 {
+        // pixels off the stride grid read as "no measurement", which the cloud skips
+        let (w, st) = (c.depth.width(), c.stride);
+        let mut d = c.depth.clone();
+        for (i, v) in d.as_mut_slice().iter_mut().enumerate() {
+            if (i % w) % st != 0 || (i / w) % st != 0 {
+                *v = 0;
+            }
+        }
+        reg.point_cloud(&d, colors.as_ref())?
+    } else {
+        reg.point_cloud(&c.depth, colors.as_ref())?
+    };
+    p.publish(msg::PointCloud2::from_msg(ros::point_cloud2_msg(
+        &points,
+        h(&job.depth_frame),
+    )))
+    .map_err(publish_err)?;
+    Ok(())
 }
 
 fn run_node(a: &RunArgs) -> anyhow::Result<()> {
@@ -870,7 +972,7 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         None
     };
     let out = Outputs::new(&mut node, &a.common.namespace)?;
-    let mut extras = Extras::new(&mut node, a)?;
+    let extras = Extras::new(&mut node, a)?;
     eprintln!(
         "sunlit node: domain {}, {} -> {}/{{detections,people,tracks/markers,follow/target,follow/state}}; calibration: {}",
         a.common.domain_id,
@@ -1010,7 +1112,9 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             match pl.process(&frame) {
                 Ok(r) => {
                     out.publish(&r, &depth_frame, &color_frame)?;
-                    extras.publish(pl, &frame, &depth_frame, &color_frame)?;
+                    if !extras.send(pl, &frame, &depth_frame, &color_frame)? {
+                        stats.extras_skipped_busy += 1;
+                    }
                     times.push(start.elapsed().as_secs_f64() * 1e3);
                     stats.frames_processed += 1;
                     index += 1;
