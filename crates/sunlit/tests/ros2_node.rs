@@ -47,8 +47,12 @@ fn pct(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
+/// The tests share the CPU with the node they time: one at a time.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn node_across_processes_survives_a_restart() {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let tmp = TempDir::new("ros2-node");
     // Camera rate: the demo's 15 Hz, or SUNLIT_NODE_HZ (e.g. 30, the latency condition).
     let hz = std::env::var("SUNLIT_NODE_HZ").unwrap_or_else(|_| "15".into());
@@ -295,4 +299,66 @@ fn node_across_processes_survives_a_restart() {
         s2["cpu_percent"].as_f64().unwrap(),
         s2["median_process_ms"].as_f64().unwrap()
     );
+}
+
+/// Without `--calib`, a `CameraInfo` whose size disagrees with the images is rejected (counted, warned once) and
+/// no frame is processed with it; the node keeps running.
+#[test]
+fn node_rejects_camera_info_of_the_wrong_size() {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let tmp = TempDir::new("ros2-node-info");
+    let rec = generate(tmp.path(), "15");
+    let good = std::fs::read_to_string(rec.join("calibration.toml")).unwrap();
+    assert!(good.contains("width = 512"), "{good}");
+    let wrong = tmp.path().join("wrong.toml");
+    std::fs::write(&wrong, good.replace("width = 512", "width = 640")).unwrap();
+    // a domain apart from the other test's (150..230)
+    let domain = (10 + std::process::id() % 100).to_string();
+    let stats = tmp.path().join("stats.json");
+    let err = tmp.path().join("node.err");
+    let mut node = spawn(
+        &[
+            "node",
+            "run",
+            "--domain-id",
+            &domain,
+            "--modality",
+            "ir",
+            "--stats",
+            s(&stats),
+        ],
+        &err,
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    let mut play = spawn(
+        &[
+            "node",
+            "play",
+            s(&rec),
+            "--domain-id",
+            &domain,
+            "--rate",
+            "15",
+            "--calib",
+            s(&wrong),
+        ],
+        &tmp.path().join("play.err"),
+    );
+    assert!(play.wait().unwrap().success());
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        node.try_wait().unwrap().is_none(),
+        "the node must keep running"
+    );
+    stop(node);
+    let st = json(&stats);
+    assert_eq!(st["frames_processed"], 0, "{st}");
+    assert!(st["camera_info_rejected"].as_u64().unwrap() > 10, "{st}");
+    assert!(
+        st["frames_without_calibration"].as_u64().unwrap() > 10,
+        "{st}"
+    );
+    let log = std::fs::read_to_string(&err).unwrap();
+    assert_eq!(log.matches("camera_info rejected").count(), 1, "{log}");
+    assert!(log.contains("640x424"), "{log}");
 }

@@ -1577,3 +1577,34 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compressed_topics_and_their_camera_info() {
+        assert!(is_compressed_topic("/kinect2/hd/image_color/compressed"));
+        assert!(is_compressed_topic(
+            "/camera/depth/image_raw/compressedDepth"
+        ));
+        assert!(!is_compressed_topic("/kinect2/sd/image_depth"));
+        assert_eq!(
+            with_compressed("/kinect2/sd/image_ir", true),
+            "/kinect2/sd/image_ir/compressed"
+        );
+        assert_eq!(
+            with_compressed("/a/image/compressed", true),
+            "/a/image/compressed"
+        );
+        assert_eq!(with_compressed("/a/image", false), "/a/image");
+        assert_eq!(
+            ros_info_topic("/kinect2/hd/image_color/compressed"),
+            "/kinect2/hd/camera_info"
+        );
+        assert_eq!(
+            ros_info_topic("/camera/depth/image_raw/compressedDepth"),
+            "/camera/depth/camera_info"
+        );
+    }
+}
