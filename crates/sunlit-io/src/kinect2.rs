@@ -76,32 +76,7 @@ mod ffi {
         pub depth: Image,
     }
 
-    #[repr(C)]
-    #[derive(Default)]
-    pub struct IrParams {
-        pub fx: f32,
-        pub fy: f32,
-        pub cx: f32,
-        pub cy: f32,
-        pub k1: f32,
-        pub k2: f32,
-        pub k3: f32,
-        pub p1: f32,
-        pub p2: f32,
-    }
-
-    #[repr(C)]
-    #[derive(Default)]
-    pub struct ColorParams {
-        pub fx: f32,
-        pub fy: f32,
-        pub cx: f32,
-        pub cy: f32,
-        pub shift_d: f32,
-        pub shift_m: f32,
-        pub mx: [f32; 10],
-        pub my: [f32; 10],
-    }
+    pub use super::{ColorParams, IrParams};
 
     extern "C" {
         pub fn sl_fn2_open(
@@ -167,8 +142,9 @@ impl Default for Kinect2Options {
     }
 }
 
-/// The IR (ToF) camera's factory parameters (`Freenect2Device::IrCameraParams`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The IR (ToF) camera's factory parameters (`Freenect2Device::IrCameraParams`). `repr(C)`: the shim fills it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IrParams {
     pub fx: f32,
     pub fy: f32,
@@ -183,8 +159,9 @@ pub struct IrParams {
 
 /// The colour camera's factory parameters (`Freenect2Device::ColorCameraParams`): pinhole, and the depth→colour
 /// mapping polynomial's coefficients in libfreenect2's order (x3y0, x0y3, x2y1, x1y2, x2y0, x0y2, x1y1, x1y0, x0y1,
-/// x0y0).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// x0y0). `repr(C)`: the shim fills it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ColorParams {
     pub fx: f32,
     pub fy: f32,
@@ -425,7 +402,7 @@ impl Kinect2 {
             }
         };
         let mut sbuf = [0 as c_char; 128];
-        let (mut ir, mut color) = (ffi::IrParams::default(), ffi::ColorParams::default());
+        let (mut ir, mut color) = (IrParams::default(), ColorParams::default());
         // SAFETY: `dev` is a live handle from sl_fn2_open; the buffers are writable for the lengths given.
         let (rs, rp) = unsafe {
             (
@@ -450,27 +427,6 @@ impl Kinect2 {
         if rp != ffi::OK {
             return Err(close_with("cannot read the factory parameters".into()));
         }
-        let ir = IrParams {
-            fx: ir.fx,
-            fy: ir.fy,
-            cx: ir.cx,
-            cy: ir.cy,
-            k1: ir.k1,
-            k2: ir.k2,
-            k3: ir.k3,
-            p1: ir.p1,
-            p2: ir.p2,
-        };
-        let color = ColorParams {
-            fx: color.fx,
-            fy: color.fy,
-            cx: color.cx,
-            cy: color.cy,
-            shift_d: color.shift_d,
-            shift_m: color.shift_m,
-            mx: color.mx,
-            my: color.my,
-        };
         let calibration = calibration_from_factory(&ir, &color)
             .map_err(|e| close_with(format!("factory parameters: {e}")))?;
         Ok(Self {
