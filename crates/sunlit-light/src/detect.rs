@@ -52,8 +52,8 @@ impl Default for AdaptiveOptions {
             // Measured: expanding highlights (1.6) and masking clipped cells both cost F1 on overexposed frames;
             // the plain detector does best there, so 1 (off) is the default.
             over_gamma: 1.0,
-            // Measured on the validation scenes: +0.03 / +0.05 F1 (direct / backlit) on the 40 tuning images,
-            // −0.03 / −0.02 on all 102 with another seed. Not robust, so off by default.
+            // Measured: not robust (+0.03 / +0.05 F1 direct / backlit on 40 scenes, −0.03 / −0.02 on 102 with
+            // another seed), and with the per-condition thresholds no better than without (RESULTS.md). Off.
             veil_removal: 0.0,
         }
     }
