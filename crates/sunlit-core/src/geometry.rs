@@ -60,6 +60,16 @@ impl BBox {
             w * h
         }
     }
+    /// Share of this box's area that lies inside `region` (Caltech's intersection-over-area rule for ignore
+    /// regions); 0 for an empty box.
+    pub fn intersection_over_area(&self, region: &BBox) -> f64 {
+        let a = self.area();
+        if a <= 0.0 {
+            0.0
+        } else {
+            self.intersection(region) / a
+        }
+    }
     /// Intersection over union; 0 when both are empty.
     pub fn iou(&self, other: &BBox) -> f64 {
         let inter = self.intersection(other);
@@ -113,6 +123,14 @@ mod tests {
     fn iou_cases() {
         let a = BBox::new(0.0, 0.0, 10.0, 10.0);
         assert!(a.contains(0.0, 9.9) && !a.contains(10.0, 5.0) && !a.contains(5.0, -0.1));
+        assert_eq!(
+            a.intersection_over_area(&BBox::new(5.0, 0.0, 100.0, 100.0)),
+            0.5
+        );
+        assert_eq!(
+            BBox::new(0.0, 0.0, 0.0, 5.0).intersection_over_area(&a),
+            0.0
+        );
         assert_eq!(a.iou(&a), 1.0);
         assert_eq!(a.iou(&BBox::new(10.0, 0.0, 5.0, 5.0)), 0.0);
         assert_eq!(a.iou(&BBox::new(0.0, 0.0, 0.0, 0.0)), 0.0);

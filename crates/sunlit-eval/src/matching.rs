@@ -114,15 +114,6 @@ pub struct FrameMatch {
     pub gt_of: Vec<Option<usize>>,
 }
 
-fn ioa(pred: &BBox, region: &BBox) -> f64 {
-    let a = pred.area();
-    if a <= 0.0 {
-        0.0
-    } else {
-        pred.intersection(region) / a
-    }
-}
-
 /// Matches scored boxes `preds` to the frame's `gt` boxes (`ignore[k]` marks ignore boxes; missing entries are
 /// not ignored) and `ignore_regions`.
 pub fn match_boxes(
@@ -167,8 +158,10 @@ pub fn match_boxes(
         let on_ignore = gt
             .iter()
             .enumerate()
-            .any(|(g, b)| is_ignored(g) && ioa(p, b) >= spec.iou)
-            || ignore_regions.iter().any(|r| ioa(p, r) >= spec.iou);
+            .any(|(g, b)| is_ignored(g) && p.intersection_over_area(b) >= spec.iou)
+            || ignore_regions
+                .iter()
+                .any(|r| p.intersection_over_area(r) >= spec.iou);
         if on_ignore {
             m.ignored += 1;
             m.outcomes[k].1 = Outcome::Ignored;

@@ -186,10 +186,7 @@ impl ImageScore {
                 }
                 None => {
                     let d = &detections[i].0;
-                    let inside = ignore
-                        .iter()
-                        .any(|r| d.area() > 0.0 && d.intersection(r) >= 0.5 * d.area());
-                    if !inside {
+                    if !ignore.iter().any(|r| d.intersection_over_area(r) >= 0.5) {
                         self.false_positives += 1;
                     }
                 }

@@ -207,6 +207,13 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     bar.set_message("simulated lighting");
     let mut samples = Vec::new();
     let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
+    if let Some(dir) = &args.save_images {
+        for c in &conds {
+            let d = dir.join(c.name());
+            std::fs::create_dir_all(&d)
+                .with_context(|| format!("{}: cannot create folder", d.display()))?;
+        }
+    }
     let mut dets_csv = String::from("frame,image,simulated,label,x,y,w,h,score\n");
     let (t_adapt, t_plain) = (std::cell::Cell::new(0.0), std::cell::Cell::new(0.0));
     for (i, f) in base.frames.iter().enumerate() {
@@ -243,10 +250,8 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 samples.push((c.name(), deg.clone()));
             }
             if let Some(dir) = &args.save_images {
-                let d = dir.join(c.name());
-                std::fs::create_dir_all(&d)
-                    .with_context(|| format!("{}: cannot create folder", d.display()))?;
-                sunlit_io::image_io::write_png(&d.join(format!("{frame:05}.png")), &deg)?;
+                let path = dir.join(c.name()).join(format!("{frame:05}.png"));
+                sunlit_io::image_io::write_png(&path, &deg)?;
             }
             let t = std::time::Instant::now();
             let off = plain.detect_rgb(&deg)?;
@@ -274,19 +279,24 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 auto.applied.join("+")
             ));
             by_condition[ci].add(c.expected().name(), auto.condition.name());
-            let mut outputs: Vec<(&str, Vec<Detection>)> = Vec::new();
+            let fused = if args.ir {
+                let w = lighting.weights(auto.condition).color;
+                fuse_by_weight(&auto.detections, &ir_dets, w, 0.5)
+            } else {
+                Vec::new()
+            };
+            let mut outputs: Vec<(&str, &[Detection])> = Vec::new();
             for m in &args.lighting {
                 let d = if m == "off" { &off } else { &auto.detections };
-                outputs.push((m, d.clone()));
+                outputs.push((m, d));
             }
             if args.ir {
-                let w = lighting.weights(auto.condition).color;
-                outputs.push(("ir", ir_dets.clone()));
-                outputs.push(("both", fuse_by_weight(&auto.detections, &ir_dets, w, 0.5)));
+                outputs.push(("ir", &ir_dets));
+                outputs.push(("both", &fused));
             }
             for (k, (label, d)) in outputs.iter().enumerate() {
                 per[k].push(pred_frame(frame, d));
-                for det in d {
+                for det in *d {
                     let b = det.window;
                     dets_csv.push_str(&format!(
                         "{frame},{rel},{},{label},{:.1},{:.1},{:.1},{:.1},{:.4}\n",
