@@ -3,6 +3,7 @@
 //! - [`denoise_gray`]: luma at 12-bit precision (averaging three noisy channels) smoothed by a separable binomial
 //!   filter in integer arithmetic, then mapped to 8 bits through a [`Tone`] curve: denoising before gradients,
 //!   and the dark frame's few codes spread over the full range without a second rounding.
+//! - [`smooth_rgb`]: the same binomial filter on each colour channel, for noisy frames the colour detector reads.
 //! - [`Tone`] / [`tone_rgb`]: a contrast stretch with gamma, per channel through one table: lifts shadows in the
 //!   dark, removes the veiling-glare pedestal, expands the compressed highlights of an overexposed frame.
 //!
@@ -136,6 +137,50 @@ fn smooth_tone(l12: &[u16], w: usize, h: usize, radius: usize, tone: &Tone) -> I
         }
         for (o, &a) in out[y * w..(y + 1) * w].iter_mut().zip(&acc) {
             *o = tone.map12(a >> shift);
+        }
+    }
+    Image::from_vec(w, h, out).expect("size kept")
+}
+
+/// Every channel of `img` smoothed by the binomial filter [1 2 1]/4 in both directions (borders replicate),
+/// rounded once: sensor noise down by about half, edges kept at the scale of a HOG cell. The colour detector
+/// takes the strongest channel's gradient per pixel, so it picks up each channel's noise; smoothing the channels
+/// keeps the colour contrast a grey conversion would lose.
+///
+/// ```
+/// use sunlit_core::{Image, Rgb8};
+/// // One bright red column (x = 1) in a 4x3 frame.
+/// let px = |x: usize| [if x == 1 { 200 } else { 40 }, 7, 255];
+/// let img = Image::<Rgb8>::from_vec(4, 3, (0..12).flat_map(|i| px(i % 4)).collect()).unwrap();
+/// let s = sunlit_light::adapt::smooth_rgb(&img);
+/// assert_eq!(s.pixel(0, 0), Some(&[80, 7, 255][..])); // (3·40 + 200) / 4 across, flat down
+/// assert_eq!(s.pixel(1, 2), Some(&[120, 7, 255][..])); // (40 + 2·200 + 40) / 4
+/// ```
+pub fn smooth_rgb(img: &Image<Rgb8>) -> Image<Rgb8> {
+    let (w, h) = img.size();
+    if w == 0 || h == 0 {
+        return img.clone();
+    }
+    let src = img.as_slice();
+    let row_len = w * 3;
+    // Horizontal [1 2 1] per channel (≤ 1020: u16).
+    let mut hp = vec![0u16; src.len()];
+    for (s, d) in src.chunks_exact(row_len).zip(hp.chunks_exact_mut(row_len)) {
+        for i in 0..row_len {
+            let left = if i >= 3 { s[i - 3] } else { s[i] };
+            let right = if i + 3 < row_len { s[i + 3] } else { s[i] };
+            d[i] = left as u16 + 2 * s[i] as u16 + right as u16;
+        }
+    }
+    // Vertical [1 2 1] (≤ 4080: u16) and one rounding.
+    let mut out = vec![0u8; src.len()];
+    for y in 0..h {
+        let up = &hp[y.saturating_sub(1) * row_len..][..row_len];
+        let mid = &hp[y * row_len..][..row_len];
+        let down = &hp[(y + 1).min(h - 1) * row_len..][..row_len];
+        let dst = &mut out[y * row_len..][..row_len];
+        for i in 0..row_len {
+            dst[i] = ((up[i] + 2 * mid[i] + down[i] + 8) >> 4) as u8;
         }
     }
     Image::from_vec(w, h, out).expect("size kept")

@@ -61,8 +61,12 @@ pub struct LightingStats {
     pub p01: f64,
     pub p50: f64,
     pub p99: f64,
-    /// Noise σ of the luma in grey levels (Immerkær's estimate; fine texture adds a little).
+    /// Noise σ of the luma in grey levels (Immerkær's estimate over the whole frame; texture adds to it).
     pub noise_sigma: f64,
+    /// Sensor noise σ of the luma in grey levels, from the flattest tenth of the frame: Immerkær's estimate in
+    /// small tiles (none with clipped or crushed pixels), their 10th percentile, scaled to read σ on pure noise.
+    /// Texture hardly reaches it: a clean photograph reads well under 1, a camera's shot noise 1.5 and up.
+    pub noise_floor: f64,
     /// Share of sampled pixels with a channel at ≥ 250 (clipped highlights).
     pub clipped_share: f64,
     /// Share of sampled pixels with luma ≤ 5 (crushed shadows).
@@ -249,6 +253,7 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
         p50: pct(0.5),
         p99: pct(0.99),
         noise_sigma,
+        noise_floor: noise_floor(&src, w, h),
         clipped_share: clipped as f64 / nf,
         crushed_share: hist[..=CRUSH as usize].iter().sum::<u32>() as f64 / nf,
         glare_share: glare_cells as f64 / cells,
@@ -263,6 +268,63 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
             bright,
         },
     }
+}
+
+/// Tile side of [`LightingStats::noise_floor`] and the number of tiles aimed at (a few hundred: the 10th
+/// percentile is then stable, and the cost is ~20k pixels whatever the frame size).
+const NOISE_TILE: usize = 8;
+const NOISE_TILES: usize = 512;
+/// On pure Gaussian noise the 10th percentile of 8x8-tile estimates reads 0.75 σ (36 correlated values each).
+const NOISE_FLOOR_BIAS: f64 = 0.75;
+
+fn noise_floor(src: &Src<'_>, w: usize, h: usize) -> f64 {
+    const T: usize = NOISE_TILE;
+    if w < T || h < T {
+        return 0.0;
+    }
+    let spacing = (((w * h) as f64 / NOISE_TILES as f64).sqrt().ceil() as usize).max(T);
+    let mut tile = [0i32; T * T];
+    let mut est = Vec::with_capacity(NOISE_TILES * 2);
+    for ty in (0..=h - T).step_by(spacing) {
+        'tile: for tx in (0..=w - T).step_by(spacing) {
+            for y in 0..T {
+                for x in 0..T {
+                    let i = (ty + y) * w + tx + x;
+                    let (l, clip) = match src {
+                        Src::Rgb(d) => {
+                            let p = &d[i * 3..i * 3 + 3];
+                            (luma(p[0], p[1], p[2]), p[0].max(p[1]).max(p[2]) >= CLIP)
+                        }
+                        Src::Gray(d) => (d[i], d[i] >= CLIP),
+                    };
+                    // Clipped and crushed pixels have lost their noise: such a tile would read flat.
+                    if clip || l <= CRUSH {
+                        continue 'tile;
+                    }
+                    tile[y * T + x] = l as i32;
+                }
+            }
+            let mut sum = 0u32;
+            for y in 1..T - 1 {
+                for x in 1..T - 1 {
+                    let at = |dx: usize, dy: usize| tile[(y + dy - 1) * T + x + dx - 1];
+                    let v = at(0, 0) - 2 * at(1, 0) + at(2, 0) - 2 * at(0, 1) + 4 * at(1, 1)
+                        - 2 * at(2, 1)
+                        + at(0, 2)
+                        - 2 * at(1, 2)
+                        + at(2, 2);
+                    sum += v.unsigned_abs();
+                }
+            }
+            est.push(sum as f64 / ((T - 2) * (T - 2)) as f64);
+        }
+    }
+    if est.is_empty() {
+        return 0.0;
+    }
+    let k = (est.len() - 1) / 10;
+    let (_, tenth, _) = est.select_nth_unstable_by(k, f64::total_cmp);
+    (std::f64::consts::PI / 2.0).sqrt() / 6.0 * *tenth / NOISE_FLOOR_BIAS
 }
 
 /// Connected (4-neighbour) groups of cells at least half clipped: (bbox in pixels, cells), largest first.
@@ -450,6 +512,37 @@ mod tests {
             data.extend_from_slice(&[v, v, v]);
         }
         Image::from_vec(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn noise_floor_reads_sensor_noise_and_ignores_texture() {
+        for sigma in [2.0, 8.0] {
+            let s = LightingStats::measure(&lcg_noise(320, 240, 120.0, sigma)).unwrap();
+            assert!(
+                (s.noise_floor - sigma).abs() < 0.15 * sigma + 0.3,
+                "{sigma}: {s:?}"
+            );
+        }
+        // Texture without noise over the right half. The whole-frame estimate sees it, the floor (the flat
+        // left half) does not.
+        let mut bars = lcg_noise(320, 240, 100.0, 0.0);
+        for y in 0..240 {
+            for x in 160..320 {
+                let v = 60 + 20 * ((x * x * 7 + y * y * 13 + x * y * 3) % 7) as u8;
+                bars.as_mut_slice()[(y * 320 + x) * 3..][..3].fill(v);
+            }
+        }
+        let s = LightingStats::measure(&bars).unwrap();
+        assert!(s.noise_sigma > 5.0 && s.noise_floor < 0.1, "{s:?}");
+        // Clipped and crushed tiles are left out; all of them gone leaves 0; tiny frames read 0.
+        let white = LightingStats::measure(&Image::<Rgb8>::filled(64, 64, 255)).unwrap();
+        assert_eq!(white.noise_floor, 0.0);
+        assert_eq!(
+            LightingStats::measure(&Image::<Rgb8>::filled(5, 3, 90))
+                .unwrap()
+                .noise_floor,
+            0.0
+        );
     }
 
     #[test]

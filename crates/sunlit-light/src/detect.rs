@@ -2,7 +2,7 @@
 //! HOG detector (`sunlit_hog::Detector`, untouched). A normal frame goes to the plain detector unchanged, so on
 //! well-lit images the adaptive detector *is* the plain one.
 
-use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, tone_rgb, Tone};
+use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, smooth_rgb, tone_rgb, Tone};
 use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
 use crate::error::{check_range, LightError};
 use serde::Serialize;
@@ -14,6 +14,10 @@ use sunlit_hog::{Detector, DetectorSpec, Model};
 pub struct AdaptiveOptions {
     /// Dark: detect on luma smoothed by a binomial filter (radius 1 or 2 by the measured noise).
     pub denoise: bool,
+    /// Normal and glare frames whose sensor noise ([`LightingStats::noise_floor`]) exceeds `smooth_noise` grey
+    /// levels: every channel smoothed by [1 2 1]/4 before the detector ([`crate::adapt::smooth_rgb`]).
+    pub smooth: bool,
+    pub smooth_noise: f64,
     /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; overexposed frames get
     /// their compressed highlights expanded when `over_gamma` ≠ 1.
     pub tone: bool,
@@ -40,12 +44,17 @@ impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
             denoise: true,
+            smooth: true,
+            // Between a clean photograph's noise floor (90 % of the training-split scenes read < 0.45) and a
+            // sensor's shot noise at normal exposure (90 % of their simulated frames read > 1.4).
+            smooth_noise: 1.0,
             tone: true,
             glare_mask: true,
             thresholds: true,
             // Tuned on scenes from the training split (`lighting_valset --split train`, seed 0): OpenCV's hit
-            // threshold 0 is conservative on every condition but overexposure (RESULTS.md has the grid).
-            hit_offset: [-0.2, -0.2, -0.6, 0.0],
+            // threshold 0 is conservative on every condition but overexposure (RESULTS.md has the grid). Glare
+            // was −0.6 before smoothing: smoothed glare frames score higher, and their F1 is flat over −0.3..−0.4.
+            hit_offset: [-0.2, -0.2, -0.3, 0.0],
             max_glare_overlap: 0.3,
             min_source_share: 0.0,
             dark_gamma: 0.7,
@@ -64,6 +73,7 @@ impl AdaptiveOptions {
     pub fn off() -> Self {
         Self {
             denoise: false,
+            smooth: false,
             tone: false,
             glare_mask: false,
             thresholds: false,
@@ -78,7 +88,7 @@ pub struct AdaptiveResult {
     pub detections: Vec<Detection>,
     pub stats: LightingStats,
     pub condition: LightingCondition,
-    /// The measures that ran on this frame (`denoise`, `tone`, `glare_mask`, `threshold`).
+    /// The measures that ran on this frame (`denoise`, `smooth`, `tone`, `veil`, `glare_mask`, `threshold`).
     pub applied: Vec<&'static str>,
     /// Detections dropped by the glare mask.
     pub masked: usize,
@@ -147,6 +157,7 @@ impl AdaptiveDetector {
         check_range("dark_gamma", o.dark_gamma, 0.1, 10.0)?;
         check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
         check_range("veil_removal", o.veil_removal, 0.0, 1.0)?;
+        check_range("smooth_noise", o.smooth_noise, 0.0, 255.0)?;
         let mut detectors = Vec::with_capacity(4);
         for c in LightingCondition::ALL {
             let off = if o.thresholds {
@@ -198,6 +209,11 @@ impl AdaptiveDetector {
             .unwrap_or_else(|_| Tone::identity())
     }
 
+    /// Normal and glare frames are smoothed when their sensor noise is high enough to matter.
+    fn smooths(&self, s: &LightingStats) -> bool {
+        self.o.smooth && s.noise_floor > self.o.smooth_noise
+    }
+
     fn dark_radius(s: &LightingStats) -> usize {
         // Noise relative to the frame's range decides: a −4-stop frame needs the wider filter.
         let range = (s.p99 - s.p01).max(1.0);
@@ -215,7 +231,19 @@ impl AdaptiveDetector {
         let mut applied = Vec::new();
         let o = &self.o;
         let detections = match condition {
-            LightingCondition::Normal => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Normal | LightingCondition::Glare => {
+                let d = self.detector(condition, &mut applied);
+                let mut frame = std::borrow::Cow::Borrowed(img);
+                if condition == LightingCondition::Glare && o.tone && o.veil_removal > 0.0 {
+                    applied.push("veil");
+                    frame = std::borrow::Cow::Owned(remove_veil(img, o.veil_removal));
+                }
+                if self.smooths(&stats) {
+                    applied.push("smooth");
+                    frame = std::borrow::Cow::Owned(smooth_rgb(&frame));
+                }
+                d.detect_rgb(&frame)?
+            }
             LightingCondition::Dark if o.denoise || o.tone => {
                 let radius = if o.denoise {
                     applied.push("denoise");
@@ -233,13 +261,6 @@ impl AdaptiveDetector {
                 self.detector(condition, &mut applied).detect_gray(&g)?
             }
             LightingCondition::Dark => self.detector(condition, &mut applied).detect_rgb(img)?,
-            LightingCondition::Glare if o.tone && o.veil_removal > 0.0 => {
-                applied.push("veil");
-                let d = self.detector(condition, &mut applied);
-                d.detect_rgb(&remove_veil(img, o.veil_removal))?
-            }
-            // A global black-level stretch of glare frames measured worse than nothing (it is not offered).
-            LightingCondition::Glare => self.detector(condition, &mut applied).detect_rgb(img)?,
             LightingCondition::Overexposed => {
                 let d = self.detector(condition, &mut applied);
                 if o.tone && o.over_gamma != 1.0 {
@@ -259,42 +280,48 @@ impl AdaptiveDetector {
         let condition = self.lighting.classify(&stats);
         let mut applied = Vec::new();
         let o = &self.o;
-        let detections = match condition {
-            LightingCondition::Normal => self.detector(condition, &mut applied).detect_gray(img)?,
-            _ => {
-                let (radius, tone) = match condition {
-                    LightingCondition::Dark => (
-                        if o.denoise {
-                            Self::dark_radius(&stats)
-                        } else {
-                            0
-                        },
-                        if o.tone {
-                            self.dark_tone(&stats)
-                        } else {
-                            Tone::identity()
-                        },
-                    ),
-                    LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
-                        (0, self.over_tone(&stats))
-                    }
-                    _ => (0, Tone::identity()),
-                };
-                if radius > 0 {
-                    applied.push("denoise");
-                }
-                let toned =
-                    o.tone && (condition != LightingCondition::Overexposed || o.over_gamma != 1.0);
-                if toned {
-                    applied.push("tone");
-                }
-                let g = if radius > 0 || toned {
-                    denoise_gray8(img, radius, &tone)
-                } else {
-                    img.clone()
-                };
-                self.detector(condition, &mut applied).detect_gray(&g)?
+        let (radius, tone) = match condition {
+            LightingCondition::Normal | LightingCondition::Glare => {
+                (usize::from(self.smooths(&stats)), Tone::identity())
             }
+            LightingCondition::Dark => (
+                if o.denoise {
+                    Self::dark_radius(&stats)
+                } else {
+                    0
+                },
+                if o.tone {
+                    self.dark_tone(&stats)
+                } else {
+                    Tone::identity()
+                },
+            ),
+            LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
+                (0, self.over_tone(&stats))
+            }
+            LightingCondition::Overexposed => (0, Tone::identity()),
+        };
+        if radius > 0 {
+            applied.push(if condition == LightingCondition::Dark {
+                "denoise"
+            } else {
+                "smooth"
+            });
+        }
+        let toned = o.tone
+            && match condition {
+                LightingCondition::Dark => true,
+                LightingCondition::Overexposed => o.over_gamma != 1.0,
+                _ => false,
+            };
+        if toned {
+            applied.push("tone");
+        }
+        let d = self.detector(condition, &mut applied);
+        let detections = if radius > 0 || toned {
+            d.detect_gray(&denoise_gray8(img, radius, &tone))?
+        } else {
+            d.detect_gray(img)?
         };
         Ok(self.finish(detections, stats, condition, applied))
     }
@@ -329,6 +356,45 @@ impl AdaptiveDetector {
 mod tests {
     use super::*;
     use sunlit_core::BBox;
+
+    #[test]
+    fn only_noisy_frames_are_smoothed() {
+        let det = |o: AdaptiveOptions| {
+            AdaptiveDetector::new(
+                Model::builtin("opencv-default").unwrap(),
+                DetectorSpec::default(),
+                LightingSpec::default(),
+                o,
+            )
+            .unwrap()
+        };
+        let mut s = 7u64;
+        let noisy = Image::<Rgb8>::from_vec(
+            160,
+            160,
+            (0..160 * 160 * 3)
+                .map(|_| {
+                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    (110 + (s >> 61) as u8) // uniform 0..8 added: σ ≈ 2.3
+                })
+                .collect(),
+        )
+        .unwrap();
+        let clean = Image::<Rgb8>::filled(160, 160, 110);
+        let auto = det(AdaptiveOptions::default());
+        let r = auto.detect_rgb(&noisy).unwrap();
+        assert_eq!(r.condition, LightingCondition::Normal);
+        assert!(r.stats.noise_floor > 1.5, "{}", r.stats.noise_floor);
+        assert!(r.applied.contains(&"smooth"), "{:?}", r.applied);
+        assert!(!auto.detect_rgb(&clean).unwrap().applied.contains(&"smooth"));
+        let g = auto.detect_gray(&noisy.to_gray()).unwrap();
+        assert!(g.applied.contains(&"smooth"), "{:?}", g.applied);
+        let off = det(AdaptiveOptions {
+            smooth: false,
+            ..AdaptiveOptions::default()
+        });
+        assert!(!off.detect_rgb(&noisy).unwrap().applied.contains(&"smooth"));
+    }
 
     #[test]
     fn boxes_around_a_light_source_or_on_clipped_cells_are_glare() {

@@ -128,7 +128,44 @@ pub struct Degradation {
 impl Degradation {
     /// Draws the parameters of `condition` for an image of `width x height` from `seed`.
     pub fn sample(condition: SimCondition, width: usize, height: usize, seed: u64) -> Self {
-        let mut r = Rng::new(seed, 0x11_6417 + condition as u64);
+        Self::sample_draw(condition, width, height, seed, 0)
+    }
+
+    /// As [`Degradation::sample`], for a scene whose people stand at `subjects` (person boxes): a light source
+    /// cannot shine through someone standing in front of it, so a draw whose source centre lies inside a
+    /// subject (the ellipse of its box) is redrawn — up to 32 times, then the first draw is kept. Draws with
+    /// the source clear of everyone are the same as [`Degradation::sample`]'s.
+    pub fn sample_in_view(
+        condition: SimCondition,
+        width: usize,
+        height: usize,
+        seed: u64,
+        subjects: &[BBox],
+    ) -> Self {
+        let first = Self::sample(condition, width, height, seed);
+        let hidden = |d: &Degradation| {
+            d.sun
+                .as_ref()
+                .is_some_and(|s| occluded_by(subjects, s.x, s.y))
+        };
+        if !hidden(&first) {
+            return first;
+        }
+        (1..32)
+            .map(|k| Self::sample_draw(condition, width, height, seed, k))
+            .find(|d| !hidden(d))
+            .unwrap_or(first)
+    }
+
+    fn sample_draw(
+        condition: SimCondition,
+        width: usize,
+        height: usize,
+        seed: u64,
+        draw: u64,
+    ) -> Self {
+        let tag = 0x11_6417 + condition as u64 + (draw << 32);
+        let mut r = Rng::new(seed, tag);
         let diag = ((width * width + height * height) as f64).sqrt().max(1.0);
         let mut d = Degradation {
             condition,
@@ -270,14 +307,15 @@ pub fn simulate(
     simulate_with_subjects(image, condition, seed, &[])
 }
 
-/// [`simulate`] with the people's boxes known (see [`apply_with_subjects`]).
+/// [`simulate`] with the people's boxes known: the light source is drawn clear of them
+/// ([`Degradation::sample_in_view`]) and a backlit sky lies behind them ([`apply_with_subjects`]).
 pub fn simulate_with_subjects(
     image: &Image<Rgb8>,
     condition: SimCondition,
     seed: u64,
     subjects: &[BBox],
 ) -> Result<Image<Rgb8>, LightError> {
-    let d = Degradation::sample(condition, image.width(), image.height(), seed);
+    let d = Degradation::sample_in_view(condition, image.width(), image.height(), seed, subjects);
     apply_with_subjects(image, &d, subjects)
 }
 
@@ -334,12 +372,7 @@ pub fn apply_with_subjects(
         for x in 0..w {
             let i = (y * w + x) * 3;
             let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-            let occluded = sky > 0.0
-                && subjects.iter().any(|b| {
-                    let (cx, cy) = b.center();
-                    let (ex, ey) = ((px - cx) / (0.5 * b.w), (py - cy) / (0.5 * b.h));
-                    ex * ex + ey * ey <= 1.0
-                });
+            let occluded = sky > 0.0 && occluded_by(subjects, px, py);
             let mut add = [d.veil as f32 + if occluded { 0.0 } else { sky }; 3];
             if let Some(s) = &d.sun {
                 let light = sun_light(s, x as f64 + 0.5, y as f64 + 0.5);
@@ -362,6 +395,15 @@ pub fn apply_with_subjects(
         }
     }
     Ok(Image::from_vec(w, h, out).expect("size kept"))
+}
+
+/// True when `(x, y)` lies inside the ellipse of one of the person boxes `subjects`.
+fn occluded_by(subjects: &[BBox], x: f64, y: f64) -> bool {
+    subjects.iter().any(|b| {
+        let (cx, cy) = b.center();
+        let (ex, ey) = ((x - cx) / (0.5 * b.w), (y - cy) / (0.5 * b.h));
+        ex * ex + ey * ey <= 1.0
+    })
 }
 
 fn sun_light(s: &Sun, x: f64, y: f64) -> [f32; 3] {
@@ -516,6 +558,31 @@ mod tests {
         let near = out.pixel(sx, sy).unwrap()[0];
         assert!(near > 200, "{near}");
         assert!(mean_luma(&out) > 35.0);
+    }
+
+    #[test]
+    fn a_light_source_is_never_drawn_behind_a_person() {
+        // A person filling the middle of a 320x240 frame: many plain draws put the sun inside them.
+        let people = [BBox::new(60.0, -40.0, 200.0, 280.0)];
+        let mut redrawn = 0;
+        for c in [SimCondition::Direct, SimCondition::Backlit] {
+            for seed in 0..60 {
+                let plain = Degradation::sample(c, 320, 240, seed);
+                let d = Degradation::sample_in_view(c, 320, 240, seed, &people);
+                let s = d.sun.as_ref().unwrap();
+                assert!(!occluded_by(&people, s.x, s.y), "{c:?} {seed}");
+                let p = plain.sun.as_ref().unwrap();
+                if occluded_by(&people, p.x, p.y) {
+                    redrawn += 1;
+                } else {
+                    assert_eq!(d, plain);
+                }
+            }
+        }
+        assert!(redrawn > 10, "{redrawn}");
+        // Nobody in view: the plain draw.
+        let d = Degradation::sample_in_view(SimCondition::Direct, 320, 240, 3, &[]);
+        assert_eq!(d, Degradation::sample(SimCondition::Direct, 320, 240, 3));
     }
 
     #[test]

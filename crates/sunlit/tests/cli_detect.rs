@@ -137,6 +137,7 @@ fn lighting_auto_reports_the_analysis_and_survives_black_white_and_flat_frames()
                 "mean_luminance",
                 "exposure_ev",
                 "noise_sigma",
+                "noise_floor",
                 "clipped_share",
                 "crushed_share",
             ] {

@@ -69,11 +69,12 @@ pub struct Args {
     /// Write annotated images here (windows thin, person boxes thick).
     #[arg(long)]
     pub draw: Option<PathBuf>,
-    /// Lighting adaptation: `off` is the plain detector (OpenCV's results); `auto` analyses each image and
-    /// denoises dark ones, removes veiling glare and masks glare regions. The analysis is reported either way.
+    /// Lighting adaptation: `off` is the plain detector (OpenCV's results); `auto` analyses each image, denoises
+    /// and tone-maps dark ones, smooths noisy ones, masks glare regions and sets the hit threshold by condition.
+    /// The analysis is reported either way.
     #[arg(long, value_enum, default_value_t = LightingMode::Off)]
     pub lighting: LightingMode,
-    /// With --lighting auto: adaptive measures to switch off (denoise, tone, glare_mask, thresholds).
+    /// With --lighting auto: adaptive measures to switch off (denoise, smooth, tone, glare_mask, thresholds).
     #[arg(long, value_delimiter = ',')]
     pub without: Vec<String>,
     /// With --lighting auto: settings KEY=VALUE (see `sunlit eval --adapt`).

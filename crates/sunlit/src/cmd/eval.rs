@@ -56,12 +56,13 @@ pub struct Args {
     /// pair fused by the measured lighting).
     #[arg(long)]
     pub ir: bool,
-    /// With --simulate: adaptive measures to switch off in `auto` (denoise, tone, glare_mask, thresholds), to
+    /// With --simulate: adaptive measures to switch off in `auto` (denoise, smooth, tone, glare_mask, thresholds), to
     /// measure each one's effect.
     #[arg(long, value_delimiter = ',')]
     pub without: Vec<String>,
     /// With --simulate: adaptive settings `KEY=VALUE` (dark_gamma, over_gamma, veil_removal, max_glare_overlap,
-    /// hit_dark, hit_normal, hit_glare, hit_overexposed: offsets added to the hit threshold per condition).
+    /// min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare, hit_overexposed: offsets added to the
+    /// hit threshold per condition).
     #[arg(long, value_delimiter = ',')]
     pub adapt: Vec<String>,
     /// With --simulate: seed of every degradation (image `i` uses `seed · 1000003 + i`).

@@ -17,7 +17,8 @@ use sunlit_light::{
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
-/// over_gamma, veil_removal, max_glare_overlap, hit_dark, hit_normal, hit_glare, hit_overexposed).
+/// over_gamma, veil_removal, max_glare_overlap, min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare,
+/// hit_overexposed).
 pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<AdaptiveOptions> {
     let mut o = AdaptiveOptions::default();
     for kv in set {
@@ -34,6 +35,7 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
             "veil_removal" => o.veil_removal = v,
             "max_glare_overlap" => o.max_glare_overlap = v,
             "min_source_share" => o.min_source_share = v,
+            "smooth_noise" => o.smooth_noise = v,
             "hit_dark" => o.hit_offset[0] = v,
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
@@ -44,12 +46,13 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
     for w in without {
         match w.trim() {
             "denoise" => o.denoise = false,
+            "smooth" => o.smooth = false,
             "tone" => o.tone = false,
             "glare_mask" | "glare-mask" => o.glare_mask = false,
             "thresholds" => o.thresholds = false,
             "" => {}
             other => {
-                bail!("--without {other}: known measures are denoise, tone, glare_mask, thresholds")
+                bail!("--without {other}: known measures are denoise, smooth, tone, glare_mask, thresholds")
             }
         }
     }
@@ -206,7 +209,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     );
     bar.set_message("simulated lighting");
     let mut samples = Vec::new();
-    let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
+    let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,noise_floor,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
     if let Some(dir) = &args.save_images {
         for c in &conds {
             let d = dir.join(c.name());
@@ -262,7 +265,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
             confusion.add(c.expected().name(), auto.condition.name());
             let st = &auto.stats;
             csv.push_str(&format!(
-                "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.4},{:.4},{:.4},{},{}\n",
+                "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.3},{:.4},{:.4},{:.4},{},{}\n",
                 rel,
                 c.name(),
                 auto.condition.name(),
@@ -272,6 +275,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 st.p50,
                 st.p99,
                 st.noise_sigma,
+                st.noise_floor,
                 st.clipped_share,
                 st.crushed_share,
                 st.glare_share,

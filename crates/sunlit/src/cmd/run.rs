@@ -402,7 +402,7 @@ impl Outputs {
             o.follow,
             "frame,timestamp_ns,status,track_id,x_m,z_m,vx_mps,vz_mps,people_in_view"
         )?;
-        writeln!(o.lighting, "frame,timestamp_ns,mean_luminance,exposure_ev,clipped_share,crushed_share,noise_sigma,glare_share,condition,weight_color,weight_ir")?;
+        writeln!(o.lighting, "frame,timestamp_ns,mean_luminance,exposure_ev,clipped_share,crushed_share,noise_sigma,noise_floor,glare_share,condition,weight_color,weight_ir")?;
         Ok(o)
     }
 
@@ -440,7 +440,7 @@ impl Outputs {
             let s = &l.stats;
             writeln!(
                 self.lighting,
-                "{},{},{:.2},{:.3},{:.4},{:.4},{:.3},{:.4},{},{:.2},{:.2}",
+                "{},{},{:.2},{:.3},{:.4},{:.4},{:.3},{:.3},{:.4},{},{:.2},{:.2}",
                 r.frame,
                 r.timestamp_ns,
                 s.mean_luminance,
@@ -448,6 +448,7 @@ impl Outputs {
                 s.clipped_share,
                 s.crushed_share,
                 s.noise_sigma,
+                s.noise_floor,
                 s.glare_share,
                 serde_json::to_value(l.condition)?.as_str().unwrap_or("?"),
                 l.weights.color,
