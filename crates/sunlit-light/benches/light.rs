@@ -6,7 +6,7 @@ use divan::{black_box, Bencher};
 use std::sync::OnceLock;
 use sunlit_core::{Image, Rgb8};
 use sunlit_hog::{Detector, DetectorSpec, Model};
-use sunlit_light::adapt::{denoise_gray, remove_veil};
+use sunlit_light::adapt::{denoise_gray, remove_veil, smooth_rgb};
 use sunlit_light::{
     simulate, AdaptiveDetector, AdaptiveOptions, LightingSpec, LightingStats, SimCondition, Tone,
 };
@@ -59,6 +59,12 @@ fn denoise_tone_dark_640x480(b: Bencher) {
     let img = frame(SimCondition::Dark);
     let t = Tone::stretch(0.0, 90.0, 0.7).unwrap();
     b.bench(|| denoise_gray(black_box(&img), 2, &t));
+}
+
+#[divan::bench]
+fn smooth_rgb_640x480(b: Bencher) {
+    let img = frame(SimCondition::Direct);
+    b.bench(|| smooth_rgb(black_box(&img)));
 }
 
 #[divan::bench]

@@ -416,9 +416,13 @@ impl Default for LightingOptions {
             veil_p01: 35.0,
             glare_share: 0.005,
             glare_p99: 240.0,
-            color_weight_dark: 0.0,
-            color_weight_glare: 0.5,
-            color_weight_overexposed: 0.0,
+            // Tuned on the training-split scenes with the adaptive colour detector (`sunlit eval --simulate all
+            // --ir`): it beats or nearly matches IR in every simulated condition, and the pair is best with
+            // colour at full weight throughout (was 0 / 0.5 / 0 when colour failed in the dark; RESULTS.md).
+            // Set the dark weight to 0 to skip colour detection in the dark when CPU is short.
+            color_weight_dark: 1.0,
+            color_weight_glare: 1.0,
+            color_weight_overexposed: 1.0,
         }
     }
 }
@@ -628,7 +632,22 @@ mod tests {
         let s = LightingStats::measure(&half).unwrap();
         assert!((s.clipped_share - 0.5).abs() < 0.03, "{s:?}");
         assert_eq!(spec.classify(&s), LightingCondition::Overexposed);
-        assert_eq!(spec.weights(LightingCondition::Overexposed).color, 0.0);
+        assert_eq!(spec.weights(LightingCondition::Overexposed).color, 1.0);
+        let no_color_in_the_dark = LightingSpec::new(LightingOptions {
+            color_weight_dark: 0.0,
+            ..LightingOptions::default()
+        })
+        .unwrap();
+        assert_eq!(
+            no_color_in_the_dark.weights(LightingCondition::Dark).color,
+            0.0
+        );
+        assert_eq!(
+            no_color_in_the_dark
+                .weights(LightingCondition::Normal)
+                .color,
+            1.0
+        );
         assert_eq!(
             spec.classify(&LightingStats::measure(&Image::filled(50, 50, 118)).unwrap()),
             LightingCondition::Normal

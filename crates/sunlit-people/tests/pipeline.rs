@@ -178,9 +178,16 @@ fn two_modalities_fuse_track_and_follow() {
 #[test]
 fn dark_colour_is_ignored_and_colour_only_people_get_ir_boxes() {
     let c = calib();
-    let spec = PeopleSpec::with_ground(GroundSource::Fixed(
+    let mut spec = PeopleSpec::with_ground(GroundSource::Fixed(
         GroundPlane::from_height_tilt(CAM_H, 0.0).unwrap(),
     ));
+    // The default weights trust colour in every condition (the adaptive detector works there); a rig whose
+    // colour camera is useless at night sets the dark weight to 0.
+    spec.lighting = LightingSpec::new(LightingOptions {
+        color_weight_dark: 0.0,
+        ..LightingOptions::default()
+    })
+    .unwrap();
     let mut people = People::new(spec, c).unwrap();
     let id = RigidTransform::identity();
     let a = Figure {

@@ -13,7 +13,7 @@ use sunlit_eval::evaluate::PredictionSet;
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping};
 use sunlit_light::{
     render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition,
-    LightingSpec, SimCondition,
+    LightingOptions, LightingSpec, SimCondition,
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
@@ -40,6 +40,7 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
             "hit_overexposed" => o.hit_offset[3] = v,
+            k if k.starts_with("color_weight_") => {} // the lighting spec's (see `lighting_spec`)
             other => bail!("--adapt {other}: unknown setting"),
         }
     }
@@ -57,6 +58,28 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
         }
     }
     Ok(o)
+}
+
+/// The default lighting spec with `color_weight_dark`, `color_weight_glare`, `color_weight_overexposed` from
+/// `KEY=VALUE` settings (other keys are `adaptive_options`').
+pub fn lighting_spec(set: &[String]) -> anyhow::Result<LightingSpec> {
+    let mut o = LightingOptions::default();
+    for kv in set {
+        let Some((k, v)) = kv.split_once('=') else {
+            continue;
+        };
+        let field = match k.trim() {
+            "color_weight_dark" => &mut o.color_weight_dark,
+            "color_weight_glare" => &mut o.color_weight_glare,
+            "color_weight_overexposed" => &mut o.color_weight_overexposed,
+            _ => continue,
+        };
+        *field = v
+            .trim()
+            .parse()
+            .with_context(|| format!("--adapt {kv}: not a number"))?;
+    }
+    Ok(LightingSpec::new(o)?)
 }
 
 fn conditions(names: &[String]) -> anyhow::Result<Vec<SimCondition>> {
@@ -166,7 +189,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let conds = conditions(&args.simulate)?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let plain = Detector::new(model.clone(), DetectorSpec::default())?;
-    let lighting = LightingSpec::default();
+    let lighting = lighting_spec(&args.adapt)?;
     let adaptive = AdaptiveDetector::new(
         model,
         DetectorSpec::default(),
@@ -285,7 +308,9 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
             by_condition[ci].add(c.expected().name(), auto.condition.name());
             let fused = if args.ir {
                 let w = lighting.weights(auto.condition).color;
-                fuse_by_weight(&auto.detections, &ir_dets, w, 0.5)
+                // Tuned on the training-split scenes: 0.5 (the first choice) dropped lone detections the
+                // adaptive colour path finds at scores −0.3..0.5 (RESULTS.md).
+                fuse_by_weight(&auto.detections, &ir_dets, w, 0.0)
             } else {
                 Vec::new()
             };
@@ -385,8 +410,9 @@ mod tests {
         let dark = fuse_by_weight(&color, &ir, 0.0, 0.5);
         assert_eq!(dark.len(), 2);
         assert!(dark.iter().all(|d| d.window.x != 200.0));
-        // Weak lone detections are dropped when both modalities are trusted.
+        // Weak lone detections are dropped when both modalities are trusted, below `lone_score`.
         assert_eq!(fuse_by_weight(&[det(0.0, 0.2)], &[], 1.0, 0.5).len(), 0);
+        assert_eq!(fuse_by_weight(&[det(0.0, 0.2)], &[], 1.0, 0.0).len(), 1);
     }
 
     #[test]
