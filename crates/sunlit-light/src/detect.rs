@@ -375,7 +375,7 @@ mod tests {
             (0..160 * 160 * 3)
                 .map(|_| {
                     s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-                    (110 + (s >> 61) as u8) // uniform 0..8 added: σ ≈ 2.3
+                    110 + (s >> 61) as u8 // uniform 0..8 added: σ ≈ 2.3
                 })
                 .collect(),
         )
