@@ -166,7 +166,19 @@ pub fn smooth_rgb(img: &Image<Rgb8>) -> Image<Rgb8> {
     // Horizontal [1 2 1] per channel (≤ 1020: u16).
     let mut hp = vec![0u16; src.len()];
     for (s, d) in src.chunks_exact(row_len).zip(hp.chunks_exact_mut(row_len)) {
-        for i in 0..row_len {
+        if w >= 2 {
+            // Interior as three shifted slices (vectorises); the first and last pixel replicate the border.
+            let n = row_len - 6;
+            for (((o, &l), &m), &r) in d[3..3 + n]
+                .iter_mut()
+                .zip(&s[..n])
+                .zip(&s[3..3 + n])
+                .zip(&s[6..6 + n])
+            {
+                *o = l as u16 + 2 * m as u16 + r as u16;
+            }
+        }
+        for i in (0..3).chain(row_len.saturating_sub(3).max(3)..row_len) {
             let left = if i >= 3 { s[i - 3] } else { s[i] };
             let right = if i + 3 < row_len { s[i + 3] } else { s[i] };
             d[i] = left as u16 + 2 * s[i] as u16 + right as u16;
@@ -179,8 +191,8 @@ pub fn smooth_rgb(img: &Image<Rgb8>) -> Image<Rgb8> {
         let mid = &hp[y * row_len..][..row_len];
         let down = &hp[(y + 1).min(h - 1) * row_len..][..row_len];
         let dst = &mut out[y * row_len..][..row_len];
-        for i in 0..row_len {
-            dst[i] = ((up[i] + 2 * mid[i] + down[i] + 8) >> 4) as u8;
+        for (((o, &u), &m), &d) in dst.iter_mut().zip(up).zip(mid).zip(down) {
+            *o = ((u + 2 * m + d + 8) >> 4) as u8;
         }
     }
     Image::from_vec(w, h, out).expect("size kept")
@@ -332,6 +344,45 @@ mod tests {
             denoise_gray(&Image::new(0, 0), 2, &Tone::identity()).size(),
             (0, 0)
         );
+    }
+
+    #[test]
+    fn smooth_rgb_is_the_binomial_filter_at_every_size() {
+        let mut k = 1u32;
+        for (w, h) in [(1, 1), (1, 4), (2, 1), (2, 3), (3, 3), (7, 5), (16, 2)] {
+            let img = Image::<Rgb8>::from_vec(
+                w,
+                h,
+                (0..w * h * 3)
+                    .map(|_| {
+                        k = k.wrapping_mul(1103515245).wrapping_add(12345);
+                        (k >> 23) as u8
+                    })
+                    .collect(),
+            )
+            .unwrap();
+            let s = smooth_rgb(&img);
+            let at = |x: isize, y: isize, c: usize| {
+                let (x, y) = (
+                    x.clamp(0, w as isize - 1) as usize,
+                    y.clamp(0, h as isize - 1) as usize,
+                );
+                img.pixel(x, y).unwrap()[c] as u32
+            };
+            for y in 0..h as isize {
+                for x in 0..w as isize {
+                    for c in 0..3 {
+                        let row = |y| at(x - 1, y, c) + 2 * at(x, y, c) + at(x + 1, y, c);
+                        let want = (row(y - 1) + 2 * row(y) + row(y + 1) + 8) >> 4;
+                        assert_eq!(
+                            s.pixel(x as usize, y as usize).unwrap()[c] as u32,
+                            want,
+                            "{w}x{h}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
