@@ -193,14 +193,7 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
             cell_n[k] += 1;
             // The noise estimate needs 9 pixels per sample: a quarter of the samples is plenty.
             if ix % 2 == 0 && iy % 2 == 0 && x >= 1 && y >= 1 && x + 1 < w && y + 1 < h && !c {
-                // Immerkær's mask [1 -2 1; -2 4 -2; 1 -2 1]: blind to linear gradients, so it sees noise.
-                let v = l_at(x - 1, y - 1) - 2 * l_at(x, y - 1) + l_at(x + 1, y - 1)
-                    - 2 * l_at(x - 1, y)
-                    + 4 * l
-                    - 2 * l_at(x + 1, y)
-                    + l_at(x - 1, y + 1)
-                    - 2 * l_at(x, y + 1)
-                    + l_at(x + 1, y + 1);
+                let v = immerkaer(|dx, dy| l_at(x + dx - 1, y + dy - 1));
                 lap_sum += v.unsigned_abs() as u64;
                 lap_n += 1;
             }
@@ -270,6 +263,14 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
     }
 }
 
+/// Immerkær's mask [1 −2 1; −2 4 −2; 1 −2 1] over the 3x3 neighbourhood `at(dx, dy)` (dx, dy in 0..3): blind to
+/// linear gradients, so what it sees is noise (and texture). σ ≈ √(π/2) / 6 · mean |response|.
+fn immerkaer(at: impl Fn(usize, usize) -> i32) -> i32 {
+    at(0, 0) - 2 * at(1, 0) + at(2, 0) - 2 * at(0, 1) + 4 * at(1, 1) - 2 * at(2, 1) + at(0, 2)
+        - 2 * at(1, 2)
+        + at(2, 2)
+}
+
 /// Tile side of [`LightingStats::noise_floor`] and the number of tiles aimed at (a few hundred: the 10th
 /// percentile is then stable, and the cost is ~20k pixels whatever the frame size).
 const NOISE_TILE: usize = 8;
@@ -307,13 +308,7 @@ fn noise_floor(src: &Src<'_>, w: usize, h: usize) -> f64 {
             let mut sum = 0u32;
             for y in 1..T - 1 {
                 for x in 1..T - 1 {
-                    let at = |dx: usize, dy: usize| tile[(y + dy - 1) * T + x + dx - 1];
-                    let v = at(0, 0) - 2 * at(1, 0) + at(2, 0) - 2 * at(0, 1) + 4 * at(1, 1)
-                        - 2 * at(2, 1)
-                        + at(0, 2)
-                        - 2 * at(1, 2)
-                        + at(2, 2);
-                    sum += v.unsigned_abs();
+                    sum += immerkaer(|dx, dy| tile[(y + dy - 1) * T + x + dx - 1]).unsigned_abs();
                 }
             }
             est.push(sum as f64 / ((T - 2) * (T - 2)) as f64);
