@@ -711,6 +711,13 @@ fn build_pipeline(a: &RunArgs, calib: RgbdCalibration) -> anyhow::Result<Pipelin
         follow_id: None,
         draw_every: 0,
         quiet: true,
+        // The node publishes; with `rerun` also built, it does not log to a viewer.
+        #[cfg(feature = "rerun")]
+        rerun: None,
+        #[cfg(feature = "rerun")]
+        rerun_connect: None,
+        #[cfg(feature = "rerun")]
+        rerun_spawn: false,
     };
     let color_size = (calib.color.width(), calib.color.height());
     let detect = if color_size.0 >= 1920 {
