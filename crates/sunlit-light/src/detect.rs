@@ -1,6 +1,6 @@
 //! Lighting-adaptive detection: analyse the frame, then do what its condition calls for before and after the
-//! HOG detector (`sunlit_hog::Detector`, untouched). A normal frame goes to the plain detector unchanged, so on
-//! well-lit images the adaptive detector *is* the plain one.
+//! HOG detector (`sunlit_hog::Detector`, untouched). A well-lit, low-noise frame goes to the plain detector with
+//! only its hit threshold changed (`AdaptiveOptions::off` keeps even that: OpenCV's results).
 
 use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, smooth_rgb, tone_rgb, Tone};
 use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
@@ -45,8 +45,8 @@ impl Default for AdaptiveOptions {
         Self {
             denoise: true,
             smooth: true,
-            // Between a clean photograph's noise floor (90 % of the training-split scenes read < 0.45) and a
-            // sensor's shot noise at normal exposure (90 % of their simulated frames read > 1.4).
+            // Between a clean photograph's noise floor (the raw training-split scenes: 90 % read < 0.52) and a
+            // sensor's shot noise at normal exposure (every simulated frame reads > 1.5).
             smooth_noise: 1.0,
             tone: true,
             glare_mask: true,
