@@ -1,6 +1,6 @@
 //! Lighting-adaptive detection: analyse the frame, then do what its condition calls for before and after the
 //! HOG detector (`sunlit_hog::Detector`, untouched). A well-lit, low-noise frame goes to the plain detector with
-//! only its hit threshold changed; with `AdaptiveOptions::off` every frame does (OpenCV's results).
+//! only its hit threshold changed; with `AdaptiveOptions::off` every frame goes to it unchanged (OpenCV's results).
 
 use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, smooth_rgb, tone_rgb, Tone};
 use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
