@@ -103,6 +103,19 @@ enum Src<'a> {
     Gray(&'a [u8]),
 }
 
+impl Src<'_> {
+    /// Luma of pixel `i`, and whether a channel of it is clipped.
+    fn luma_clipped(&self, i: usize) -> (u8, bool) {
+        match self {
+            Src::Rgb(d) => {
+                let p = &d[i * 3..i * 3 + 3];
+                (luma(p[0], p[1], p[2]), p[0].max(p[1]).max(p[2]) >= CLIP)
+            }
+            Src::Gray(d) => (d[i], d[i] >= CLIP),
+        }
+    }
+}
+
 impl LightingStats {
     /// Measures a colour frame (errors only for an image with no pixels).
     ///
@@ -156,21 +169,9 @@ impl LightingStats {
 
 fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
     let stride = ((w * h) as f64 / MAX_SAMPLES as f64).sqrt().ceil().max(1.0) as usize;
-    // (luma, clipped) at (x, y).
     let at = |x: usize, y: usize| -> (i32, bool) {
-        match &src {
-            Src::Rgb(d) => {
-                let p = &d[(y * w + x) * 3..(y * w + x) * 3 + 3];
-                (
-                    luma(p[0], p[1], p[2]) as i32,
-                    p[0].max(p[1]).max(p[2]) >= CLIP,
-                )
-            }
-            Src::Gray(d) => {
-                let v = d[y * w + x];
-                (v as i32, v >= CLIP)
-            }
-        }
+        let (l, c) = src.luma_clipped(y * w + x);
+        (l as i32, c)
     };
     let l_at = |x: usize, y: usize| at(x, y).0;
     // Samples start half a stride in, but never past a thin image's last pixel.
@@ -290,14 +291,7 @@ fn noise_floor(src: &Src<'_>, w: usize, h: usize) -> f64 {
         'tile: for tx in (0..=w - T).step_by(spacing) {
             for y in 0..T {
                 for x in 0..T {
-                    let i = (ty + y) * w + tx + x;
-                    let (l, clip) = match src {
-                        Src::Rgb(d) => {
-                            let p = &d[i * 3..i * 3 + 3];
-                            (luma(p[0], p[1], p[2]), p[0].max(p[1]).max(p[2]) >= CLIP)
-                        }
-                        Src::Gray(d) => (d[i], d[i] >= CLIP),
-                    };
+                    let (l, clip) = src.luma_clipped((ty + y) * w + tx + x);
                     // Clipped and crushed pixels have lost their noise: such a tile would read flat.
                     if clip || l <= CRUSH {
                         continue 'tile;
