@@ -143,15 +143,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .grouping(grouping(args)?)
         .build()
         .context("detector options")?;
-    let lighting = LightingSpec::default();
-    let adaptive = match args.lighting {
-        LightingMode::Auto => Some(AdaptiveDetector::new(
-            model.clone(),
-            spec.clone(),
-            lighting,
-            super::eval_light::adaptive_options(&args.without, &args.adapt)?,
-        )?),
-        LightingMode::Off => None,
+    let (adaptive, lighting) = match args.lighting {
+        LightingMode::Auto => {
+            let (options, lighting) =
+                super::eval_light::adaptive_settings(&args.without, &args.adapt)?;
+            let d = AdaptiveDetector::new(model.clone(), spec.clone(), lighting, options)?;
+            (Some(d), lighting)
+        }
+        LightingMode::Off => (None, LightingSpec::default()),
     };
     let detector = Detector::new(model, spec)?;
     // The plain detector, reporting the analysis it did not act on.

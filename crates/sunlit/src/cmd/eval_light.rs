@@ -18,9 +18,14 @@ use sunlit_light::{
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
 /// over_gamma, veil_removal, max_glare_overlap, min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare,
-/// hit_overexposed).
-pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<AdaptiveOptions> {
+/// hit_overexposed), and the lighting spec with the colour weights among them (color_weight_dark,
+/// color_weight_glare, color_weight_overexposed). Any other key is an error.
+pub fn adaptive_settings(
+    without: &[String],
+    set: &[String],
+) -> anyhow::Result<(AdaptiveOptions, LightingSpec)> {
     let mut o = AdaptiveOptions::default();
+    let mut lo = LightingOptions::default();
     for kv in set {
         let (k, v) = kv
             .split_once('=')
@@ -40,7 +45,9 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
             "hit_overexposed" => o.hit_offset[3] = v,
-            k if k.starts_with("color_weight_") => {} // the lighting spec's (see `lighting_spec`)
+            "color_weight_dark" => lo.color_weight_dark = v,
+            "color_weight_glare" => lo.color_weight_glare = v,
+            "color_weight_overexposed" => lo.color_weight_overexposed = v,
             other => bail!("--adapt {other}: unknown setting"),
         }
     }
@@ -57,29 +64,7 @@ pub fn adaptive_options(without: &[String], set: &[String]) -> anyhow::Result<Ad
             }
         }
     }
-    Ok(o)
-}
-
-/// The default lighting spec with `color_weight_dark`, `color_weight_glare`, `color_weight_overexposed` from
-/// `KEY=VALUE` settings (other keys are `adaptive_options`').
-pub fn lighting_spec(set: &[String]) -> anyhow::Result<LightingSpec> {
-    let mut o = LightingOptions::default();
-    for kv in set {
-        let Some((k, v)) = kv.split_once('=') else {
-            continue;
-        };
-        let field = match k.trim() {
-            "color_weight_dark" => &mut o.color_weight_dark,
-            "color_weight_glare" => &mut o.color_weight_glare,
-            "color_weight_overexposed" => &mut o.color_weight_overexposed,
-            _ => continue,
-        };
-        *field = v
-            .trim()
-            .parse()
-            .with_context(|| format!("--adapt {kv}: not a number"))?;
-    }
-    Ok(LightingSpec::new(o)?)
+    Ok((o, LightingSpec::new(lo)?))
 }
 
 fn conditions(names: &[String]) -> anyhow::Result<Vec<SimCondition>> {
@@ -189,13 +174,8 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let conds = conditions(&args.simulate)?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let plain = Detector::new(model.clone(), DetectorSpec::default())?;
-    let lighting = lighting_spec(&args.adapt)?;
-    let adaptive = AdaptiveDetector::new(
-        model,
-        DetectorSpec::default(),
-        lighting,
-        adaptive_options(&args.without, &args.adapt)?,
-    )?;
+    let (options, lighting) = adaptive_settings(&args.without, &args.adapt)?;
+    let adaptive = AdaptiveDetector::new(model, DetectorSpec::default(), lighting, options)?;
     for m in &args.lighting {
         if m != "off" && m != "auto" {
             bail!("--lighting {m}: use off, auto or off,auto");
@@ -417,12 +397,19 @@ mod tests {
 
     #[test]
     fn measures_switch_off_by_name_and_settings_parse() {
-        let o = adaptive_options(&["denoise".into()], &["hit_dark=-0.2".into()]).unwrap();
+        let (o, l) = adaptive_settings(
+            &["denoise".into()],
+            &["hit_dark=-0.2".into(), "color_weight_dark=0".into()],
+        )
+        .unwrap();
         assert!(!o.denoise && o.tone);
         assert_eq!(o.hit_offset[0], -0.2);
-        assert!(adaptive_options(&["magic".into()], &[]).is_err());
-        assert!(adaptive_options(&[], &["dark_gamma".into()]).is_err());
-        assert!(adaptive_options(&[], &["hit_dark=x".into()]).is_err());
+        assert_eq!(l.options().color_weight_dark, 0.0);
+        assert!(adaptive_settings(&[], &["color_weight_darkk=1".into()]).is_err());
+        assert!(adaptive_settings(&[], &["color_weight_glare=2".into()]).is_err());
+        assert!(adaptive_settings(&["magic".into()], &[]).is_err());
+        assert!(adaptive_settings(&[], &["dark_gamma".into()]).is_err());
+        assert!(adaptive_settings(&[], &["hit_dark=x".into()]).is_err());
         assert!(conditions(&["all".into()]).unwrap().len() == 7);
         assert!(conditions(&["fog".into()]).is_err());
     }
