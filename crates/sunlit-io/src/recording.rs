@@ -317,14 +317,12 @@ impl Recording {
             let mut used = vec![false; frames.len()];
             let mut unpaired = 0;
             for plan in plans.iter_mut() {
-                match nearest(frames, plan.timestamp_ns) {
-                    Some(j)
-                        if frames[j].timestamp_ns.abs_diff(plan.timestamp_ns) <= tolerance_ns =>
-                    {
+                match nearest_within(frames, |f| f.timestamp_ns, plan.timestamp_ns, tolerance_ns) {
+                    Some(j) => {
                         used[j] = true;
                         set(plan, s, frames[j].source.clone());
                     }
-                    _ => unpaired += 1,
+                    None => unpaired += 1,
                 }
             }
             stats.unpaired.insert(s.dir_name().into(), unpaired);
@@ -386,22 +384,33 @@ fn set(plan: &mut FramePlan, s: Stream, p: FrameSource) {
     }
 }
 
-/// Index of the frame nearest in time (frames sorted by timestamp).
-fn nearest(frames: &[StreamFrame], t: u64) -> Option<usize> {
-    if frames.is_empty() {
-        return None;
-    }
-    let i = frames.partition_point(|f| f.timestamp_ns < t);
-    let mut best = None;
+/// The pairing rule of recordings, bags and live streams alike: the index of the item of `items` (sorted by
+/// `stamp`) nearest in time to `t`, when it is within `tolerance_ns` of it; of two equally near, the earlier.
+///
+/// ```
+/// use sunlit_io::recording::nearest_within;
+/// let stamps = [10u64, 20, 30];
+/// assert_eq!(nearest_within(&stamps, |s| *s, 24, 5), Some(1));
+/// assert_eq!(nearest_within(&stamps, |s| *s, 25, 5), Some(1));
+/// assert_eq!(nearest_within(&stamps, |s| *s, 45, 5), None);
+/// ```
+pub fn nearest_within<T>(
+    items: &[T],
+    stamp: impl Fn(&T) -> u64,
+    t: u64,
+    tolerance_ns: u64,
+) -> Option<usize> {
+    let i = items.partition_point(|f| stamp(f) < t);
+    let mut best: Option<(usize, u64)> = None;
     for j in [i.wrapping_sub(1), i] {
-        if let Some(f) = frames.get(j) {
-            let d = f.timestamp_ns.abs_diff(t);
+        if let Some(f) = items.get(j) {
+            let d = stamp(f).abs_diff(t);
             if best.is_none_or(|(_, bd)| d < bd) {
                 best = Some((j, d));
             }
         }
     }
-    best.map(|(j, _)| j)
+    best.filter(|&(_, d)| d <= tolerance_ns).map(|(j, _)| j)
 }
 
 /// Writes a recording folder in the format above (PNG for every stream; 16-bit for depth and IR).

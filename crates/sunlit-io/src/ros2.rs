@@ -24,6 +24,13 @@ use std::borrow::Cow;
 
 pub use ros2_client::{Publisher, Subscription};
 
+mod build;
+pub mod camera;
+mod wait;
+
+pub use build::{PersonBox, TrackMark, GROUND_FRAME};
+pub use wait::Waiter;
+
 fn mw(what: impl Into<String>, e: impl std::fmt::Display) -> IoError {
     IoError::Middleware {
         what: what.into(),

@@ -26,6 +26,20 @@ pub trait FrameStream: Send {
     fn remaining(&self) -> Option<usize>;
     /// The next frame, in capture order.
     fn next_frame(&mut self) -> Result<Option<Frame>>;
+    /// Whether a consumer should read this source on its processing thread rather than queue frames ahead: a
+    /// live source that keeps only the newest frame (a ROS 2 subscription) says yes, so none waits in a queue.
+    fn prefers_latest(&self) -> bool {
+        false
+    }
+    /// The source's own counters (frames received, dropped, incomplete), for a run's summary.
+    fn counters(&self) -> std::collections::BTreeMap<String, u64> {
+        Default::default()
+    }
+    /// Whether the source ended early because it was told to stop (Ctrl-C, a frame or time limit) rather than
+    /// because it ran out of frames.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
 
 /// A recording as a [`FrameStream`]: the frames of a pairing plan, decoded one by one.

@@ -226,7 +226,16 @@ impl AdaptiveDetector {
 
     /// People in a colour frame.
     pub fn detect_rgb(&self, img: &Image<Rgb8>) -> Result<AdaptiveResult, LightError> {
-        let stats = LightingStats::measure(img)?;
+        self.detect_rgb_measured(img, LightingStats::measure(img)?)
+    }
+
+    /// [`Self::detect_rgb`] with the frame's lighting already measured (`LightingStats::measure(img)`), so a
+    /// caller that needs the measure too computes it once.
+    pub fn detect_rgb_measured(
+        &self,
+        img: &Image<Rgb8>,
+        stats: LightingStats,
+    ) -> Result<AdaptiveResult, LightError> {
         let condition = self.lighting.classify(&stats);
         let mut applied = Vec::new();
         let o = &self.o;

@@ -228,6 +228,7 @@ fn people_process_both_10_people(bencher: Bencher) {
     bencher.bench_local(move || {
         ns += 50_000_000;
         let color = ColorInput {
+            lighting: None,
             image: &image,
             detections: &col,
             registered_depth: Some(&reg),

@@ -58,6 +58,10 @@ pub enum DepthRule {
         min_valid_share: f64,
         max_range_m: f64,
     },
+    /// No size judgement: the torso depth and height are measured (median, as the band rule) and every detection
+    /// with torso depth is kept; one without depth is still rejected ([`RejectReason::NoDepth`]), since it cannot
+    /// be placed in 3D.
+    Off,
 }
 
 /// Options for the depth filter, as read from a config file or the command line; validate with
@@ -185,6 +189,14 @@ impl DepthFilterSpec {
         })
     }
 
+    /// No depth rule: see [`DepthRule::Off`].
+    pub fn off() -> Self {
+        Self {
+            rule: DepthRule::Off,
+        }
+    }
+
+    /// The validated rule.
     pub fn rule(&self) -> DepthRule {
         self.rule
     }
@@ -306,7 +318,7 @@ impl DepthFilter {
             DepthRule::Paper { .. } => {
                 values.iter().map(|&d| d as f64).sum::<f64>() / values.len() as f64 / 1000.0
             }
-            DepthRule::Band { .. } => median_mm(&mut values) / 1000.0,
+            DepthRule::Band { .. } | DepthRule::Off => median_mm(&mut values) / 1000.0,
         };
         let h = z * b.h / intrinsics.fy;
         out.torso_depth_m = Some(z);
@@ -342,6 +354,7 @@ impl DepthFilter {
                     None
                 }
             }
+            DepthRule::Off => None,
         };
         out.kept = out.reason.is_none();
         Ok(out)
@@ -449,6 +462,27 @@ mod tests {
             ..det(1.0)
         };
         assert!(f.apply(&nan, &near, &k()).is_err());
+    }
+
+    #[test]
+    fn the_off_rule_keeps_any_size_but_not_a_detection_without_depth() {
+        let f = DepthFilter::new(DepthFilterSpec::off());
+        let det = |h: f64| Detection {
+            window: BBox::new(0.0, 0.0, 1.0, 1.0),
+            person: BBox::new(200.0, 50.0, h * 0.4, h),
+            score: 0.0,
+        };
+        let near = Image::<DepthMm>::filled(512, 424, 2000);
+        for h in [20.0, 200.0, 400.0] {
+            let o = f.apply(&det(h), &near, &k()).unwrap();
+            assert!(o.kept && o.reason.is_none(), "{h}: {o:?}");
+            assert_eq!(o.torso_depth_m, Some(2.0));
+            assert!((o.height_m.unwrap() - 2.0 * h / 365.0).abs() < 1e-12);
+        }
+        let far = Image::<DepthMm>::filled(512, 424, 60_000);
+        assert!(f.apply(&det(70.0), &far, &k()).unwrap().kept);
+        let o = f.apply(&det(200.0), &Image::new(512, 424), &k()).unwrap();
+        assert_eq!(o.reason, Some(RejectReason::NoDepth));
     }
 
     #[test]

@@ -61,6 +61,8 @@ impl PeopleSpec {
 pub struct ColorInput<'a> {
     /// The colour image (any resolution of the calibrated colour camera, e.g. 1920x1080).
     pub image: &'a Image<Rgb8>,
+    /// The colour image's lighting, when the caller measured it already (else it is measured on `image`).
+    pub lighting: Option<&'a LightingStats>,
     /// Colour detections on the grid of `camera` (e.g. 960x540), with depth registered onto that grid.
     /// Empty when colour detection did not run this frame.
     pub detections: &'a [Detection],
@@ -214,7 +216,11 @@ impl People {
         let mut color_outcomes = Vec::new();
         let mut color_located = Vec::new();
         if let Some(col) = &f.color {
-            if let Ok(s) = LightingStats::measure(col.image) {
+            let measured = match col.lighting {
+                Some(s) => Ok(s.clone()),
+                None => LightingStats::measure(col.image),
+            };
+            if let Ok(s) = measured {
                 let cond = self.spec.lighting.classify(&s);
                 weights = self.spec.lighting.weights(cond);
                 lighting = Some(s);

@@ -136,6 +136,7 @@ fn two_modalities_fuse_track_and_follow() {
             depth: &depth,
             ir_detections: &ir,
             color: Some(ColorInput {
+                lighting: None,
                 image: &image,
                 detections: &col,
                 registered_depth: Some(&reg),
@@ -206,6 +207,7 @@ fn dark_colour_is_ignored_and_colour_only_people_get_ir_boxes() {
         depth: &depth,
         ir_detections: &[],
         color: Some(ColorInput {
+            lighting: None,
             image: &day,
             detections: &col,
             registered_depth: Some(&reg),
@@ -221,6 +223,7 @@ fn dark_colour_is_ignored_and_colour_only_people_get_ir_boxes() {
     let frame = PeopleFrame {
         timestamp_ns: 100_000_000,
         color: Some(ColorInput {
+            lighting: None,
             image: &night,
             ..frame.color.unwrap()
         }),

@@ -4,9 +4,13 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 
-/// RGB-D people detection and tracking that works outdoors.
+/// RGB-D people detection and tracking that works outdoors: a ToF depth camera (Kinect v2, Azure Kinect) and a colour
+/// camera, people found by HOG on infrared and colour, checked by depth, tracked in 3D, one of them followed.
+///
+/// Start with `sunlit demo` (the whole pipeline on a generated greenhouse recording); `sunlit run RECORDING` on your
+/// own recording or ROS bag; `sunlit <command> --help` for each command.
 #[derive(Parser)]
-#[command(name = "sunlit", version, about)]
+#[command(name = "sunlit", version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -27,7 +27,7 @@ pub struct Args {
     /// A bag to write (.mcap ROS 2, .bag ROS 1) or a recording folder (created; must not exist or be empty).
     pub output: PathBuf,
     #[command(flatten)]
-    pub topics: super::run::TopicArgs,
+    pub topics: super::opts::TopicArgs,
     /// Calibration to write (default: the input's own: calibration file of a folder, CameraInfo + TF of a bag).
     #[arg(long)]
     pub calib: Option<PathBuf>,

@@ -9,7 +9,6 @@
 use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
-use sunlit::draw;
 use sunlit_core::{Detection, Image, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_hog::{Detector, DetectorSpec, Grouping};
@@ -17,8 +16,10 @@ use sunlit_io::image_io::Image8;
 use sunlit_light::{
     AdaptiveDetector, AdaptiveResult, LightingCondition, LightingSpec, LightingStats,
 };
+use sunlit_pipeline::draw;
 
-use super::run::LightingMode;
+use super::opts::named;
+use sunlit_pipeline::LightingMode;
 
 /// How raw hits are grouped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -72,7 +73,7 @@ pub struct Args {
     /// Lighting adaptation: `off` is the plain detector (OpenCV's results); `auto` analyses each image, denoises
     /// and tone-maps dark ones, smooths noisy ones, masks glare regions and sets the hit threshold by condition.
     /// The analysis is reported either way.
-    #[arg(long, value_enum, default_value_t = LightingMode::Off)]
+    #[arg(long, default_value_t = LightingMode::Off, value_parser = named::<LightingMode>(LightingMode::names()))]
     pub lighting: LightingMode,
     /// With --lighting auto: adaptive measures to switch off (denoise, smooth, tone, glare_mask, thresholds).
     #[arg(long, value_delimiter = ',')]

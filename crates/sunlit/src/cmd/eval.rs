@@ -77,6 +77,22 @@ pub struct Args {
     pub save_images: Option<PathBuf>,
 }
 
+impl Args {
+    /// The options these command-line flags give (every other option at its default), as `sunlit eval FLAGS`
+    /// would parse them.
+    pub fn from_flags<'a>(
+        flags: impl IntoIterator<Item = &'a std::ffi::OsStr>,
+    ) -> anyhow::Result<Self> {
+        #[derive(clap::Parser)]
+        struct Eval {
+            #[command(flatten)]
+            args: Args,
+        }
+        let argv = std::iter::once(std::ffi::OsStr::new("eval")).chain(flags);
+        Ok(<Eval as clap::Parser>::try_parse_from(argv)?.args)
+    }
+}
+
 fn default_label(path: &Path, preds: &Predictions) -> String {
     preds
         .modality()

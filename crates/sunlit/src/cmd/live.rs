@@ -3,12 +3,12 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use sunlit::demo;
 use sunlit_camera::RgbdCalibration;
 use sunlit_core::Frame;
 use sunlit_io::calib::SizeHint;
 use sunlit_io::stream::FrameStream;
 use sunlit_io::IoError;
+use sunlit_pipeline::demo;
 
 /// A live camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -8,6 +8,8 @@ pub mod evaluate_model;
 pub mod live;
 #[cfg(feature = "ros2")]
 pub mod node;
+pub mod opts;
+pub mod progress;
 pub mod record;
 pub mod register;
 pub mod run;

@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "device")]
     pub from: Option<PathBuf>,
     #[command(flatten)]
-    pub topics: super::run::TopicArgs,
+    pub topics: super::opts::TopicArgs,
     #[command(flatten)]
     pub device: DeviceArgs,
     #[command(flatten)]
@@ -55,9 +55,9 @@ pub struct Args {
     /// With --from: play the recording at its own pace and stamp frames with the wall clock, as a live camera.
     #[arg(long, requires = "from")]
     pub retime: bool,
-    /// With --from: streams are paired to the ToF frames within this many milliseconds.
-    #[arg(long, default_value_t = 30.0)]
-    pub tolerance_ms: f64,
+    /// With --from: how streams are paired to the ToF frames.
+    #[command(flatten)]
+    pub tolerance: super::opts::ToleranceArg,
     /// Calibration to write (default: the source's own: a recording's file or a bag's CameraInfo + TF, a device's
     /// factory parameters).
     #[arg(long)]
@@ -67,26 +67,26 @@ pub struct Args {
     pub quiet: bool,
 }
 
-fn wanted(args: &Args) -> Vec<Stream> {
-    let mut v: Vec<Stream> = args
-        .streams
-        .iter()
-        .map(|s| match s {
+impl From<StreamArg> for Stream {
+    fn from(s: StreamArg) -> Self {
+        match s {
             StreamArg::Color => Stream::Color,
             StreamArg::Depth => Stream::Depth,
             StreamArg::Ir => Stream::Ir,
-        })
-        .collect();
+        }
+    }
+}
+
+fn wanted(args: &Args) -> Vec<Stream> {
+    let mut v: Vec<Stream> = args.streams.iter().map(|&s| Stream::from(s)).collect();
     v.sort();
     v.dedup();
     v
 }
 
 fn open_from(path: &Path, args: &Args, streams: &[Stream]) -> anyhow::Result<RecordingStream> {
-    anyhow::ensure!(
-        args.tolerance_ms.is_finite() && args.tolerance_ms >= 0.0,
-        "--tolerance-ms must be a non-negative number"
-    );
+    let tolerance_ns = sunlit_pipeline::options::tolerance_ns(args.tolerance.tolerance_ms)
+        .context("--tolerance-ms")?;
     let rec = Recording::open_with(path, &args.topics.bag_topics())?;
     for w in &rec.listing_warnings {
         eprintln!("warning: {w}");
@@ -100,7 +100,7 @@ fn open_from(path: &Path, args: &Args, streams: &[Stream]) -> anyhow::Result<Rec
                 path.display()
             )
         })?;
-    let (plans, _) = rec.pair(reference, streams, (args.tolerance_ms * 1e6) as u64)?;
+    let (plans, _) = rec.pair(reference, streams, tolerance_ns)?;
     let calib = match rec
         .bag_calibration(super::convert::size_hint(&rec))
         .unwrap_or_else(|| load_calibration(path, super::convert::size_hint(&rec)))

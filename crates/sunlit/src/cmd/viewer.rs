@@ -1,11 +1,80 @@
 //! `sunlit run --rerun FILE.rrd | --rerun-connect URL | --rerun-spawn` (feature `rerun`): every frame's images,
 //! point cloud, detections, people, tracks and follow target go to the Rerun viewer as the run goes.
 
-use sunlit::pipeline::FrameResult;
+use std::path::PathBuf;
 use sunlit_camera::RgbdCalibration;
 use sunlit_core::{BBox, Frame, Modality};
 use sunlit_io::viewer::{BoxMark, FollowMark, PersonMark, Viewer, ViewerTarget};
+use sunlit_pipeline::{FrameResult, Pipeline, RunError, RunStart, Sink, Summary};
 use sunlit_register::{RegisterSpec, Registration, Upsample};
+
+/// Where a run is shown.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ViewerArgs {
+    /// Log the run to a Rerun `.rrd` file (open it with `rerun FILE.rrd`).
+    #[arg(long, value_name = "FILE.rrd", conflicts_with_all = ["rerun_connect", "rerun_spawn"])]
+    pub rerun: Option<PathBuf>,
+    /// Stream the run to a running Rerun viewer at this URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", conflicts_with = "rerun_spawn")]
+    pub rerun_connect: Option<String>,
+    /// Start the Rerun viewer (`rerun` on PATH) and stream the run to it.
+    #[arg(long)]
+    pub rerun_spawn: bool,
+}
+
+impl ViewerArgs {
+    fn target(&self) -> Option<ViewerTarget> {
+        match (&self.rerun, &self.rerun_connect, self.rerun_spawn) {
+            (Some(p), _, _) => Some(ViewerTarget::File(p.clone())),
+            (None, Some(u), _) => Some(ViewerTarget::Connect(u.clone())),
+            (None, None, true) => Some(ViewerTarget::Spawn),
+            _ => None,
+        }
+    }
+}
+
+/// The viewer as a run's sink: opened when the run starts (it needs the calibration), when one was asked for.
+pub struct ViewerSink {
+    target: Option<ViewerTarget>,
+    viewer: Option<RunViewer>,
+}
+
+impl ViewerSink {
+    pub fn new(args: &ViewerArgs) -> Self {
+        Self {
+            target: args.target(),
+            viewer: None,
+        }
+    }
+}
+
+fn sink_err(e: anyhow::Error) -> RunError {
+    RunError::Sink {
+        sink: "rerun viewer",
+        reason: format!("{e:#}"),
+    }
+}
+
+impl Sink for ViewerSink {
+    fn start(&mut self, run: &RunStart<'_>) -> Result<(), RunError> {
+        if let Some(t) = &self.target {
+            self.viewer = Some(RunViewer::open(t, run.calibration).map_err(sink_err)?);
+        }
+        Ok(())
+    }
+    fn frame(&mut self, frame: &Frame, r: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
+        match self.viewer.as_mut() {
+            Some(v) => v.log(frame, r).map_err(sink_err),
+            None => Ok(()),
+        }
+    }
+    fn finish(&mut self, _: &Summary) -> Result<(), RunError> {
+        match self.viewer.take() {
+            Some(v) => v.finish().map_err(sink_err),
+            None => Ok(()),
+        }
+    }
+}
 
 /// The viewer of one run, with the registration that colours its point cloud.
 pub struct RunViewer {
@@ -47,7 +116,7 @@ impl RunViewer {
                 .map(|d| BoxMark {
                     bbox: BBox::new(d.person[0], d.person[1], d.person[2], d.person[3]),
                     label: match (d.track_id, d.reject_reason) {
-                        (_, Some(why)) => why.to_string(),
+                        (_, Some(why)) => why.as_str().to_string(),
                         (Some(id), None) => format!("track {id} {:.2}", d.score),
                         (None, None) => format!("{:.2}", d.score),
                     },

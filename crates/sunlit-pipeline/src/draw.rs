@@ -1,11 +1,19 @@
-//! Minimal drawing for annotated frames: box outlines and a 3x5 pixel font for ids and short labels.
+//! Annotated frames ([`annotate`]) and the minimal drawing behind them: box outlines and a 3x5 pixel font for ids
+//! and short labels.
 
-use sunlit_core::{BBox, Image, Rgb8};
+use crate::options::TrackGrid;
+use crate::pipeline::{downscale_rgb, FrameResult, Pipeline};
+use sunlit_core::{BBox, Frame, Image, Modality, Rgb8};
 
+/// Kept detections.
 pub const GREEN: [u8; 3] = [40, 220, 60];
+/// Detections the depth filter rejected.
 pub const RED: [u8; 3] = [235, 50, 40];
+/// Tracks.
 pub const YELLOW: [u8; 3] = [250, 220, 40];
+/// The follow target.
 pub const CYAN: [u8; 3] = [40, 220, 240];
+/// Labels.
 pub const WHITE: [u8; 3] = [255, 255, 255];
 
 fn put(img: &mut Image<Rgb8>, x: i64, y: i64, c: [u8; 3]) {
@@ -107,6 +115,57 @@ pub fn side_by_side(a: &Image<Rgb8>, b: &Image<Rgb8>) -> Image<Rgb8> {
         }
     }
     out
+}
+
+/// A frame as `sunlit run` draws it: the IR image with IR detections, and the colour image at the detection size
+/// with colour detections, side by side; kept detections green, rejected red, tracks yellow, the follow target
+/// cyan. `None` when the frame has neither image.
+pub fn annotate(frame: &Frame, r: &FrameResult, pipeline: &Pipeline) -> Option<Image<Rgb8>> {
+    let spec = pipeline.spec();
+    let color_scale = pipeline.color_scale();
+    let person = |d: &crate::pipeline::DetectionRecord| {
+        BBox::new(d.person[0], d.person[1], d.person[2], d.person[3])
+    };
+    let mut panels = Vec::new();
+    if let Some(ir) = &frame.ir {
+        let mut img = sunlit_hog::ir_to_gray8(ir, &spec.ir_mapping).to_rgb();
+        for d in r.detections.iter().filter(|d| d.modality == Modality::Ir) {
+            rect(&mut img, &person(d), if d.kept { GREEN } else { RED }, 1);
+        }
+        if pipeline.track_grid() == TrackGrid::Depth {
+            draw_tracks(&mut img, r, 1.0);
+        }
+        panels.push(img);
+    }
+    if let (Some(c), true) = (&frame.color, spec.modality.uses_color()) {
+        let mut img = downscale_rgb(c, pipeline.color_detect_size());
+        for d in r
+            .detections
+            .iter()
+            .filter(|d| d.modality == Modality::Color)
+        {
+            let b = person(d).scaled(1.0 / color_scale);
+            rect(&mut img, &b, if d.kept { GREEN } else { RED }, 2);
+        }
+        if pipeline.track_grid() == TrackGrid::Color {
+            draw_tracks(&mut img, r, 1.0 / color_scale);
+        }
+        panels.push(img);
+    }
+    let mut it = panels.into_iter();
+    let first = it.next()?;
+    Some(it.fold(first, |a, b| side_by_side(&a, &b)))
+}
+
+fn draw_tracks(img: &mut Image<Rgb8>, r: &FrameResult, s: f64) {
+    for t in &r.tracks {
+        let b = BBox::new(t.bbox[0], t.bbox[1], t.bbox[2], t.bbox[3]).scaled(s);
+        let target = r.follow.track_id == Some(t.id);
+        let c = if target { CYAN } else { YELLOW };
+        rect(img, &b, c, if target { 3 } else { 1 });
+        text(img, b.x + 2.0, b.y + 3.0, &format!("#{}", t.id), c, 2);
+    }
+    text(img, 4.0, 4.0, &format!("{}", r.frame), WHITE, 2);
 }
 
 #[cfg(test)]

@@ -1,101 +1,190 @@
-//! The per-frame pipeline behind `sunlit run`: detection on IR and/or colour, then the people stage
-//! (`sunlit_people::People`: depth filter, 3D, fusion, tracking, follow target). No file IO here: frames in,
-//! records out.
+//! The per-frame pipeline: detection on IR and/or colour, then the people stage (`sunlit_people::People`: depth
+//! filter, 3D, fusion, tracking, follow target). No IO: frames in, [`FrameResult`]s out.
 //!
 //! Per frame:
 //! 1. depth is cleaned (range limits, flying pixels; `sunlit_register::denoise`);
-//! 2. the colour image's lighting is measured first, so a modality the light makes useless is not even run;
+//! 2. colour is brought to the detection size and its lighting measured there, once: the measure decides the
+//!    colour weight (a modality the light makes useless is not even run), the adaptive detector's measures and the
+//!    people stage's fusion weights;
 //! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG on the depth grid;
-//!    colour: downscaled to the detection size → HOG (with `adaptive_lighting`, `sunlit_light::AdaptiveDetector`:
-//!    denoising in the dark, veiling-glare removal and glare masking), with depth registered onto that grid;
+//!    colour: HOG at the detection size (with `adaptive_lighting`, `sunlit_light::AdaptiveDetector`), with depth
+//!    registered onto that grid;
 //! 4. `People::process` judges every detection by depth, locates, fuses, tracks and follows.
 //!
-//! Track boxes live on the depth grid for `--modality ir` and on the full-resolution colour grid otherwise.
+//! Track boxes live on the depth grid for IR-only runs and on the full-resolution colour grid otherwise
+//! ([`ModalityChoice::track_grid`]).
 
+use crate::options::{ModalityChoice, TrackGrid};
+use crate::RunError;
 use serde::Serialize;
+use std::borrow::Cow;
+use std::fmt;
 use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_light::{AdaptiveDetector, AdaptiveOptions};
 use sunlit_people::{
     ColorInput, FilterOutcome, FollowState, LightingCondition, LightingSpec, LightingStats,
-    ModalityWeights, People, PeopleFrame, PeopleSpec, TrackStatus,
+    ModalityWeights, People, PeopleFrame, PeopleSpec, RejectReason, TrackStatus,
 };
 use sunlit_register::{denoise, DenoiseSpec, RegisterSpec, Registration, Upsample};
 
-/// Which detectors run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum ModalityChoice {
-    Ir,
-    Color,
-    Both,
+/// The size colour is detected at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColorDetectSize {
+    /// Half the colour resolution from 1920 pixels wide (1080p → 960x540, the paper's real-time colour path),
+    /// else the full resolution.
+    #[default]
+    Auto,
+    /// This size (width, height).
+    Fixed((usize, usize)),
 }
 
-/// Everything the pipeline needs to know, validated once.
+impl ColorDetectSize {
+    /// The detection size for a colour camera of `color` pixels.
+    pub fn resolve(self, color: (usize, usize)) -> (usize, usize) {
+        match self {
+            ColorDetectSize::Fixed(s) => s,
+            ColorDetectSize::Auto if color.0 >= 1920 => (color.0 / 2, color.1 / 2),
+            ColorDetectSize::Auto => color,
+        }
+    }
+}
+
+/// Everything the pipeline needs to know, each part validated. Build it with
+/// [`RunOptions::validate`](crate::RunOptions::validate) (Sunlit's defaults live there), then change parts.
 #[derive(Debug, Clone)]
 pub struct PipelineSpec {
+    /// Which detectors run; also decides the grid of the track boxes.
     pub modality: ModalityChoice,
-    /// Colour is detected at this size (the paper's colour path at 960x540 keeps it real-time).
-    pub color_detect_size: (usize, usize),
+    /// The size colour is detected at.
+    pub color_detect_size: ColorDetectSize,
+    /// 16-bit IR → 8-bit mapping before the IR detector.
     pub ir_mapping: IrMapping,
+    /// The IR detector's options.
     pub ir_detector: DetectorSpec,
+    /// The colour detector's options.
     pub color_detector: DetectorSpec,
+    /// Depth clean-up before anything looks at depth.
     pub denoise: DenoiseSpec,
-    /// Depth filter, ground, lighting, fusion, tracker and follow target. Its `box_grid` is set by `modality`.
+    /// Depth filter, ground, lighting, fusion, tracker and follow target. Its `box_grid` follows `modality`.
     pub people: PeopleSpec,
-    /// Weigh the modalities by the measured lighting (off: colour and IR always weigh 1).
+    /// Lighting-adaptive colour detection and colour/IR weights from the measured lighting (off: the plain
+    /// detector, and colour weighs 1 in every condition).
     pub adaptive_lighting: bool,
 }
 
-/// Errors that stop the pipeline (bad calibration or configuration); per-frame problems are reported in
-/// [`FrameResult::warnings`] instead.
-#[derive(Debug, thiserror::Error)]
-pub enum PipelineError {
-    #[error("detector: {0}")]
-    Hog(#[from] sunlit_hog::HogError),
-    #[error("registration: {0}")]
-    Register(#[from] sunlit_register::RegisterError),
-    #[error("people: {0}")]
-    People(#[from] sunlit_people::PeopleError),
-    #[error("camera: {0}")]
-    Camera(#[from] sunlit_camera::CameraError),
-    #[error("lighting: {0}")]
-    Light(#[from] sunlit_light::LightError),
+/// A stream of a frame that was missing or unusable (the frame still ran on the rest).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FrameWarning {
+    /// The frame has no depth image.
+    NoDepth,
+    /// The depth image is not the calibrated size: the frame is treated as having no depth.
+    DepthSize {
+        /// The image's size.
+        got: (usize, usize),
+        /// The calibration's size.
+        calibrated: (usize, usize),
+    },
+    /// A run with colour got a frame without a colour image.
+    NoColor,
+    /// The colour image is not the calibrated size: colour is skipped.
+    ColorSize {
+        /// The image's size.
+        got: (usize, usize),
+        /// The calibration's size.
+        calibrated: (usize, usize),
+    },
+    /// A run with IR got a frame without an IR image.
+    NoIr,
+    /// IR and depth images differ in size: IR is skipped.
+    IrDepthSize,
+    /// IR without depth: its detections cannot be checked, IR is skipped.
+    IrWithoutDepth,
+}
+
+impl fmt::Display for FrameWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            FrameWarning::NoDepth => write!(f, "no depth frame"),
+            FrameWarning::DepthSize { got, calibrated } => write!(
+                f,
+                "depth is {}x{}, calibration says {}x{}: frame has no depth",
+                got.0, got.1, calibrated.0, calibrated.1
+            ),
+            FrameWarning::NoColor => write!(f, "no colour frame"),
+            FrameWarning::ColorSize { got, calibrated } => write!(
+                f,
+                "colour is {}x{}, calibration says {}x{}: colour skipped",
+                got.0, got.1, calibrated.0, calibrated.1
+            ),
+            FrameWarning::NoIr => write!(f, "no IR frame"),
+            FrameWarning::IrDepthSize => write!(f, "IR and depth sizes differ: IR skipped"),
+            FrameWarning::IrWithoutDepth => {
+                write!(
+                    f,
+                    "IR without depth: IR detections cannot be checked, skipped"
+                )
+            }
+        }
+    }
+}
+
+impl Serialize for FrameWarning {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 /// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full resolution).
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectionRecord {
+    /// The image it was found in.
     pub modality: Modality,
+    /// The detector window `[x, y, w, h]` (pixels).
     pub window: [f64; 4],
+    /// The person box inside the window `[x, y, w, h]` (pixels).
     #[serde(rename = "box")]
     pub person: [f64; 4],
+    /// SVM score.
     pub score: f64,
+    /// Whether the depth filter kept it.
     pub kept: bool,
-    pub reject_reason: Option<&'static str>,
+    /// Why the depth filter rejected it.
+    pub reject_reason: Option<RejectReason>,
+    /// Torso depth (m), where the torso patch had depth.
     pub torso_depth_m: Option<f64>,
+    /// Physical height implied by the torso depth (m).
     pub height_m: Option<f64>,
+    /// The confirmed track it updated.
     pub track_id: Option<u64>,
 }
 
 /// One confirmed track in a frame.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrackRecord {
+    /// Track id (stable over the run).
     pub id: u64,
+    /// Box `[x, y, w, h]` on the run's track grid ([`ModalityChoice::track_grid`]; colour: full resolution).
     pub bbox: [f64; 4],
+    /// Track score.
     pub score: f64,
     /// Torso point in the ToF camera's frame (metres), when known.
     pub camera_m: Option<[f64; 3]>,
+    /// Ground position `[x, z]` (m).
     pub ground_m: [f64; 2],
+    /// Ground velocity `[vx, vz]` (m/s).
     pub velocity_mps: [f64; 2],
 }
 
 /// The lighting measure of a frame.
 #[derive(Debug, Clone, Serialize)]
 pub struct LightingRecord {
+    /// The measured statistics.
     pub stats: LightingStats,
+    /// The condition they were classified as.
     pub condition: LightingCondition,
+    /// The colour and IR weights of that condition.
     pub weights: ModalityWeights,
 }
 
@@ -104,14 +193,20 @@ pub struct LightingRecord {
 pub struct FrameResult {
     /// 1-based frame number (MOTChallenge convention).
     pub frame: usize,
+    /// Capture time of the ToF frame (ns).
     pub timestamp_ns: u64,
+    /// Which detectors the run uses.
     pub modality: ModalityChoice,
+    /// The colour image's lighting; present exactly when the frame had a usable colour image.
     pub lighting: Option<LightingRecord>,
+    /// Every detection, kept or rejected.
     pub detections: Vec<DetectionRecord>,
+    /// Confirmed tracks updated this frame.
     pub tracks: Vec<TrackRecord>,
+    /// The follow target.
     pub follow: FollowState,
     /// Streams that were expected but missing or unusable in this frame (the frame still ran on the rest).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<FrameWarning>,
     /// Wall time of each stage (ms).
     pub timings_ms: StageTimes,
 }
@@ -119,11 +214,17 @@ pub struct FrameResult {
 /// Wall time of the pipeline's stages in one frame (milliseconds).
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct StageTimes {
+    /// Depth clean-up.
     pub denoise: f64,
+    /// The colour image's lighting measure.
     pub lighting: f64,
+    /// IR mapping and detection.
     pub ir_detect: f64,
+    /// Colour to the detection size.
     pub color_resize: f64,
+    /// Depth registered onto the colour detection grid.
     pub color_register: f64,
+    /// Colour detection.
     pub color_detect: f64,
     /// Depth filter, 3D, fusion, tracking and follow target.
     pub people: f64,
@@ -160,6 +261,18 @@ fn ms(t: std::time::Instant) -> f64 {
 }
 
 /// The pipeline with its state (the people stage carries tracker and follow target).
+///
+/// ```
+/// use sunlit_pipeline::{demo, ModalityChoice, Pipeline, RunOptions};
+/// let spec = RunOptions { modality: ModalityChoice::Ir, ..RunOptions::default() }.validate().unwrap();
+/// let calib = demo::calibration(960, 540);
+/// let model = sunlit_hog::Model::builtin("opencv-default").unwrap();
+/// let mut pipeline = Pipeline::new(calib, model, spec.pipeline).unwrap();
+/// let frame = demo::render_frame(&calib, 0, 0.0, false).unwrap().frame;
+/// let r = pipeline.process(&frame).unwrap();
+/// assert_eq!(r.frame, 1);
+/// assert!(r.warnings.is_empty());
+/// ```
 pub struct Pipeline {
     spec: PipelineSpec,
     calib: RgbdCalibration,
@@ -187,8 +300,11 @@ impl Pipeline {
         calib: RgbdCalibration,
         model: Model,
         mut spec: PipelineSpec,
-    ) -> Result<Self, PipelineError> {
-        let (dw, dh) = spec.color_detect_size;
+    ) -> Result<Self, RunError> {
+        let (dw, dh) = spec
+            .color_detect_size
+            .resolve((calib.color.width(), calib.color.height()));
+        spec.color_detect_size = ColorDetectSize::Fixed((dw, dh));
         let k = calib.color.intrinsics.scaled_to(dw, dh)?;
         let color_detect_cam = CameraModel::new(k, calib.color.distortion);
         let registration = if spec.modality != ModalityChoice::Ir {
@@ -203,10 +319,9 @@ impl Pipeline {
         } else {
             None
         };
-        spec.people.box_grid = if spec.modality == ModalityChoice::Ir {
-            Modality::Ir
-        } else {
-            Modality::Color
+        spec.people.box_grid = match spec.modality.track_grid() {
+            TrackGrid::Depth => Modality::Ir,
+            TrackGrid::Color => Modality::Color,
         };
         if !spec.adaptive_lighting {
             spec.people.lighting = LightingSpec::new(sunlit_people::LightingOptions {
@@ -242,10 +357,19 @@ impl Pipeline {
         })
     }
 
+    /// The spec it runs with (its colour detection size resolved for the rig).
     pub fn spec(&self) -> &PipelineSpec {
         &self.spec
     }
 
+    /// The colour detection size for this rig.
+    pub fn color_detect_size(&self) -> (usize, usize) {
+        self.spec
+            .color_detect_size
+            .resolve((self.calib.color.width(), self.calib.color.height()))
+    }
+
+    /// The rig's calibration.
     pub fn calibration(&self) -> &RgbdCalibration {
         &self.calib
     }
@@ -263,7 +387,7 @@ impl Pipeline {
     /// The last processed frame's depth registered onto the colour camera at the detection size: the colour
     /// path's registration when it ran on this frame, else computed now (IR-only runs, colour weighed 0).
     /// `None` when the frame had no depth.
-    pub fn registered_depth(&mut self) -> Result<Option<&Image<DepthMm>>, PipelineError> {
+    pub fn registered_depth(&mut self) -> Result<Option<&Image<DepthMm>>, RunError> {
         let Some(d) = &self.last_depth else {
             return Ok(None);
         };
@@ -287,21 +411,22 @@ impl Pipeline {
     }
 
     /// Which grid track boxes are on.
-    pub fn track_grid(&self) -> &'static str {
-        if self.spec.modality == ModalityChoice::Ir {
-            "depth"
-        } else {
-            "color"
-        }
+    pub fn track_grid(&self) -> TrackGrid {
+        self.spec.modality.track_grid()
+    }
+
+    /// Full-resolution colour pixels per pixel of the colour detection grid.
+    pub fn color_scale(&self) -> f64 {
+        self.calib.color.intrinsics.width as f64 / self.color_detect_size().0 as f64
     }
 
     /// Runs one frame. Missing or wrong-size streams become warnings (that modality is skipped for the frame);
     /// only internal errors are `Err`.
-    pub fn process(&mut self, frame: &Frame) -> Result<FrameResult, PipelineError> {
+    pub fn process(&mut self, frame: &Frame) -> Result<FrameResult, RunError> {
         let mut warnings = Vec::new();
         let mut tm = StageTimes::default();
-        let want_ir = self.spec.modality != ModalityChoice::Color;
-        let want_color = self.spec.modality != ModalityChoice::Ir;
+        let want_ir = self.spec.modality.uses_ir();
+        let want_color = self.spec.modality.uses_color();
         let dk = self.calib.depth.intrinsics;
 
         let t = std::time::Instant::now();
@@ -311,17 +436,14 @@ impl Pipeline {
                 Some(denoise(d, ir, &self.spec.denoise)?.0)
             }
             Some(d) => {
-                warnings.push(format!(
-                    "depth is {}x{}, calibration says {}x{}: frame has no depth",
-                    d.width(),
-                    d.height(),
-                    dk.width,
-                    dk.height
-                ));
+                warnings.push(FrameWarning::DepthSize {
+                    got: d.size(),
+                    calibrated: (dk.width, dk.height),
+                });
                 None
             }
             None => {
-                warnings.push("no depth frame".into());
+                warnings.push(FrameWarning::NoDepth);
                 None
             }
         };
@@ -333,32 +455,36 @@ impl Pipeline {
                 if c.size() == (ck.width, ck.height) {
                     Some(c)
                 } else {
-                    warnings.push(format!(
-                        "colour is {}x{}, calibration says {}x{}: colour skipped",
-                        c.width(),
-                        c.height(),
-                        ck.width,
-                        ck.height
-                    ));
+                    warnings.push(FrameWarning::ColorSize {
+                        got: c.size(),
+                        calibrated: (ck.width, ck.height),
+                    });
                     None
                 }
             }
             None if want_color => {
-                warnings.push("no colour frame".into());
+                warnings.push(FrameWarning::NoColor);
                 None
             }
             _ => None,
         };
 
-        // Lighting first: a colour image the light has ruined is not worth detecting on.
+        // Lighting first, measured once on the image the colour detector sees: a colour image the light has
+        // ruined is not worth detecting on.
         let t = std::time::Instant::now();
-        let color_weight = match color {
-            Some(c) => {
-                let stats = LightingStats::measure(c)?;
+        let small = color.map(|c| downscale_rgb_cow(c, self.color_detect_size()));
+        tm.color_resize = ms(t);
+        let t = std::time::Instant::now();
+        let lighting_stats = match &small {
+            Some(s) => Some(LightingStats::measure(s)?),
+            None => None,
+        };
+        let color_weight = match &lighting_stats {
+            Some(stats) => {
                 self.spec
                     .people
                     .lighting
-                    .weights(self.spec.people.lighting.classify(&stats))
+                    .weights(self.spec.people.lighting.classify(stats))
                     .color
             }
             None => 0.0,
@@ -375,23 +501,20 @@ impl Pipeline {
                         .detect_gray(&ir_to_gray8(ir, &self.spec.ir_mapping))?;
                     tm.ir_detect = ms(t);
                 }
-                (Some(_), Some(_)) => warnings.push("IR and depth sizes differ: IR skipped".into()),
-                (None, _) => warnings.push("no IR frame".into()),
-                (Some(_), None) => warnings
-                    .push("IR without depth: IR detections cannot be checked, skipped".into()),
+                (Some(_), Some(_)) => warnings.push(FrameWarning::IrDepthSize),
+                (None, _) => warnings.push(FrameWarning::NoIr),
+                (Some(_), None) => warnings.push(FrameWarning::IrWithoutDepth),
             }
         }
 
-        let color_scale =
-            self.calib.color.intrinsics.width as f64 / self.spec.color_detect_size.0 as f64;
+        let color_scale = self.color_scale();
         let mut color_dets = Vec::new();
         let mut registered = None;
         self.registered_fresh = false;
-        if let (Some(c), Some(d), Some(reg)) = (color, &depth, self.registration.as_mut()) {
+        if let (Some(small), Some(stats), Some(d), Some(reg)) =
+            (&small, &lighting_stats, &depth, self.registration.as_mut())
+        {
             if color_weight > 0.0 {
-                let t = std::time::Instant::now();
-                let small = downscale_rgb(c, self.spec.color_detect_size);
-                tm.color_resize = ms(t);
                 let t = std::time::Instant::now();
                 reg.depth_to_color_into(d, None, &mut self.registered)?;
                 self.registered_fresh = true;
@@ -399,8 +522,8 @@ impl Pipeline {
                 registered = Some(&self.registered);
                 let t = std::time::Instant::now();
                 color_dets = match &self.color_adaptive {
-                    Some(a) => a.detect_rgb(&small)?.detections,
-                    None => self.color_detector.detect_rgb(&small)?,
+                    Some(a) => a.detect_rgb_measured(small, stats.clone())?.detections,
+                    None => self.color_detector.detect_rgb(small)?,
                 };
                 tm.color_detect = ms(t);
             }
@@ -413,6 +536,7 @@ impl Pipeline {
             ir_detections: &ir_dets,
             color: color.map(|image| ColorInput {
                 image,
+                lighting: lighting_stats.as_ref(),
                 detections: &color_dets,
                 registered_depth: registered,
                 camera: &self.color_detect_cam,
@@ -511,7 +635,7 @@ fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) 
         person: det.person.scaled(scale).to_array(),
         score: det.score,
         kept: out.kept,
-        reject_reason: out.reason.map(|r| r.as_str()),
+        reject_reason: out.reason,
         torso_depth_m: out.torso_depth_m,
         height_m: out.height_m,
         track_id: None,
@@ -521,13 +645,18 @@ fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) 
 /// Colour at the detection size: a 2x2 box filter for exact halving (the Kinect v2 case), else OpenCV's
 /// bit-exact bilinear resize.
 pub fn downscale_rgb(img: &Image<Rgb8>, size: (usize, usize)) -> Image<Rgb8> {
+    downscale_rgb_cow(img, size).into_owned()
+}
+
+/// [`downscale_rgb`], borrowing the image when it already has the size.
+fn downscale_rgb_cow(img: &Image<Rgb8>, size: (usize, usize)) -> Cow<'_, Image<Rgb8>> {
     let (w, h) = img.size();
     let (tw, th) = size;
     if (tw, th) == (w, h) {
-        return img.clone();
+        return Cow::Borrowed(img);
     }
     if tw * 2 != w || th * 2 != h {
-        return sunlit_hog::resize_linear_exact_rgb(img, tw, th);
+        return Cow::Owned(sunlit_hog::resize_linear_exact_rgb(img, tw, th));
     }
     let src = img.as_slice();
     let mut out = vec![0u8; tw * th * 3];
@@ -542,5 +671,5 @@ pub fn downscale_rgb(img: &Image<Rgb8>, size: (usize, usize)) -> Image<Rgb8> {
             }
         }
     }
-    Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th))
+    Cow::Owned(Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th)))
 }

@@ -2,15 +2,12 @@
 //! 1920x1080 detected at 960x540), IR-only and both modalities. PNG decoding runs on a second thread in
 //! `sunlit run`; its cost is measured separately (`decode_frame`).
 //!
-//! cargo bench -p sunlit --bench run
+//! cargo bench -p sunlit-pipeline --bench run
 
 use divan::Bencher;
-use sunlit::demo;
-use sunlit::pipeline::{ModalityChoice, Pipeline, PipelineSpec};
 use sunlit_core::Frame;
-use sunlit_hog::{DetectorSpec, IrMapping, Model};
-use sunlit_people::{GroundPlane, GroundSource, PeopleSpec};
-use sunlit_register::{DenoiseOptions, DenoiseSpec};
+use sunlit_hog::Model;
+use sunlit_pipeline::{demo, ModalityChoice, Pipeline, RunOptions};
 
 fn main() {
     divan::main();
@@ -31,21 +28,17 @@ fn frames() -> &'static [Frame] {
 }
 
 fn pipeline(modality: ModalityChoice) -> Pipeline {
-    let ground = GroundPlane::from_height_tilt(demo::CAMERA_HEIGHT_M, 0.0).expect("ground");
-    let spec = PipelineSpec {
+    let spec = RunOptions {
         modality,
-        color_detect_size: (960, 540),
-        ir_mapping: IrMapping::default(),
-        ir_detector: DetectorSpec::default(),
-        color_detector: DetectorSpec::default(),
-        denoise: DenoiseSpec::new(DenoiseOptions::default()).expect("denoise"),
-        people: PeopleSpec::with_ground(GroundSource::Fixed(ground)),
-        adaptive_lighting: true,
-    };
+        camera_height_m: demo::CAMERA_HEIGHT_M,
+        ..RunOptions::default()
+    }
+    .validate()
+    .expect("options");
     Pipeline::new(
         demo::calibration(1920, 1080),
-        Model::builtin("opencv-default").expect("model"),
-        spec,
+        Model::builtin(&spec.model).expect("model"),
+        spec.pipeline,
     )
     .expect("pipeline")
 }

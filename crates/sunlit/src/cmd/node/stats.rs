@@ -1,0 +1,173 @@
+//! `sunlit node run --stats FILE`: the node's counters as JSON, rewritten every second by a thread of its own
+//! (so the file stays current while no frame arrives).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use sunlit_core::Frame;
+use sunlit_io::ros2::camera::CameraCounters;
+use sunlit_pipeline::{FrameResult, Pipeline, RunError, Sink, Skip};
+
+/// User + system CPU seconds of this process (Linux `/proc/self/stat`; 0 elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // fields after the `(comm)`: state is field 3; utime 14, stime 15 (1-based)
+    let rest = s.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = 100.0; // USER_HZ on Linux
+    let g = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (g(11) + g(12)) / tick
+}
+
+/// What the run loop tells the stats.
+#[derive(Default)]
+struct RunCounts {
+    frames_processed: usize,
+    frames_without_calibration: usize,
+    decode_errors: usize,
+    /// Processing time of each frame (ms): the sum of its pipeline stages.
+    times_ms: Vec<f64>,
+}
+
+#[derive(serde::Serialize)]
+struct NodeStats<'a> {
+    images_received: &'a BTreeMap<String, usize>,
+    decode_errors: usize,
+    take_errors: usize,
+    frames_processed: usize,
+    /// Complete frames not processed because a newer one was waiting (the node keeps up with the camera).
+    frames_dropped_behind: usize,
+    /// Frames skipped because the calibration (`camera_info`, `/tf_static`) was not complete yet.
+    frames_without_calibration: usize,
+    /// `CameraInfo` messages rejected (size disagreeing with the images, unusable model); each is waited past.
+    camera_info_rejected: usize,
+    /// Frames whose registered depth / cloud were not published: the previous ones were still being sent.
+    extras_skipped_busy: usize,
+    /// `--calib FILE`, or the topics the calibration was built from.
+    calibration: &'a str,
+    mean_process_ms: f64,
+    median_process_ms: f64,
+    cpu_percent: f64,
+    wall_s: f64,
+}
+
+/// The stats sink: counts what the run loop reports; its thread writes the file.
+pub struct Stats {
+    run: Arc<Mutex<RunCounts>>,
+    extras_skipped: Arc<AtomicUsize>,
+    /// Dropped when the sink is: the writer thread then ends.
+    _stop: Option<Sender<()>>,
+}
+
+impl Stats {
+    /// Starts writing `path` (nothing without one) every second.
+    pub fn start(
+        path: Option<PathBuf>,
+        calibration: String,
+        camera: Arc<Mutex<CameraCounters>>,
+    ) -> Self {
+        let run = Arc::new(Mutex::new(RunCounts::default()));
+        let extras_skipped = Arc::new(AtomicUsize::new(0));
+        let Some(path) = path else {
+            return Self {
+                run,
+                extras_skipped,
+                _stop: None,
+            };
+        };
+        let (tx, rx) = channel::<()>();
+        let (r, e) = (run.clone(), extras_skipped.clone());
+        let (t0, cpu0) = (Instant::now(), cpu_seconds());
+        std::thread::spawn(move || {
+            let mut warned = false;
+            loop {
+                match rx.recv_timeout(Duration::from_secs(1)) {
+                    Err(RecvTimeoutError::Timeout) => {}
+                    _ => return,
+                }
+                let json = {
+                    let (Ok(run), Ok(cam)) = (r.lock(), camera.lock()) else {
+                        return;
+                    };
+                    let mut t = run.times_ms.clone();
+                    t.sort_by(|a, b| a.total_cmp(b));
+                    let wall_s = t0.elapsed().as_secs_f64();
+                    serde_json::to_string_pretty(&NodeStats {
+                        images_received: &cam.images_received,
+                        decode_errors: run.decode_errors,
+                        take_errors: cam.take_errors,
+                        frames_processed: run.frames_processed,
+                        frames_dropped_behind: cam.frames_dropped_behind,
+                        frames_without_calibration: run.frames_without_calibration,
+                        camera_info_rejected: cam.camera_info_rejected,
+                        extras_skipped_busy: e.load(Ordering::Relaxed),
+                        calibration: &calibration,
+                        mean_process_ms: t.iter().sum::<f64>() / t.len().max(1) as f64,
+                        median_process_ms: t.get(t.len() / 2).copied().unwrap_or(0.0),
+                        cpu_percent: 100.0 * (cpu_seconds() - cpu0) / wall_s.max(1e-9),
+                        wall_s,
+                    })
+                };
+                let written = json.map_err(|e| e.to_string()).and_then(|j| {
+                    sunlit_io::image_io::write_atomic(&path, j.as_bytes())
+                        .map_err(|e| e.to_string())
+                });
+                if let Err(e) = written {
+                    if !warned {
+                        eprintln!("warning: --stats {}: {e}", path.display());
+                        warned = true;
+                    }
+                }
+            }
+        });
+        Self {
+            run,
+            extras_skipped,
+            _stop: Some(tx),
+        }
+    }
+
+    /// The counter of frames the optional outputs skipped, for the publisher to count into.
+    pub fn extras_skipped(&self) -> Arc<AtomicUsize> {
+        self.extras_skipped.clone()
+    }
+
+    fn count(&self, f: impl FnOnce(&mut RunCounts)) {
+        if let Ok(mut r) = self.run.lock() {
+            f(&mut r);
+        }
+    }
+}
+
+impl Sink for Stats {
+    fn frame(&mut self, _: &Frame, r: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
+        let t = &r.timings_ms;
+        let ms = t.denoise
+            + t.lighting
+            + t.ir_detect
+            + t.color_resize
+            + t.color_register
+            + t.color_detect
+            + t.people;
+        self.count(|c| {
+            c.frames_processed += 1;
+            c.times_ms.push(ms);
+        });
+        Ok(())
+    }
+
+    fn skipped(&mut self, _: usize, why: Skip<'_>) {
+        match why {
+            Skip::NoCalibration => self.count(|c| c.frames_without_calibration += 1),
+            Skip::Undecodable(e) => {
+                eprintln!("warning: frame skipped: {e}");
+                self.count(|c| c.decode_errors += 1)
+            }
+        }
+    }
+}
