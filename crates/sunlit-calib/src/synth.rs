@@ -237,30 +237,21 @@ pub fn fronto_board(
     render_board(board, &cam, &RigidTransform::from_translation(t), 2, 0.7)
 }
 
-/// Deterministic normal samples (SplitMix64 + Box–Muller) for reproducible synthetic noise.
+/// Deterministic normal samples (Sunlit's seeded generator + Box–Muller) for reproducible synthetic noise.
 #[derive(Debug, Clone)]
-pub struct Gauss {
-    state: u64,
-}
+pub struct Gauss(sunlit_core::rng::SplitMix64);
 
 impl Gauss {
+    /// The samples of `seed`.
     pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        Self(sunlit_core::rng::SplitMix64::new(seed))
     }
     /// Uniform in (0, 1).
     pub fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        self.0.unit_open()
     }
     /// Standard normal.
     pub fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform(), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+        self.0.normal()
     }
 }

@@ -1,7 +1,8 @@
 //! Sunlit's vocabulary: typed images, boxes, detections and frames.
 //!
 //! Every other crate speaks these types. This crate does no IO, prints nothing and
-//! depends on nothing heavier than `serde` and `thiserror`.
+//! depends on nothing heavier than `serde` and `thiserror`. It also holds what every crate shares: the seeded
+//! generator ([`rng`]) and the SIMD dispatch ([`simd`]).
 //!
 //! ```
 //! use sunlit_core::{Image, DepthMm};
@@ -15,6 +16,8 @@ mod error;
 mod frame;
 mod geometry;
 mod image;
+pub mod rng;
+pub mod simd;
 
 pub use assignment::assign;
 pub use error::CoreError;

@@ -5,6 +5,7 @@
 //! - `features`: gradients, binning and normalised block histograms for a whole level ([`BlockMap`]).
 //! - `descriptor`: descriptor entry points (`compute_gray`, `block_map_rgb`, ...).
 //! - `model`: [`Model`] (weights, bias, window, person box); OpenCV YAML/XML and plain text; built-ins.
+//! - [`model_file`]: Sunlit's JSON model file ([`ModelFile`]), which `sunlit train` writes.
 //! - `storage`: tolerant OpenCV FileStorage YAML/XML leaf reader.
 //! - `resize`: OpenCV `INTER_LINEAR_EXACT` fixed-point bilinear resize (pyramid levels).
 //! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation.
@@ -39,6 +40,7 @@ mod features;
 mod group;
 mod ir;
 mod model;
+pub mod model_file;
 mod params;
 mod resize;
 mod simd;
@@ -53,4 +55,5 @@ pub use error::{HogError, Result};
 pub use features::BlockMap;
 pub use ir::{ir_to_gray8, IrMapping, IrRange};
 pub use model::{default_person_box, Model};
+pub use model_file::ModelFile;
 pub use params::{HogParams, HogSpec};

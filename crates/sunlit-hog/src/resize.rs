@@ -86,12 +86,7 @@ fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
         // Each step reads 8 values at x0 and writes 4 bytes: keep both inside the slices.
         let fits = x0[..n].iter().all(|&i| i as usize + 8 <= v.len());
         let n4 = (n - 1) / 4 * 4;
-        if n > 1
-            && fits
-            && n4 > 0
-            && crate::simd::has_avx512()
-            && std::arch::is_x86_feature_detected!("avx512vbmi")
-        {
+        if n > 1 && fits && n4 > 0 && sunlit_core::simd::has_avx512_vbmi() {
             // SAFETY: AVX-512 F/BW/VBMI present (checked); reads `v[i..i + 8]` with i + 8 <= v.len() (checked)
             // and writes `out[3x..3x + 12]` for x < n4 <= n - 1 in steps of 4, inside `out` (len >= 3n).
             unsafe { hline3_avx512(v, &x0[..n4], &w1[..n4], out) };

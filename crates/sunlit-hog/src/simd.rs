@@ -1,47 +1,16 @@
 //! Runtime CPU dispatch on stable Rust: hot kernels are written once as `#[inline(always)]` plain loops with
 //! several accumulators (which LLVM vectorises) and compiled three times: baseline, AVX2+FMA, and AVX-512.
 
-/// The widest instruction set the kernels may use: detected once, capped by `SUNLIT_SIMD=avx2|scalar` so the
-/// narrower paths can be tested (and compared) on a CPU that has more.
-fn level() -> u8 {
-    static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
-    *LEVEL.get_or_init(|| {
-        let cap = match std::env::var("SUNLIT_SIMD").as_deref() {
-            Ok("scalar") => 0,
-            Ok("avx2") => 1,
-            _ => 2,
-        };
-        #[cfg(target_arch = "x86_64")]
-        let detected = if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            2
-        } else if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            1
-        } else {
-            0
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let detected = 0;
-        cap.min(detected)
-    })
-}
-
-/// True when the kernels may use AVX2 and FMA.
+/// True when the kernels may use AVX2 and FMA (`sunlit_core::simd`: detected once, capped by `SUNLIT_SIMD`).
 #[inline]
 pub(crate) fn has_avx2() -> bool {
-    level() >= 1
+    sunlit_core::simd::has_avx2()
 }
 
 /// True when the kernels may use AVX-512 F, BW and VL (with AVX2 and FMA).
 #[inline]
 pub(crate) fn has_avx512() -> bool {
-    level() >= 2
+    sunlit_core::simd::has_avx512()
 }
 
 /// Defines `pub(crate) fn $name(args) -> ret` that calls `$imp` compiled with AVX2+FMA when available.

@@ -16,13 +16,6 @@ fn hog_err(path: &Path) -> impl FnOnce(sunlit_hog::HogError) -> IoError + '_ {
     }
 }
 
-fn train_err(path: &Path) -> impl FnOnce(sunlit_train::TrainError) -> IoError + '_ {
-    move |e| IoError::Invalid {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    }
-}
-
 /// Names accepted by [`load_model`] besides paths.
 pub fn builtin_names() -> Vec<&'static str> {
     Model::builtin_names().to_vec()
@@ -46,9 +39,9 @@ pub fn load_model(name_or_path: &str) -> Result<Model> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))?;
     match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
-        Some("json") => sunlit_train::model::SunlitModel::from_json(&text)
+        Some("json") => sunlit_hog::ModelFile::<serde_json::Value>::from_json(&text)
             .and_then(|m| m.to_hog_model())
-            .map_err(train_err(path)),
+            .map_err(hog_err(path)),
         Some("yml" | "yaml" | "xml") => Model::from_opencv(&text).map_err(hog_err(path)),
         Some("txt") => {
             let n = text.lines().filter(|l| !l.trim().is_empty()).count();

@@ -12,9 +12,10 @@
 
 use crate::color::{linear_to_srgb8, srgb_to_linear_lut};
 use crate::error::{check_range, nonempty, LightError};
-use crate::rng::Rng;
+use crate::rng::rng;
 use crate::LightingCondition;
 use serde::{Deserialize, Serialize};
+use sunlit_core::rng::SplitMix64;
 use sunlit_core::{BBox, Image, Ir16, Rgb8};
 
 /// A simulated lighting condition (the paper's conditions and more).
@@ -165,7 +166,7 @@ impl Degradation {
         draw: u64,
     ) -> Self {
         let tag = 0x11_6417 + condition as u64 + (draw << 32);
-        let mut r = Rng::new(seed, tag);
+        let mut r = rng(seed, tag);
         let diag = ((width * width + height * height) as f64).sqrt().max(1.0);
         let mut d = Degradation {
             condition,
@@ -247,7 +248,7 @@ impl Degradation {
     }
 }
 
-fn sample_sun(r: &mut Rng, w: usize, h: usize, diag: f64, y_lo: f64, y_hi: f64) -> Sun {
+fn sample_sun(r: &mut SplitMix64, w: usize, h: usize, diag: f64, y_lo: f64, y_hi: f64) -> Sun {
     let (wf, hf) = (w as f64, h as f64);
     let (x, y) = (r.range(0.1, 0.9) * wf, r.range(y_lo, y_hi) * hf);
     let (cx, cy) = (wf / 2.0, hf / 2.0);
@@ -349,7 +350,7 @@ pub fn apply_with_subjects(
         mean.iter_mut().for_each(|m| *m /= (w * h) as f64);
     }
     let contrast = d.contrast as f32;
-    let mut rng = Rng::new(d.seed, 0x5E_7508);
+    let mut rng = rng(d.seed, 0x5E_7508);
     let fw = d.full_well_e as f32;
     let read = d.read_noise_e as f32;
     let mut spare: Option<f32> = None;
@@ -357,7 +358,8 @@ pub fn apply_with_subjects(
         if let Some(v) = spare.take() {
             return v;
         }
-        let (a, b) = rng.normal2();
+        let (a, b) = rng.normal_pair();
+        let (a, b) = (a as f32, b as f32);
         spare = Some(b);
         a
     };
@@ -446,7 +448,7 @@ pub fn render_ir(image: &Image<Rgb8>, seed: u64) -> Result<Image<Ir16>, LightErr
     let (w, h) = image.size();
     nonempty("image to render as IR", w, h)?;
     let lut = srgb_to_linear_lut();
-    let mut rng = Rng::new(seed, 0x1A_0001);
+    let mut rng = rng(seed, 0x1A_0001);
     let (cx, cy) = (w as f64 / 2.0, h as f64 / 2.0);
     let rmax2 = cx * cx + cy * cy;
     // Amplitude of a white, centred surface; Kinect v2 IR of a person at 2–4 m is a few thousand counts.
@@ -466,7 +468,8 @@ pub fn render_ir(image: &Image<Rgb8>, seed: u64) -> Result<Image<Ir16>, LightErr
         }
         let fall = 1.0 - 0.5 * ((x - cx).powi(2) + (y - cy).powi(2)) / rmax2;
         let e = (PEAK * refl.sqrt() * fall).max(0.0);
-        let (n1, n2) = rng.normal2();
+        let (n1, n2) = rng.normal_pair();
+        let (n1, n2) = (n1 as f32, n2 as f32);
         let v = e + e.sqrt() * n1 as f64 + 8.0 * n2 as f64;
         out.push(v.round().clamp(0.0, 65535.0) as u16);
     }

@@ -159,7 +159,7 @@ impl Sink for RunOutputs {
         if let Some(f) = self.files.as_mut() {
             f.write(r).map_err(|e| RunError::output(&self.dir, e))?;
         }
-        if self.draw_every > 0 && (r.frame - 1) % self.draw_every == 0 {
+        if self.draw_every > 0 && (r.frame - 1).is_multiple_of(self.draw_every) {
             if let Some(img) = draw::annotate(frame, r, pipeline) {
                 sunlit_io::image_io::write_png(
                     &self.dir.join("frames").join(format!("{:06}.png", r.frame)),

@@ -431,7 +431,7 @@ impl Registration {
         let shift = self.shift_mm as F;
         // Single-threaded on purpose: it is memory-light and fast; callers may run frames in parallel.
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if sunlit_core::simd::has_avx2() {
             // SAFETY: the CPU supports AVX2 (checked just above).
             unsafe { project_all_avx2(&pr, shift, &mut self.proj, depth, &self.rays) };
             return;
@@ -539,7 +539,7 @@ impl Registration {
                     nearest_vertex,
                 };
                 #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
+                if sunlit_core::simd::has_avx2() {
                     // SAFETY: the CPU supports AVX2 (checked just above).
                     unsafe { raster_band_avx2(&ctx, band, v0, v1, cw, dw, &spans) };
                     return;

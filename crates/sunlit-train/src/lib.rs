@@ -13,7 +13,6 @@
 //! No IO, nothing printed: images come in decoded, progress goes out through a callback.
 
 pub mod augment;
-pub mod builtin;
 pub mod data;
 mod error;
 pub mod features;

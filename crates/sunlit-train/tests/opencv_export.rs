@@ -3,7 +3,7 @@
 use sunlit_core::{Image, Rgb8};
 use sunlit_train::features::WindowFeatures;
 use sunlit_train::hog::HogFeatures;
-use sunlit_train::model::SunlitModel;
+use sunlit_train::model::{SunlitModel, TrainedModel};
 
 #[test]
 fn exported_yaml_loads_in_opencv_with_the_same_scores() {

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use sunlit_core::{Image, Rgb8};
 use sunlit_train::hog::HogFeatures;
-use sunlit_train::model::SunlitModel;
+use sunlit_train::model::{SunlitModel, TrainedModel};
 use sunlit_train::train::{train, ImageSet, TrainOptions};
 
 fn list(dir: &Path, n: usize, step: usize) -> Vec<PathBuf> {

@@ -94,7 +94,7 @@ fn node_across_processes_survives_a_restart() {
     let hz_f: f64 = hz.parse().expect("SUNLIT_NODE_HZ is a number");
     assert_eq!(
         want.len(),
-        (sunlit::demo::DURATION_S * hz_f).round() as usize
+        (sunlit_pipeline::demo::DURATION_S * hz_f).round() as usize
     );
 
     let domain = (150 + std::process::id() % 80).to_string();

@@ -481,7 +481,7 @@ impl CameraStream {
         if k > 0 {
             self.count(|c| c.frames_dropped_behind += k);
         }
-        self.depth.drain(..=k).last().map(|p| p.msg)
+        self.depth.drain(..=k).next_back().map(|p| p.msg)
     }
 
     /// Decodes the depth frame `d` with its nearest partners, then forgets partners too old for any later frame
@@ -491,21 +491,20 @@ impl CameraStream {
         let tol = self.tolerance_ns;
         let ir = nearest_within(self.ir.make_contiguous(), CamMsg::stamp, t, tol);
         let color = nearest_within(self.color.make_contiguous(), CamMsg::stamp, t, tol);
-        let at = |topic: &Option<String>| topic.clone().unwrap_or_default();
+        let (ir_topic, color_topic) = (
+            self.ir_topic.clone().unwrap_or_default(),
+            self.color_topic.clone().unwrap_or_default(),
+        );
         let frame = (|| -> Result<Frame> {
             Ok(Frame {
                 index: self.index,
                 timestamp_ns: t,
                 depth_mm: Some(d.depth().map_err(|e| e.at(&self.depth_topic))?),
                 ir: ir
-                    .map(|j| self.ir[j].ir().map_err(|e| e.at(&at(&self.ir_topic))))
+                    .map(|j| self.ir[j].ir().map_err(|e| e.at(&ir_topic)))
                     .transpose()?,
                 color: color
-                    .map(|j| {
-                        self.color[j]
-                            .color()
-                            .map_err(|e| e.at(&at(&self.color_topic)))
-                    })
+                    .map(|j| self.color[j].color().map_err(|e| e.at(&color_topic)))
                     .transpose()?,
             })
         })();

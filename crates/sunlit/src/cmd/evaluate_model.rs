@@ -11,7 +11,7 @@ use sunlit_hog::HogParams;
 use sunlit_train::features::WindowFeatures;
 use sunlit_train::hog::HogFeatures;
 use sunlit_train::metrics::ImageScore;
-use sunlit_train::model::SunlitModel;
+use sunlit_train::model::{SunlitModel, TrainedModel};
 use sunlit_train::scenes::{compose_scenes, SceneOptions};
 use sunlit_train::split::source_key;
 use sunlit_train::svm::LinearSvm;
@@ -67,14 +67,6 @@ pub(crate) struct Candidate {
 
 /// Resolves a built-in name or a model file.
 pub(crate) fn resolve_model(spec: &str) -> anyhow::Result<Candidate> {
-    if let Some(m) = sunlit_train::builtin::model(spec)? {
-        return Ok(Candidate {
-            name: spec.into(),
-            params: m.hog.clone(),
-            svm: m.svm(),
-            sunlit: Some(m),
-        });
-    }
     if sunlit_hog::Model::builtin_names().contains(&spec) {
         let m = sunlit_hog::Model::builtin(spec)?;
         return Ok(Candidate {

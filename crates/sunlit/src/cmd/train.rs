@@ -9,7 +9,7 @@ use sunlit_core::{Image, Rgb8};
 use sunlit_hog::HogParams;
 use sunlit_train::augment::Augmented;
 use sunlit_train::hog::HogFeatures;
-use sunlit_train::model::SunlitModel;
+use sunlit_train::model::{SunlitModel, TrainedModel};
 use sunlit_train::svm::{Loss, SvmOptions};
 use sunlit_train::train::{train, ImageSet, Progress, TrainOptions};
 
