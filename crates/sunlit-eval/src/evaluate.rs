@@ -30,6 +30,13 @@ pub struct EvalSpec {
     pub matching: MatchSpec,
     /// Frame metrics count predictions with score ≥ this (curves use every prediction).
     min_score: Option<f64>,
+    /// Added to the number an image name gives (see [`EvalSpec::with_frame_offset`]).
+    #[serde(skip_serializing_if = "is_zero")]
+    frame_offset: i64,
+}
+
+fn is_zero(n: &i64) -> bool {
+    *n == 0
 }
 
 impl EvalSpec {
@@ -43,10 +50,23 @@ impl EvalSpec {
         Ok(EvalSpec {
             matching,
             min_score,
+            frame_offset: 0,
         })
     }
     pub fn min_score(&self) -> Option<f64> {
         self.min_score
+    }
+    /// Predictions that name an image (`sunlit detect` output) and ground truth that numbers its frames (MOTChallenge,
+    /// CVML) are paired by the number at the end of the image's name plus `offset`: MOT's `img1/000001.jpg` is
+    /// frame 1 with offset 0; a sequence whose images count from 0 (`frame_0000.png`, as PETS's) against ground truth
+    /// counting from 1 needs offset 1.
+    pub fn with_frame_offset(mut self, offset: i64) -> Self {
+        self.frame_offset = offset;
+        self
+    }
+    /// See [`EvalSpec::with_frame_offset`].
+    pub fn frame_offset(&self) -> i64 {
+        self.frame_offset
     }
 }
 
@@ -116,10 +136,18 @@ pub struct EvalReport {
 
 /// For each ground-truth frame (in order), the prediction frame that refers to it.
 /// Frames with a modality are only paired with prediction sets of that modality (labels on IR and colour images).
+/// The frame number at the end of an image's file stem (`img1/000042.jpg` → 42, `frame_0007.png` → 7).
+pub fn trailing_frame_number(image: &str) -> Option<u64> {
+    let stem = image_key(image);
+    let digits = stem.len() - stem.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    stem[stem.len() - digits..].parse().ok()
+}
+
 fn align<'a>(
     gt: &GroundTruth,
     preds: &'a Predictions,
     modality: Option<&str>,
+    frame_offset: i64,
 ) -> Result<Vec<Option<&'a PredFrame>>, EvalError> {
     let usable = |k: usize| match (&gt.frames[k].modality, modality) {
         (Some(m), Some(want)) => m == want,
@@ -143,12 +171,26 @@ fn align<'a>(
         let hit = match (p.frame, &p.image) {
             (Some(n), _) if !by_num.is_empty() => by_num.get(&n),
             (_, Some(i)) if !by_key.is_empty() => by_key.get(image_key(i)),
+            // image names against frame numbers: the name's trailing number is the frame
+            (None, Some(i)) if !by_num.is_empty() => trailing_frame_number(i)
+                .and_then(|n| u64::try_from(n as i128 + frame_offset as i128).ok())
+                .and_then(|n| by_num.get(&n)),
             _ => None,
         };
         let Some(&k) = hit else {
+            let mut frame = frame_label(p.frame, p.image.as_deref());
+            if let (None, Some(i), false) = (p.frame, &p.image, by_num.is_empty()) {
+                frame = match trailing_frame_number(i) {
+                    Some(n) => format!(
+                        "{frame} (frame {} by the number its name ends in, with frame offset {frame_offset})",
+                        n as i128 + frame_offset as i128
+                    ),
+                    None => format!("{frame} (its name ends in no frame number)"),
+                };
+            }
             return Err(EvalError::UnknownFrame {
                 line: p.line,
-                frame: frame_label(p.frame, p.image.as_deref()),
+                frame,
             });
         };
         if out[k].is_some() {
@@ -180,8 +222,18 @@ fn set_modality(set: &PredictionSet) -> Option<String> {
 
 /// Checks that every predicted frame refers to a ground-truth frame, once (cheap; lets a caller name the file
 /// an [`evaluate`] error would point into).
-pub fn check_frames(gt: &GroundTruth, set: &PredictionSet) -> Result<(), EvalError> {
-    align(gt, &set.predictions, set_modality(set).as_deref()).map(|_| ())
+pub fn check_frames(
+    gt: &GroundTruth,
+    set: &PredictionSet,
+    spec: &EvalSpec,
+) -> Result<(), EvalError> {
+    align(
+        gt,
+        &set.predictions,
+        set_modality(set).as_deref(),
+        spec.frame_offset,
+    )
+    .map(|_| ())
 }
 
 /// Evaluates every prediction set against `gt`. Errors name the prediction line of an unknown or repeated frame.
@@ -223,7 +275,7 @@ pub fn evaluate(
     let mut reports = Vec::with_capacity(sets.len());
     for set in sets {
         let modality = set_modality(set);
-        let aligned = align(gt, &set.predictions, modality.as_deref())?;
+        let aligned = align(gt, &set.predictions, modality.as_deref(), spec.frame_offset)?;
         let mut per_cond = vec![Counts::default(); rows.len()];
         let mut overall = Counts::default();
         let mut scored = Vec::new();

@@ -534,3 +534,51 @@ mod props {
         }
     }
 }
+
+#[test]
+fn detect_output_against_frame_numbered_ground_truth_pairs_by_the_number_in_the_image_name() {
+    // MOT ground truth counts frames from 1; a detect run over img1/000001.jpg … names images
+    let gt = parse_ground_truth("1,1,0,0,10,20,1,1,1\n2,1,50,0,10,20,1,1,1\n").unwrap();
+    let line = |img: &str, x: f64| {
+        format!(
+            r#"{{"image":"{img}","width":64,"height":64,"detections":[{{"window":[{x},0,10,20],"box":[{x},0,10,20],"score":1.0}}]}}"#
+        )
+    };
+    let mot_named = parse_predictions(&format!(
+        "{}\n{}\n",
+        line("img1/000001.jpg", 0.0),
+        line("img1/000002.jpg", 50.0)
+    ))
+    .unwrap();
+    let set = PredictionSet::new("detect", mot_named);
+    let r = evaluate(&gt, std::slice::from_ref(&set), &EvalSpec::default()).unwrap();
+    let c = r.sets[0].overall;
+    assert_eq!((c.tp, c.fp, c.fn_), (2, 0, 0));
+
+    // a sequence counted from 0 needs an offset of 1; without it frame 0 is not in the ground truth, and the
+    // error says which number the name gave
+    let from_zero = parse_predictions(&format!(
+        "{}\n{}\n",
+        line("frame_0000.png", 0.0),
+        line("frame_0001.png", 50.0)
+    ))
+    .unwrap();
+    let set = PredictionSet::new("detect", from_zero);
+    let e = evaluate(&gt, std::slice::from_ref(&set), &EvalSpec::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("frame_0000.png") && e.to_string().contains("frame 0"),
+        "{e}"
+    );
+    let spec = EvalSpec::default().with_frame_offset(1);
+    let r = evaluate(&gt, &[set], &spec).unwrap();
+    let c = r.sets[0].overall;
+    assert_eq!((c.tp, c.fp, c.fn_), (2, 0, 0));
+    assert_eq!(
+        sunlit_eval::evaluate::trailing_frame_number("a/b/frame_0042.png"),
+        Some(42)
+    );
+    assert_eq!(
+        sunlit_eval::evaluate::trailing_frame_number("left.png"),
+        None
+    );
+}

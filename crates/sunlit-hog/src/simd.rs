@@ -1,5 +1,8 @@
-//! Runtime CPU dispatch on stable Rust: hot kernels are written once as `#[inline(always)]` plain loops with
-//! several accumulators (which LLVM vectorises) and compiled three times: baseline, AVX2+FMA, and AVX-512.
+//! Runtime CPU dispatch of the HOG kernels, on `sunlit_core::simd`'s level (detected once, capped by
+//! `SUNLIT_SIMD`). Two kinds of kernel use it: plain loops with several accumulators, compiled three times by
+//! [`dispatch!`] (baseline, AVX2+FMA, AVX-512) for LLVM to vectorise; and hand-written AVX2 / AVX-512 intrinsics
+//! (gradient binning, block normalisation and window scoring in `features.rs`, the bilinear resize in `resize.rs`),
+//! each called only behind these checks and tested against its portable twin.
 
 /// True when the kernels may use AVX2 and FMA (`sunlit_core::simd`: detected once, capped by `SUNLIT_SIMD`).
 #[inline]

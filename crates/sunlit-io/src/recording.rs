@@ -24,7 +24,10 @@ use crate::image_io::{read_depth_mm, read_ir16, read_rgb8, write_atomic, write_p
 use crate::{IoError, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
+use std::sync::Mutex;
+use std::thread::JoinHandle;
 use sunlit_camera::RgbdCalibration;
 use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
 
@@ -478,6 +481,72 @@ impl RecordingWriter {
     /// Writes an arbitrary file at the recording root (e.g. the calibration), atomically.
     pub fn write_file(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
         write_atomic(&self.root.join(name), bytes)
+    }
+}
+
+/// PNG encoding on every core behind a short queue: one thread takes ~100 ms for a 1080p colour frame, a third of a
+/// Kinect's frame rate. Files are named by timestamp, so the order they land in does not matter.
+pub struct ParallelWriter {
+    tx: Option<SyncSender<Frame>>,
+    threads: Vec<JoinHandle<()>>,
+    error: Arc<Mutex<Option<IoError>>>,
+}
+
+impl ParallelWriter {
+    /// Writer threads (one per core, at most 8) into `w`'s folder.
+    pub fn start(w: &RecordingWriter) -> Self {
+        let n = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2)
+            .clamp(1, 8);
+        let (tx, rx) = sync_channel::<Frame>(n);
+        let rx = Arc::new(Mutex::new(rx));
+        let error = Arc::new(Mutex::new(None));
+        let threads = (0..n)
+            .map(|_| {
+                let (rx, mut w, error) = (rx.clone(), w.clone(), error.clone());
+                std::thread::spawn(move || loop {
+                    let next = match rx.lock() {
+                        Ok(r) => r.recv(),
+                        Err(_) => return,
+                    };
+                    let Ok(f) = next else { return };
+                    if let Err(e) = w.write_frame(&f) {
+                        if let Ok(mut slot) = error.lock() {
+                            slot.get_or_insert(e);
+                        }
+                        return;
+                    }
+                })
+            })
+            .collect();
+        Self {
+            tx: Some(tx),
+            threads,
+            error,
+        }
+    }
+
+    /// Whether a write has failed (the rest are dropped).
+    pub fn failed(&self) -> bool {
+        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
+    }
+
+    /// Queues a frame (waits while the queue is full); false once writing has failed.
+    pub fn send(&self, f: Frame) -> bool {
+        !self.failed() && self.tx.as_ref().is_some_and(|tx| tx.send(f).is_ok())
+    }
+
+    /// Writes what is queued, then reports the first write error.
+    pub fn finish(mut self) -> Result<()> {
+        self.tx = None;
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        match self.error.lock() {
+            Ok(mut e) => e.take().map_or(Ok(()), Err),
+            Err(_) => Ok(()),
+        }
     }
 }
 

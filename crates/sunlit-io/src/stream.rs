@@ -1,12 +1,17 @@
 //! The frame-source interface shared by recordings and live cameras.
 //!
 //! A [`FrameStream`] hands out paired [`Frame`]s one at a time, in capture order. A recording walks its pairing
-//! plan ([`RecordingStream`]); a live camera (feature `freenect2`: `crate::kinect2`) waits for the device. The
-//! consumers (`sunlit run`, `sunlit record`) see no difference.
+//! plan ([`RecordingStream`]); a live camera (feature `freenect2`: `crate::kinect2`) waits for the device; camera
+//! topics (feature `ros2`: `crate::ros2::camera`) wait for their messages. [`Limited`] stops any of them early,
+//! [`Retimed`] plays a recording at its own pace. The consumers (the run loop, `sunlit record`) see no difference.
 
 use crate::calib::SizeHint;
 use crate::recording::{FramePlan, Recording};
 use crate::{IoError, Result};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 use sunlit_camera::RgbdCalibration;
 use sunlit_core::Frame;
 
@@ -108,6 +113,153 @@ impl FrameStream for RecordingStream {
         self.next += 1;
         self.rec.load(plan).map(Some)
     }
+}
+
+/// A stream that ends after a number of frames, a duration (counted from its first frame request), or when `stop`
+/// is set (e.g. by Ctrl-C), whichever comes first; then [`FrameStream::interrupted`] says so.
+pub struct Limited {
+    inner: Box<dyn FrameStream>,
+    frames_left: Option<usize>,
+    seconds: Option<f64>,
+    deadline: Option<Instant>,
+    stop: Arc<AtomicBool>,
+    interrupted: bool,
+}
+
+impl Limited {
+    /// `inner`, stopped after `frames` frames or `seconds` seconds, or when `stop` is set. A limit of zero frames
+    /// or a duration that is not a positive number of seconds is refused.
+    pub fn new(
+        inner: Box<dyn FrameStream>,
+        frames: Option<usize>,
+        seconds: Option<f64>,
+        stop: Arc<AtomicBool>,
+    ) -> Result<Self> {
+        if frames == Some(0) {
+            return Err(IoError::Invalid {
+                path: inner.name().into(),
+                reason: "a frame limit must be at least 1".into(),
+            });
+        }
+        if let Some(s) = seconds {
+            if !(s.is_finite() && s > 0.0 && s < 1e9) {
+                return Err(IoError::Invalid {
+                    path: inner.name().into(),
+                    reason: format!("a time limit must be a positive number of seconds, got {s}"),
+                });
+            }
+        }
+        Ok(Self {
+            inner,
+            frames_left: frames,
+            seconds,
+            deadline: None,
+            stop,
+            interrupted: false,
+        })
+    }
+}
+
+impl FrameStream for Limited {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn calibration(&self) -> Option<&RgbdCalibration> {
+        self.inner.calibration()
+    }
+    fn sizes(&self) -> SizeHint {
+        self.inner.sizes()
+    }
+    fn remaining(&self) -> Option<usize> {
+        match (self.inner.remaining(), self.frames_left) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+    fn prefers_latest(&self) -> bool {
+        self.inner.prefers_latest()
+    }
+    fn counters(&self) -> BTreeMap<String, u64> {
+        self.inner.counters()
+    }
+    fn interrupted(&self) -> bool {
+        self.interrupted || self.inner.interrupted()
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>> {
+        // the clock starts at the first request, after opening (a device may take seconds to open)
+        let seconds = self.seconds;
+        let deadline = *self.deadline.get_or_insert_with(|| {
+            Instant::now() + Duration::from_secs_f64(seconds.unwrap_or(1e9))
+        });
+        if self.stop.load(Ordering::SeqCst)
+            || self.frames_left == Some(0)
+            || Instant::now() >= deadline
+        {
+            self.interrupted = true;
+            return Ok(None);
+        }
+        let r = self.inner.next_frame();
+        if let (Ok(Some(_)), Some(n)) = (&r, self.frames_left.as_mut()) {
+            *n -= 1;
+        }
+        r
+    }
+}
+
+/// A recording played at its own pace, stamped with the wall clock from its first frame on: a recording as if it
+/// were a live camera.
+pub struct Retimed {
+    inner: Box<dyn FrameStream>,
+    first: Option<(u64, Instant, u64)>,
+}
+
+impl Retimed {
+    /// `inner`, retimed.
+    pub fn new(inner: Box<dyn FrameStream>) -> Self {
+        Self { inner, first: None }
+    }
+}
+
+impl FrameStream for Retimed {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn calibration(&self) -> Option<&RgbdCalibration> {
+        self.inner.calibration()
+    }
+    fn sizes(&self) -> SizeHint {
+        self.inner.sizes()
+    }
+    fn remaining(&self) -> Option<usize> {
+        self.inner.remaining()
+    }
+    fn counters(&self) -> BTreeMap<String, u64> {
+        self.inner.counters()
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>> {
+        let Some(mut f) = self.inner.next_frame()? else {
+            return Ok(None);
+        };
+        let (t0, start, wall0) = *self
+            .first
+            .get_or_insert_with(|| (f.timestamp_ns, Instant::now(), unix_ns()));
+        let offset = f.timestamp_ns.saturating_sub(t0);
+        if let Some(wait) =
+            (start + Duration::from_nanos(offset)).checked_duration_since(Instant::now())
+        {
+            std::thread::sleep(wait);
+        }
+        f.timestamp_ns = wall0 + offset;
+        Ok(Some(f))
+    }
+}
+
+/// The wall clock (ns since the Unix epoch; 0 before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
 }
 
 impl IoError {

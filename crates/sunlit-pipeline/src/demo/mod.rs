@@ -1,9 +1,12 @@
-//! The sample recording behind `sunlit demo`: the greenhouse scene ([`scene`]), the recording written from it
-//! ([`generate`]) and the scoring of runs against its ground truth ([`DemoScorer`]).
+//! The sample recording behind `sunlit demo`: the greenhouse scene ([`render_frame`]), the recording written from
+//! it ([`generate`]), the scene as a live camera ([`SyntheticCamera`]) and the scoring of runs against its ground
+//! truth ([`DemoScorer`]).
 
+mod camera;
 mod scene;
 mod score;
 
+pub use camera::SyntheticCamera;
 pub use scene::*;
 pub use score::{DemoScorer, DetectionScore, TrackingScore};
 

@@ -30,8 +30,12 @@ pub struct Args {
     #[arg(long, default_value_t = 0.5)]
     pub iou: f64,
     /// Which predicted box to compare with the labels: `box` (person box) or `window` (detector window).
-    #[arg(long = "match", default_value = "box")]
-    pub match_on: String,
+    #[arg(long = "match", default_value = "box", value_parser = super::opts::named::<MatchOn>(vec!["box", "window"]))]
+    pub match_on: MatchOn,
+    /// Predictions naming images (`sunlit detect`) against frame-numbered ground truth (MOT, CVML) are paired by
+    /// the number the image's name ends in plus this (1 for images counted from 0 against frames from 1).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub frame_offset: i64,
     /// Count only predictions with at least this score in the frame metrics (curves use all).
     #[arg(long)]
     pub min_score: Option<f64>,
@@ -47,8 +51,13 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub simulate: Vec<String>,
     /// With --simulate: lighting modes to compare, each a column (off: the plain detector; auto: adaptive).
-    #[arg(long, value_delimiter = ',', default_values_t = vec!["off".to_string(), "auto".to_string()])]
-    pub lighting: Vec<String>,
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = [sunlit_pipeline::LightingMode::Off, sunlit_pipeline::LightingMode::Auto],
+        value_parser = super::opts::named::<sunlit_pipeline::LightingMode>(sunlit_pipeline::LightingMode::names())
+    )]
+    pub lighting: Vec<sunlit_pipeline::LightingMode>,
     /// With --simulate: detector model (built-in name or file).
     #[arg(long, default_value = "opencv-default")]
     pub model: String,
@@ -102,7 +111,7 @@ fn default_label(path: &Path, preds: &Predictions) -> String {
 }
 
 /// The prediction sets, each checked against the ground truth's frames so errors name their file.
-fn load_sets(args: &Args, gt: &GroundTruth) -> anyhow::Result<Vec<PredictionSet>> {
+fn load_sets(args: &Args, gt: &GroundTruth, spec: &EvalSpec) -> anyhow::Result<Vec<PredictionSet>> {
     if args.label.len() > args.pred.len() {
         bail!(
             "{} --label given for {} --pred",
@@ -132,7 +141,7 @@ fn load_sets(args: &Args, gt: &GroundTruth) -> anyhow::Result<Vec<PredictionSet>
         bail!("no predictions: give --pred FILE (or --pred-color / --pred-ir)");
     }
     for (p, set) in &sets {
-        check_frames(gt, set).with_context(|| format!("{}", p.display()))?;
+        check_frames(gt, set, spec).with_context(|| format!("{}", p.display()))?;
     }
     let mut sets: Vec<PredictionSet> = sets.into_iter().map(|(_, s)| s).collect();
     // labels name table columns and plot series: keep them distinct
@@ -163,14 +172,14 @@ fn render_outputs(r: &EvalReport) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let on: MatchOn = args.match_on.parse()?;
-    let spec = EvalSpec::new(MatchSpec::new(args.iou, on)?, args.min_score)?;
+    let spec = EvalSpec::new(MatchSpec::new(args.iou, args.match_on)?, args.min_score)?
+        .with_frame_offset(args.frame_offset);
     let mut gt = sunlit_io::annotations::read_ground_truth(&args.gt)?;
     if let Some(c) = &args.conditions {
         gt.apply_conditions(&sunlit_io::annotations::read_conditions(c)?);
     }
     let (gt, sets, mut extra, samples) = if args.simulate.is_empty() {
-        let sets = load_sets(args, &gt)?;
+        let sets = load_sets(args, &gt, &spec)?;
         (gt, sets, Vec::new(), Vec::new())
     } else {
         super::eval_light::simulated(args, &gt)?

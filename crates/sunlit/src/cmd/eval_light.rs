@@ -15,6 +15,7 @@ use sunlit_light::{
     render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition,
     LightingOptions, LightingSpec, SimCondition,
 };
+use sunlit_pipeline::LightingMode;
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
 /// over_gamma, veil_removal, max_glare_overlap, min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare,
@@ -176,11 +177,6 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let plain = Detector::new(model.clone(), DetectorSpec::default())?;
     let (options, lighting) = adaptive_settings(&args.without, &args.adapt)?;
     let adaptive = AdaptiveDetector::new(model, DetectorSpec::default(), lighting, options)?;
-    for m in &args.lighting {
-        if m != "off" && m != "auto" {
-            bail!("--lighting {m}: use off, auto or off,auto");
-        }
-    }
     let frames: Vec<_> = gt
         .frames
         .iter()
@@ -195,7 +191,11 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let names: Vec<&str> = conds.iter().map(|c| c.name()).collect();
     let out_gt = replicate(&base, &names);
     let n = base.frames.len();
-    let mut labels: Vec<String> = args.lighting.clone();
+    let mut labels: Vec<String> = args
+        .lighting
+        .iter()
+        .map(|m| m.as_str().to_string())
+        .collect();
     if args.ir {
         labels.extend(["ir".to_string(), "both".to_string()]);
     }
@@ -296,8 +296,11 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
             };
             let mut outputs: Vec<(&str, &[Detection])> = Vec::new();
             for m in &args.lighting {
-                let d = if m == "off" { &off } else { &auto.detections };
-                outputs.push((m, d));
+                let d = match m {
+                    LightingMode::Off => &off,
+                    LightingMode::Auto => &auto.detections,
+                };
+                outputs.push((m.as_str(), d));
             }
             if args.ir {
                 outputs.push(("ir", &ir_dets));

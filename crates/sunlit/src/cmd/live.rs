@@ -1,14 +1,11 @@
-//! Live frame sources for `sunlit run --device` and `sunlit record`: the device options, the synthetic camera
-//! (the demo scene streamed in real time), limits (frames, seconds, Ctrl-C) and opening a device by name.
+//! Live frame sources for `sunlit run --device` and `sunlit record`: the device options, opening a device by name
+//! (a Kinect v2, or the demo scene as a synthetic camera), and the limits that end a live stream (frames, seconds,
+//! Ctrl-C; `sunlit_io::stream::Limited`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use sunlit_camera::RgbdCalibration;
-use sunlit_core::Frame;
-use sunlit_io::calib::SizeHint;
-use sunlit_io::stream::FrameStream;
-use sunlit_io::IoError;
-use sunlit_pipeline::demo;
+use std::sync::Arc;
+use sunlit_io::stream::{FrameStream, Limited};
+use sunlit_pipeline::demo::SyntheticCamera;
 
 /// A live camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -86,7 +83,7 @@ fn open_kinect2(args: &DeviceArgs) -> anyhow::Result<Box<dyn FrameStream>> {
             PipelineArg::Opencl => Pipeline::OpenCl,
             PipelineArg::Cuda => Pipeline::Cuda,
         },
-        timeout: Duration::from_millis(args.device_timeout_ms.max(1)),
+        timeout: std::time::Duration::from_millis(args.device_timeout_ms.max(1)),
     };
     Ok(Box::new(Kinect2::open(&opts)?))
 }
@@ -100,11 +97,18 @@ fn open_kinect2(_: &DeviceArgs) -> anyhow::Result<Box<dyn FrameStream>> {
 }
 
 /// Set by SIGINT (Ctrl-C); checked between frames so a stop never leaves half a frame.
-static STOP: AtomicBool = AtomicBool::new(false);
+static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+
+fn stop_flag() -> Arc<AtomicBool> {
+    STOP.get_or_init(|| Arc::new(AtomicBool::new(false)))
+        .clone()
+}
 
 #[cfg(unix)]
 extern "C" fn on_sigint(_: libc::c_int) {
-    STOP.store(true, Ordering::SeqCst);
+    if let Some(s) = STOP.get() {
+        s.store(true, Ordering::SeqCst);
+    }
     // A second Ctrl-C kills as usual. signal() and atomic stores are async-signal-safe.
     // SAFETY: restores the default disposition of SIGINT; no Rust state is touched.
     unsafe {
@@ -114,8 +118,10 @@ extern "C" fn on_sigint(_: libc::c_int) {
 
 /// Makes the first Ctrl-C stop [`Limited`] streams cleanly (at a frame boundary) instead of killing the process.
 pub fn stop_on_ctrl_c() {
+    stop_flag();
     #[cfg(unix)]
-    // SAFETY: `on_sigint` only stores to an atomic and calls signal(), both async-signal-safe.
+    // SAFETY: `on_sigint` only stores to an atomic (created above, before the handler is installed) and calls
+    // signal(), both async-signal-safe.
     unsafe {
         libc::signal(
             libc::SIGINT,
@@ -126,18 +132,11 @@ pub fn stop_on_ctrl_c() {
 
 /// Whether Ctrl-C was pressed.
 pub fn stopped() -> bool {
-    STOP.load(Ordering::SeqCst)
-}
-
-/// A stream that ends after a number of frames, a duration, or Ctrl-C, whichever comes first.
-pub struct Limited {
-    inner: Box<dyn FrameStream>,
-    frames_left: Option<usize>,
-    deadline: Option<Instant>,
-    seconds: Option<f64>,
+    stop_flag().load(Ordering::SeqCst)
 }
 
 impl LimitArgs {
+    /// Checks the limits before anything opens.
     pub fn validate(&self) -> anyhow::Result<()> {
         if let Some(s) = self.seconds {
             anyhow::ensure!(
@@ -148,114 +147,10 @@ impl LimitArgs {
         anyhow::ensure!(self.frames != Some(0), "--frames must be at least 1");
         Ok(())
     }
-}
 
-impl Limited {
-    pub fn new(inner: Box<dyn FrameStream>, limits: &LimitArgs) -> anyhow::Result<Self> {
-        limits.validate()?;
-        Ok(Self {
-            inner,
-            frames_left: limits.frames,
-            deadline: None,
-            seconds: limits.seconds,
-        })
-    }
-}
-
-impl FrameStream for Limited {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn calibration(&self) -> Option<&RgbdCalibration> {
-        self.inner.calibration()
-    }
-    fn sizes(&self) -> SizeHint {
-        self.inner.sizes()
-    }
-    fn remaining(&self) -> Option<usize> {
-        match (self.inner.remaining(), self.frames_left) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
-    }
-    fn next_frame(&mut self) -> sunlit_io::Result<Option<Frame>> {
-        // the clock starts at the first request, after opening (a device may take seconds to open)
-        let deadline = *self.deadline.get_or_insert_with(|| {
-            Instant::now() + Duration::from_secs_f64(self.seconds.unwrap_or(1e9))
-        });
-        if stopped() || self.frames_left == Some(0) || Instant::now() >= deadline {
-            return Ok(None);
-        }
-        let r = self.inner.next_frame();
-        if let (Ok(Some(_)), Some(n)) = (&r, self.frames_left.as_mut()) {
-            *n -= 1;
-        }
-        r
-    }
-}
-
-/// The demo scene as a live camera: frames rendered in real time at `fps` (colour with every frame), stamped with
-/// the wall clock; the 6-second scene repeats.
-pub struct SyntheticCamera {
-    calib: RgbdCalibration,
-    fps: f64,
-    index: usize,
-    start: Option<(Instant, u64)>,
-}
-
-impl SyntheticCamera {
-    pub fn new(fps: f64, color_size: (usize, usize)) -> Self {
-        Self {
-            calib: demo::calibration(color_size.0, color_size.1),
-            fps,
-            index: 0,
-            start: None,
-        }
-    }
-}
-
-fn unix_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-}
-
-impl FrameStream for SyntheticCamera {
-    fn name(&self) -> &str {
-        "synthetic camera"
-    }
-    fn calibration(&self) -> Option<&RgbdCalibration> {
-        Some(&self.calib)
-    }
-    fn sizes(&self) -> SizeHint {
-        SizeHint {
-            color: Some((self.calib.color.width(), self.calib.color.height())),
-            depth: Some((self.calib.depth.width(), self.calib.depth.height())),
-        }
-    }
-    fn remaining(&self) -> Option<usize> {
-        None
-    }
-    fn next_frame(&mut self) -> sunlit_io::Result<Option<Frame>> {
-        let (t0, ns0) = *self
-            .start
-            .get_or_insert_with(|| (Instant::now(), unix_ns()));
-        let offset = Duration::from_secs_f64(self.index as f64 / self.fps);
-        // a camera does not deliver early: wait for the frame's time
-        if let Some(wait) = (t0 + offset).checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
-        let scene_t = offset.as_secs_f64() % demo::DURATION_S;
-        let f = demo::render_frame(&self.calib, self.index, scene_t, true).map_err(|e| {
-            IoError::Device {
-                device: self.name().into(),
-                reason: e.to_string(),
-            }
-        })?;
-        let mut frame = f.frame;
-        frame.timestamp_ns = ns0 + offset.as_nanos() as u64;
-        self.index += 1;
-        Ok(Some(frame))
+    /// `inner`, ended by these limits or Ctrl-C.
+    pub fn apply(&self, inner: Box<dyn FrameStream>) -> anyhow::Result<Limited> {
+        self.validate()?;
+        Ok(Limited::new(inner, self.frames, self.seconds, stop_flag())?)
     }
 }

@@ -8,18 +8,11 @@
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, SyncSender};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
-use sunlit_camera::RgbdCalibration;
-use sunlit_core::Frame;
-use sunlit_io::calib::{load_calibration, write_calibration_toml, SizeHint};
-use sunlit_io::recording::{Recording, RecordingWriter, Stream};
-use sunlit_io::stream::{FrameStream, RecordingStream};
-use sunlit_io::IoError;
+use sunlit_io::calib::{load_calibration, write_calibration_toml};
+use sunlit_io::recording::{ParallelWriter, Recording, RecordingWriter, Stream};
+use sunlit_io::stream::{FrameStream, RecordingStream, Retimed};
 
-use super::live::{DeviceArgs, LimitArgs, Limited};
+use super::live::{DeviceArgs, LimitArgs};
 
 /// A stream to write.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -116,111 +109,6 @@ fn open_from(path: &Path, args: &Args, streams: &[Stream]) -> anyhow::Result<Rec
     Ok(RecordingStream::new(rec, plans, calib))
 }
 
-/// A recording played at its own pace, stamped with the wall clock from the first frame on.
-struct Retimed {
-    inner: Box<dyn FrameStream>,
-    first: Option<(u64, Instant, u64)>,
-}
-
-impl FrameStream for Retimed {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn calibration(&self) -> Option<&RgbdCalibration> {
-        self.inner.calibration()
-    }
-    fn sizes(&self) -> SizeHint {
-        self.inner.sizes()
-    }
-    fn remaining(&self) -> Option<usize> {
-        self.inner.remaining()
-    }
-    fn next_frame(&mut self) -> sunlit_io::Result<Option<Frame>> {
-        let Some(mut f) = self.inner.next_frame()? else {
-            return Ok(None);
-        };
-        let (t0, start, wall0) = *self.first.get_or_insert_with(|| {
-            let wall = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos() as u64)
-                .unwrap_or(0);
-            (f.timestamp_ns, Instant::now(), wall)
-        });
-        let offset = f.timestamp_ns.saturating_sub(t0);
-        if let Some(wait) =
-            (start + Duration::from_nanos(offset)).checked_duration_since(Instant::now())
-        {
-            std::thread::sleep(wait);
-        }
-        f.timestamp_ns = wall0 + offset;
-        Ok(Some(f))
-    }
-}
-
-/// PNG encoding on every core behind a short queue: one thread takes ~100 ms for a 1080p colour frame, a third of a
-/// Kinect's frame rate. Files are named by timestamp, so the order they land in does not matter.
-struct Writers {
-    tx: Option<SyncSender<Frame>>,
-    threads: Vec<JoinHandle<()>>,
-    error: Arc<Mutex<Option<IoError>>>,
-}
-
-impl Writers {
-    fn start(w: &RecordingWriter) -> Self {
-        let n = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(2)
-            .clamp(1, 8);
-        let (tx, rx) = sync_channel::<Frame>(n);
-        let rx = Arc::new(Mutex::new(rx));
-        let error = Arc::new(Mutex::new(None));
-        let threads = (0..n)
-            .map(|_| {
-                let (rx, mut w, error) = (rx.clone(), w.clone(), error.clone());
-                std::thread::spawn(move || loop {
-                    let next = match rx.lock() {
-                        Ok(r) => r.recv(),
-                        Err(_) => return,
-                    };
-                    let Ok(f) = next else { return };
-                    if let Err(e) = w.write_frame(&f) {
-                        if let Ok(mut slot) = error.lock() {
-                            slot.get_or_insert(e);
-                        }
-                        return;
-                    }
-                })
-            })
-            .collect();
-        Self {
-            tx: Some(tx),
-            threads,
-            error,
-        }
-    }
-
-    fn failed(&self) -> bool {
-        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
-    }
-
-    /// Queues a frame (waits while the queue is full); false once writing has failed.
-    fn send(&self, f: Frame) -> bool {
-        !self.failed() && self.tx.as_ref().is_some_and(|tx| tx.send(f).is_ok())
-    }
-
-    /// Writes what is queued, then reports the first write error.
-    fn finish(mut self) -> Result<(), IoError> {
-        self.tx = None;
-        for t in self.threads.drain(..) {
-            let _ = t.join();
-        }
-        match self.error.lock() {
-            Ok(mut e) => e.take().map_or(Ok(()), Err),
-            Err(_) => Ok(()),
-        }
-    }
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let streams = wanted(args);
     args.limits.validate()?;
@@ -240,10 +128,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         (Some(p), _) => {
             let s = Box::new(open_from(p, args, &streams)?);
             if args.retime {
-                Box::new(Retimed {
-                    inner: s,
-                    first: None,
-                })
+                Box::new(Retimed::new(s))
             } else {
                 s
             }
@@ -256,7 +141,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         None => source.calibration().copied(),
     };
     super::live::stop_on_ctrl_c();
-    let mut source = Limited::new(source, &args.limits)?;
+    let mut source = args.limits.apply(source)?;
     let name = source.name().to_string();
 
     let w = RecordingWriter::create(&args.out)?;
@@ -274,7 +159,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let (mut frames, mut skipped, mut per_stream) = (0usize, 0usize, [0usize; 3]);
     let mut failure = None;
-    let writers = Writers::start(&w);
+    let writers = ParallelWriter::start(&w);
     loop {
         let mut f = match source.next_frame() {
             Ok(Some(f)) => f,

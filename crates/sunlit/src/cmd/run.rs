@@ -1,7 +1,7 @@
 //! `sunlit run RECORDING | --device KIND`: the library's run loop (`sunlit_pipeline::run`) over a recording or a
 //! live camera, with the output files, a progress bar and (feature `rerun`) the viewer as its sinks.
 
-use super::live::{DeviceArgs, LimitArgs, Limited};
+use super::live::{DeviceArgs, LimitArgs};
 use super::opts::{modality_parser, PipelineArgs, TopicArgs};
 use super::progress::Progress;
 use std::path::{Path, PathBuf};
@@ -91,7 +91,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             cli.limits.validate()?;
             let stream = super::live::open_device(kind, &cli.device)?;
             super::live::stop_on_ctrl_c();
-            let stream = Limited::new(stream, &cli.limits)?;
+            let stream = cli.limits.apply(stream)?;
             let calib = match &a.calib {
                 Some(p) => Some(load_calibration(
                     p,
