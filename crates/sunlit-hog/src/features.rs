@@ -293,64 +293,68 @@ impl Bin16 {
         std::arch::x86_64::__m512i,
         std::arch::x86_64::__m512i,
     ) {
-        use std::arch::x86_64::*;
-        let ax = _mm512_abs_ps(x);
-        let ay = _mm512_abs_ps(y);
-        let mag = _mm512_sqrt_ps(m2);
-        let c = _mm512_div_ps(
-            _mm512_min_ps(ax, ay),
-            _mm512_add_ps(_mm512_max_ps(ax, ay), _mm512_set1_ps(f64::EPSILON as f32)),
-        );
-        let c2 = _mm512_mul_ps(c, c);
-        let mut a = _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(P7), c2), _mm512_set1_ps(P5));
-        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P3));
-        a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P1));
-        a = _mm512_mul_ps(a, c);
-        let zero = _mm512_setzero_ps();
-        a = _mm512_mask_sub_ps(
-            a,
-            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay),
-            _mm512_set1_ps(90.0),
-            a,
-        );
-        a = _mm512_mask_sub_ps(
-            a,
-            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero),
-            _mm512_set1_ps(180.0),
-            a,
-        );
-        a = _mm512_mask_sub_ps(
-            a,
-            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero),
-            _mm512_set1_ps(360.0),
-            a,
-        );
-        let t = _mm512_sub_ps(
-            _mm512_mul_ps(
-                _mm512_mul_ps(a, _mm512_set1_ps(DEG2RAD)),
-                _mm512_set1_ps(self.angle_scale),
-            ),
-            _mm512_set1_ps(0.5),
-        );
-        let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
-        let frac = _mm512_sub_ps(t, f);
-        let nb = _mm512_set1_epi32(self.nbins);
-        let izero = _mm512_setzero_si512();
-        let mut h = _mm512_cvttps_epi32(f);
-        h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
-        h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
-        h = _mm512_min_epi32(
-            _mm512_max_epi32(h, izero),
-            _mm512_set1_epi32(self.nbins - 1),
-        );
-        let h1 = _mm512_add_epi32(h, _mm512_set1_epi32(1));
-        let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
-        (
-            _mm512_mul_ps(mag, _mm512_sub_ps(_mm512_set1_ps(1.0), frac)),
-            _mm512_mul_ps(mag, frac),
-            h,
-            h1,
-        )
+        // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+        // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+        unsafe {
+            use std::arch::x86_64::*;
+            let ax = _mm512_abs_ps(x);
+            let ay = _mm512_abs_ps(y);
+            let mag = _mm512_sqrt_ps(m2);
+            let c = _mm512_div_ps(
+                _mm512_min_ps(ax, ay),
+                _mm512_add_ps(_mm512_max_ps(ax, ay), _mm512_set1_ps(f64::EPSILON as f32)),
+            );
+            let c2 = _mm512_mul_ps(c, c);
+            let mut a = _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(P7), c2), _mm512_set1_ps(P5));
+            a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P3));
+            a = _mm512_add_ps(_mm512_mul_ps(a, c2), _mm512_set1_ps(P1));
+            a = _mm512_mul_ps(a, c);
+            let zero = _mm512_setzero_ps();
+            a = _mm512_mask_sub_ps(
+                a,
+                _mm512_cmp_ps_mask::<_CMP_LT_OQ>(ax, ay),
+                _mm512_set1_ps(90.0),
+                a,
+            );
+            a = _mm512_mask_sub_ps(
+                a,
+                _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero),
+                _mm512_set1_ps(180.0),
+                a,
+            );
+            a = _mm512_mask_sub_ps(
+                a,
+                _mm512_cmp_ps_mask::<_CMP_LT_OQ>(y, zero),
+                _mm512_set1_ps(360.0),
+                a,
+            );
+            let t = _mm512_sub_ps(
+                _mm512_mul_ps(
+                    _mm512_mul_ps(a, _mm512_set1_ps(DEG2RAD)),
+                    _mm512_set1_ps(self.angle_scale),
+                ),
+                _mm512_set1_ps(0.5),
+            );
+            let f = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(t);
+            let frac = _mm512_sub_ps(t, f);
+            let nb = _mm512_set1_epi32(self.nbins);
+            let izero = _mm512_setzero_si512();
+            let mut h = _mm512_cvttps_epi32(f);
+            h = _mm512_mask_add_epi32(h, _mm512_cmplt_epi32_mask(h, izero), h, nb);
+            h = _mm512_mask_sub_epi32(h, _mm512_cmpge_epi32_mask(h, nb), h, nb);
+            h = _mm512_min_epi32(
+                _mm512_max_epi32(h, izero),
+                _mm512_set1_epi32(self.nbins - 1),
+            );
+            let h1 = _mm512_add_epi32(h, _mm512_set1_epi32(1));
+            let h1 = _mm512_maskz_mov_epi32(_mm512_cmplt_epi32_mask(h1, nb), h1);
+            (
+                _mm512_mul_ps(mag, _mm512_sub_ps(_mm512_set1_ps(1.0), frac)),
+                _mm512_mul_ps(mag, frac),
+                h,
+                h1,
+            )
+        }
     }
 }
 
@@ -368,20 +372,24 @@ unsafe fn bin_row_avx512(
     q0: &mut [u32],
     q1: &mut [u32],
 ) {
-    use std::arch::x86_64::*;
-    let n16 = dx.len() - dx.len() % 16;
-    let k16 = Bin16::new(angle_scale, nbins);
-    let mut k = 0;
-    while k < n16 {
-        let x = _mm512_loadu_ps(dx.as_ptr().add(k));
-        let y = _mm512_loadu_ps(dy.as_ptr().add(k));
-        let m2 = _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y));
-        let (a, b, h, h1) = k16.votes(x, y, m2);
-        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
-        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
-        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
-        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
-        k += 16;
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let n16 = dx.len() - dx.len() % 16;
+        let k16 = Bin16::new(angle_scale, nbins);
+        let mut k = 0;
+        while k < n16 {
+            let x = _mm512_loadu_ps(dx.as_ptr().add(k));
+            let y = _mm512_loadu_ps(dy.as_ptr().add(k));
+            let m2 = _mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y));
+            let (a, b, h, h1) = k16.votes(x, y, m2);
+            _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+            _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
+            _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+            _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+            k += 16;
+        }
     }
 }
 
@@ -399,77 +407,81 @@ unsafe fn bin_row_avx2(
     q0: &mut [u32],
     q1: &mut [u32],
 ) {
-    use std::arch::x86_64::*;
-    let n8 = dx.len() - dx.len() % 8;
-    let sign = _mm256_set1_ps(-0.0);
-    let eps = _mm256_set1_ps(f64::EPSILON as f32);
-    let (p1, p3, p5, p7) = (
-        _mm256_set1_ps(P1),
-        _mm256_set1_ps(P3),
-        _mm256_set1_ps(P5),
-        _mm256_set1_ps(P7),
-    );
-    let (c90, c180, c360) = (
-        _mm256_set1_ps(90.0),
-        _mm256_set1_ps(180.0),
-        _mm256_set1_ps(360.0),
-    );
-    let zero = _mm256_setzero_ps();
-    let one = _mm256_set1_ps(1.0);
-    let deg2rad = _mm256_set1_ps(DEG2RAD);
-    let ascale = _mm256_set1_ps(angle_scale);
-    let half = _mm256_set1_ps(0.5);
-    let nb = _mm256_set1_epi32(nbins);
-    let izero = _mm256_setzero_si256();
-    let nbm1 = _mm256_set1_epi32(nbins - 1);
-    let mut k = 0;
-    while k < n8 {
-        let x = _mm256_loadu_ps(dx.as_ptr().add(k));
-        let y = _mm256_loadu_ps(dy.as_ptr().add(k));
-        let ax = _mm256_andnot_ps(sign, x);
-        let ay = _mm256_andnot_ps(sign, y);
-        let mag = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)));
-        let c = _mm256_div_ps(
-            _mm256_min_ps(ax, ay),
-            _mm256_add_ps(_mm256_max_ps(ax, ay), eps),
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let n8 = dx.len() - dx.len() % 8;
+        let sign = _mm256_set1_ps(-0.0);
+        let eps = _mm256_set1_ps(f64::EPSILON as f32);
+        let (p1, p3, p5, p7) = (
+            _mm256_set1_ps(P1),
+            _mm256_set1_ps(P3),
+            _mm256_set1_ps(P5),
+            _mm256_set1_ps(P7),
         );
-        let c2 = _mm256_mul_ps(c, c);
-        let mut a = _mm256_add_ps(_mm256_mul_ps(p7, c2), p5);
-        a = _mm256_add_ps(_mm256_mul_ps(a, c2), p3);
-        a = _mm256_add_ps(_mm256_mul_ps(a, c2), p1);
-        a = _mm256_mul_ps(a, c);
-        a = _mm256_blendv_ps(
-            a,
-            _mm256_sub_ps(c90, a),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(ax, ay),
+        let (c90, c180, c360) = (
+            _mm256_set1_ps(90.0),
+            _mm256_set1_ps(180.0),
+            _mm256_set1_ps(360.0),
         );
-        a = _mm256_blendv_ps(
-            a,
-            _mm256_sub_ps(c180, a),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero),
-        );
-        a = _mm256_blendv_ps(
-            a,
-            _mm256_sub_ps(c360, a),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(y, zero),
-        );
-        let t = _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(a, deg2rad), ascale), half);
-        let f = _mm256_floor_ps(t);
-        let frac = _mm256_sub_ps(t, f);
-        let mut h = _mm256_cvttps_epi32(f);
-        h = _mm256_add_epi32(h, _mm256_and_si256(_mm256_cmpgt_epi32(izero, h), nb));
-        h = _mm256_sub_epi32(h, _mm256_andnot_si256(_mm256_cmpgt_epi32(nb, h), nb));
-        h = _mm256_min_epi32(_mm256_max_epi32(h, izero), nbm1);
-        let h1 = _mm256_add_epi32(h, _mm256_set1_epi32(1));
-        let h1 = _mm256_and_si256(h1, _mm256_cmpgt_epi32(nb, h1));
-        _mm256_storeu_ps(
-            g0.as_mut_ptr().add(k),
-            _mm256_mul_ps(mag, _mm256_sub_ps(one, frac)),
-        );
-        _mm256_storeu_ps(g1.as_mut_ptr().add(k), _mm256_mul_ps(mag, frac));
-        _mm256_storeu_si256(q0.as_mut_ptr().add(k) as *mut __m256i, h);
-        _mm256_storeu_si256(q1.as_mut_ptr().add(k) as *mut __m256i, h1);
-        k += 8;
+        let zero = _mm256_setzero_ps();
+        let one = _mm256_set1_ps(1.0);
+        let deg2rad = _mm256_set1_ps(DEG2RAD);
+        let ascale = _mm256_set1_ps(angle_scale);
+        let half = _mm256_set1_ps(0.5);
+        let nb = _mm256_set1_epi32(nbins);
+        let izero = _mm256_setzero_si256();
+        let nbm1 = _mm256_set1_epi32(nbins - 1);
+        let mut k = 0;
+        while k < n8 {
+            let x = _mm256_loadu_ps(dx.as_ptr().add(k));
+            let y = _mm256_loadu_ps(dy.as_ptr().add(k));
+            let ax = _mm256_andnot_ps(sign, x);
+            let ay = _mm256_andnot_ps(sign, y);
+            let mag = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)));
+            let c = _mm256_div_ps(
+                _mm256_min_ps(ax, ay),
+                _mm256_add_ps(_mm256_max_ps(ax, ay), eps),
+            );
+            let c2 = _mm256_mul_ps(c, c);
+            let mut a = _mm256_add_ps(_mm256_mul_ps(p7, c2), p5);
+            a = _mm256_add_ps(_mm256_mul_ps(a, c2), p3);
+            a = _mm256_add_ps(_mm256_mul_ps(a, c2), p1);
+            a = _mm256_mul_ps(a, c);
+            a = _mm256_blendv_ps(
+                a,
+                _mm256_sub_ps(c90, a),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(ax, ay),
+            );
+            a = _mm256_blendv_ps(
+                a,
+                _mm256_sub_ps(c180, a),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero),
+            );
+            a = _mm256_blendv_ps(
+                a,
+                _mm256_sub_ps(c360, a),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(y, zero),
+            );
+            let t = _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(a, deg2rad), ascale), half);
+            let f = _mm256_floor_ps(t);
+            let frac = _mm256_sub_ps(t, f);
+            let mut h = _mm256_cvttps_epi32(f);
+            h = _mm256_add_epi32(h, _mm256_and_si256(_mm256_cmpgt_epi32(izero, h), nb));
+            h = _mm256_sub_epi32(h, _mm256_andnot_si256(_mm256_cmpgt_epi32(nb, h), nb));
+            h = _mm256_min_epi32(_mm256_max_epi32(h, izero), nbm1);
+            let h1 = _mm256_add_epi32(h, _mm256_set1_epi32(1));
+            let h1 = _mm256_and_si256(h1, _mm256_cmpgt_epi32(nb, h1));
+            _mm256_storeu_ps(
+                g0.as_mut_ptr().add(k),
+                _mm256_mul_ps(mag, _mm256_sub_ps(one, frac)),
+            );
+            _mm256_storeu_ps(g1.as_mut_ptr().add(k), _mm256_mul_ps(mag, frac));
+            _mm256_storeu_si256(q0.as_mut_ptr().add(k) as *mut __m256i, h);
+            _mm256_storeu_si256(q1.as_mut_ptr().add(k) as *mut __m256i, h1);
+            k += 8;
+        }
     }
 }
 
@@ -677,14 +689,18 @@ unsafe fn hsum_row_avx512(
     q0: &[u32],
     h: &mut [f32],
 ) {
-    if ph.tent8 && g0.len() % 8 == 0 {
-        return hsum_row_tent8(ph, nbx, nbins, g0, g1, q0, h);
-    }
-    match (ph.m, ph.ncx) {
-        (1, 1) => hsum_row_k::<1, 1>(ph, nbx, nbins, g0, g1, q0, h),
-        (1, _) => hsum_row_k::<1, 2>(ph, nbx, nbins, g0, g1, q0, h),
-        (_, 1) => hsum_row_k::<2, 1>(ph, nbx, nbins, g0, g1, q0, h),
-        _ => hsum_row_k::<2, 2>(ph, nbx, nbins, g0, g1, q0, h),
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        if ph.tent8 && g0.len() % 8 == 0 {
+            return hsum_row_tent8(ph, nbx, nbins, g0, g1, q0, h);
+        }
+        match (ph.m, ph.ncx) {
+            (1, 1) => hsum_row_k::<1, 1>(ph, nbx, nbins, g0, g1, q0, h),
+            (1, _) => hsum_row_k::<1, 2>(ph, nbx, nbins, g0, g1, q0, h),
+            (_, 1) => hsum_row_k::<2, 1>(ph, nbx, nbins, g0, g1, q0, h),
+            _ => hsum_row_k::<2, 2>(ph, nbx, nbins, g0, g1, q0, h),
+        }
     }
 }
 
@@ -702,14 +718,18 @@ unsafe fn store_cell(
     nbins: usize,
     a: std::arch::x86_64::__m512,
 ) {
-    use std::arch::x86_64::*;
-    let keep_bins = ((1u32 << nbins) - 1) as __mmask16;
-    let wrapped = _mm512_maskz_permutexvar_ps(1, _mm512_set1_epi32(nbins as i32), a);
-    let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
-    if o + 16 > hlen {
-        _mm512_mask_storeu_ps(hp.add(o), ((1u32 << (nbins + 1)) - 1) as __mmask16, a);
-    } else {
-        _mm512_storeu_ps(hp.add(o), a);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let keep_bins = ((1u32 << nbins) - 1) as __mmask16;
+        let wrapped = _mm512_maskz_permutexvar_ps(1, _mm512_set1_epi32(nbins as i32), a);
+        let a = _mm512_maskz_add_ps(keep_bins, a, wrapped);
+        if o + 16 > hlen {
+            _mm512_mask_storeu_ps(hp.add(o), ((1u32 << (nbins + 1)) - 1) as __mmask16, a);
+        } else {
+            _mm512_storeu_ps(hp.add(o), a);
+        }
     }
 }
 
@@ -726,47 +746,51 @@ unsafe fn hsum_row_tent8(
     q0: &[u32],
     h: &mut [f32],
 ) {
-    use std::arch::x86_64::*;
-    let cell = nbins + 1;
-    let hp = h.as_mut_ptr();
-    let hlen = h.len();
-    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
-    let vote = |x: usize| {
-        let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
-        let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
-        _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)))
-    };
-    let mut carry = [_mm512_setzero_ps(); 2];
-    for g in 0..nbx + 1 {
-        // a: first block (cells 0, 1), b: second block (cells 0, 1).
-        let (mut a0, mut a1, mut b0, mut b1) = (
-            _mm512_setzero_ps(),
-            _mm512_setzero_ps(),
-            _mm512_setzero_ps(),
-            _mm512_setzero_ps(),
-        );
-        let x0 = g * 8;
-        for r in 0..4 {
-            let v = vote(x0 + r);
-            let w = &*wp.add(r);
-            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
-            b0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[2]), b0);
-            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
-        }
-        for r in 4..8 {
-            let v = vote(x0 + r);
-            let w = &*wp.add(r);
-            a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
-            a1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[1]), a1);
-            b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
-        }
-        let done = [_mm512_add_ps(carry[0], b0), _mm512_add_ps(carry[1], b1)];
-        carry = [a0, a1];
-        let Some(bx) = g.checked_sub(1) else {
-            continue;
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let cell = nbins + 1;
+        let hp = h.as_mut_ptr();
+        let hlen = h.len();
+        let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+        let vote = |x: usize| {
+            let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+            let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+            _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)))
         };
-        for (c, a) in done.into_iter().enumerate() {
-            store_cell(hp, hlen, (bx * 2 + c) * cell, nbins, a);
+        let mut carry = [_mm512_setzero_ps(); 2];
+        for g in 0..nbx + 1 {
+            // a: first block (cells 0, 1), b: second block (cells 0, 1).
+            let (mut a0, mut a1, mut b0, mut b1) = (
+                _mm512_setzero_ps(),
+                _mm512_setzero_ps(),
+                _mm512_setzero_ps(),
+                _mm512_setzero_ps(),
+            );
+            let x0 = g * 8;
+            for r in 0..4 {
+                let v = vote(x0 + r);
+                let w = &*wp.add(r);
+                a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+                b0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[2]), b0);
+                b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+            }
+            for r in 4..8 {
+                let v = vote(x0 + r);
+                let w = &*wp.add(r);
+                a0 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[0]), a0);
+                a1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[1]), a1);
+                b1 = _mm512_fmadd_ps(v, _mm512_set1_ps(w[3]), b1);
+            }
+            let done = [_mm512_add_ps(carry[0], b0), _mm512_add_ps(carry[1], b1)];
+            carry = [a0, a1];
+            let Some(bx) = g.checked_sub(1) else {
+                continue;
+            };
+            for (c, a) in done.into_iter().enumerate() {
+                store_cell(hp, hlen, (bx * 2 + c) * cell, nbins, a);
+            }
         }
     }
 }
@@ -782,47 +806,51 @@ unsafe fn hsum_row_k<const M: usize, const NCX: usize>(
     q0: &[u32],
     h: &mut [f32],
 ) {
-    use std::arch::x86_64::*;
-    let n = g0.len();
-    let step = ph.step;
-    let cell = nbins + 1;
-    let hp = h.as_mut_ptr();
-    let hlen = h.len();
-    let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
-    let groups = (nbx - 1) + M;
-    let mut carry = [_mm512_setzero_ps(); NCX];
-    for g in 0..groups {
-        let mut acc0 = [_mm512_setzero_ps(); NCX];
-        let mut acc1 = [_mm512_setzero_ps(); NCX];
-        let x0 = g * step;
-        let r_end = step.min(n - x0);
-        for r in 0..r_end {
-            let x = x0 + r;
-            let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
-            let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
-            let v = _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)));
-            let w = &*wp.add(r);
-            for c in 0..NCX {
-                acc0[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[c]), acc0[c]);
-                if M == 2 {
-                    acc1[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[NCX + c]), acc1[c]);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let n = g0.len();
+        let step = ph.step;
+        let cell = nbins + 1;
+        let hp = h.as_mut_ptr();
+        let hlen = h.len();
+        let (g0p, g1p, wp) = (g0.as_ptr(), g1.as_ptr(), ph.w.as_ptr());
+        let groups = (nbx - 1) + M;
+        let mut carry = [_mm512_setzero_ps(); NCX];
+        for g in 0..groups {
+            let mut acc0 = [_mm512_setzero_ps(); NCX];
+            let mut acc1 = [_mm512_setzero_ps(); NCX];
+            let x0 = g * step;
+            let r_end = step.min(n - x0);
+            for r in 0..r_end {
+                let x = x0 + r;
+                let m0 = (1u32 << *q0.get_unchecked(x)) as __mmask16;
+                let v = _mm512_maskz_broadcastss_ps(m0, _mm_load_ss(g0p.add(x)));
+                let v = _mm512_mask_broadcastss_ps(v, m0 << 1, _mm_load_ss(g1p.add(x)));
+                let w = &*wp.add(r);
+                for c in 0..NCX {
+                    acc0[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[c]), acc0[c]);
+                    if M == 2 {
+                        acc1[c] = _mm512_fmadd_ps(v, _mm512_set1_ps(w[NCX + c]), acc1[c]);
+                    }
                 }
             }
-        }
-        // Block column g - 1 is complete once group g is in: its first half (carried) plus this group's
-        // second-phase part. Summing in registers avoids reading back a masked store (those do not forward).
-        let bx = if M == 1 { Some(g) } else { g.checked_sub(1) };
-        let bx = bx.filter(|&b| b < nbx);
-        for c in 0..NCX {
-            let a = if M == 1 {
-                acc0[c]
-            } else {
-                let done = _mm512_add_ps(carry[c], acc1[c]);
-                carry[c] = acc0[c];
-                done
-            };
-            if let Some(bx) = bx {
-                store_cell(hp, hlen, (bx * NCX + c) * cell, nbins, a);
+            // Block column g - 1 is complete once group g is in: its first half (carried) plus this group's
+            // second-phase part. Summing in registers avoids reading back a masked store (those do not forward).
+            let bx = if M == 1 { Some(g) } else { g.checked_sub(1) };
+            let bx = bx.filter(|&b| b < nbx);
+            for c in 0..NCX {
+                let a = if M == 1 {
+                    acc0[c]
+                } else {
+                    let done = _mm512_add_ps(carry[c], acc1[c]);
+                    carry[c] = acc0[c];
+                    done
+                };
+                if let Some(bx) = bx {
+                    store_cell(hp, hlen, (bx * NCX + c) * cell, nbins, a);
+                }
             }
         }
     }
@@ -929,36 +957,40 @@ unsafe fn normalise_block_avx512(
     thr: f32,
     block: &mut [f32],
 ) {
-    use std::arch::x86_64::*;
-    let m: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
-    let cells = ncx * ncy;
-    let mut v = [_mm512_setzero_ps(); 4];
-    let mut ss = _mm512_setzero_ps();
-    for cx in 0..ncx {
-        for cy in 0..ncy {
-            let k = cx * ncy + cy;
-            let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
-            v[k] = _mm512_maskz_loadu_ps(m, acc.as_ptr().add(src));
-            ss = _mm512_fmadd_ps(v[k], v[k], ss);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let m: __mmask16 = ((1u32 << nbins) - 1) as __mmask16;
+        let cells = ncx * ncy;
+        let mut v = [_mm512_setzero_ps(); 4];
+        let mut ss = _mm512_setzero_ps();
+        for cx in 0..ncx {
+            for cy in 0..ncy {
+                let k = cx * ncy + cy;
+                let src = cy * hlen + (bx * ncx + cx) * (nbins + 1);
+                v[k] = _mm512_maskz_loadu_ps(m, acc.as_ptr().add(src));
+                ss = _mm512_fmadd_ps(v[k], v[k], ss);
+            }
         }
-    }
-    let len = (cells * nbins) as f32;
-    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 0.1 * len));
-    let t = _mm512_set1_ps(thr);
-    let mut ss = _mm512_setzero_ps();
-    for x in v.iter_mut().take(cells) {
-        *x = _mm512_min_ps(_mm512_mul_ps(*x, scale), t);
-        ss = _mm512_fmadd_ps(*x, *x, ss);
-    }
-    let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 1e-3));
-    // Cells in address order: a full store's extra lanes are overwritten by the following cells' own stores;
-    // a store that would pass the block's end is masked.
-    for (k, x) in v.iter().enumerate().take(cells) {
-        let p = block.as_mut_ptr().add(k * nbins);
-        if k * nbins + 16 > block.len() {
-            _mm512_mask_storeu_ps(p, m, _mm512_mul_ps(*x, scale));
-        } else {
-            _mm512_storeu_ps(p, _mm512_mul_ps(*x, scale));
+        let len = (cells * nbins) as f32;
+        let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 0.1 * len));
+        let t = _mm512_set1_ps(thr);
+        let mut ss = _mm512_setzero_ps();
+        for x in v.iter_mut().take(cells) {
+            *x = _mm512_min_ps(_mm512_mul_ps(*x, scale), t);
+            ss = _mm512_fmadd_ps(*x, *x, ss);
+        }
+        let scale = _mm512_set1_ps(1.0 / (_mm512_reduce_add_ps(ss).sqrt() + 1e-3));
+        // Cells in address order: a full store's extra lanes are overwritten by the following cells' own stores;
+        // a store that would pass the block's end is masked.
+        for (k, x) in v.iter().enumerate().take(cells) {
+            let p = block.as_mut_ptr().add(k * nbins);
+            if k * nbins + 16 > block.len() {
+                _mm512_mask_storeu_ps(p, m, _mm512_mul_ps(*x, scale));
+            } else {
+                _mm512_storeu_ps(p, _mm512_mul_ps(*x, scale));
+            }
         }
     }
 }
@@ -979,33 +1011,37 @@ fn l2hys_block(h: &mut [f32], thr: f32) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn l2hys_avx512(h: &mut [f32], thr: f32) {
-    use std::arch::x86_64::*;
-    let n = h.len();
-    let p = h.as_mut_ptr();
-    let mask = |i: usize| -> __mmask16 {
-        let k = n.saturating_sub(16 * i).min(16);
-        ((1u32 << k) - 1) as __mmask16
-    };
-    let (m0, m1, m2) = (mask(0), mask(1), mask(2));
-    let v0 = _mm512_maskz_loadu_ps(m0, p);
-    let v1 = _mm512_maskz_loadu_ps(m1, p.add(16.min(n)));
-    let v2 = _mm512_maskz_loadu_ps(m2, p.add(32.min(n)));
-    let sq = |a: __m512, b: __m512, c: __m512| {
-        _mm512_reduce_add_ps(_mm512_fmadd_ps(
-            c,
-            c,
-            _mm512_fmadd_ps(b, b, _mm512_mul_ps(a, a)),
-        ))
-    };
-    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 0.1 * n as f32));
-    let t = _mm512_set1_ps(thr);
-    let v0 = _mm512_min_ps(_mm512_mul_ps(v0, scale), t);
-    let v1 = _mm512_min_ps(_mm512_mul_ps(v1, scale), t);
-    let v2 = _mm512_min_ps(_mm512_mul_ps(v2, scale), t);
-    let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 1e-3));
-    _mm512_mask_storeu_ps(p, m0, _mm512_mul_ps(v0, scale));
-    _mm512_mask_storeu_ps(p.add(16.min(n)), m1, _mm512_mul_ps(v1, scale));
-    _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let n = h.len();
+        let p = h.as_mut_ptr();
+        let mask = |i: usize| -> __mmask16 {
+            let k = n.saturating_sub(16 * i).min(16);
+            ((1u32 << k) - 1) as __mmask16
+        };
+        let (m0, m1, m2) = (mask(0), mask(1), mask(2));
+        let v0 = _mm512_maskz_loadu_ps(m0, p);
+        let v1 = _mm512_maskz_loadu_ps(m1, p.add(16.min(n)));
+        let v2 = _mm512_maskz_loadu_ps(m2, p.add(32.min(n)));
+        let sq = |a: __m512, b: __m512, c: __m512| {
+            _mm512_reduce_add_ps(_mm512_fmadd_ps(
+                c,
+                c,
+                _mm512_fmadd_ps(b, b, _mm512_mul_ps(a, a)),
+            ))
+        };
+        let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 0.1 * n as f32));
+        let t = _mm512_set1_ps(thr);
+        let v0 = _mm512_min_ps(_mm512_mul_ps(v0, scale), t);
+        let v1 = _mm512_min_ps(_mm512_mul_ps(v1, scale), t);
+        let v2 = _mm512_min_ps(_mm512_mul_ps(v2, scale), t);
+        let scale = _mm512_set1_ps(1.0 / (sq(v0, v1, v2).sqrt() + 1e-3));
+        _mm512_mask_storeu_ps(p, m0, _mm512_mul_ps(v0, scale));
+        _mm512_mask_storeu_ps(p.add(16.min(n)), m1, _mm512_mul_ps(v1, scale));
+        _mm512_mask_storeu_ps(p.add(32.min(n)), m2, _mm512_mul_ps(v2, scale));
+    }
 }
 
 /// The gamma-corrected source rows above, at and below the current one (`nch` planes each).
@@ -1090,38 +1126,42 @@ unsafe fn grad_bin_avx512(
     q0: &mut [u32],
     q1: &mut [u32],
 ) {
-    use std::arch::x86_64::*;
-    let nch = cur.len();
-    let k16 = Bin16::new(angle_scale, nbins);
-    let grad = |c: usize, k: usize| {
-        let (p, q, n) = (prev[c].as_ptr(), cur[c].as_ptr(), next[c].as_ptr());
-        let dx = _mm512_sub_ps(_mm512_loadu_ps(q.add(k + 2)), _mm512_loadu_ps(q.add(k)));
-        let dy = _mm512_sub_ps(_mm512_loadu_ps(n.add(k + 1)), _mm512_loadu_ps(p.add(k + 1)));
-        let m = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
-        (dx, dy, m)
-    };
-    let mut k = 0;
-    while k < n16 {
-        let (mut x, mut y, mut m) = grad(0, k);
-        if nch == 3 {
-            // OpenCV's SIMD rule: R against G (G wins ties), the winner against B (B wins ties).
-            let (gx, gy, gm) = grad(1, k);
-            let (bx, by, bm) = grad(2, k);
-            let r_wins = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, gm);
-            x = _mm512_mask_blend_ps(r_wins, gx, x);
-            y = _mm512_mask_blend_ps(r_wins, gy, y);
-            m = _mm512_mask_blend_ps(r_wins, gm, m);
-            let top = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, bm);
-            x = _mm512_mask_blend_ps(top, bx, x);
-            y = _mm512_mask_blend_ps(top, by, y);
-            m = _mm512_mask_blend_ps(top, bm, m);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let nch = cur.len();
+        let k16 = Bin16::new(angle_scale, nbins);
+        let grad = |c: usize, k: usize| {
+            let (p, q, n) = (prev[c].as_ptr(), cur[c].as_ptr(), next[c].as_ptr());
+            let dx = _mm512_sub_ps(_mm512_loadu_ps(q.add(k + 2)), _mm512_loadu_ps(q.add(k)));
+            let dy = _mm512_sub_ps(_mm512_loadu_ps(n.add(k + 1)), _mm512_loadu_ps(p.add(k + 1)));
+            let m = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+            (dx, dy, m)
+        };
+        let mut k = 0;
+        while k < n16 {
+            let (mut x, mut y, mut m) = grad(0, k);
+            if nch == 3 {
+                // OpenCV's SIMD rule: R against G (G wins ties), the winner against B (B wins ties).
+                let (gx, gy, gm) = grad(1, k);
+                let (bx, by, bm) = grad(2, k);
+                let r_wins = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, gm);
+                x = _mm512_mask_blend_ps(r_wins, gx, x);
+                y = _mm512_mask_blend_ps(r_wins, gy, y);
+                m = _mm512_mask_blend_ps(r_wins, gm, m);
+                let top = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(m, bm);
+                x = _mm512_mask_blend_ps(top, bx, x);
+                y = _mm512_mask_blend_ps(top, by, y);
+                m = _mm512_mask_blend_ps(top, bm, m);
+            }
+            let (a, b, h, h1) = k16.votes(x, y, m);
+            _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
+            _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
+            _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
+            _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
+            k += 16;
         }
-        let (a, b, h, h1) = k16.votes(x, y, m);
-        _mm512_storeu_ps(g0.as_mut_ptr().add(k), a);
-        _mm512_storeu_ps(g1.as_mut_ptr().add(k), b);
-        _mm512_storeu_si512(q0.as_mut_ptr().add(k) as *mut _, h);
-        _mm512_storeu_si512(q1.as_mut_ptr().add(k) as *mut _, h1);
-        k += 16;
     }
 }
 

@@ -116,95 +116,104 @@ fn hline3(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vbmi")]
 unsafe fn hline3_avx512(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
-    use std::arch::x86_64::*;
-    let vp = v.as_ptr();
-    let op = out.as_mut_ptr();
-    // Word j of lane l <- weight l (lane-wise broadcast of 4 weights).
-    let widx = _mm512_set_epi64(
-        0x0003_0003_0003_0003,
-        0x0003_0003_0003_0003,
-        0x0002_0002_0002_0002,
-        0x0002_0002_0002_0002,
-        0x0001_0001_0001_0001,
-        0x0001_0001_0001_0001,
-        0,
-        0,
-    );
-    // Output byte 3l + c <- low byte of word c of lane l.
-    let mut pick = [0u8; 64];
-    for l in 0..4 {
-        for c in 0..3 {
-            pick[3 * l + c] = (16 * l + 2 * c) as u8;
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let vp = v.as_ptr();
+        let op = out.as_mut_ptr();
+        // Word j of lane l <- weight l (lane-wise broadcast of 4 weights).
+        let widx = _mm512_set_epi64(
+            0x0003_0003_0003_0003,
+            0x0003_0003_0003_0003,
+            0x0002_0002_0002_0002,
+            0x0002_0002_0002_0002,
+            0x0001_0001_0001_0001,
+            0x0001_0001_0001_0001,
+            0,
+            0,
+        );
+        // Output byte 3l + c <- low byte of word c of lane l.
+        let mut pick = [0u8; 64];
+        for l in 0..4 {
+            for c in 0..3 {
+                pick[3 * l + c] = (16 * l + 2 * c) as u8;
+            }
         }
-    }
-    let pick = _mm512_loadu_si512(pick.as_ptr() as *const _);
-    let lo8 = _mm512_set1_epi16(0xff);
-    let c256 = _mm512_set1_epi16(256);
-    let c128 = _mm512_set1_epi16(128);
-    let n = x0.len();
-    let mut x = 0;
-    while x + 4 <= n {
-        let ld =
-            |j: usize| _mm_loadu_si128(vp.add(*x0.get_unchecked(x + j) as usize) as *const __m128i);
-        let raw = _mm512_inserti32x4::<3>(
-            _mm512_inserti32x4::<2>(
-                _mm512_inserti32x4::<1>(_mm512_castsi128_si512(ld(0)), ld(1)),
-                ld(2),
-            ),
-            ld(3),
-        );
-        let q = _mm512_bsrli_epi128::<6>(raw);
-        let wq = _mm512_permutexvar_epi16(
-            widx,
-            _mm512_castsi128_si512(_mm_loadl_epi64(w1.as_ptr().add(x) as *const __m128i)),
-        );
-        let wp = _mm512_sub_epi16(c256, wq);
-        let a = _mm512_add_epi16(
-            _mm512_mullo_epi16(_mm512_srli_epi16::<8>(raw), wp),
-            _mm512_mullo_epi16(_mm512_srli_epi16::<8>(q), wq),
-        );
-        let b = _mm512_add_epi16(
-            _mm512_mullo_epi16(_mm512_and_si512(raw, lo8), wp),
-            _mm512_mullo_epi16(_mm512_and_si512(q, lo8), wq),
-        );
-        let r = _mm512_srli_epi16::<8>(_mm512_add_epi16(
-            _mm512_add_epi16(a, _mm512_srli_epi16::<8>(b)),
-            c128,
-        ));
-        let bytes = _mm512_permutexvar_epi8(pick, r);
-        // A plain 16-byte store (masked byte stores are slow) where its 4 spare bytes stay inside `out`: the
-        // next step overwrites them.
-        if 3 * x + 16 <= out.len() {
-            _mm_storeu_si128(op.add(3 * x) as *mut __m128i, _mm512_castsi512_si128(bytes));
-        } else {
-            _mm512_mask_storeu_epi8(op.add(3 * x) as *mut i8, 0xfff, bytes);
+        let pick = _mm512_loadu_si512(pick.as_ptr() as *const _);
+        let lo8 = _mm512_set1_epi16(0xff);
+        let c256 = _mm512_set1_epi16(256);
+        let c128 = _mm512_set1_epi16(128);
+        let n = x0.len();
+        let mut x = 0;
+        while x + 4 <= n {
+            let ld = |j: usize| {
+                _mm_loadu_si128(vp.add(*x0.get_unchecked(x + j) as usize) as *const __m128i)
+            };
+            let raw = _mm512_inserti32x4::<3>(
+                _mm512_inserti32x4::<2>(
+                    _mm512_inserti32x4::<1>(_mm512_castsi128_si512(ld(0)), ld(1)),
+                    ld(2),
+                ),
+                ld(3),
+            );
+            let q = _mm512_bsrli_epi128::<6>(raw);
+            let wq = _mm512_permutexvar_epi16(
+                widx,
+                _mm512_castsi128_si512(_mm_loadl_epi64(w1.as_ptr().add(x) as *const __m128i)),
+            );
+            let wp = _mm512_sub_epi16(c256, wq);
+            let a = _mm512_add_epi16(
+                _mm512_mullo_epi16(_mm512_srli_epi16::<8>(raw), wp),
+                _mm512_mullo_epi16(_mm512_srli_epi16::<8>(q), wq),
+            );
+            let b = _mm512_add_epi16(
+                _mm512_mullo_epi16(_mm512_and_si512(raw, lo8), wp),
+                _mm512_mullo_epi16(_mm512_and_si512(q, lo8), wq),
+            );
+            let r = _mm512_srli_epi16::<8>(_mm512_add_epi16(
+                _mm512_add_epi16(a, _mm512_srli_epi16::<8>(b)),
+                c128,
+            ));
+            let bytes = _mm512_permutexvar_epi8(pick, r);
+            // A plain 16-byte store (masked byte stores are slow) where its 4 spare bytes stay inside `out`: the
+            // next step overwrites them.
+            if 3 * x + 16 <= out.len() {
+                _mm_storeu_si128(op.add(3 * x) as *mut __m128i, _mm512_castsi512_si128(bytes));
+            } else {
+                _mm512_mask_storeu_epi8(op.add(3 * x) as *mut i8, 0xfff, bytes);
+            }
+            x += 4;
         }
-        x += 4;
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn hline3_sse41(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
-    use std::arch::x86_64::*;
-    let round = _mm_set1_epi32(1 << 15);
-    let vp = v.as_ptr();
-    let op = out.as_mut_ptr();
-    for (x, (&i, &b)) in x0.iter().zip(w1).enumerate() {
-        let raw = _mm_loadu_si128(vp.add(i as usize) as *const __m128i);
-        let lo = _mm_cvtepu16_epi32(raw); // p0 p1 p2 q0
-        let hi = _mm_cvtepu16_epi32(_mm_srli_si128::<8>(raw)); // q1 q2 . .
-        let q = _mm_alignr_epi8::<12>(hi, lo); // q0 q1 q2 .
-        let r = _mm_add_epi32(
-            _mm_add_epi32(
-                _mm_mullo_epi32(lo, _mm_set1_epi32(256 - b as i32)),
-                _mm_mullo_epi32(q, _mm_set1_epi32(b as i32)),
-            ),
-            round,
-        );
-        let r = _mm_srli_epi32::<16>(r);
-        let bytes = _mm_packus_epi16(_mm_packus_epi32(r, r), _mm_setzero_si128());
-        (op.add(3 * x) as *mut i32).write_unaligned(_mm_cvtsi128_si32(bytes));
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let round = _mm_set1_epi32(1 << 15);
+        let vp = v.as_ptr();
+        let op = out.as_mut_ptr();
+        for (x, (&i, &b)) in x0.iter().zip(w1).enumerate() {
+            let raw = _mm_loadu_si128(vp.add(i as usize) as *const __m128i);
+            let lo = _mm_cvtepu16_epi32(raw); // p0 p1 p2 q0
+            let hi = _mm_cvtepu16_epi32(_mm_srli_si128::<8>(raw)); // q1 q2 . .
+            let q = _mm_alignr_epi8::<12>(hi, lo); // q0 q1 q2 .
+            let r = _mm_add_epi32(
+                _mm_add_epi32(
+                    _mm_mullo_epi32(lo, _mm_set1_epi32(256 - b as i32)),
+                    _mm_mullo_epi32(q, _mm_set1_epi32(b as i32)),
+                ),
+                round,
+            );
+            let r = _mm_srli_epi32::<16>(r);
+            let bytes = _mm_packus_epi16(_mm_packus_epi32(r, r), _mm_setzero_si128());
+            (op.add(3 * x) as *mut i32).write_unaligned(_mm_cvtsi128_si32(bytes));
+        }
     }
 }
 

@@ -170,83 +170,91 @@ unsafe fn window_dots4_avx512(
     rows: &[&[f32]],
     off: [usize; 4],
 ) -> [f32; 4] {
-    use std::arch::x86_64::*;
-    let mut c = [_mm512_setzero_ps(); 4];
-    let tail = row_len % 16;
-    let tail_mask: __mmask16 = ((1u32 << tail) - 1) as __mmask16;
-    for (by, row) in rows.iter().enumerate() {
-        let wp = w.as_ptr().add(by * row_len);
-        let rp = row.as_ptr();
-        let p = [
-            rp.add(off[0]),
-            rp.add(off[1]),
-            rp.add(off[2]),
-            rp.add(off[3]),
-        ];
-        let mut k = 0;
-        while k + 16 <= row_len {
-            let wk = _mm512_loadu_ps(wp.add(k));
-            for i in 0..4 {
-                c[i] = _mm512_fmadd_ps(_mm512_loadu_ps(p[i].add(k)), wk, c[i]);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let mut c = [_mm512_setzero_ps(); 4];
+        let tail = row_len % 16;
+        let tail_mask: __mmask16 = ((1u32 << tail) - 1) as __mmask16;
+        for (by, row) in rows.iter().enumerate() {
+            let wp = w.as_ptr().add(by * row_len);
+            let rp = row.as_ptr();
+            let p = [
+                rp.add(off[0]),
+                rp.add(off[1]),
+                rp.add(off[2]),
+                rp.add(off[3]),
+            ];
+            let mut k = 0;
+            while k + 16 <= row_len {
+                let wk = _mm512_loadu_ps(wp.add(k));
+                for i in 0..4 {
+                    c[i] = _mm512_fmadd_ps(_mm512_loadu_ps(p[i].add(k)), wk, c[i]);
+                }
+                k += 16;
             }
-            k += 16;
-        }
-        if tail != 0 {
-            let wk = _mm512_maskz_loadu_ps(tail_mask, wp.add(k));
-            for i in 0..4 {
-                c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail_mask, p[i].add(k)), wk, c[i]);
+            if tail != 0 {
+                let wk = _mm512_maskz_loadu_ps(tail_mask, wp.add(k));
+                for i in 0..4 {
+                    c[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail_mask, p[i].add(k)), wk, c[i]);
+                }
             }
         }
+        [
+            _mm512_reduce_add_ps(c[0]),
+            _mm512_reduce_add_ps(c[1]),
+            _mm512_reduce_add_ps(c[2]),
+            _mm512_reduce_add_ps(c[3]),
+        ]
     }
-    [
-        _mm512_reduce_add_ps(c[0]),
-        _mm512_reduce_add_ps(c[1]),
-        _mm512_reduce_add_ps(c[2]),
-        _mm512_reduce_add_ps(c[3]),
-    ]
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn dot4_avx2(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
-    use std::arch::x86_64::*;
-    let n = w.len();
-    let n8 = n - n % 8;
-    let wp = w.as_ptr();
-    let ap = a.as_ptr();
-    let p = [
-        ap.add(off[0]),
-        ap.add(off[1]),
-        ap.add(off[2]),
-        ap.add(off[3]),
-    ];
-    let (mut c0, mut c1, mut c2, mut c3) = (
-        _mm256_setzero_ps(),
-        _mm256_setzero_ps(),
-        _mm256_setzero_ps(),
-        _mm256_setzero_ps(),
-    );
-    let mut k = 0;
-    while k < n8 {
-        let wk = _mm256_loadu_ps(wp.add(k));
-        c0 = _mm256_fmadd_ps(_mm256_loadu_ps(p[0].add(k)), wk, c0);
-        c1 = _mm256_fmadd_ps(_mm256_loadu_ps(p[1].add(k)), wk, c1);
-        c2 = _mm256_fmadd_ps(_mm256_loadu_ps(p[2].add(k)), wk, c2);
-        c3 = _mm256_fmadd_ps(_mm256_loadu_ps(p[3].add(k)), wk, c3);
-        k += 8;
-    }
-    let mut out = [0f32; 4];
-    for (i, c) in [c0, c1, c2, c3].into_iter().enumerate() {
-        let mut lanes = [0f32; 8];
-        _mm256_storeu_ps(lanes.as_mut_ptr(), c);
-        let mut t = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
-            + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
-        for j in n8..n {
-            t += *p[i].add(j) * *wp.add(j);
+    // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
+    // the slice bounds below are its documented preconditions), which is all the operations below rely on.
+    unsafe {
+        use std::arch::x86_64::*;
+        let n = w.len();
+        let n8 = n - n % 8;
+        let wp = w.as_ptr();
+        let ap = a.as_ptr();
+        let p = [
+            ap.add(off[0]),
+            ap.add(off[1]),
+            ap.add(off[2]),
+            ap.add(off[3]),
+        ];
+        let (mut c0, mut c1, mut c2, mut c3) = (
+            _mm256_setzero_ps(),
+            _mm256_setzero_ps(),
+            _mm256_setzero_ps(),
+            _mm256_setzero_ps(),
+        );
+        let mut k = 0;
+        while k < n8 {
+            let wk = _mm256_loadu_ps(wp.add(k));
+            c0 = _mm256_fmadd_ps(_mm256_loadu_ps(p[0].add(k)), wk, c0);
+            c1 = _mm256_fmadd_ps(_mm256_loadu_ps(p[1].add(k)), wk, c1);
+            c2 = _mm256_fmadd_ps(_mm256_loadu_ps(p[2].add(k)), wk, c2);
+            c3 = _mm256_fmadd_ps(_mm256_loadu_ps(p[3].add(k)), wk, c3);
+            k += 8;
         }
-        out[i] = t;
+        let mut out = [0f32; 4];
+        for (i, c) in [c0, c1, c2, c3].into_iter().enumerate() {
+            let mut lanes = [0f32; 8];
+            _mm256_storeu_ps(lanes.as_mut_ptr(), c);
+            let mut t = ((lanes[0] + lanes[4]) + (lanes[1] + lanes[5]))
+                + ((lanes[2] + lanes[6]) + (lanes[3] + lanes[7]));
+            for j in n8..n {
+                t += *p[i].add(j) * *wp.add(j);
+            }
+            out[i] = t;
+        }
+        out
     }
-    out
 }
 
 #[cfg(test)]
