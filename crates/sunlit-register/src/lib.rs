@@ -10,6 +10,8 @@
 //! - `denoise.rs`: [`denoise`] (range limits, IR masks, flying pixels) and [`TemporalFilter`].
 //! - `cloud.rs`: [`PointCloud`] encoded as PLY / PCD ([`CloudFormat`]) to bytes or any `Write`.
 //! - [`synth`]: scene renderer (planes, boxes, upright capsules) for ground-truth tests and the demo.
+//! - [`tof`]: ToF scenes with articulated people, plant rows, posters, walls and the sensor's faults (flying pixels,
+//!   range noise, dropouts, multipath), seeded random scene sets with ground truth, for the depth people detector.
 //!
 //! No IO, no printing: files are `sunlit-io`'s job.
 
@@ -20,6 +22,7 @@ mod jbu;
 mod registration;
 mod spec;
 pub mod synth;
+pub mod tof;
 
 pub use cloud::{CloudFormat, PointCloud};
 pub use denoise::{denoise, DenoiseOptions, DenoiseSpec, DenoiseStats, TemporalFilter};

@@ -121,19 +121,19 @@ pub struct RigFrame {
 
 const UP: Vec3 = [0.0, -1.0, 0.0];
 
-fn dot(a: Vec3, b: Vec3) -> f64 {
+pub(crate) fn dot(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn sub(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
-fn add(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn add(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
-fn scale(a: Vec3, s: f64) -> Vec3 {
+pub(crate) fn scale(a: Vec3, s: f64) -> Vec3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
-fn norm(a: Vec3) -> f64 {
+pub(crate) fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
 
@@ -145,7 +145,7 @@ struct Hit {
     normal: Vec3,
 }
 
-const T_MIN: f64 = 1e-6;
+pub(crate) const T_MIN: f64 = 1e-6;
 
 fn hit_plane(o: Vec3, d: Vec3, point: Vec3, n: Vec3) -> Option<(f64, Vec3)> {
     let den = dot(n, d);
@@ -156,7 +156,7 @@ fn hit_plane(o: Vec3, d: Vec3, point: Vec3, n: Vec3) -> Option<(f64, Vec3)> {
     (t > T_MIN).then_some((t, n))
 }
 
-fn hit_box(o: Vec3, d: Vec3, center: Vec3, half: Vec3, yaw: f64) -> Option<(f64, Vec3)> {
+pub(crate) fn hit_box(o: Vec3, d: Vec3, center: Vec3, half: Vec3, yaw: f64) -> Option<(f64, Vec3)> {
     // Rotation about the vertical (y) axis; local = R^T (p - c).
     let (s, c) = yaw.sin_cos();
     let to_local = |v: Vec3| [c * v[0] - s * v[2], v[1], s * v[0] + c * v[2]];
@@ -196,6 +196,11 @@ fn hit_box(o: Vec3, d: Vec3, center: Vec3, half: Vec3, yaw: f64) -> Option<(f64,
 fn hit_capsule(o: Vec3, d: Vec3, foot: Vec3, height: f64, r: f64) -> Option<(f64, Vec3)> {
     let a = add(foot, scale(UP, r));
     let b = add(foot, scale(UP, height - r));
+    hit_segment_capsule(o, d, a, b, r)
+}
+
+/// The nearest front hit of a capsule around segment `a`–`b` (radius `r`) and its outward normal.
+pub(crate) fn hit_segment_capsule(o: Vec3, d: Vec3, a: Vec3, b: Vec3, r: f64) -> Option<(f64, Vec3)> {
     let ba = sub(b, a);
     let oa = sub(o, a);
     let baba = dot(ba, ba);
