@@ -146,6 +146,21 @@ impl GroundPlane {
             add(scale(self.axis_z, g[1]), scale(self.normal, height)),
         )
     }
+    /// The weighted least-squares plane through `points` (camera frame; weights such as 1/σ²) with this plane's up
+    /// side: a per-frame correction of a known plane from its inliers. `None` when the points do not span a plane
+    /// or the camera would not be above it.
+    pub fn refit(&self, points: &[(Vec3, f64)]) -> Option<GroundPlane> {
+        let (n, d) = fit_plane(points)?;
+        let (n, d) = if dot(n, self.normal) < 0.0 {
+            (scale(n, -1.0), -d)
+        } else {
+            (n, d)
+        };
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        GroundPlane::from_normal_height(n, d).ok()
+    }
     /// A camera-frame covariance seen on the ground axes (2x2).
     pub fn project_cov(&self, c: &[[f64; 3]; 3]) -> [[f64; 2]; 2] {
         let e = [self.axis_x, self.axis_z];
@@ -732,6 +747,17 @@ mod tests {
             prop_assert!((g.height_of([0.0; 3]) - h).abs() < 1e-12);
             let o = g.to_ground([0.0; 3]);
             prop_assert!(o[0].abs() < 1e-12 && o[1].abs() < 1e-12);
+        }
+
+        #[test]
+        fn refit_recovers_a_plane_and_keeps_its_side(nx in -0.3..0.3f64, nz in -0.6..0.6f64, h in 0.5..2.5f64, tilt in -0.2..0.4f64) {
+            let truth = GroundPlane::from_normal_height([nx, -1.0, nz], h).unwrap();
+            let guess = GroundPlane::from_height_tilt(h * 0.9, tilt).unwrap();
+            let pts: Vec<(Vec3, f64)> = (0..40).map(|i| (truth.from_ground([(i % 5) as f64 - 2.0, (i / 5) as f64 + 1.0], 0.0), 1.0)).collect();
+            let g = guess.refit(&pts).unwrap();
+            for (a, b) in g.normal().iter().zip(truth.normal().iter()) { prop_assert!((a - b).abs() < 1e-9); }
+            prop_assert!((g.camera_height_m() - h).abs() < 1e-9);
+            prop_assert!(guess.refit(&pts[..2]).is_none());
         }
 
         #[test]

@@ -358,43 +358,49 @@ pub fn poster(foot: [f64; 2], height_m: f64, heading_rad: f64, lift_m: f64, mate
     )
 }
 
-/// A row of plants (foliage blobs on stems) from `from` to `to` on the ground, `height_m` tall, `depth_m` thick.
-pub fn plant_row(from: [f64; 2], to: [f64; 2], height_m: f64, depth_m: f64, rng: &mut Rng) -> Item {
+/// A row of plants (leaf clusters on stems) from `from` to `to` on the ground, `height_m` tall, `depth_m` thick;
+/// one item per 0.8 m so rays only test the leaves near them.
+pub fn plant_row(from: [f64; 2], to: [f64; 2], height_m: f64, depth_m: f64, rng: &mut Rng) -> Vec<Item> {
     let (dx, dz) = (to[0] - from[0], to[1] - from[1]);
     let len = (dx * dx + dz * dz).sqrt().max(1e-3);
     let (ax, az) = (dx / len, dz / len);
     let (nx, nz) = (-az, ax);
-    let mut parts = Vec::new();
-    let blobs = (len * 22.0 * height_m.max(0.3)).ceil() as usize;
-    for _ in 0..blobs {
-        let a = rng.range(0.0, len);
-        let across = rng.range(-0.5, 0.5) * depth_m;
-        let r = rng.range(0.07, 0.2) * (0.6 + 0.4 * height_m.min(2.0));
-        // Denser near the top: leaves hang from the top wire in greenhouse rows.
-        let up = rng.range(0.15, 1.0).sqrt() * (height_m - r).max(r);
-        let albedo = rng.range(0.3, 0.65);
-        let g = rng.range(90.0, 170.0) as u8;
-        parts.push((
-            Prim::Sphere {
-                center: [from[0] + ax * a + nx * across, -up, from[1] + az * a + nz * across],
-                radius: r,
-            },
-            TofMaterial::cloth(albedo, [40, g, 35], 0.01),
-        ));
+    let segments = (len / 0.8).ceil() as usize;
+    let seg = len / segments as f64;
+    let mut items = Vec::with_capacity(segments);
+    for s in 0..segments {
+        let mut parts = Vec::new();
+        let leaves = (seg * 70.0 * height_m.max(0.3) * depth_m.max(0.2) / 0.6).ceil() as usize;
+        for _ in 0..leaves {
+            let a = s as f64 * seg + rng.range(0.0, seg);
+            let across = rng.range(-0.5, 0.5) * depth_m;
+            let r = rng.range(0.04, 0.11);
+            // Denser near the top, as leaves hanging from a top wire.
+            let up = rng.range(0.1, 1.0).powf(0.6) * (height_m - r).max(r);
+            let albedo = rng.range(0.3, 0.65);
+            let g = rng.range(90.0, 170.0) as u8;
+            parts.push((
+                Prim::Sphere {
+                    center: [from[0] + ax * a + nx * across, -up, from[1] + az * a + nz * across],
+                    radius: r,
+                },
+                TofMaterial::cloth(albedo, [40, g, 35], 0.006),
+            ));
+        }
+        for k in 0..2 {
+            let a = s as f64 * seg + (k as f64 + 0.5) * seg / 2.0;
+            parts.push((
+                Prim::Cylinder {
+                    base: [from[0] + ax * a, 0.0, from[1] + az * a],
+                    height: height_m * 0.9,
+                    radius: 0.015,
+                },
+                TofMaterial::new(0.35, [70, 90, 40]),
+            ));
+        }
+        items.push(Item::new(ItemKind::Plant, parts));
     }
-    let stems = (len / 0.5).ceil() as usize;
-    for k in 0..stems {
-        let a = (k as f64 + 0.5) * len / stems as f64;
-        parts.push((
-            Prim::Cylinder {
-                base: [from[0] + ax * a, 0.0, from[1] + az * a],
-                height: height_m * 0.9,
-                radius: 0.015,
-            },
-            TofMaterial::new(0.35, [70, 90, 40]),
-        ));
-    }
-    Item::new(ItemKind::Plant, parts)
+    items
 }
 
 /// A thin upright pole.

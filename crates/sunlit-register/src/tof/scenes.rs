@@ -161,7 +161,7 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
         rng.range(-5.0, 15.0f64).to_radians(),
         rng.range(-3.0, 3.0f64).to_radians(),
     )?;
-    let sun = rng.range(0.7, 2.5);
+    let sun = rng.range(0.7, 2.0);
     let d = TofEffects::default();
     let effects = TofEffects {
         noise_a_m: d.noise_a_m * sun,
@@ -198,8 +198,10 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
             let aisle = rng.range(0.9, 1.6);
             let h = rng.range(0.8, 2.0);
             for side in [-1.0, 1.0] {
-                let row = body::plant_row([side * aisle / 2.0 + side * 0.3, 0.3], [side * aisle / 2.0 + side * 0.3, 12.0], h, 0.6, &mut rng);
-                scene.add(row);
+                let x = side * (aisle / 2.0 + 0.3);
+                for it in body::plant_row([x, 0.3], [x, 12.0], h, 0.6, &mut rng) {
+                    scene.add(it);
+                }
             }
             let p = [rng.range(-0.15, 0.15), rng.range(0.6, 1.6)];
             place(&mut rng, &mut scene, &mut taken, p, false);
@@ -267,7 +269,10 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
             let x0 = rng.range(-1.5, 0.5);
             for k in 0..n_rows {
                 let x = x0 + k as f64 * spacing;
-                scene.add(body::plant_row([x, 1.0], [x, 10.0], h * rng.range(0.85, 1.15), 0.6, &mut rng));
+                let hr = h * rng.range(0.85, 1.15);
+                for it in body::plant_row([x, 1.0], [x, 10.0], hr, 0.6, &mut rng) {
+                    scene.add(it);
+                }
                 // A worker at the row's edge, touching the plants.
                 if rng.chance(0.8) {
                     let side = if rng.chance(0.5) { -1.0 } else { 1.0 };
@@ -292,7 +297,10 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
             }
             if rng.chance(0.5) {
                 let x = rng.range(-2.0, 2.0);
-                scene.add(body::plant_row([x, 1.5], [x + rng.range(-1.0, 1.0), 9.0], rng.range(0.5, 2.0), 0.6, &mut rng));
+                let (x1, hr) = (x + rng.range(-1.0, 1.0), rng.range(0.5, 2.0));
+                for it in body::plant_row([x, 1.5], [x1, 9.0], hr, 0.6, &mut rng) {
+                    scene.add(it);
+                }
             }
             add_negatives(&mut rng, &mut scene, &rig, &mut taken, true);
         }

@@ -1,0 +1,186 @@
+//! Precision and recall of the depth people detector on generated ToF scenes (and, with `--pcl`, of PCL's
+//! ground-based people detector on the same frames), by range band and visibility.
+//!
+//! ```text
+//! cargo run --release -p sunlit-depth --example depth_eval -- --set 2 --frames 350
+//!     [--estimate-ground] [--pcl target/pcl-peer/pcl_people] [--dump DIR] [--verbose]
+//! ```
+//! Set 1 is the development set (tuning), set 2 the held-out set (RESULTS.md).
+
+#[path = "../tests/common/eval.rs"]
+mod eval;
+#[path = "../tests/common/peer.rs"]
+mod peer;
+
+use eval::*;
+use std::path::PathBuf;
+use sunlit_depth::{DepthDetector, DepthDetectorSpec};
+
+struct Args {
+    set: u64,
+    frames: usize,
+    estimate: bool,
+    pcl: Option<PathBuf>,
+    dump: Option<PathBuf>,
+    verbose: bool,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        set: 1,
+        frames: 140,
+        estimate: false,
+        pcl: None,
+        dump: None,
+        verbose: false,
+    };
+    let v: Vec<String> = std::env::args().skip(1).collect();
+    let mut i = 0;
+    while i < v.len() {
+        let val = |i: usize| v.get(i + 1).cloned().unwrap_or_else(|| panic!("{} needs a value", v[i]));
+        match v[i].as_str() {
+            "--set" => {
+                a.set = val(i).parse().expect("--set N");
+                i += 1;
+            }
+            "--frames" => {
+                a.frames = val(i).parse().expect("--frames N");
+                i += 1;
+            }
+            "--estimate-ground" => a.estimate = true,
+            "--pcl" => {
+                a.pcl = Some(val(i).into());
+                i += 1;
+            }
+            "--dump" => {
+                a.dump = Some(val(i).into());
+                i += 1;
+            }
+            "--verbose" => a.verbose = true,
+            other => panic!("unknown argument {other}"),
+        }
+        i += 1;
+    }
+    a
+}
+
+fn pct(x: f64) -> String {
+    if x.is_nan() {
+        "–".into()
+    } else {
+        format!("{:.1} %", 100.0 * x)
+    }
+}
+
+fn print_table(name: &str, t: &Tally) {
+    println!("\n{name}: {} frames, recall {}, precision {}, false people / frame {:.3} (person-free frames: {:.3} over {})",
+        t.frames, pct(t.recall()), pct(t.precision()), t.fp as f64 / t.frames.max(1) as f64,
+        t.empty_fp as f64 / t.empty_frames.max(1) as f64, t.empty_frames);
+    println!("| {name} | people | recall | detections | precision |");
+    println!("|---|---|---|---|---|");
+    for (b, (_, _, label)) in BANDS.iter().enumerate() {
+        println!("| {label} | {} | {} | {} | {} |", t.gt_band[b], pct(ratio(t.tp_band[b], t.gt_band[b])),
+            t.det_band[b], pct(ratio(t.dtp_band[b], t.det_band[b])));
+    }
+    for (v, vis) in VIS.iter().enumerate() {
+        println!("| {} | {} | {} | {} | {} |", vis.name(), t.gt_vis[v], pct(ratio(t.tp_vis[v], t.gt_vis[v])),
+            t.det_vis[v], pct(ratio(t.dtp_vis[v], t.det_vis[v])));
+    }
+    println!("| touching someone or something | {} | {} | | |", t.touching.1, pct(ratio(t.touching.0, t.touching.1)));
+    println!("| children | {} | {} | | |", t.children.1, pct(ratio(t.children.0, t.children.1)));
+    for (sit, tp, gt, fp) in &t.by_situation {
+        println!("| situation {} | {gt} | {} | false {fp} | |", sit.name(), pct(ratio(*tp, *gt)));
+    }
+}
+
+fn main() {
+    let a = args();
+    let cam = kinect2();
+    let det = DepthDetector::new(DepthDetectorSpec::default(), &cam).unwrap();
+    let mut ours = Tally::default();
+    let mut pcl = Tally::default();
+    let mut pcl_geom = Tally::default();
+    let mut times = Vec::new();
+    let dir = std::env::temp_dir().join(format!("sunlit-depth-eval-{}", std::process::id()));
+    let mut files = Vec::new();
+    let mut kept = Vec::new();
+    for i in 0..a.frames {
+        let r = render(&cam, a.set, i);
+        let t0 = std::time::Instant::now();
+        let out = det.detect(&r.frame.depth, (!a.estimate).then_some(&r.plane)).unwrap();
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+        let dets: Vec<Det> = out.candidates.iter().map(Det::from_candidate).collect();
+        let s = score_frame(&r.frame.people, &dets, &r.plane, 0.0, 0.5);
+        ours.add(&s, &r.plane, Some(r.generated.situation));
+        if a.verbose {
+            let missed: Vec<String> = s.people.iter().filter(|p| p.1 && p.2.is_none())
+                .map(|p| format!("{:.2}m {} h{:.2}{}", p.0.distance_m, p.0.visibility.name(), p.0.placement.height_m,
+                    if p.0.placement.touching { " touching" } else { "" })).collect();
+            let fps: Vec<String> = s.dets.iter().filter(|d| d.1.is_none()).map(|d| {
+                let g = r.plane.to_ground(d.0.camera_m);
+                format!("({:.2},{:.2}) c{:.2}", g[0], g[1], d.0.score)
+            }).collect();
+            if !missed.is_empty() || !fps.is_empty() {
+                println!("frame {i} {} {:?}: missed [{}] false [{}]", r.generated.situation.name(), out.status,
+                    missed.join("; "), fps.join("; "));
+                if a.verbose {
+                    let all = DepthDetector::new(
+                        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+                        &cam,
+                    )
+                    .unwrap()
+                    .detect(&r.frame.depth, (!a.estimate).then_some(&r.plane))
+                    .unwrap();
+                    for p in s.people.iter().filter(|p| p.1 && p.2.is_none()) {
+                        let tg = r.plane.to_ground(p.0.torso_camera_m);
+                        println!("  missed at ({:.2},{:.2}):", tg[0], tg[1]);
+                        for c in all.candidates.iter().filter(|c| ((c.ground_m[0] - tg[0]).powi(2) + (c.ground_m[1] - tg[1]).powi(2)).sqrt() < 0.8) {
+                            println!("    near g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
+                                c.ground_m[0], c.ground_m[1], c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m,
+                                c.points, c.head_out, c.legs_out, c.scores, c.measures);
+                        }
+                    }
+                }
+                if a.verbose && std::env::var("ALL").is_ok() {
+                    for c in &out.candidates {
+                        println!("    cand g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
+                            c.ground_m[0], c.ground_m[1], c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m,
+                            c.points, c.head_out, c.legs_out, c.scores, c.measures);
+                    }
+                }
+            }
+        }
+        if let Some(d) = &a.dump {
+            std::fs::create_dir_all(d).unwrap();
+            peer::write_depth_png(&d.join(format!("{i:04}.png")), &r.frame.depth, &out.candidates);
+        }
+        if a.pcl.is_some() {
+            std::fs::create_dir_all(&dir).unwrap();
+            let f = dir.join(format!("{i:04}.slrgbd"));
+            std::fs::write(&f, peer::encode_frame(&r.frame.depth, &r.frame.color, &cam, &r.plane)).unwrap();
+            files.push(f);
+            kept.push(r);
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    println!("sunlit-depth: median {:.2} ms / frame (p90 {:.2}) over {} frames, ground {}",
+        times[times.len() / 2], times[times.len() * 9 / 10], times.len(),
+        if a.estimate { "estimated" } else { "given" });
+    print_table("sunlit-depth", &ours);
+    if let Some(p) = &a.pcl {
+        let results = peer::run_pcl(p, &files);
+        let mut ptimes = Vec::new();
+        for (r, (ms, dets)) in kept.iter().zip(&results) {
+            ptimes.push(*ms);
+            let s = score_frame(&r.frame.people, dets, &r.plane, -1.5, 0.5);
+            pcl.add(&s, &r.plane, Some(r.generated.situation));
+            let s = score_frame(&r.frame.people, dets, &r.plane, f64::NEG_INFINITY, 0.5);
+            pcl_geom.add(&s, &r.plane, Some(r.generated.situation));
+        }
+        ptimes.sort_by(f64::total_cmp);
+        println!("\nPCL: median {:.2} ms / frame", ptimes[ptimes.len() / 2]);
+        print_table("PCL (HOG confidence > -1.5)", &pcl);
+        print_table("PCL clusters (no HOG threshold)", &pcl_geom);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
