@@ -141,6 +141,14 @@ fn main() {
                         }
                     }
                 }
+                for (d, m, _) in &s.dets {
+                    if m.is_some() { continue; }
+                    if let Some(c) = out.candidates.iter().find(|c| c.camera_m == d.camera_m) {
+                        println!("  FALSE g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
+                            c.ground_m[0], c.ground_m[1], c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m,
+                            c.points, c.head_out, c.legs_out, c.scores, c.measures);
+                    }
+                }
                 if a.verbose && std::env::var("ALL").is_ok() {
                     for c in &out.candidates {
                         println!("    cand g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
@@ -150,9 +158,33 @@ fn main() {
                 }
             }
         }
+        if let Ok(csv) = std::env::var("CSV") {
+            use std::io::Write;
+            let all = DepthDetector::new(
+                DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+                &cam,
+            )
+            .unwrap()
+            .detect(&r.frame.depth, (!a.estimate).then_some(&r.plane))
+            .unwrap();
+            let dets: Vec<Det> = all.candidates.iter().map(Det::from_candidate).collect();
+            let sa = score_frame(&r.frame.people, &dets, &r.plane, f64::NEG_INFINITY, 0.5);
+            let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&csv).unwrap();
+            for (c, (_, m, ign)) in all.candidates.iter().zip(&sa.dets) {
+                let label = if *ign { "ign" } else if m.is_some() { "tp" } else { "fp" };
+                let me = c.measures;
+                let sc = c.scores;
+                writeln!(f, "{i},{},{label},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{},{:.3},{:.3},{:.3},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}",
+                    r.generated.situation.name(), c.confidence, c.range_m, c.top_m, c.bottom_m, c.width_m, c.thickness_m, c.points,
+                    c.head_out as u8, c.legs_out as u8, me.head_width_m.unwrap_or(-1.0), me.shoulder_width_m.unwrap_or(-1.0),
+                    me.head_drop_m.unwrap_or(-1.0), me.relief_m, me.noise_m, me.attached_share, me.continued_share,
+                    sc.height, sc.width, sc.head_shoulders, sc.relief, sc.grounded, sc.support).unwrap();
+            }
+        }
         if let Some(d) = &a.dump {
             std::fs::create_dir_all(d).unwrap();
-            peer::write_depth_png(&d.join(format!("{i:04}.png")), &r.frame.depth, &out.candidates);
+            let marks: Vec<[f64; 2]> = r.frame.people.iter().filter_map(|p| cam.project(p.torso_camera_m)).collect();
+            peer::write_depth_png(&d.join(format!("{i:04}.png")), &r.frame.depth, &out.candidates, &marks);
         }
         if a.pcl.is_some() {
             std::fs::create_dir_all(&dir).unwrap();

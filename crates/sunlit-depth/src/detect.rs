@@ -378,13 +378,11 @@ impl DepthDetector {
                 if part.len() < 8 {
                     continue;
                 }
-                for (head, group) in ctx.split_at_heads(&mut grid, &cells, &part) {
-                    if let Some(c) = ctx.evaluate(&head, &group, &part) {
-                        if c.confidence >= o.min_confidence {
-                            out.push(c);
-                        }
-                    }
-                }
+                let mut groups = ctx.split_at_heads(&mut grid, &cells, &part);
+                let mut evals: Vec<Option<DepthCandidate>> =
+                    groups.iter().map(|(h, g)| ctx.evaluate(h, g, &part)).collect();
+                ctx.merge_fragments(&mut groups, &mut evals, &part);
+                out.extend(evals.into_iter().flatten().filter(|c| c.confidence >= o.min_confidence));
             }
         }
         out.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
@@ -752,10 +750,16 @@ impl Ctx<'_> {
             if !wall {
                 break;
             }
-            let mut drop = line_inliers(m, n, 0.03);
-            drop.sort_unstable();
+            // Remove the wall and what lies behind it within the band, but in front only what its own noise puts
+            // there: a person touching the wall keeps the body that stands out of it.
+            let toward = if m[0] * n[0] + m[1] * n[1] > 0.0 { -1.0 } else { 1.0 };
+            let front = 0.02 + 1.5 * sig;
             let before = members.len();
-            members.retain(|k| drop.binary_search(k).is_err());
+            members.retain(|&k| {
+                let g = self.g(k);
+                let d = toward * ((g[0] - m[0]) * n[0] + (g[1] - m[1]) * n[1]);
+                !(d <= front && d >= -(tol(k) + 0.05))
+            });
             removed |= members.len() < before;
         }
         removed
@@ -775,45 +779,12 @@ impl Ctx<'_> {
         }
         let mut order: Vec<(u32, f32)> = used.iter().map(|&c| (c, grid.top[c as usize])).collect();
         order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        // Local tops: no higher cell (ties: an earlier one) within the local radius. The radius is below the
-        // separation of two touching people's heads and above a head's half width plus a shoulder, so a shoulder
-        // or a raised arm next to its own head is never a head.
-        for &(c, top) in &order {
-            grid.top[c as usize] = top;
-        }
-        let r_local = (0.25 / grid.c).round() as i64;
-        let is_top = |c: u32, top: f32| -> bool {
-            let (cx, cz) = ((c as usize % grid.nx) as i64, (c as usize / grid.nx) as i64);
-            for dz in -r_local..=r_local {
-                for dx in -r_local..=r_local {
-                    if dx * dx + dz * dz > r_local * r_local || (dx == 0 && dz == 0) {
-                        continue;
-                    }
-                    let (x, z) = (cx + dx, cz + dz);
-                    if x < 0 || z < 0 || x >= grid.nx as i64 || z >= grid.nz as i64 {
-                        continue;
-                    }
-                    let c2 = (z as usize * grid.nx + x as usize) as u32;
-                    let t2 = grid.top[c2 as usize];
-                    if t2 > top || (t2 == top && c2 < c) {
-                        return false;
-                    }
-                }
-            }
-            true
-        };
-        let tops: Vec<(u32, f32)> = order
-            .iter()
-            .take_while(|(_, t)| *t as f64 >= 0.6)
-            .filter(|&&(c, t)| is_top(c, t))
-            .copied()
-            .collect();
         for &c in &used {
             grid.top[c as usize] = f32::NEG_INFINITY;
         }
         let mut heads: Vec<Head> = Vec::new();
-        for &(c, top) in &tops {
-            if heads.len() >= 40 {
+        for &(c, top) in &order {
+            if (top as f64) < 0.6 || heads.len() >= 40 {
                 break;
             }
             let g = grid.center(c);
@@ -857,6 +828,44 @@ impl Ctx<'_> {
             }
         }
         heads.into_iter().zip(groups).filter(|(_, g)| !g.is_empty()).collect()
+    }
+
+    /// A "head" on a shoulder, a raised arm or a carried crate takes part of its person away; lowest first, each
+    /// group joins the nearest taller head within reach when together they make a better candidate than that
+    /// head alone.
+    fn merge_fragments(&self, groups: &mut [(Head, Vec<u32>)], evals: &mut [Option<DepthCandidate>], part: &[u32]) {
+        let o = self.det.spec.options();
+        let reach = o.body_radius_m + 0.15;
+        let mut order: Vec<usize> = (0..groups.len()).collect();
+        order.sort_by(|&a, &b| groups[a].0.top.total_cmp(&groups[b].0.top));
+        for &i in &order {
+            if groups[i].1.is_empty() {
+                continue;
+            }
+            let hi = groups[i].0;
+            let target = (0..groups.len())
+                .filter(|&j| j != i && !groups[j].1.is_empty() && groups[j].0.top > hi.top)
+                .map(|j| {
+                    let h = groups[j].0;
+                    (j, (h.g[0] - hi.g[0]).powi(2) + (h.g[1] - hi.g[1]).powi(2))
+                })
+                .filter(|&(_, d)| d <= reach * reach)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((j, _)) = target else { continue };
+            let mut union = groups[j].1.clone();
+            union.extend_from_slice(&groups[i].1);
+            let merged = self.evaluate(&groups[j].0, &union, part);
+            let base = evals[j].map_or(0.0, |c| c.confidence);
+            let own = evals[i].map_or(0.0, |c| c.confidence);
+            if let Some(m) = merged {
+                if m.confidence > base && (own < o.min_confidence || m.confidence > own) {
+                    groups[j].1 = union;
+                    evals[j] = Some(m);
+                    groups[i].1.clear();
+                    evals[i] = None;
+                }
+            }
+        }
     }
 
     /// Gates one head's points by what is visible of them; `None` when they cannot be measured.
@@ -949,7 +958,7 @@ impl Ctx<'_> {
             measures.shoulder_width_m = w_sh;
             let shape = match (w_head, w_sh) {
                 (Some(a), Some(b)) => {
-                    logistic((b / a - 1.2) / 0.1) * logistic((0.4 - a) / 0.03) * logistic((a - 0.08) / 0.02)
+                    logistic((b / a - 1.1) / 0.08) * logistic((0.4 - a) / 0.03) * logistic((a - 0.08) / 0.02)
                 }
                 _ => 0.3,
             };
@@ -966,10 +975,16 @@ impl Ctx<'_> {
         };
         let rms = relief_rms(group.iter().map(|&k| (lat(k), self.pts[k as usize].h as f64, rad(k))));
         measures.relief_m = rms;
-        // The shape's own relief (noise removed) against 1.5 cm; where the noise hides shapes that small, no say.
-        let shape_relief = (rms * rms - sigma * sigma).max(0.0).sqrt();
-        let seen = logistic((0.03 - sigma) / 0.008);
-        let relief = seen * logistic((shape_relief - 0.015) / 0.005) + (1.0 - seen) * 0.5;
+        // The shape's own relief is the variance left after the noise's: a board has none. Judged against its
+        // standard error (sample variance and noise estimate, ~2.6 σ²/√n), so noisy, sparse views say little.
+        let excess = rms * rms - sigma * sigma;
+        let se = (3.0 * sigma * sigma / (n as f64).sqrt()).max(8e-5);
+        let shape_relief = excess.max(0.0).sqrt();
+        // ... and a person is not a deep tangle either (a plant row, a bush): at most ~15 cm of relief, at most
+        // ~0.6 m of visible depth.
+        let relief = logistic((excess - 0.02 * 0.02) / se)
+            * logistic((0.17 - shape_relief) / 0.02)
+            * logistic((0.65 - thickness) / 0.06);
         // Grounded: a person's lowest visible point is near the ground, or their lower part is cut by the image
         // bottom or hidden by something nearer or by missing depth; a thing hanging in the air with ground seen
         // right under it is not a person.
@@ -1077,36 +1092,48 @@ impl Ctx<'_> {
     }
 }
 
-/// RMS residual of `depth` after the least-squares plane `depth ≈ a·lat + b·height + c`: how far from flat.
+/// Robust spread (1.4826 · median absolute residual) of `depth` about its plane `depth ≈ a·lat + b·height + c`,
+/// fitted by least squares twice, the second time without the points beyond 3 spreads (edge pixels): how far from
+/// flat the points are.
 fn relief_rms(v: impl Iterator<Item = (f64, f64, f64)>) -> f64 {
     let pts: Vec<(f64, f64, f64)> = v.collect();
-    let n = pts.len() as f64;
-    if n < 4.0 {
+    if pts.len() < 4 {
         return 0.0;
     }
-    let m = pts.iter().fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
-    let m = (m.0 / n, m.1 / n, m.2 / n);
-    let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for p in &pts {
-        let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
-        sxx += x * x;
-        sxy += x * y;
-        syy += y * y;
-        sxd += x * d;
-        syd += y * d;
-    }
-    let det = sxx * syy - sxy * sxy;
-    let (a, b) = if det.abs() > 1e-12 {
-        ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
-    } else {
-        (0.0, 0.0)
+    let fit = |keep: &dyn Fn(&(f64, f64, f64)) -> bool| -> Option<(f64, f64, f64, (f64, f64, f64))> {
+        let sel: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| keep(p)).collect();
+        let n = sel.len() as f64;
+        if n < 4.0 {
+            return None;
+        }
+        let m = sel.iter().fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
+        let m = (m.0 / n, m.1 / n, m.2 / n);
+        let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in &sel {
+            let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
+            sxx += x * x;
+            sxy += x * y;
+            syy += y * y;
+            sxd += x * d;
+            syd += y * d;
+        }
+        let det = sxx * syy - sxy * sxy;
+        let (a, b) = if det.abs() > 1e-12 {
+            ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
+        } else {
+            (0.0, 0.0)
+        };
+        let mut r: Vec<f64> = pts
+            .iter()
+            .map(|p| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs())
+            .collect();
+        let spread = 1.4826 * quantile(&mut r, 0.5);
+        Some((a, b, spread, m))
     };
-    let rss: f64 = pts
-        .iter()
-        .map(|p| {
-            let r = (p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1);
-            r * r
-        })
-        .sum();
-    (rss / n).sqrt()
+    let Some((a, b, s1, m)) = fit(&|_| true) else {
+        return 0.0;
+    };
+    let lim = 3.0 * s1.max(1e-4);
+    let inside = |p: &(f64, f64, f64)| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs() <= lim;
+    fit(&inside).map_or(s1, |f| f.2)
 }

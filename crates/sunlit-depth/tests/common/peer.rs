@@ -85,7 +85,7 @@ pub fn run_pcl(peer: &Path, files: &[PathBuf]) -> Vec<(f64, Vec<Det>)> {
 }
 
 /// Depth as grey (near bright) with each candidate's visible box (green) and body box (red).
-pub fn write_depth_png(path: &Path, depth: &Image<DepthMm>, cands: &[DepthCandidate]) {
+pub fn write_depth_png(path: &Path, depth: &Image<DepthMm>, cands: &[DepthCandidate], marks: &[[f64; 2]]) {
     let (w, h) = depth.size();
     let mut img = image::RgbImage::new(w as u32, h as u32);
     for y in 0..h {
@@ -116,6 +116,9 @@ pub fn write_depth_png(path: &Path, depth: &Image<DepthMm>, cands: &[DepthCandid
     for c in cands {
         rect(&c.body_box, [230, 40, 40]);
         rect(&c.visible_box, [40, 220, 40]);
+    }
+    for m in marks {
+        rect(&sunlit_core::BBox::new(m[0] - 4.0, m[1] - 4.0, 8.0, 8.0), [40, 80, 255]);
     }
     img.save(path).unwrap();
 }
