@@ -11,6 +11,8 @@
 mod eval;
 #[path = "../tests/common/peer.rs"]
 mod peer;
+#[path = "../tests/common/real.rs"]
+mod real;
 
 use eval::*;
 use std::path::PathBuf;
@@ -23,6 +25,7 @@ struct Args {
     pcl: Option<PathBuf>,
     dump: Option<PathBuf>,
     verbose: bool,
+    real: bool,
 }
 
 fn args() -> Args {
@@ -33,6 +36,7 @@ fn args() -> Args {
         pcl: None,
         dump: None,
         verbose: false,
+        real: false,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -57,6 +61,7 @@ fn args() -> Args {
                 i += 1;
             }
             "--verbose" => a.verbose = true,
+            "--real" => a.real = true,
             other => panic!("unknown argument {other}"),
         }
         i += 1;
@@ -93,8 +98,58 @@ fn print_table(name: &str, t: &Tally) {
     }
 }
 
+/// The real person-free frames: our false people, and PCL's on the same frames and the plane we found.
+fn real_frames(a: &Args) {
+    let frames = real::frames().expect("../shared/data/rgbd-no-people");
+    let mut ours = 0;
+    let mut pcl_files = Vec::new();
+    let dir = std::env::temp_dir().join(format!("sunlit-depth-real-{}", std::process::id()));
+    for f in &frames {
+        let det = DepthDetector::new(DepthDetectorSpec::default(), &f.camera).unwrap();
+        let t0 = std::time::Instant::now();
+        let out = det.detect(&f.depth, None).unwrap();
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let all = DepthDetector::new(
+            DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+            &f.camera,
+        )
+        .unwrap()
+        .detect(&f.depth, out.ground.as_ref())
+        .unwrap();
+        println!("{}: {:?}, {:.1} ms (ground estimated), plane {:?}, {} candidates ({} below the threshold)",
+            f.name, out.status, ms, out.ground.map(|g| (g.camera_height_m(), g.tilt_rad().to_degrees())),
+            out.candidates.len(), all.candidates.len() - out.candidates.len());
+        for c in &all.candidates {
+            println!("    g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {}", c.ground_m[0], c.ground_m[1],
+                c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m, c.points);
+        }
+        ours += out.candidates.len();
+        if let Some(d) = &a.dump {
+            std::fs::create_dir_all(d).unwrap();
+            peer::write_depth_png(&d.join(format!("{}.png", f.name)), &f.depth, &all.candidates, &[]);
+        }
+        if a.pcl.is_some() {
+            std::fs::create_dir_all(&dir).unwrap();
+            let p = dir.join(format!("{}.slrgbd", f.name));
+            std::fs::write(&p, peer::encode_frame(&f.depth, &f.color, &f.camera, out.ground.as_ref().unwrap())).unwrap();
+            pcl_files.push(p);
+        }
+    }
+    println!("sunlit-depth: {ours} false people on {} frames ({:.3} per frame)", frames.len(), ours as f64 / frames.len() as f64);
+    if let Some(p) = &a.pcl {
+        let res = peer::run_pcl(p, &pcl_files);
+        let n15: usize = res.iter().map(|r| r.1.iter().filter(|d| d.score > -1.5).count()).sum();
+        let nall: usize = res.iter().map(|r| r.1.len()).sum();
+        println!("PCL: {n15} false people (confidence > -1.5) on {} frames ({:.3} per frame); {nall} clusters in all", frames.len(), n15 as f64 / frames.len() as f64);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 fn main() {
     let a = args();
+    if a.real {
+        return real_frames(&a);
+    }
     let cam = kinect2();
     let det = DepthDetector::new(DepthDetectorSpec::default(), &cam).unwrap();
     let mut ours = Tally::default();

@@ -89,7 +89,7 @@ pub struct ShapeScores {
     pub width: f64,
     /// A head narrower than the shoulders under it (0.6 when the head is out of view).
     pub head_shoulders: f64,
-    /// Depth relief: not a flat board (0.5 when the noise hides it).
+    /// Depth relief: not a flat board, not a deep tangle; a width that changes with height (not a pole).
     pub relief: f64,
     /// Stands on the ground, or its lower part is cut by the image or hidden behind something.
     pub grounded: f64,
@@ -112,6 +112,8 @@ pub struct ShapeMeasures {
     pub attached_share: f64,
     /// Points of the same cluster in front of or behind the candidate at its bearing, per candidate point.
     pub continued_share: f64,
+    /// Coefficient of variation of the width over 0.2 m slices down the candidate (0 when fewer than 3 slices).
+    pub width_variation: f64,
 }
 
 /// One person found in depth.

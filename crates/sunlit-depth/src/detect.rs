@@ -983,8 +983,28 @@ impl Ctx<'_> {
         // ... and a person is not a deep tangle either (a plant row, a bush): at most ~15 cm of relief, at most
         // ~0.6 m of visible depth.
         let relief = logistic((excess - 0.02 * 0.02) / se)
-            * logistic((0.17 - shape_relief) / 0.02)
+            * logistic((0.12 - shape_relief) / 0.015)
             * logistic((0.65 - thickness) / 0.06);
+        // A body's width changes down its height (head, shoulders, waist, two legs); a pole's or a box's does not.
+        let mut slice_w = Vec::new();
+        let mut hcut = top - 0.2;
+        while hcut >= bottom {
+            if let Some(w) = width_of(hcut, hcut + 0.2) {
+                slice_w.push(w);
+            }
+            hcut -= 0.2;
+        }
+        if slice_w.len() >= 3 {
+            let mean = slice_w.iter().sum::<f64>() / slice_w.len() as f64;
+            let var = slice_w.iter().map(|w| (w - mean).powi(2)).sum::<f64>() / slice_w.len() as f64;
+            measures.width_variation = var.sqrt() / mean.max(1e-3);
+        }
+        let varied = if slice_w.len() >= 3 {
+            logistic((measures.width_variation - 0.05) / 0.02)
+        } else {
+            1.0
+        };
+        let relief = relief * varied;
         // Grounded: a person's lowest visible point is near the ground, or their lower part is cut by the image
         // bottom or hidden by something nearer or by missing depth; a thing hanging in the air with ground seen
         // right under it is not a person.
@@ -1028,7 +1048,7 @@ impl Ctx<'_> {
             })
             .count();
         measures.continued_share = continues as f64 / n as f64;
-        let alone = logistic((0.25 - measures.continued_share) / 0.06);
+        let alone = logistic((0.15 - measures.continued_share) / 0.04);
         let support = logistic((n as f64 - 15.0) / 4.0) * alone;
         let scores = ShapeScores {
             height,
