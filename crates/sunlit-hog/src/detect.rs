@@ -3,11 +3,11 @@ use rayon::prelude::*;
 use sunlit_core::{BBox, Detection, Gray8, Image, Rgb8};
 
 use crate::error::{HogError, Result};
-use crate::features::{block_map, BlockMap, Region, Src};
+use crate::features::{block_map, reflect101, BlockMap, Region, Src};
 use crate::group::{cv_round, group_meanshift, group_rectangles, nms, Hit, Rect};
 use crate::model::Model;
 use crate::params::gcd;
-use crate::resize::resize_u8;
+use crate::resize::{resize_u8, resize_u8_rect};
 use crate::simd::{dot, dot4};
 
 /// How raw multi-scale hits become detections.
@@ -276,6 +276,68 @@ pub struct RawHit {
     pub scale: f64,
 }
 
+/// How far around a known person box [`Detector::score_around_rgb`] looks, and at how many pyramid levels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AroundSpec {
+    margin: f64,
+    levels: usize,
+}
+
+impl Default for AroundSpec {
+    /// A quarter of the window each side, the two levels that bracket the box's scale.
+    fn default() -> Self {
+        Self {
+            margin: 0.25,
+            levels: 2,
+        }
+    }
+}
+
+impl AroundSpec {
+    /// `margin`: how far windows may sit from where the box puts them, as a share of the window size (0–2);
+    /// `levels`: 1 (the level nearest the box's scale) or 2 (the two that bracket it).
+    pub fn new(margin: f64, levels: usize) -> Result<Self> {
+        if !(margin.is_finite() && (0.0..=2.0).contains(&margin)) {
+            return Err(HogError::InvalidParam {
+                field: "around.margin",
+                reason: format!("{margin} must be in [0, 2]"),
+            });
+        }
+        if !(1..=2).contains(&levels) {
+            return Err(HogError::InvalidParam {
+                field: "around.levels",
+                reason: format!("{levels} must be 1 or 2"),
+            });
+        }
+        Ok(Self { margin, levels })
+    }
+    pub fn margin(&self) -> f64 {
+        self.margin
+    }
+    pub fn levels(&self) -> usize {
+        self.levels
+    }
+}
+
+/// The windows scored at one pyramid level around a box: `map` holds them (its origin in level pixels), and
+/// window `(i, j)` of `map` is window `(first.0 + i, first.1 + j)` of the whole level's grid
+/// ([`Detector::level_scores_rgb`]), with the same score.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AroundLevel {
+    pub level: usize,
+    pub scale: f64,
+    pub first: (usize, usize),
+    pub map: ScoreMap,
+}
+
+/// What HOG says around one box: the best window (input-image pixels; `None` when no window fits there) and
+/// every window scored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AroundScores {
+    pub best: Option<RawHit>,
+    pub levels: Vec<AroundLevel>,
+}
+
 /// A people detector: a [`Model`] and a [`DetectorSpec`].
 ///
 /// ```
@@ -381,6 +443,155 @@ impl Detector {
     pub fn level_scores_rgb(&self, img: &Image<Rgb8>, level: usize) -> Result<ScoreMap> {
         self.level_scores(Input::Rgb(img), level)
     }
+    /// Scores only the windows around `person` (the tight box of one person in input-image pixels, e.g. a depth
+    /// candidate's body box moved into this image) at the one or two pyramid levels whose scale matches its height,
+    /// instead of the whole pyramid. Each score equals the full detector's score for that window
+    /// ([`Detector::level_scores_rgb`]): the same level image values, block histograms and dot products. The
+    /// level image is made only where these windows read it.
+    ///
+    /// ```
+    /// use sunlit_core::{BBox, Image, Rgb8};
+    /// use sunlit_hog::{AroundSpec, Detector, DetectorSpec, Model};
+    /// let det = Detector::new(Model::builtin("opencv-default").unwrap(), DetectorSpec::default()).unwrap();
+    /// let img = Image::<Rgb8>::from_fn(320, 240, |x, y| ((x * 7 + y * 3) % 200) as u8);
+    /// let around = det.score_around_rgb(&img, &BBox::new(120.0, 40.0, 60.0, 150.0), &AroundSpec::default()).unwrap();
+    /// assert!(around.levels.len() <= 2 && around.best.is_some());
+    /// let lv = &around.levels[0];
+    /// let full = det.level_scores_rgb(&img, lv.level).unwrap();
+    /// assert_eq!(lv.map.scores[0], full.scores[lv.first.1 * full.nx + lv.first.0]);
+    /// ```
+    pub fn score_around_rgb(&self, img: &Image<Rgb8>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+        self.score_around(Input::Rgb(img), person, around)
+    }
+    pub fn score_around_gray(&self, img: &Image<Gray8>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+        self.score_around(Input::Gray(img), person, around)
+    }
+
+    fn score_around(&self, input: Input<'_>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+        if !person.is_valid() {
+            return Err(HogError::InvalidParam {
+                field: "person box",
+                reason: format!("{person:?} must have a finite position and a positive size"),
+            });
+        }
+        let (data, w, h, ch) = self.working(&input)?;
+        let levels = pyramid_levels(w, h, self.model.window(), self.spec.scale, self.spec.max_levels);
+        let up = self.spec.upscale;
+        let (win_w, win_h) = self.model.window();
+        let pb = self.model.person_box();
+        // Window pixels per model pixel that make the model's person box as tall as this person.
+        let f = person.h * up / pb.h;
+        let above = levels.iter().position(|l| l.scale > f).unwrap_or(levels.len());
+        let chosen: Vec<usize> = match (above, around.levels) {
+            (0, _) => vec![0],
+            (a, _) if a == levels.len() => vec![levels.len() - 1],
+            (a, 2) => vec![a - 1, a],
+            (a, _) => {
+                // The nearer of the two in log scale.
+                if (f / levels[a - 1].scale).ln() <= (levels[a].scale / f).ln() {
+                    vec![a - 1]
+                } else {
+                    vec![a]
+                }
+            }
+        };
+        // Where the window goes, in working-image pixels.
+        let wx = (person.x + person.w / 2.0) * up - (pb.x + pb.w / 2.0) * f;
+        let wy = person.y * up - pb.y * f;
+        let (sx, sy) = self.spec.win_stride;
+        let mut out = AroundScores {
+            best: None,
+            levels: Vec::new(),
+        };
+        for li in chosen {
+            let lv = levels[li];
+            let ls = lv.scale;
+            let (ww, wh) = (win_w as f64 * f / ls, win_h as f64 * f / ls);
+            let (mx, my) = (around.margin * win_w as f64, around.margin * win_h as f64);
+            let roi = (
+                wx / ls - mx,
+                wy / ls - my,
+                ww.max(win_w as f64) + 2.0 * mx,
+                wh.max(win_h as f64) + 2.0 * my,
+            );
+            let Some((full, full_nx, _)) = self.level_region(lv.width, lv.height, None) else {
+                continue;
+            };
+            let Some((reg, nx, ny)) = self.level_region(lv.width, lv.height, Some(roi)) else {
+                continue;
+            };
+            // Align the first column to the scorer's groups of four windows and end on a group (or the row's
+            // end), so every window takes the same arithmetic path as in the whole level.
+            let (px, _) = self.padding;
+            let i0 = ((reg.x0 - full.x0) as usize) / sx;
+            let j0 = ((reg.y0 - full.y0) as usize) / sy;
+            let _ = px;
+            let i0a = i0 - i0 % 4;
+            let mut n = (i0 + nx - i0a).div_ceil(4) * 4;
+            if i0a + n >= full_nx {
+                n = full_nx - i0a;
+            }
+            let region = Region {
+                x0: full.x0 + (i0a * sx) as isize,
+                y0: reg.y0,
+                w: (n - 1) * sx + win_w,
+                h: reg.h,
+            };
+            // The level image only where the block histograms read it (one pixel around, reflected at its edges).
+            let span = |a: isize, len: usize, size: usize| {
+                let (mut lo, mut hi) = (usize::MAX, 0usize);
+                for k in a - 1..a + len as isize + 1 {
+                    let r = reflect101(k, size);
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                }
+                (lo, hi + 1)
+            };
+            let (cx0, cx1) = span(region.x0, region.w, lv.width);
+            let (cy0, cy1) = span(region.y0, region.h, lv.height);
+            let img: std::borrow::Cow<[u8]> = if (lv.width, lv.height) == (w, h) {
+                std::borrow::Cow::Borrowed(&data)
+            } else {
+                std::borrow::Cow::Owned(resize_u8_rect(
+                    &data,
+                    (w, h, ch),
+                    (lv.width, lv.height),
+                    (cx0, cy0, cx1, cy1),
+                ))
+            };
+            let map = block_map(self.model.spec(), src(&img, ch), lv.width, lv.height, region, self.step)?;
+            let scores = self.score_windows(&map, n, ny);
+            for (k, &sc) in scores.iter().enumerate() {
+                if out.best.is_none_or(|b| sc as f64 > b.score) {
+                    let x = region.x0 as f64 + ((k % n) * sx) as f64;
+                    let y = region.y0 as f64 + ((k / n) * sy) as f64;
+                    out.best = Some(RawHit {
+                        window: self.to_input(&Rect {
+                            x: cv_round(x * ls),
+                            y: cv_round(y * ls),
+                            w: cv_round(win_w as f64 * ls),
+                            h: cv_round(win_h as f64 * ls),
+                        }),
+                        score: sc as f64,
+                        scale: ls,
+                    });
+                }
+            }
+            out.levels.push(AroundLevel {
+                level: li,
+                scale: ls,
+                first: (i0a, j0),
+                map: ScoreMap {
+                    nx: n,
+                    ny,
+                    origin: (region.x0, region.y0),
+                    scores,
+                },
+            });
+        }
+        Ok(out)
+    }
+
     /// The pyramid levels this detector uses for an input of `width x height` (after upscale).
     pub fn levels(&self, width: usize, height: usize) -> Vec<Level> {
         let (w, h) = self.working_size(width, height);

@@ -7,7 +7,8 @@
 //! - `model`: [`Model`] (weights, bias, window, person box); OpenCV YAML/XML and plain text; built-ins.
 //! - `storage`: tolerant OpenCV FileStorage YAML/XML leaf reader.
 //! - `resize`: OpenCV `INTER_LINEAR_EXACT` fixed-point bilinear resize (pyramid levels).
-//! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation.
+//! - `detect`: [`DetectorSpec`], [`Detector`]: pyramid, per-level block maps, dense SVM correlation; scoring only
+//!   around a known person box at its scale ([`Detector::score_around_rgb`], [`AroundSpec`]).
 //! - `group`: groupRectangles, mean-shift, NMS.
 //! - `ir`: [`IrMapping`] and [`ir_to_gray8`]: 16-bit infrared to 8-bit grey (percentiles + gamma).
 //! - `simd`: runtime dispatch of the hot loops (AVX-512, AVX2+FMA, portable); `SUNLIT_SIMD=avx2|scalar` caps the
@@ -46,8 +47,8 @@ mod storage;
 
 pub use descriptor::{resize_linear_exact_gray, resize_linear_exact_rgb};
 pub use detect::{
-    pyramid_levels, Detector, DetectorSpec, DetectorSpecBuilder, Grouping, Level, RawHit, Roi,
-    ScoreMap,
+    pyramid_levels, AroundLevel, AroundScores, AroundSpec, Detector, DetectorSpec,
+    DetectorSpecBuilder, Grouping, Level, RawHit, Roi, ScoreMap,
 };
 pub use error::{HogError, Result};
 pub use features::BlockMap;

@@ -213,6 +213,39 @@ unsafe fn hline3_sse41(v: &[u16], x0: &[u32], w1: &[u16], out: &mut [u8]) {
     }
 }
 
+/// [`resize_u8`] computed only inside `rect = (x0, y0, x1, y1)` (destination pixels, end exclusive): the same
+/// values there, zeros elsewhere. For scoring a few windows of a pyramid level without resizing the whole level.
+pub(crate) fn resize_u8_rect(
+    src: &[u8],
+    (sw, sh, ch): (usize, usize, usize),
+    (dw, dh): (usize, usize),
+    (x0, y0, x1, y1): (usize, usize, usize, usize),
+) -> Vec<u8> {
+    let mut out = vec![0u8; dw * dh * ch];
+    let (x1, y1) = (x1.min(dw), y1.min(dh));
+    if x0 >= x1 || y0 >= y1 || sw == 0 || sh == 0 || src.len() < sw * sh * ch {
+        return out;
+    }
+    let tx = &taps(sw, dw)[x0..x1];
+    let ty = taps(sh, dh);
+    // The source columns these destination columns blend.
+    let s0 = tx.iter().map(|t| t.i0).min().unwrap_or(0);
+    let s1 = tx.iter().map(|t| t.i1.max(t.i0)).max().unwrap_or(0) + 1;
+    let xs: Vec<u32> = tx.iter().map(|t| ((t.i0 - s0) * ch) as u32).collect();
+    let w1: Vec<u16> = tx.iter().map(|t| t.w1 as u16).collect();
+    let srow = |y: usize| &src[(y * sw + s0) * ch..(y * sw + s1) * ch];
+    let mut v = vec![0u16; (s1 - s0 + 1) * ch + 8];
+    for (y, t) in ty.iter().enumerate().take(y1).skip(y0) {
+        vline(srow(t.i0), srow(t.i1), t.w0 as u16, t.w1 as u16, &mut v[..(s1 - s0) * ch]);
+        let orow = &mut out[(y * dw + x0) * ch..(y * dw + x1) * ch];
+        match ch {
+            1 => hline1(&v, &xs, &w1, orow),
+            _ => hline3(&v, &xs, &w1, orow),
+        }
+    }
+    out
+}
+
 /// Resizes an interleaved 8-bit image with `ch` (1 or 3) channels from `sw x sh` to `dw x dh`.
 ///
 /// OpenCV interpolates horizontally first, then vertically, rounding once at the end. All intermediate
@@ -261,6 +294,31 @@ pub(crate) fn resize_u8(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn a_rect_of_the_resize_is_the_resize_there(sw in 8usize..90, sh in 8usize..70, dw in 4usize..120, dh in 4usize..90,
+                                                   ch in prop::sample::select(vec![1usize, 3]), a in 0.0..1.0f64, b in 0.0..1.0f64,
+                                                   c in 0.0..1.0f64, d in 0.0..1.0f64, seed in 0u32..1000) {
+            let src: Vec<u8> = (0..sw * sh * ch).map(|i| ((i as u32 * 2654435761u32 ^ seed) >> 13) as u8).collect();
+            let full = resize_u8(&src, sw, sh, ch, dw, dh);
+            let (x0, x1) = ((a * dw as f64) as usize, (b * dw as f64) as usize);
+            let (y0, y1) = ((c * dh as f64) as usize, (d * dh as f64) as usize);
+            let (x0, x1) = (x0.min(x1), x0.max(x1) + 1);
+            let (y0, y1) = (y0.min(y1), y0.max(y1) + 1);
+            let part = resize_u8_rect(&src, (sw, sh, ch), (dw, dh), (x0, y0, x1, y1));
+            for y in 0..dh {
+                for x in 0..dw {
+                    for k in 0..ch {
+                        let i = (y * dw + x) * ch + k;
+                        let inside = x >= x0 && x < x1 && y >= y0 && y < y1;
+                        prop_assert_eq!(part[i], if inside { full[i] } else { 0 }, "({}, {}) ch {}", x, y, k);
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn taps_follow_half_pixel_centres() {
