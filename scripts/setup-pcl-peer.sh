@@ -5,7 +5,7 @@
 # Usage: bash scripts/setup-pcl-peer.sh     (idempotent; prints the peer's path)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-if ! pkg-config --exists pcl_people-1.13 2>/dev/null; then
+if ! pkg-config --exists pcl_people 2>/dev/null; then
   if [ "$(id -u)" -ne 0 ]; then sudo=sudo; else sudo=; fi
   $sudo apt-get update -q
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends libpcl-dev g++ pkg-config
@@ -14,13 +14,12 @@ out="$root/target/pcl-peer"
 mkdir -p "$out"
 src="$root/crates/sunlit-depth/peer/pcl_people.cpp"
 if [ ! -x "$out/pcl_people" ] || [ "$src" -nt "$out/pcl_people" ]; then
-  # PCL's .pc files name VTK/Qt include paths the people module does not need; take only what it uses.
-  flags="$(pkg-config --cflags pcl_people-1.13 pcl_io-1.13 pcl_segmentation-1.13 2>/dev/null || true)"
-  libs="$(pkg-config --libs pcl_people-1.13 pcl_io-1.13 2>/dev/null || echo -lpcl_people -lpcl_io -lpcl_common)"
-  inc="$(ls -d /usr/include/pcl-1.13 2>/dev/null || true)"
-  g++ -O2 -std=c++17 -DNDEBUG ${inc:+-I$inc} -I/usr/include/eigen3 $flags "$src" -o "$out/pcl_people.tmp" \
-    $libs -lpcl_people -lpcl_segmentation -lpcl_filters -lpcl_sample_consensus -lpcl_search -lpcl_kdtree \
-    -lpcl_octree -lpcl_features -lpcl_io -lpcl_common -lboost_system
+  # person_cluster.h pulls in the visualiser's headers (VTK); the people module's own libraries suffice to link.
+  vtk="$(ls -d /usr/include/vtk-* 2>/dev/null | head -n1)"
+  vtkver="${vtk##*/vtk-}"
+  g++ -O2 -std=c++17 -DNDEBUG -I/usr/include/pcl-1.13 -I/usr/include/eigen3 ${vtk:+-I$vtk} "$src" \
+    -o "$out/pcl_people.tmp" -lpcl_people -lpcl_segmentation -lpcl_filters -lpcl_sample_consensus -lpcl_search \
+    -lpcl_kdtree -lpcl_octree -lpcl_features -lpcl_io -lpcl_common ${vtkver:+-lvtkCommonCore-$vtkver}
   mv "$out/pcl_people.tmp" "$out/pcl_people"
 fi
 echo "$out/pcl_people"
