@@ -274,22 +274,20 @@ impl DepthDetector {
         if !o.refine_ground {
             return Ok((*g, GroundUse::Given, DepthStatus::Ok));
         }
-        let mut cur = *g;
-        let mut pts = inl;
-        for _ in 0..2 {
-            match cur.refit(&pts) {
-                // A refit may correct a plane, not swap it for another surface.
-                Some(r)
-                    if (r.camera_height_m() - g.camera_height_m()).abs() < 0.15
-                        && dot(r.normal(), g.normal()) > 6f64.to_radians().cos() =>
-                {
-                    cur = r
-                }
-                _ => break,
-            }
-            pts = inliers(&cur).0;
-            if pts.len() < min_inliers {
-                break;
+        // A refit may correct a plane, not swap it for another surface: points in the band that do not make a
+        // floor near the given plane (a strip of a wall it cuts) mean the ground is not what is in view.
+        let close = |r: &GroundPlane| {
+            (r.camera_height_m() - g.camera_height_m()).abs() < 0.15
+                && dot(r.normal(), g.normal()) > 6f64.to_radians().cos()
+        };
+        let mut cur = match g.refit(&inl) {
+            Some(r) if close(&r) => r,
+            _ => return Ok((*g, GroundUse::Given, DepthStatus::GroundNotSeen)),
+        };
+        let pts = inliers(&cur).0;
+        if pts.len() >= min_inliers {
+            if let Some(r) = cur.refit(&pts).filter(close) {
+                cur = r;
             }
         }
         Ok((cur, GroundUse::Refined, DepthStatus::Ok))
