@@ -41,7 +41,11 @@ fn args() -> Args {
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i < v.len() {
-        let val = |i: usize| v.get(i + 1).cloned().unwrap_or_else(|| panic!("{} needs a value", v[i]));
+        let val = |i: usize| {
+            v.get(i + 1)
+                .cloned()
+                .unwrap_or_else(|| panic!("{} needs a value", v[i]))
+        };
         match v[i].as_str() {
             "--set" => {
                 a.set = val(i).parse().expect("--set N");
@@ -84,17 +88,40 @@ fn print_table(name: &str, t: &Tally) {
     println!("| {name} | people | recall | detections | precision |");
     println!("|---|---|---|---|---|");
     for (b, (_, _, label)) in BANDS.iter().enumerate() {
-        println!("| {label} | {} | {} | {} | {} |", t.gt_band[b], pct(ratio(t.tp_band[b], t.gt_band[b])),
-            t.det_band[b], pct(ratio(t.dtp_band[b], t.det_band[b])));
+        println!(
+            "| {label} | {} | {} | {} | {} |",
+            t.gt_band[b],
+            pct(ratio(t.tp_band[b], t.gt_band[b])),
+            t.det_band[b],
+            pct(ratio(t.dtp_band[b], t.det_band[b]))
+        );
     }
     for (v, vis) in VIS.iter().enumerate() {
-        println!("| {} | {} | {} | {} | {} |", vis.name(), t.gt_vis[v], pct(ratio(t.tp_vis[v], t.gt_vis[v])),
-            t.det_vis[v], pct(ratio(t.dtp_vis[v], t.det_vis[v])));
+        println!(
+            "| {} | {} | {} | {} | {} |",
+            vis.name(),
+            t.gt_vis[v],
+            pct(ratio(t.tp_vis[v], t.gt_vis[v])),
+            t.det_vis[v],
+            pct(ratio(t.dtp_vis[v], t.det_vis[v]))
+        );
     }
-    println!("| touching someone or something | {} | {} | | |", t.touching.1, pct(ratio(t.touching.0, t.touching.1)));
-    println!("| children | {} | {} | | |", t.children.1, pct(ratio(t.children.0, t.children.1)));
+    println!(
+        "| touching someone or something | {} | {} | | |",
+        t.touching.1,
+        pct(ratio(t.touching.0, t.touching.1))
+    );
+    println!(
+        "| children | {} | {} | | |",
+        t.children.1,
+        pct(ratio(t.children.0, t.children.1))
+    );
     for (sit, tp, gt, fp) in &t.by_situation {
-        println!("| situation {} | {gt} | {} | false {fp} | |", sit.name(), pct(ratio(*tp, *gt)));
+        println!(
+            "| situation {} | {gt} | {} | false {fp} | |",
+            sit.name(),
+            pct(ratio(*tp, *gt))
+        );
     }
 }
 
@@ -110,7 +137,11 @@ fn real_frames(a: &Args) {
         let out = det.detect(&f.depth, None).unwrap();
         let ms = t0.elapsed().as_secs_f64() * 1e3;
         let all = DepthDetector::new(
-            DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+            DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions {
+                min_confidence: 0.0,
+                ..Default::default()
+            })
+            .unwrap(),
             &f.camera,
         )
         .unwrap()
@@ -120,25 +151,50 @@ fn real_frames(a: &Args) {
             f.name, out.status, ms, out.ground.map(|g| (g.camera_height_m(), g.tilt_rad().to_degrees())),
             out.candidates.len(), all.candidates.len() - out.candidates.len());
         for c in &all.candidates {
-            println!("    g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {}", c.ground_m[0], c.ground_m[1],
-                c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m, c.points);
+            println!(
+                "    g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {}",
+                c.ground_m[0],
+                c.ground_m[1],
+                c.confidence,
+                c.top_m,
+                c.bottom_m,
+                c.width_m,
+                c.thickness_m,
+                c.points
+            );
         }
         ours += out.candidates.len();
         if let Some(d) = &a.dump {
             std::fs::create_dir_all(d).unwrap();
-            peer::write_depth_png(&d.join(format!("{}.png", f.name)), &f.depth, &all.candidates, &[]);
+            peer::write_depth_png(
+                &d.join(format!("{}.png", f.name)),
+                &f.depth,
+                &all.candidates,
+                &[],
+            );
         }
         if a.pcl.is_some() {
             std::fs::create_dir_all(&dir).unwrap();
             let p = dir.join(format!("{}.slrgbd", f.name));
-            std::fs::write(&p, peer::encode_frame(&f.depth, &f.color, &f.camera, out.ground.as_ref().unwrap())).unwrap();
+            std::fs::write(
+                &p,
+                peer::encode_frame(&f.depth, &f.color, &f.camera, out.ground.as_ref().unwrap()),
+            )
+            .unwrap();
             pcl_files.push(p);
         }
     }
-    println!("sunlit-depth: {ours} false people on {} frames ({:.3} per frame)", frames.len(), ours as f64 / frames.len() as f64);
+    println!(
+        "sunlit-depth: {ours} false people on {} frames ({:.3} per frame)",
+        frames.len(),
+        ours as f64 / frames.len() as f64
+    );
     if let Some(p) = &a.pcl {
         let res = peer::run_pcl(p, &pcl_files);
-        let n15: usize = res.iter().map(|r| r.1.iter().filter(|d| d.score > -1.5).count()).sum();
+        let n15: usize = res
+            .iter()
+            .map(|r| r.1.iter().filter(|d| d.score > -1.5).count())
+            .sum();
         let nall: usize = res.iter().map(|r| r.1.len()).sum();
         println!("PCL: {n15} false people (confidence > -1.5) on {} frames ({:.3} per frame); {nall} clusters in all", frames.len(), n15 as f64 / frames.len() as f64);
         let _ = std::fs::remove_dir_all(&dir);
@@ -162,25 +218,56 @@ fn main() {
     for i in 0..a.frames {
         let r = render(&cam, a.set, i);
         let t0 = std::time::Instant::now();
-        let out = det.detect(&r.frame.depth, (!a.estimate).then_some(&r.plane)).unwrap();
+        let out = det
+            .detect(&r.frame.depth, (!a.estimate).then_some(&r.plane))
+            .unwrap();
         times.push(t0.elapsed().as_secs_f64() * 1e3);
         let dets: Vec<Det> = out.candidates.iter().map(Det::from_candidate).collect();
         let s = score_frame(&r.frame.people, &dets, &r.plane, 0.0, 0.5);
         ours.add(&s, &r.plane, Some(r.generated.situation));
         if a.verbose {
-            let missed: Vec<String> = s.people.iter().filter(|p| p.1 && p.2.is_none())
-                .map(|p| format!("{:.2}m {} h{:.2}{}", p.0.distance_m, p.0.visibility.name(), p.0.placement.height_m,
-                    if p.0.placement.touching { " touching" } else { "" })).collect();
-            let fps: Vec<String> = s.dets.iter().filter(|d| d.1.is_none()).map(|d| {
-                let g = r.plane.to_ground(d.0.camera_m);
-                format!("({:.2},{:.2}) c{:.2}", g[0], g[1], d.0.score)
-            }).collect();
+            let missed: Vec<String> = s
+                .people
+                .iter()
+                .filter(|p| p.1 && p.2.is_none())
+                .map(|p| {
+                    format!(
+                        "{:.2}m {} h{:.2}{}",
+                        p.0.distance_m,
+                        p.0.visibility.name(),
+                        p.0.placement.height_m,
+                        if p.0.placement.touching {
+                            " touching"
+                        } else {
+                            ""
+                        }
+                    )
+                })
+                .collect();
+            let fps: Vec<String> = s
+                .dets
+                .iter()
+                .filter(|d| d.1.is_none())
+                .map(|d| {
+                    let g = r.plane.to_ground(d.0.camera_m);
+                    format!("({:.2},{:.2}) c{:.2}", g[0], g[1], d.0.score)
+                })
+                .collect();
             if !missed.is_empty() || !fps.is_empty() {
-                println!("frame {i} {} {:?}: missed [{}] false [{}]", r.generated.situation.name(), out.status,
-                    missed.join("; "), fps.join("; "));
+                println!(
+                    "frame {i} {} {:?}: missed [{}] false [{}]",
+                    r.generated.situation.name(),
+                    out.status,
+                    missed.join("; "),
+                    fps.join("; ")
+                );
                 if a.verbose {
                     let all = DepthDetector::new(
-                        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+                        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions {
+                            min_confidence: 0.0,
+                            ..Default::default()
+                        })
+                        .unwrap(),
                         &cam,
                     )
                     .unwrap()
@@ -189,7 +276,11 @@ fn main() {
                     for p in s.people.iter().filter(|p| p.1 && p.2.is_none()) {
                         let tg = r.plane.to_ground(p.0.torso_camera_m);
                         println!("  missed at ({:.2},{:.2}):", tg[0], tg[1]);
-                        for c in all.candidates.iter().filter(|c| ((c.ground_m[0] - tg[0]).powi(2) + (c.ground_m[1] - tg[1]).powi(2)).sqrt() < 0.8) {
+                        for c in all.candidates.iter().filter(|c| {
+                            ((c.ground_m[0] - tg[0]).powi(2) + (c.ground_m[1] - tg[1]).powi(2))
+                                .sqrt()
+                                < 0.8
+                        }) {
                             println!("    near g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
                                 c.ground_m[0], c.ground_m[1], c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m,
                                 c.points, c.head_out, c.legs_out, c.scores, c.measures);
@@ -197,7 +288,9 @@ fn main() {
                     }
                 }
                 for (d, m, _) in &s.dets {
-                    if m.is_some() { continue; }
+                    if m.is_some() {
+                        continue;
+                    }
                     if let Some(c) = out.candidates.iter().find(|c| c.camera_m == d.camera_m) {
                         println!("  FALSE g=({:.2},{:.2}) conf {:.3} top {:.2} bot {:.2} w {:.2} th {:.2} n {} ho {} lo {} {:?}\n      {:?}",
                             c.ground_m[0], c.ground_m[1], c.confidence, c.top_m, c.bottom_m, c.width_m, c.thickness_m,
@@ -216,7 +309,11 @@ fn main() {
         if let Ok(csv) = std::env::var("CSV") {
             use std::io::Write;
             let all = DepthDetector::new(
-                DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.0, ..Default::default() }).unwrap(),
+                DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions {
+                    min_confidence: 0.0,
+                    ..Default::default()
+                })
+                .unwrap(),
                 &cam,
             )
             .unwrap()
@@ -224,9 +321,19 @@ fn main() {
             .unwrap();
             let dets: Vec<Det> = all.candidates.iter().map(Det::from_candidate).collect();
             let sa = score_frame(&r.frame.people, &dets, &r.plane, f64::NEG_INFINITY, 0.5);
-            let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&csv).unwrap();
+            let mut f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&csv)
+                .unwrap();
             for (c, (_, m, ign)) in all.candidates.iter().zip(&sa.dets) {
-                let label = if *ign { "ign" } else if m.is_some() { "tp" } else { "fp" };
+                let label = if *ign {
+                    "ign"
+                } else if m.is_some() {
+                    "tp"
+                } else {
+                    "fp"
+                };
                 let me = c.measures;
                 let sc = c.scores;
                 writeln!(f, "{i},{},{label},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{},{:.3},{:.3},{:.3},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}",
@@ -238,21 +345,39 @@ fn main() {
         }
         if let Some(d) = &a.dump {
             std::fs::create_dir_all(d).unwrap();
-            let marks: Vec<[f64; 2]> = r.frame.people.iter().filter_map(|p| cam.project(p.torso_camera_m)).collect();
-            peer::write_depth_png(&d.join(format!("{i:04}.png")), &r.frame.depth, &out.candidates, &marks);
+            let marks: Vec<[f64; 2]> = r
+                .frame
+                .people
+                .iter()
+                .filter_map(|p| cam.project(p.torso_camera_m))
+                .collect();
+            peer::write_depth_png(
+                &d.join(format!("{i:04}.png")),
+                &r.frame.depth,
+                &out.candidates,
+                &marks,
+            );
         }
         if a.pcl.is_some() {
             std::fs::create_dir_all(&dir).unwrap();
             let f = dir.join(format!("{i:04}.slrgbd"));
-            std::fs::write(&f, peer::encode_frame(&r.frame.depth, &r.frame.color, &cam, &r.plane)).unwrap();
+            std::fs::write(
+                &f,
+                peer::encode_frame(&r.frame.depth, &r.frame.color, &cam, &r.plane),
+            )
+            .unwrap();
             files.push(f);
             kept.push(r);
         }
     }
     times.sort_by(f64::total_cmp);
-    println!("sunlit-depth: median {:.2} ms / frame (p90 {:.2}) over {} frames, ground {}",
-        times[times.len() / 2], times[times.len() * 9 / 10], times.len(),
-        if a.estimate { "estimated" } else { "given" });
+    println!(
+        "sunlit-depth: median {:.2} ms / frame (p90 {:.2}) over {} frames, ground {}",
+        times[times.len() / 2],
+        times[times.len() * 9 / 10],
+        times.len(),
+        if a.estimate { "estimated" } else { "given" }
+    );
     print_table("sunlit-depth", &ours);
     if let Some(p) = &a.pcl {
         let results = peer::run_pcl(p, &files);

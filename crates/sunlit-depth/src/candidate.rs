@@ -159,7 +159,11 @@ impl DepthCandidate {
     ///
     /// For colour: `project_body(&calib.color, &calib.color_from_depth)` (or the colour camera scaled to the
     /// detection grid).
-    pub fn project_body(&self, camera: &CameraModel, camera_from_depth: &RigidTransform) -> Option<BBox> {
+    pub fn project_body(
+        &self,
+        camera: &CameraModel,
+        camera_from_depth: &RigidTransform,
+    ) -> Option<BBox> {
         let h = sub(self.top_camera_m, self.foot_camera_m);
         let height = norm(h);
         let half = 0.5 * self.width_m.max(0.25 * height);
@@ -167,7 +171,11 @@ impl DepthCandidate {
         let mut lo = [f64::INFINITY; 2];
         let mut hi = [f64::NEG_INFINITY; 2];
         // Corners and the mid-points of the vertical edges (a distorting lens bends straight edges).
-        for base in [self.foot_camera_m, add(self.foot_camera_m, scale(h, 0.5)), self.top_camera_m] {
+        for base in [
+            self.foot_camera_m,
+            add(self.foot_camera_m, scale(h, 0.5)),
+            self.top_camera_m,
+        ] {
             for s in [-1.0, 1.0] {
                 let p = camera_from_depth.apply(add(base, scale(side, s)));
                 if p[2] < 0.05 {
@@ -207,7 +215,8 @@ impl DepthCandidate {
         for i in 0..3 {
             for j in 0..3 {
                 let eye = if i == j { 1.0 } else { 0.0 };
-                cov[i][j] = across * across * (eye - los[i] * los[j]) + (sz * sz + across * across) * los[i] * los[j];
+                cov[i][j] = across * across * (eye - los[i] * los[j])
+                    + (sz * sz + across * across) * los[i] * los[j];
             }
         }
         Person3d {

@@ -75,7 +75,12 @@ fn logistic(x: f64) -> f64 {
 /// assert!(seen.confidence > 0.9 && seen.by_color);
 /// assert_eq!(no.confidence, 0.6); // a HOG "no" in a usable image does not veto depth
 /// ```
-pub fn confirm(depth_confidence: f64, scores: &ImageScores, weights: ModalityWeights, spec: &ConfirmSpec) -> Confirmed {
+pub fn confirm(
+    depth_confidence: f64,
+    scores: &ImageScores,
+    weights: ModalityWeights,
+    spec: &ConfirmSpec,
+) -> Confirmed {
     let c = if depth_confidence.is_finite() {
         depth_confidence.clamp(0.0, 1.0)
     } else {
@@ -122,8 +127,19 @@ mod tests {
 
     #[test]
     fn bad_values_do_not_leak() {
-        let w = ModalityWeights { color: 1.0, ir: 1.0 };
-        let r = confirm(f64::NAN, &ImageScores { color: Some(f64::NAN), ir: None }, w, &ConfirmSpec::default());
+        let w = ModalityWeights {
+            color: 1.0,
+            ir: 1.0,
+        };
+        let r = confirm(
+            f64::NAN,
+            &ImageScores {
+                color: Some(f64::NAN),
+                ir: None,
+            },
+            w,
+            &ConfirmSpec::default(),
+        );
         assert_eq!(r.confidence, 0.0);
         assert!(r.depth_only());
         assert!(ConfirmSpec::new(f64::INFINITY).is_err());

@@ -13,7 +13,8 @@ use sunlit_core::{BBox, DepthMm, Image};
 use sunlit_people::{estimate_ground, GroundPlane};
 
 use crate::candidate::{
-    norm, scale, sub, DepthCandidate, DepthDetections, DepthStatus, FrameStats, GroundUse, ShapeMeasures, ShapeScores,
+    norm, scale, sub, DepthCandidate, DepthDetections, DepthStatus, FrameStats, GroundUse,
+    ShapeMeasures, ShapeScores,
 };
 use crate::{DepthDetectorSpec, DepthError};
 
@@ -29,6 +30,14 @@ struct Pt {
     h: f32,
     i: u16,
     j: u16,
+    /// Sample spacing kept around this point (1 = every sample; more close to the camera).
+    m: u8,
+}
+
+/// Near the camera a body covers many more samples than its shape needs: keep every `m`-th sample (in both
+/// directions) so the density on the ground stays about what it is at 2.4 m.
+fn decimation(z: f32) -> u8 {
+    (2.4 / z.max(0.1)).floor().clamp(1.0, 4.0) as u8
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,7 +93,10 @@ impl DepthDetector {
         let (w, h) = (camera.width(), camera.height());
         if w < 16 * s || h < 16 * s {
             return Err(DepthError::Camera {
-                reason: format!("{w}x{h} is too small for stride {s} (at least {0}x{0})", 16 * s),
+                reason: format!(
+                    "{w}x{h} is too small for stride {s} (at least {0}x{0})",
+                    16 * s
+                ),
             });
         }
         let (gw, gh) = (w.div_ceil(s), h.div_ceil(s));
@@ -98,8 +110,17 @@ impl DepthDetector {
         let k = camera.intrinsics;
         let d = camera.distortion;
         let flipped = CameraModel::new(
-            Intrinsics::new(w, h, k.fx, k.fy, (w - 1) as f64 - k.cx, (h - 1) as f64 - k.cy)
-                .map_err(|e| DepthError::Camera { reason: e.to_string() })?,
+            Intrinsics::new(
+                w,
+                h,
+                k.fx,
+                k.fy,
+                (w - 1) as f64 - k.cx,
+                (h - 1) as f64 - k.cy,
+            )
+            .map_err(|e| DepthError::Camera {
+                reason: e.to_string(),
+            })?,
             Distortion {
                 p1: -d.p1,
                 p2: -d.p2,
@@ -191,7 +212,10 @@ impl DepthDetector {
         let s = o.stride;
         let (w, h) = depth.size();
         let d = depth.as_slice();
-        let (lo, hi) = ((o.min_range_m * 1000.0) as u32, (o.max_range_m * 1000.0) as u32);
+        let (lo, hi) = (
+            (o.min_range_m * 1000.0) as u32,
+            (o.max_range_m * 1000.0) as u32,
+        );
         let mut zs = vec![0f32; self.gw * self.gh];
         for j in 0..self.gh {
             let y = j * s;
@@ -332,21 +356,32 @@ impl DepthDetector {
             } else if hgt > max_h {
                 Label::High
             } else {
-                let g = plane.to_ground(p);
-                pts.push(Pt {
-                    p: [p[0] as f32, p[1] as f32, p[2] as f32],
-                    g: [g[0] as f32, g[1] as f32],
-                    h: hgt as f32,
-                    i: (k % self.gw) as u16,
-                    j: (k / self.gw) as u16,
-                });
+                let (i, j) = (k % self.gw, k / self.gw);
+                let m = decimation(z);
+                if i % m as usize == 0 && j % m as usize == 0 {
+                    let g = plane.to_ground(p);
+                    pts.push(Pt {
+                        p: [p[0] as f32, p[1] as f32, p[2] as f32],
+                        g: [g[0] as f32, g[1] as f32],
+                        h: hgt as f32,
+                        i: i as u16,
+                        j: j as u16,
+                        m,
+                    });
+                }
                 Label::Object
             };
         }
         (pts, labels)
     }
 
-    fn find(&self, pts: &[Pt], labels: &[Label], zs: &[f32], plane: &GroundPlane) -> Vec<DepthCandidate> {
+    fn find(
+        &self,
+        pts: &[Pt],
+        labels: &[Label],
+        zs: &[f32],
+        plane: &GroundPlane,
+    ) -> Vec<DepthCandidate> {
         let o = self.spec.options();
         if pts.is_empty() {
             return Vec::new();
@@ -354,16 +389,23 @@ impl DepthDetector {
         let mut grid = Grid::new(pts, o.cell_m, o.max_range_m);
         let cells: Vec<u32> = pts.iter().map(|p| grid.cell(p.g)).collect();
         let mut next = vec![NONE; pts.len()];
-        let all: Vec<u32> = (0..pts.len() as u32).filter(|&k| cells[k as usize] != NONE).collect();
+        let all: Vec<u32> = (0..pts.len() as u32)
+            .filter(|&k| cells[k as usize] != NONE)
+            .collect();
         let mut out: Vec<DepthCandidate> = Vec::new();
         let ctx = Ctx {
             det: self,
+            stamp: std::cell::RefCell::new((vec![0; pts.len()], 0)),
             pts,
             labels,
             zs,
             plane,
         };
-        for (ci, mut members) in grid.components(&cells, &all, &mut next).into_iter().enumerate() {
+        for (ci, mut members) in grid
+            .components(&cells, &all, &mut next)
+            .into_iter()
+            .enumerate()
+        {
             if members.len() < 8 {
                 continue;
             }
@@ -377,10 +419,17 @@ impl DepthDetector {
                     continue;
                 }
                 let mut groups = ctx.split_at_heads(&mut grid, &cells, &part);
-                let mut evals: Vec<Option<DepthCandidate>> =
-                    groups.iter().map(|(h, g)| ctx.evaluate(h, g, &part)).collect();
+                let mut evals: Vec<Option<DepthCandidate>> = groups
+                    .iter()
+                    .map(|(h, g)| ctx.evaluate(h, g, &part))
+                    .collect();
                 ctx.merge_fragments(&mut groups, &mut evals, &part);
-                out.extend(evals.into_iter().flatten().filter(|c| c.confidence >= o.min_confidence));
+                out.extend(
+                    evals
+                        .into_iter()
+                        .flatten()
+                        .filter(|c| c.confidence >= o.min_confidence),
+                );
             }
         }
         out.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
@@ -543,6 +592,8 @@ struct Head {
 
 struct Ctx<'a> {
     det: &'a DepthDetector,
+    /// Per point, the id of the last group marked (membership tests without sorting).
+    stamp: std::cell::RefCell<(Vec<u32>, u32)>,
     pts: &'a [Pt],
     labels: &'a [Label],
     zs: &'a [f32],
@@ -557,18 +608,21 @@ fn logistic(x: f64) -> f64 {
 struct Lcg(u64);
 impl Lcg {
     fn below(&mut self, n: usize) -> usize {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 33) as usize) % n.max(1)
     }
 }
 
-/// The `q`-quantile of `v` (sorted in place), 0 for an empty slice.
+/// The `q`-quantile of `v` (reordered in place), 0 for an empty slice.
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return 0.0;
     }
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
+    let k = ((v.len() - 1) as f64 * q).round() as usize;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 impl Ctx<'_> {
@@ -607,7 +661,8 @@ impl Ctx<'_> {
             j1 = j1.max(j);
         }
         let rows = j1 + 1 - j0;
-        let mut ext = vec![(usize::MAX, 0usize, 0.0f64, 0.0f64); rows];
+        // Per row: leftmost and rightmost sample, their depths and spacings.
+        let mut ext = vec![(usize::MAX, 0usize, 0.0f64, 0.0f64, 1usize, 1usize); rows];
         for &k in group {
             let p = self.pts[k as usize];
             let e = &mut ext[p.j as usize - j0];
@@ -615,10 +670,12 @@ impl Ctx<'_> {
             if i < e.0 {
                 e.0 = i;
                 e.2 = z;
+                e.4 = p.m as usize;
             }
             if i >= e.1 {
                 e.1 = i;
                 e.3 = z;
+                e.5 = p.m as usize;
             }
         }
         let near = |j: usize, i: isize, z: f64| -> bool {
@@ -634,8 +691,9 @@ impl Ctx<'_> {
             }
             n += 1;
             let j = j0 + r;
-            let left = (1..=2).any(|d| near(j, e.0 as isize - d, e.2));
-            let right = (1..=2).any(|d| near(j, (e.1 + d as usize) as isize, e.3));
+            // Just past the spacing the samples were kept at (the ones between may be this body's own).
+            let left = (e.4..=e.4 + 1).any(|d| near(j, e.0 as isize - d as isize, e.2));
+            let right = (e.5..=e.5 + 1).any(|d| near(j, (e.1 + d) as isize, e.3));
             both += (left && right) as usize;
         }
         both as f64 / n.max(1) as f64
@@ -678,16 +736,29 @@ impl Ctx<'_> {
                     })
                     .collect()
             };
+            // Hypotheses scored on at most ~1000 points with their tolerances precomputed.
+            let every = members.len().div_ceil(1000).max(1);
+            let probe: Vec<([f64; 2], f64)> = members
+                .iter()
+                .step_by(every)
+                .map(|&k| (self.g(k), tol(k)))
+                .collect();
             let mut best: Option<([f64; 2], [f64; 2], usize)> = None;
             for _ in 0..48 {
-                let (a, b) = (self.g(members[rng.below(members.len())]), self.g(members[rng.below(members.len())]));
+                let (a, b) = (
+                    self.g(members[rng.below(members.len())]),
+                    self.g(members[rng.below(members.len())]),
+                );
                 let d = [b[0] - a[0], b[1] - a[1]];
                 let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
                 if l < 0.5 {
                     continue;
                 }
                 let n = [-d[1] / l, d[0] / l];
-                let count = line_inliers(a, n, 0.0).len();
+                let count = probe
+                    .iter()
+                    .filter(|(g, t)| ((g[0] - a[0]) * n[0] + (g[1] - a[1]) * n[1]).abs() <= *t)
+                    .count();
                 if best.is_none_or(|(_, _, c)| count > c) {
                     best = Some((a, n, count));
                 }
@@ -723,7 +794,11 @@ impl Ctx<'_> {
                     (g[0] - m[0]) * dir[0] + (g[1] - m[1]) * dir[1]
                 })
                 .collect();
-            let (amin, amax) = along.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            let (amin, amax) = along
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
             let span = amax - amin;
             let bins = ((span / 0.1).ceil() as usize).max(1);
             let mut filled = vec![false; bins];
@@ -744,13 +819,20 @@ impl Ctx<'_> {
             let rms = (rss / inl.len() as f64).sqrt();
             let sig = self.local_noise(&inl).unwrap_or(sig / inl.len() as f64);
             // Flat to within the measured noise (plus a little for multipath at the floor and a slight bow).
-            let wall = span >= o.min_wall_m && coverage >= 0.6 && rms <= 1.6 * sig + 0.012 && hhi - hlo >= 1.0;
+            let wall = span >= o.min_wall_m
+                && coverage >= 0.6
+                && rms <= 1.6 * sig + 0.012
+                && hhi - hlo >= 1.0;
             if !wall {
                 break;
             }
             // Remove the wall and what lies behind it within the band, but in front only what its own noise puts
             // there: a person touching the wall keeps the body that stands out of it.
-            let toward = if m[0] * n[0] + m[1] * n[1] > 0.0 { -1.0 } else { 1.0 };
+            let toward = if m[0] * n[0] + m[1] * n[1] > 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
             let front = 0.02 + 1.5 * sig;
             let before = members.len();
             members.retain(|&k| {
@@ -765,7 +847,12 @@ impl Ctx<'_> {
 
     /// Heads (local tops of the cluster's height map, at least the head separation apart) and each head's points:
     /// a point goes to the nearest head on the ground that is taller than it, within the body radius.
-    fn split_at_heads(&self, grid: &mut Grid, cells: &[u32], part: &[u32]) -> Vec<(Head, Vec<u32>)> {
+    fn split_at_heads(
+        &self,
+        grid: &mut Grid,
+        cells: &[u32],
+        part: &[u32],
+    ) -> Vec<(Head, Vec<u32>)> {
         let o = self.det.spec.options();
         let mut used: Vec<u32> = Vec::new();
         for &k in part {
@@ -787,51 +874,93 @@ impl Ctx<'_> {
             }
             let g = grid.center(c);
             let sep = o.head_separation_m;
-            if heads.iter().all(|h| (h.g[0] - g[0]).powi(2) + (h.g[1] - g[1]).powi(2) >= sep * sep) {
+            if heads
+                .iter()
+                .all(|h| (h.g[0] - g[0]).powi(2) + (h.g[1] - g[1]).powi(2) >= sep * sep)
+            {
                 heads.push(Head { g, top: top as f64 });
             }
         }
-        // Head centre: the mean of the points near the top around the chosen cell.
-        for h in &mut heads {
-            let (mut s, mut n) = ([0.0; 2], 0.0);
-            for &k in part {
-                let p = self.pts[k as usize];
-                let g = self.g(k);
-                if (p.h as f64) >= h.top - 0.12 && (g[0] - h.g[0]).powi(2) + (g[1] - h.g[1]).powi(2) <= 0.15 * 0.15 {
-                    s = [s[0] + g[0], s[1] + g[1]];
-                    n += 1.0;
-                }
-            }
-            if n > 0.0 {
-                h.g = [s[0] / n, s[1] / n];
-            }
-        }
-        let mut groups = vec![Vec::new(); heads.len()];
-        let r2 = o.body_radius_m * o.body_radius_m;
-        for &k in part {
-            let p = self.pts[k as usize];
-            let g = self.g(k);
+        // Heads sorted across x, so each point looks only at the heads within reach in x.
+        heads.sort_by(|a, b| a.g[0].total_cmp(&b.g[0]));
+        let xs: Vec<f64> = heads.iter().map(|h| h.g[0]).collect();
+        let r = o.body_radius_m;
+        let nearest = |heads: &[Head], g: [f64; 2], h: f64, r: f64| -> Option<(usize, f64)> {
             let mut best: Option<(usize, f64)> = None;
-            for (i, h) in heads.iter().enumerate() {
-                if h.top + 0.05 < p.h as f64 {
+            let from = xs.partition_point(|&x| x < g[0] - r);
+            for (i, hd) in heads.iter().enumerate().skip(from) {
+                if hd.g[0] > g[0] + r {
+                    break;
+                }
+                if hd.top + 0.05 < h {
                     continue;
                 }
-                let d = (h.g[0] - g[0]).powi(2) + (h.g[1] - g[1]).powi(2);
-                if d <= r2 && best.is_none_or(|(_, bd)| d < bd) {
+                let d = (hd.g[0] - g[0]).powi(2) + (hd.g[1] - g[1]).powi(2);
+                if d <= r * r && best.is_none_or(|(_, bd)| d < bd) {
                     best = Some((i, d));
                 }
             }
-            if let Some((i, _)) = best {
+            best
+        };
+        // Head centre: the mean of the points near the top around the chosen cell (the nearest head's).
+        let mut sums = vec![([0.0f64; 2], 0.0f64); heads.len()];
+        for &k in part {
+            let p = self.pts[k as usize];
+            let g = self.g(k);
+            if let Some((i, _)) = nearest(&heads, g, p.h as f64, 0.15) {
+                if (p.h as f64) >= heads[i].top - 0.12 {
+                    let s = &mut sums[i];
+                    s.0 = [s.0[0] + g[0], s.0[1] + g[1]];
+                    s.1 += 1.0;
+                }
+            }
+        }
+        for (h, (s, n)) in heads.iter_mut().zip(&sums) {
+            if *n > 0.0 {
+                h.g = [s[0] / n, s[1] / n];
+            }
+        }
+        heads.sort_by(|a, b| a.g[0].total_cmp(&b.g[0]));
+        let xs: Vec<f64> = heads.iter().map(|h| h.g[0]).collect();
+        let nearest = |g: [f64; 2], h: f64| -> Option<usize> {
+            let mut best: Option<(usize, f64)> = None;
+            let from = xs.partition_point(|&x| x < g[0] - r);
+            for (i, hd) in heads.iter().enumerate().skip(from) {
+                if hd.g[0] > g[0] + r {
+                    break;
+                }
+                if hd.top + 0.05 < h {
+                    continue;
+                }
+                let d = (hd.g[0] - g[0]).powi(2) + (hd.g[1] - g[1]).powi(2);
+                if d <= r * r && best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((i, d));
+                }
+            }
+            best.map(|b| b.0)
+        };
+        let mut groups = vec![Vec::new(); heads.len()];
+        for &k in part {
+            if let Some(i) = nearest(self.g(k), self.pts[k as usize].h as f64) {
                 groups[i].push(k);
             }
         }
-        heads.into_iter().zip(groups).filter(|(_, g)| !g.is_empty()).collect()
+        heads
+            .into_iter()
+            .zip(groups)
+            .filter(|(_, g)| !g.is_empty())
+            .collect()
     }
 
     /// A "head" on a shoulder, a raised arm or a carried crate takes part of its person away; lowest first, each
     /// group joins the nearest taller head within reach when together they make a better candidate than that
     /// head alone.
-    fn merge_fragments(&self, groups: &mut [(Head, Vec<u32>)], evals: &mut [Option<DepthCandidate>], part: &[u32]) {
+    fn merge_fragments(
+        &self,
+        groups: &mut [(Head, Vec<u32>)],
+        evals: &mut [Option<DepthCandidate>],
+        part: &[u32],
+    ) {
         let o = self.det.spec.options();
         let reach = o.body_radius_m + 0.15;
         let mut order: Vec<usize> = (0..groups.len()).collect();
@@ -875,12 +1004,22 @@ impl Ctx<'_> {
             return None;
         }
         let (gw, gh) = (det.gw, det.gh);
-        let range = (head.g[0] * head.g[0] + head.g[1] * head.g[1]).sqrt().max(1e-3);
+        let range = (head.g[0] * head.g[0] + head.g[1] * head.g[1])
+            .sqrt()
+            .max(1e-3);
         let radial = [head.g[0] / range, head.g[1] / range];
         let across = [-radial[1], radial[0]];
-        let mut hs: Vec<f64> = group.iter().map(|&k| self.pts[k as usize].h as f64).collect();
+        let mut hs: Vec<f64> = group
+            .iter()
+            .map(|&k| self.pts[k as usize].h as f64)
+            .collect();
         let top = quantile(&mut hs, 1.0 - 1.0 / n as f64);
-        let bottom = hs[((n as f64 / 200.0) as usize).min(n - 1)];
+        let bottom = quantile(&mut hs, 1.0 / 200.0);
+        // Shape statistics from an even subsample: a close person has tens of thousands of points and the
+        // quantiles, the relief and the noise need no more than about 1500.
+        let step = n.div_ceil(1500).max(1);
+        let few: Vec<u32> = group.iter().step_by(step).copied().collect();
+        let ns = few.len();
         let lat = |k: u32| {
             let g = self.g(k);
             (g[0] - head.g[0]) * across[0] + (g[1] - head.g[1]) * across[1]
@@ -890,7 +1029,7 @@ impl Ctx<'_> {
             (g[0] - head.g[0]) * radial[0] + (g[1] - head.g[1]) * radial[1]
         };
         let width_of = |lo: f64, hi: f64| -> Option<f64> {
-            let mut v: Vec<f64> = group
+            let mut v: Vec<f64> = few
                 .iter()
                 .filter(|&&k| {
                     let h = self.pts[k as usize].h as f64;
@@ -905,148 +1044,189 @@ impl Ctx<'_> {
             let b = quantile(&mut v, 0.9);
             Some(b - a + o.cell_m)
         };
-        let mut lats: Vec<f64> = group.iter().map(|&k| lat(k)).collect();
+        let mut lats: Vec<f64> = few.iter().map(|&k| lat(k)).collect();
         let width = quantile(&mut lats, 0.95) - quantile(&mut lats, 0.05) + o.cell_m;
-        let mut rads: Vec<f64> = group.iter().map(|&k| rad(k)).collect();
+        let mut rads: Vec<f64> = few.iter().map(|&k| rad(k)).collect();
         let thickness = quantile(&mut rads, 0.95) - quantile(&mut rads, 0.05);
         // Cut by the image: the head by its top row, the legs by its bottom rows.
         let head_out = group.iter().any(|&k| {
             let p = self.pts[k as usize];
-            p.j == 0 && p.h as f64 >= top - 0.15
+            (p.j as usize) < p.m as usize && p.h as f64 >= top - 0.15
         });
         let legs_out = bottom > 0.15
             && group.iter().any(|&k| {
                 let p = self.pts[k as usize];
-                p.j as usize + 1 >= gh && (p.h as f64) <= bottom + 0.2
+                p.j as usize + p.m as usize >= gh && (p.h as f64) <= bottom + 0.2
             });
+        // Cheap gates first: what is clearly not person-sized is not measured further (confidence 0).
+        let height_pre = if head_out {
+            logistic((top - 0.8) / 0.05) * logistic((o.max_height_m - 0.1 - top) / 0.04)
+        } else {
+            logistic((top - o.min_height_m) / 0.04) * logistic((o.max_height_m - top) / 0.04)
+        };
+        let width_pre =
+            logistic((width - o.min_width_m) / 0.03) * logistic((o.max_width_m - width) / 0.05);
+        let quick_no = height_pre * width_pre * logistic((n as f64 - 15.0) / 4.0) < 0.05;
         // Upper body: the head and shoulders, or everything when the head is out.
         let upper_lo = if head_out { bottom } else { top - 0.6 };
         let (mut c, mut m) = ([0.0f64; 3], 0.0f64);
         for &k in group {
             let p = self.pts[k as usize];
             if p.h as f64 >= upper_lo {
-                c = [c[0] + p.p[0] as f64, c[1] + p.p[1] as f64, c[2] + p.p[2] as f64];
+                c = [
+                    c[0] + p.p[0] as f64,
+                    c[1] + p.p[1] as f64,
+                    c[2] + p.p[2] as f64,
+                ];
                 m += 1.0;
             }
         }
         let camera_m = scale(c, 1.0 / m.max(1.0));
-        let sigma = self.local_noise(group).unwrap_or_else(|| det.sigma(camera_m[2]));
-        // Scores.
-        let height = if head_out {
-            // What is seen reaches the chest, and the cut is below any person's head top.
-            logistic((top - 0.8) / 0.05) * logistic((o.max_height_m - 0.1 - top) / 0.04)
+        let (height, width_s) = (height_pre, width_pre);
+        let mut measures = ShapeMeasures::default();
+        let (head_shoulders, relief, grounded, alone) = if quick_no {
+            (0.0, 0.0, 0.0, 0.0)
         } else {
-            logistic((top - o.min_height_m) / 0.04) * logistic((o.max_height_m - top) / 0.04)
-        };
-        let width_s = logistic((width - o.min_width_m) / 0.03) * logistic((o.max_width_m - width) / 0.05);
-        let mut measures = ShapeMeasures {
-            noise_m: sigma,
-            ..ShapeMeasures::default()
-        };
-        let head_shoulders = if head_out {
-            // A torso cut by the top of the image is a thing of its own, not a slice of something that goes on
-            // at the same depth on both sides (a plant row, a hedge, a wall).
-            measures.attached_share = self.attached_both_sides(group);
-            0.6 * logistic((0.5 - measures.attached_share) / 0.08)
-        } else {
-            let hsl = (0.12 * top).clamp(0.12, 0.24);
-            let w_head = width_of(top - hsl, top + 1.0);
-            let w_sh = width_of(top - 0.3 * top, top - 0.17 * top);
-            measures.head_width_m = w_head;
-            measures.shoulder_width_m = w_sh;
-            let shape = match (w_head, w_sh) {
-                (Some(a), Some(b)) => {
-                    logistic((b / a - 1.1) / 0.08) * logistic((0.4 - a) / 0.03) * logistic((a - 0.08) / 0.02)
-                }
-                _ => 0.3,
+            let sigma = self
+                .local_noise(&few)
+                .unwrap_or_else(|| det.sigma(camera_m[2]));
+            measures.noise_m = sigma;
+            let head_shoulders = if head_out {
+                // A torso cut by the top of the image is a thing of its own, not a slice of something that goes on
+                // at the same depth on both sides (a plant row, a hedge, a wall).
+                measures.attached_share = self.attached_both_sides(group);
+                0.6 * logistic((0.5 - measures.attached_share) / 0.08)
+            } else {
+                let hsl = (0.12 * top).clamp(0.12, 0.24);
+                let w_head = width_of(top - hsl, top + 1.0);
+                let w_sh = width_of(top - 0.3 * top, top - 0.17 * top);
+                measures.head_width_m = w_head;
+                measures.shoulder_width_m = w_sh;
+                let shape = match (w_head, w_sh) {
+                    (Some(a), Some(b)) => {
+                        logistic((b / a - 1.1) / 0.08)
+                            * logistic((0.4 - a) / 0.03)
+                            * logistic((a - 0.08) / 0.02)
+                    }
+                    _ => 0.3,
+                };
+                // The head stands out: around it, at shoulder distance, everything is clearly lower.
+                let ring = few
+                    .iter()
+                    // Across the line of sight only: along it, range noise smears the head itself that far.
+                    .filter(|&&k| (0.17..=0.32).contains(&lat(k).abs()))
+                    .map(|&k| self.pts[k as usize].h as f64)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let drop = if ring.is_finite() { top - ring } else { 0.25 };
+                measures.head_drop_m = ring.is_finite().then_some(drop);
+                shape * logistic((drop - 0.1) / 0.025)
             };
-            // The head stands out: around it, at shoulder distance, everything is clearly lower.
-            let ring = group
-                .iter()
-                // Across the line of sight only: along it, range noise smears the head itself that far.
-                .filter(|&&k| (0.17..=0.32).contains(&lat(k).abs()))
-                .map(|&k| self.pts[k as usize].h as f64)
-                .fold(f64::NEG_INFINITY, f64::max);
-            let drop = if ring.is_finite() { top - ring } else { 0.25 };
-            measures.head_drop_m = ring.is_finite().then_some(drop);
-            shape * logistic((drop - 0.1) / 0.025)
-        };
-        let rms = relief_rms(group.iter().map(|&k| (lat(k), self.pts[k as usize].h as f64, rad(k))));
-        measures.relief_m = rms;
-        // The shape's own relief is the variance left after the noise's: a board has none. Judged against its
-        // standard error (sample variance and noise estimate, ~2.6 σ²/√n), so noisy, sparse views say little.
-        let excess = rms * rms - sigma * sigma;
-        let se = (3.0 * sigma * sigma / (n as f64).sqrt()).max(8e-5);
-        let shape_relief = excess.max(0.0).sqrt();
-        // ... and a person is not a deep tangle either (a plant row, a bush): at most ~15 cm of relief, at most
-        // ~0.6 m of visible depth.
-        let relief = logistic((excess - 0.02 * 0.02) / se)
-            * logistic((0.12 - shape_relief) / 0.015)
-            * logistic((0.65 - thickness) / 0.06);
-        // A body's width changes down its height (head, shoulders, waist, two legs); a pole's or a box's does not.
-        let mut slice_w = Vec::new();
-        let mut hcut = top - 0.2;
-        while hcut >= bottom {
-            if let Some(w) = width_of(hcut, hcut + 0.2) {
-                slice_w.push(w);
-            }
-            hcut -= 0.2;
-        }
-        if slice_w.len() >= 3 {
-            let mean = slice_w.iter().sum::<f64>() / slice_w.len() as f64;
-            let var = slice_w.iter().map(|w| (w - mean).powi(2)).sum::<f64>() / slice_w.len() as f64;
-            measures.width_variation = var.sqrt() / mean.max(1e-3);
-        }
-        let varied = if slice_w.len() >= 3 {
-            logistic((measures.width_variation - 0.05) / 0.02)
-        } else {
-            1.0
-        };
-        let relief = relief * varied;
-        // Grounded: a person's lowest visible point is near the ground, or their lower part is cut by the image
-        // bottom or hidden by something nearer or by missing depth; a thing hanging in the air with ground seen
-        // right under it is not a person.
-        let grounded = if bottom < 0.4 || legs_out {
-            1.0
-        } else {
-            let (mut votes, mut total) = (0usize, 0usize);
-            for &k in group {
-                let p = self.pts[k as usize];
-                if p.h as f64 > bottom + 0.1 {
-                    continue;
+            // Grounded: a person's lowest visible point is near the ground, or their lower part is cut by the image
+            // bottom or hidden by something nearer or by missing depth; a thing hanging in the air with ground seen
+            // right under it is not a person.
+            let grounded = if bottom < 0.4 || legs_out {
+                1.0
+            } else {
+                let (mut votes, mut total) = (0usize, 0usize);
+                for &k in group {
+                    let p = self.pts[k as usize];
+                    if p.h as f64 > bottom + 0.1 {
+                        continue;
+                    }
+                    total += 1;
+                    let below = (1..=3)
+                        .map(|dj| p.j as usize + dj)
+                        .filter(|&j| j < gh)
+                        .map(|j| j * gw + p.i as usize)
+                        .find(|&s| {
+                            self.labels[s] != Label::Object
+                                || (self.zs[s] as f64) < p.p[2] as f64 - 0.15
+                        });
+                    if below.is_some_and(|s| self.labels[s] == Label::Ground) {
+                        votes += 1;
+                    }
                 }
-                total += 1;
-                let below = (1..=3)
-                    .map(|dj| p.j as usize + dj)
-                    .filter(|&j| j < gh)
-                    .map(|j| j * gw + p.i as usize)
-                    .find(|&s| self.labels[s] != Label::Object || (self.zs[s] as f64) < p.p[2] as f64 - 0.15);
-                if below.is_some_and(|s| self.labels[s] == Label::Ground) {
-                    votes += 1;
+                if votes as f64 >= 0.6 * total.max(1) as f64 {
+                    0.1
+                } else {
+                    1.0
                 }
-            }
-            if votes as f64 >= 0.6 * total.max(1) as f64 {
-                0.1
+            };
+            // The costlier measures only where the others leave a chance.
+            let lazy = height * width_s * head_shoulders * grounded >= 0.1;
+            let relief = if lazy {
+                let rms = relief_rms(
+                    few.iter()
+                        .map(|&k| (lat(k), self.pts[k as usize].h as f64, rad(k))),
+                );
+                measures.relief_m = rms;
+                // The shape's own relief is the variance left after the noise's: a board has none. Judged against its
+                // standard error (sample variance and noise estimate, ~2.6 σ²/√n), so noisy, sparse views say little.
+                let excess = rms * rms - sigma * sigma;
+                let se = (3.0 * sigma * sigma / (ns as f64).sqrt()).max(8e-5);
+                let shape_relief = excess.max(0.0).sqrt();
+                // ... and a person is not a deep tangle either (a plant row, a bush): at most ~15 cm of relief, at most
+                // ~0.6 m of visible depth.
+                let relief = logistic((excess - 0.02 * 0.02) / se)
+                    * logistic((0.12 - shape_relief) / 0.015)
+                    * logistic((0.65 - thickness) / 0.06);
+                // A body's width changes down its height (head, shoulders, waist, two legs); a pole's or a box's does not.
+                let mut slice_w = Vec::new();
+                let mut hcut = top - 0.2;
+                while hcut >= bottom {
+                    if let Some(w) = width_of(hcut, hcut + 0.2) {
+                        slice_w.push(w);
+                    }
+                    hcut -= 0.2;
+                }
+                if slice_w.len() >= 3 {
+                    let mean = slice_w.iter().sum::<f64>() / slice_w.len() as f64;
+                    let var = slice_w.iter().map(|w| (w - mean).powi(2)).sum::<f64>()
+                        / slice_w.len() as f64;
+                    measures.width_variation = var.sqrt() / mean.max(1e-3);
+                }
+                let varied = if slice_w.len() >= 3 {
+                    logistic((measures.width_variation - 0.05) / 0.02)
+                } else {
+                    1.0
+                };
+                let relief = relief * varied;
+                relief
+            } else {
+                0.0
+            };
+            let alone = if lazy && relief > 0.05 {
+                // Alone along the line of sight: a person's cluster does not go on in front of or behind them at the same
+                // bearing (a plant row, a hedge or a fence receding into the view does).
+                let (r0, r1) = (quantile(&mut rads, 0.05), quantile(&mut rads, 0.95));
+                let pstep = step.max(part.len().div_ceil(2000));
+                let continues = {
+                    let mut st = self.stamp.borrow_mut();
+                    st.1 = st.1.wrapping_add(1);
+                    let id = st.1;
+                    for &k in group {
+                        st.0[k as usize] = id;
+                    }
+                    // A share, so an even subsample of the cluster does (at most ~2000 of its points).
+                    part.iter()
+                        .step_by(pstep)
+                        .filter(|&&k| {
+                            let r = rad(k);
+                            lat(k).abs() < 0.15
+                                && ((r0 - 0.6..r0 - 0.05).contains(&r)
+                                    || (r1 + 0.05..r1 + 0.6).contains(&r))
+                                && st.0[k as usize] != id
+                        })
+                        .count()
+                };
+                measures.continued_share = (continues * pstep) as f64 / n as f64;
+                let alone = logistic((0.15 - measures.continued_share) / 0.04);
+                alone
             } else {
                 1.0
-            }
+            };
+            (head_shoulders, relief, grounded, alone)
         };
-        // Alone along the line of sight: a person's cluster does not go on in front of or behind them at the same
-        // bearing (a plant row, a hedge or a fence receding into the view does).
-        let mut sorted = group.to_vec();
-        sorted.sort_unstable();
-        let (r0, r1) = (quantile(&mut rads, 0.05), quantile(&mut rads, 0.95));
-        let continues = part
-            .iter()
-            .filter(|&&k| {
-                let r = rad(k);
-                lat(k).abs() < 0.15
-                    && ((r0 - 0.6..r0 - 0.05).contains(&r) || (r1 + 0.05..r1 + 0.6).contains(&r))
-                    && sorted.binary_search(&k).is_err()
-            })
-            .count();
-        measures.continued_share = continues as f64 / n as f64;
-        let alone = logistic((0.15 - measures.continued_share) / 0.04);
         let support = logistic((n as f64 - 15.0) / 4.0) * alone;
         let scores = ShapeScores {
             height,
@@ -1103,7 +1283,8 @@ impl Ctx<'_> {
             scores,
             measures,
         };
-        if let Some(b) = cand.project_body(&det.camera, &sunlit_camera::RigidTransform::identity()) {
+        if let Some(b) = cand.project_body(&det.camera, &sunlit_camera::RigidTransform::identity())
+        {
             cand.body_box = b;
         }
         Some(cand)
@@ -1118,40 +1299,44 @@ fn relief_rms(v: impl Iterator<Item = (f64, f64, f64)>) -> f64 {
     if pts.len() < 4 {
         return 0.0;
     }
-    let fit = |keep: &dyn Fn(&(f64, f64, f64)) -> bool| -> Option<(f64, f64, f64, (f64, f64, f64))> {
-        let sel: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| keep(p)).collect();
-        let n = sel.len() as f64;
-        if n < 4.0 {
-            return None;
-        }
-        let m = sel.iter().fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
-        let m = (m.0 / n, m.1 / n, m.2 / n);
-        let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for p in &sel {
-            let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
-            sxx += x * x;
-            sxy += x * y;
-            syy += y * y;
-            sxd += x * d;
-            syd += y * d;
-        }
-        let det = sxx * syy - sxy * sxy;
-        let (a, b) = if det.abs() > 1e-12 {
-            ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
-        } else {
-            (0.0, 0.0)
+    let fit =
+        |keep: &dyn Fn(&(f64, f64, f64)) -> bool| -> Option<(f64, f64, f64, (f64, f64, f64))> {
+            let sel: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| keep(p)).collect();
+            let n = sel.len() as f64;
+            if n < 4.0 {
+                return None;
+            }
+            let m = sel
+                .iter()
+                .fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
+            let m = (m.0 / n, m.1 / n, m.2 / n);
+            let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for p in &sel {
+                let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
+                sxx += x * x;
+                sxy += x * y;
+                syy += y * y;
+                sxd += x * d;
+                syd += y * d;
+            }
+            let det = sxx * syy - sxy * sxy;
+            let (a, b) = if det.abs() > 1e-12 {
+                ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
+            } else {
+                (0.0, 0.0)
+            };
+            let mut r: Vec<f64> = pts
+                .iter()
+                .map(|p| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs())
+                .collect();
+            let spread = 1.4826 * quantile(&mut r, 0.5);
+            Some((a, b, spread, m))
         };
-        let mut r: Vec<f64> = pts
-            .iter()
-            .map(|p| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs())
-            .collect();
-        let spread = 1.4826 * quantile(&mut r, 0.5);
-        Some((a, b, spread, m))
-    };
     let Some((a, b, s1, m)) = fit(&|_| true) else {
         return 0.0;
     };
     let lim = 3.0 * s1.max(1e-4);
-    let inside = |p: &(f64, f64, f64)| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs() <= lim;
+    let inside =
+        |p: &(f64, f64, f64)| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs() <= lim;
     fit(&inside).map_or(s1, |f| f.2)
 }

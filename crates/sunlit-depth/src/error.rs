@@ -28,9 +28,17 @@ pub(crate) fn spec(field: &'static str, reason: impl Into<String>) -> DepthError
 }
 
 /// Checks that `value` is finite and inside `[lo, hi]`.
-pub(crate) fn check_range(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<f64, DepthError> {
+pub(crate) fn check_range(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, DepthError> {
     if !value.is_finite() || value < lo || value > hi {
-        return Err(spec(field, format!("must be finite and in [{lo}, {hi}], got {value}")));
+        return Err(spec(
+            field,
+            format!("must be finite and in [{lo}, {hi}], got {value}"),
+        ));
     }
     Ok(value)
 }

@@ -92,7 +92,10 @@ impl DepthDetectorSpec {
         check_range("min_range_m", o.min_range_m, 0.0, 5.0)?;
         check_range("max_range_m", o.max_range_m, 0.5, 50.0)?;
         if o.max_range_m <= o.min_range_m + 0.5 {
-            return Err(spec("max_range_m", "must exceed min_range_m by at least 0.5 m"));
+            return Err(spec(
+                "max_range_m",
+                "must exceed min_range_m by at least 0.5 m",
+            ));
         }
         check_range("min_height_m", o.min_height_m, 0.3, 2.5)?;
         check_range("max_height_m", o.max_height_m, 0.5, 3.5)?;
@@ -112,8 +115,12 @@ impl DepthDetectorSpec {
         check_range("min_confidence", o.min_confidence, 0.0, 1.0)?;
         // Re-check a deserialised noise model (its fields bypass `DepthNoise::new`).
         let n = o.noise;
-        DepthNoise::new(n.sigma_z(0.0), n.sigma_z(1.0) - n.sigma_z(0.0), n.pixel_sigma())
-            .map_err(|e| spec("noise", e.to_string()))?;
+        DepthNoise::new(
+            n.sigma_z(0.0),
+            n.sigma_z(1.0) - n.sigma_z(0.0),
+            n.pixel_sigma(),
+        )
+        .map_err(|e| spec("noise", e.to_string()))?;
         let g = o.ground_fit;
         if g.stride == 0 || g.iterations == 0 {
             return Err(spec("ground_fit", "stride and iterations must be > 0"));

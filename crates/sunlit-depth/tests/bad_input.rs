@@ -40,7 +40,10 @@ fn all_zero_depth_is_no_depth() {
 #[test]
 fn all_saturated_depth_is_saturated() {
     let out = detector()
-        .detect(&Image::<DepthMm>::filled(512, 424, u16::MAX), Some(&level_ground()))
+        .detect(
+            &Image::<DepthMm>::filled(512, 424, u16::MAX),
+            Some(&level_ground()),
+        )
         .unwrap();
     assert_eq!(out.status, DepthStatus::Saturated);
     assert!(out.candidates.is_empty() && out.stats.saturated_share == 1.0);
@@ -76,7 +79,11 @@ fn no_ground_in_view() {
     let cam = CameraModel::new(k, Distortion::default());
     let depth = Image::<DepthMm>::from_fn(512, 424, |_, y| {
         let height = 1.0 - (y as f64 - 211.5) / 365.0 * 2.5;
-        if height > 0.4 { 2500 } else { 0 }
+        if height > 0.4 {
+            2500
+        } else {
+            0
+        }
     });
     let d = DepthDetector::new(DepthDetectorSpec::default(), &cam).unwrap();
     let out = d.detect(&depth, None).unwrap();
@@ -90,10 +97,16 @@ fn no_ground_in_view() {
     assert_eq!(out.ground_use, Some(GroundUse::Given));
     // A plane cutting through the wall is not confirmed by it.
     let cut = GroundPlane::from_height_tilt(0.3, 0.0).unwrap();
-    assert_eq!(d.detect(&depth, Some(&cut)).unwrap().status, DepthStatus::GroundNotSeen);
+    assert_eq!(
+        d.detect(&depth, Some(&cut)).unwrap().status,
+        DepthStatus::GroundNotSeen
+    );
     // One the depth contradicts (a tenth of the wall lies well below it) with none to be found: no ground.
     let high = GroundPlane::from_height_tilt(0.1, 0.0).unwrap();
-    assert_eq!(d.detect(&depth, Some(&high)).unwrap().status, DepthStatus::NoGround);
+    assert_eq!(
+        d.detect(&depth, Some(&high)).unwrap().status,
+        DepthStatus::NoGround
+    );
 }
 
 #[test]
@@ -119,18 +132,35 @@ fn a_steeply_tilted_and_rolled_camera_still_finds_the_person() {
         let out = detector().detect(&f.depth, None).unwrap();
         assert_eq!(out.status, DepthStatus::Ok, "tilt {tilt} roll {roll}");
         let g = out.ground.unwrap();
-        assert!((g.camera_height_m() - 1.1).abs() < 0.05, "tilt {tilt} roll {roll}: {g:?}");
-        assert_eq!(out.candidates.len(), 1, "tilt {tilt} roll {roll}: {:?}", out.candidates);
+        assert!(
+            (g.camera_height_m() - 1.1).abs() < 0.05,
+            "tilt {tilt} roll {roll}: {g:?}"
+        );
+        assert_eq!(
+            out.candidates.len(),
+            1,
+            "tilt {tilt} roll {roll}: {:?}",
+            out.candidates
+        );
         let truth = GroundPlane::from_normal_height(rig.ground_normal_camera(), 1.1).unwrap();
         let p = truth.to_ground(out.candidates[0].camera_m);
         let t = truth.to_ground(f.people[0].torso_camera_m);
-        assert!((p[0] - t[0]).hypot(p[1] - t[1]) < 0.3, "tilt {tilt} roll {roll}: {p:?} vs {t:?}");
+        assert!(
+            (p[0] - t[0]).hypot(p[1] - t[1]) < 0.3,
+            "tilt {tilt} roll {roll}: {p:?} vs {t:?}"
+        );
     }
 }
 
 #[test]
 fn an_upside_down_camera_is_told_apart_and_runs_when_given_its_plane() {
-    let rig = TofRig::new(eval::kinect2(), 1.0, 5f64.to_radians(), std::f64::consts::PI).unwrap();
+    let rig = TofRig::new(
+        eval::kinect2(),
+        1.0,
+        5f64.to_radians(),
+        std::f64::consts::PI,
+    )
+    .unwrap();
     let f = render_tof(&person_scene(), &rig, &TofEffects::default(), 4).unwrap();
     let d = detector();
     let out = d.detect(&f.depth, None).unwrap();
@@ -146,8 +176,20 @@ fn an_upside_down_camera_is_told_apart_and_runs_when_given_its_plane() {
 #[test]
 fn a_wrong_image_size_is_an_error() {
     let e = detector().detect(&Image::new(640, 480), None).unwrap_err();
-    assert!(matches!(e, DepthError::ImageSize { actual_width: 640, .. }), "{e}");
-    let tiny = CameraModel::new(Intrinsics::new(20, 20, 20.0, 20.0, 9.5, 9.5).unwrap(), Distortion::default());
+    assert!(
+        matches!(
+            e,
+            DepthError::ImageSize {
+                actual_width: 640,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let tiny = CameraModel::new(
+        Intrinsics::new(20, 20, 20.0, 20.0, 9.5, 9.5).unwrap(),
+        Distortion::default(),
+    );
     assert!(matches!(
         DepthDetector::new(DepthDetectorSpec::default(), &tiny),
         Err(DepthError::Camera { .. })

@@ -17,14 +17,26 @@ fn no_false_people_on_real_person_free_frames() {
         assert_eq!(out.status, DepthStatus::Ok, "{}: {:?}", f.name, out.stats);
         let g = out.ground.unwrap();
         // A Kinect on a tripod: the floor about a metre below, seen at a small tilt.
-        assert!(g.camera_height_m() > 0.3 && g.camera_height_m() < 2.0, "{}: {g:?}", f.name);
+        assert!(
+            g.camera_height_m() > 0.3 && g.camera_height_m() < 2.0,
+            "{}: {g:?}",
+            f.name
+        );
         for c in &out.candidates {
-            eprintln!("{}: false person at {:?} confidence {:.2}", f.name, c.ground_m, c.confidence);
+            eprintln!(
+                "{}: false person at {:?} confidence {:.2}",
+                f.name, c.ground_m, c.confidence
+            );
         }
         false_people += out.candidates.len();
         // The same frame with the plane it found given back: same answer.
         let again = det.detect(&f.depth, out.ground.as_ref()).unwrap();
         assert_eq!(again.candidates.len(), out.candidates.len(), "{}", f.name);
     }
-    assert_eq!(false_people, 0, "false people on {} real person-free frames", frames.len());
+    assert_eq!(
+        false_people,
+        0,
+        "false people on {} real person-free frames",
+        frames.len()
+    );
 }

@@ -460,14 +460,29 @@ impl Detector {
     /// let full = det.level_scores_rgb(&img, lv.level).unwrap();
     /// assert_eq!(lv.map.scores[0], full.scores[lv.first.1 * full.nx + lv.first.0]);
     /// ```
-    pub fn score_around_rgb(&self, img: &Image<Rgb8>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+    pub fn score_around_rgb(
+        &self,
+        img: &Image<Rgb8>,
+        person: &BBox,
+        around: &AroundSpec,
+    ) -> Result<AroundScores> {
         self.score_around(Input::Rgb(img), person, around)
     }
-    pub fn score_around_gray(&self, img: &Image<Gray8>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+    pub fn score_around_gray(
+        &self,
+        img: &Image<Gray8>,
+        person: &BBox,
+        around: &AroundSpec,
+    ) -> Result<AroundScores> {
         self.score_around(Input::Gray(img), person, around)
     }
 
-    fn score_around(&self, input: Input<'_>, person: &BBox, around: &AroundSpec) -> Result<AroundScores> {
+    fn score_around(
+        &self,
+        input: Input<'_>,
+        person: &BBox,
+        around: &AroundSpec,
+    ) -> Result<AroundScores> {
         if !person.is_valid() {
             return Err(HogError::InvalidParam {
                 field: "person box",
@@ -475,13 +490,22 @@ impl Detector {
             });
         }
         let (data, w, h, ch) = self.working(&input)?;
-        let levels = pyramid_levels(w, h, self.model.window(), self.spec.scale, self.spec.max_levels);
+        let levels = pyramid_levels(
+            w,
+            h,
+            self.model.window(),
+            self.spec.scale,
+            self.spec.max_levels,
+        );
         let up = self.spec.upscale;
         let (win_w, win_h) = self.model.window();
         let pb = self.model.person_box();
         // Window pixels per model pixel that make the model's person box as tall as this person.
         let f = person.h * up / pb.h;
-        let above = levels.iter().position(|l| l.scale > f).unwrap_or(levels.len());
+        let above = levels
+            .iter()
+            .position(|l| l.scale > f)
+            .unwrap_or(levels.len());
         let chosen: Vec<usize> = match (above, around.levels) {
             (0, _) => vec![0],
             (a, _) if a == levels.len() => vec![levels.len() - 1],
@@ -559,7 +583,14 @@ impl Detector {
                     (cx0, cy0, cx1, cy1),
                 ))
             };
-            let map = block_map(self.model.spec(), src(&img, ch), lv.width, lv.height, region, self.step)?;
+            let map = block_map(
+                self.model.spec(),
+                src(&img, ch),
+                lv.width,
+                lv.height,
+                region,
+                self.step,
+            )?;
             let scores = self.score_windows(&map, n, ny);
             for (k, &sc) in scores.iter().enumerate() {
                 if out.best.is_none_or(|b| sc as f64 > b.score) {

@@ -236,7 +236,13 @@ pub(crate) fn resize_u8_rect(
     let srow = |y: usize| &src[(y * sw + s0) * ch..(y * sw + s1) * ch];
     let mut v = vec![0u16; (s1 - s0 + 1) * ch + 8];
     for (y, t) in ty.iter().enumerate().take(y1).skip(y0) {
-        vline(srow(t.i0), srow(t.i1), t.w0 as u16, t.w1 as u16, &mut v[..(s1 - s0) * ch]);
+        vline(
+            srow(t.i0),
+            srow(t.i1),
+            t.w0 as u16,
+            t.w1 as u16,
+            &mut v[..(s1 - s0) * ch],
+        );
         let orow = &mut out[(y * dw + x0) * ch..(y * dw + x1) * ch];
         match ch {
             1 => hline1(&v, &xs, &w1, orow),

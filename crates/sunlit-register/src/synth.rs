@@ -200,7 +200,13 @@ fn hit_capsule(o: Vec3, d: Vec3, foot: Vec3, height: f64, r: f64) -> Option<(f64
 }
 
 /// The nearest front hit of a capsule around segment `a`–`b` (radius `r`) and its outward normal.
-pub(crate) fn hit_segment_capsule(o: Vec3, d: Vec3, a: Vec3, b: Vec3, r: f64) -> Option<(f64, Vec3)> {
+pub(crate) fn hit_segment_capsule(
+    o: Vec3,
+    d: Vec3,
+    a: Vec3,
+    b: Vec3,
+    r: f64,
+) -> Option<(f64, Vec3)> {
     let ba = sub(b, a);
     let oa = sub(o, a);
     let baba = dot(ba, ba);

@@ -74,7 +74,8 @@ pub struct Rendered {
 pub fn render(camera: &CameraModel, seed: u64, index: usize) -> Rendered {
     let g = generate(camera, seed, index).unwrap();
     let frame = render_tof(&g.scene, &g.rig, &g.effects, g.noise_seed).unwrap();
-    let plane = GroundPlane::from_normal_height(g.rig.ground_normal_camera(), g.rig.height_m()).unwrap();
+    let plane =
+        GroundPlane::from_normal_height(g.rig.ground_normal_camera(), g.rig.height_m()).unwrap();
     Rendered {
         generated: g,
         frame,
@@ -93,9 +94,22 @@ pub struct FrameScore {
 }
 
 /// Matches within `max_m` on the ground (true plane), minimum total distance.
-pub fn score_frame(truth: &[PersonTruth], dets: &[Det], plane: &GroundPlane, min_score: f64, max_m: f64) -> FrameScore {
-    let dets: Vec<Det> = dets.iter().copied().filter(|d| d.score >= min_score).collect();
-    let tg: Vec<[f64; 2]> = truth.iter().map(|t| plane.to_ground(t.torso_camera_m)).collect();
+pub fn score_frame(
+    truth: &[PersonTruth],
+    dets: &[Det],
+    plane: &GroundPlane,
+    min_score: f64,
+    max_m: f64,
+) -> FrameScore {
+    let dets: Vec<Det> = dets
+        .iter()
+        .copied()
+        .filter(|d| d.score >= min_score)
+        .collect();
+    let tg: Vec<[f64; 2]> = truth
+        .iter()
+        .map(|t| plane.to_ground(t.torso_camera_m))
+        .collect();
     let dg: Vec<[f64; 2]> = dets.iter().map(|d| plane.to_ground(d.camera_m)).collect();
     let mut costs = vec![f64::INFINITY; truth.len() * dets.len()];
     for (a, t) in tg.iter().enumerate() {
@@ -223,7 +237,13 @@ pub fn ratio(a: usize, b: usize) -> f64 {
 }
 
 /// Runs the detector on frames `0..n` of set `seed` with the true ground given (or none), tallying.
-pub fn run_set(det: &DepthDetector, camera: &CameraModel, seed: u64, n: usize, give_ground: bool) -> Tally {
+pub fn run_set(
+    det: &DepthDetector,
+    camera: &CameraModel,
+    seed: u64,
+    n: usize,
+    give_ground: bool,
+) -> Tally {
     let mut t = Tally::default();
     for i in 0..n {
         let r = render(camera, seed, i);

@@ -16,9 +16,16 @@ fn xml_value(text: &str, section: &str, key: &str) -> f64 {
     let s = text.find(&format!("<{section}>")).expect(section);
     let e = text[s..].find(&format!("</{section}>")).expect(section) + s;
     let body = &text[s..e];
-    let a = body.find(&format!("<{key}>")).unwrap_or_else(|| panic!("{section}/{key}")) + key.len() + 2;
+    let a = body
+        .find(&format!("<{key}>"))
+        .unwrap_or_else(|| panic!("{section}/{key}"))
+        + key.len()
+        + 2;
     let b = body[a..].find('<').expect(key) + a;
-    body[a..b].trim().parse().unwrap_or_else(|_| panic!("{section}/{key}: {}", &body[a..b]))
+    body[a..b]
+        .trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("{section}/{key}: {}", &body[a..b]))
 }
 
 /// Every frame (sorted by name), or `None` when the shared data is missing.
@@ -38,16 +45,24 @@ fn load(xml: &Path) -> RealFrame {
     let stem = xml.file_stem().unwrap().to_string_lossy().to_string();
     let dir = xml.parent().unwrap();
     let scale = xml_value(&text, "depth", "z_multiplication_factor");
-    let d = image::open(dir.join(format!("{stem}_depth.tiff"))).unwrap().into_luma16();
+    let d = image::open(dir.join(format!("{stem}_depth.tiff")))
+        .unwrap()
+        .into_luma16();
     let (w, h) = (d.width() as usize, d.height() as usize);
     let depth = Image::<DepthMm>::from_vec(
         w,
         h,
-        d.into_raw().into_iter().map(|v| (v as f64 * scale * 1000.0).round().min(65534.0) as u16).collect(),
+        d.into_raw()
+            .into_iter()
+            .map(|v| (v as f64 * scale * 1000.0).round().min(65534.0) as u16)
+            .collect(),
     )
     .unwrap();
-    let c = image::open(dir.join(format!("{stem}_rgb.tiff"))).unwrap().into_rgb8();
-    let color = Image::<Rgb8>::from_vec(c.width() as usize, c.height() as usize, c.into_raw()).unwrap();
+    let c = image::open(dir.join(format!("{stem}_rgb.tiff")))
+        .unwrap()
+        .into_rgb8();
+    let color =
+        Image::<Rgb8>::from_vec(c.width() as usize, c.height() as usize, c.into_raw()).unwrap();
     let k = Intrinsics::new(
         w,
         h,

@@ -32,9 +32,8 @@ impl Default for Outfit {
 impl Outfit {
     /// Random colours and IR albedos, dark ones included (black hair 0.04, dark clothes 0.05).
     pub fn random(rng: &mut Rng) -> Self {
-        let mut c = |lo: f64, hi: f64| -> [u8; 3] {
-            [0; 3].map(|_| (rng.range(lo, hi) * 255.0) as u8)
-        };
+        let mut c =
+            |lo: f64, hi: f64| -> [u8; 3] { [0; 3].map(|_| (rng.range(lo, hi) * 255.0) as u8) };
         let (hc, tc, bc) = (c(0.05, 0.6), c(0.05, 0.95), c(0.05, 0.7));
         Self {
             hair: TofMaterial::new(rng.range(0.04, 0.35), hc),
@@ -267,7 +266,11 @@ pub fn person(spec: &PersonSpec) -> (Vec<(Prim, TofMaterial)>, PersonPlacement) 
             },
             Cover::Top,
         ));
-        let hand = fr.at(wrist.0, u(wrist.1) - 0.04 * s * a2.cos(), wrist.2 + 0.04 * s * a2.sin());
+        let hand = fr.at(
+            wrist.0,
+            u(wrist.1) - 0.04 * s * a2.cos(),
+            wrist.2 + 0.04 * s * a2.sin(),
+        );
         parts.push((
             Prim::Sphere {
                 center: hand,
@@ -332,7 +335,13 @@ enum Cover {
 
 /// A flat person-shaped board (a cut-out or a poster), 6 mm thick, standing at `foot` facing `heading_rad`,
 /// `lift_m` above the ground (0 for a free-standing cut-out, more for a poster hung on a wall).
-pub fn poster(foot: [f64; 2], height_m: f64, heading_rad: f64, lift_m: f64, material: TofMaterial) -> Item {
+pub fn poster(
+    foot: [f64; 2],
+    height_m: f64,
+    heading_rad: f64,
+    lift_m: f64,
+    material: TofMaterial,
+) -> Item {
     let h = height_m;
     let s = h / 1.75;
     let fr = Frame::new(foot, heading_rad);
@@ -360,7 +369,13 @@ pub fn poster(foot: [f64; 2], height_m: f64, heading_rad: f64, lift_m: f64, mate
 
 /// A row of plants (leaf clusters on stems) from `from` to `to` on the ground, `height_m` tall, `depth_m` thick;
 /// one item per 0.8 m so rays only test the leaves near them.
-pub fn plant_row(from: [f64; 2], to: [f64; 2], height_m: f64, depth_m: f64, rng: &mut Rng) -> Vec<Item> {
+pub fn plant_row(
+    from: [f64; 2],
+    to: [f64; 2],
+    height_m: f64,
+    depth_m: f64,
+    rng: &mut Rng,
+) -> Vec<Item> {
     let (dx, dz) = (to[0] - from[0], to[1] - from[1]);
     let len = (dx * dx + dz * dz).sqrt().max(1e-3);
     let (ax, az) = (dx / len, dz / len);
@@ -381,7 +396,11 @@ pub fn plant_row(from: [f64; 2], to: [f64; 2], height_m: f64, depth_m: f64, rng:
             let g = rng.range(90.0, 170.0) as u8;
             parts.push((
                 Prim::Sphere {
-                    center: [from[0] + ax * a + nx * across, -up, from[1] + az * a + nz * across],
+                    center: [
+                        from[0] + ax * a + nx * across,
+                        -up,
+                        from[1] + az * a + nz * across,
+                    ],
                     radius: r,
                 },
                 TofMaterial::cloth(albedo, [40, g, 35], 0.006),
@@ -473,7 +492,12 @@ pub fn wall(w: &WallSpec) -> (Item, (Vec3, Vec3)) {
 /// A part of the robot in front of the lens: a box whose near face is `range_m` ahead of the camera, seen at
 /// camera-frame direction `(x, y)` (normalised image coordinates), `size` metres. `to_world` maps camera-frame
 /// points into the world (see [`super::TofRig::to_world`]).
-pub fn robot_part(dir: [f64; 2], range_m: f64, size: Vec3, to_world: impl Fn(Vec3) -> Vec3) -> Item {
+pub fn robot_part(
+    dir: [f64; 2],
+    range_m: f64,
+    size: Vec3,
+    to_world: impl Fn(Vec3) -> Vec3,
+) -> Item {
     let c = to_world([dir[0] * range_m, dir[1] * range_m, range_m + size[2] / 2.0]);
     Item::new(
         ItemKind::Robot,
@@ -494,7 +518,12 @@ mod tests {
 
     #[test]
     fn bodies_stand_on_the_ground_at_their_height() {
-        for (h, st, ph) in [(1.75, 0.0, 0.0), (1.9, 1.0, 1.3), (1.0, 1.0, 4.0), (1.6, 0.5, 2.0)] {
+        for (h, st, ph) in [
+            (1.75, 0.0, 0.0),
+            (1.9, 1.0, 1.3),
+            (1.0, 1.0, 4.0),
+            (1.6, 0.5, 2.0),
+        ] {
             let mut spec = PersonSpec::walking([0.5, 3.0], h, 0.7, ph);
             spec.stride = st;
             let (parts, pl) = person(&spec);
@@ -502,16 +531,24 @@ mod tests {
             let (mut top, mut low) = (f64::INFINITY, f64::NEG_INFINITY);
             for (p, _) in &parts {
                 let (a, b) = match *p {
-                    Prim::Capsule { a, b, radius } => (a[1].min(b[1]) - radius, a[1].max(b[1]) + radius),
+                    Prim::Capsule { a, b, radius } => {
+                        (a[1].min(b[1]) - radius, a[1].max(b[1]) + radius)
+                    }
                     Prim::Sphere { center, radius } => (center[1] - radius, center[1] + radius),
-                    Prim::Ellipsoid { center, radii, .. } => (center[1] - radii[1], center[1] + radii[1]),
+                    Prim::Ellipsoid { center, radii, .. } => {
+                        (center[1] - radii[1], center[1] + radii[1])
+                    }
                     _ => panic!("unexpected {p:?}"),
                 };
                 top = top.min(a);
                 low = low.max(b);
             }
             assert!(low.abs() < 0.03, "{h} {st}: lowest {low}");
-            assert!((pl.height_m - h).abs() < 0.06 * h, "{h} {st}: {}", pl.height_m);
+            assert!(
+                (pl.height_m - h).abs() < 0.06 * h,
+                "{h} {st}: {}",
+                pl.height_m
+            );
             assert!((-top - pl.height_m).abs() < 1e-9, "{top} {}", pl.height_m);
             assert_eq!(pl.child, h < 1.4);
         }

@@ -256,7 +256,12 @@ impl TofScene {
     }
 
     /// Nearest hit: `(t, item index or usize::MAX for the ground, material, normal)`.
-    fn cast(&self, o: Vec3, d: Vec3, only: Option<usize>) -> Option<(f64, usize, TofMaterial, Vec3)> {
+    fn cast(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        only: Option<usize>,
+    ) -> Option<(f64, usize, TofMaterial, Vec3)> {
         let mut best: Option<(f64, usize, TofMaterial, Vec3)> = None;
         if only.is_none() {
             if let Some(m) = self.ground {
@@ -294,10 +299,16 @@ impl TofRig {
     /// `height_m` above the ground (0.05–5 m), pitched down by `tilt_rad`, rolled by `roll_rad` about the optical axis.
     pub fn new(camera: CameraModel, height_m: f64, tilt_rad: f64, roll_rad: f64) -> Result<Self> {
         if !(height_m.is_finite() && (0.05..=5.0).contains(&height_m)) {
-            return Err(option("rig height", format!("{height_m} m is not in 0.05..=5")));
+            return Err(option(
+                "rig height",
+                format!("{height_m} m is not in 0.05..=5"),
+            ));
         }
         if !(tilt_rad.is_finite() && tilt_rad.abs() < 1.5 && roll_rad.is_finite()) {
-            return Err(option("rig tilt / roll", "tilt must be in (−1.5, 1.5) rad, roll finite"));
+            return Err(option(
+                "rig tilt / roll",
+                "tilt must be in (−1.5, 1.5) rad, roll finite",
+            ));
         }
         let (st, ct) = tilt_rad.sin_cos();
         let pitch = [[1.0, 0.0, 0.0], [0.0, ct, st], [0.0, -st, ct]];
@@ -487,7 +498,14 @@ fn wrinkle(p: Vec3, a: f64) -> f64 {
 /// Light from above and the camera's side, for the colour image.
 const LIGHT: Vec3 = [-0.27, -0.86, -0.43];
 
-fn trace(scene: &TofScene, rig: &TofRig, fx: &TofEffects, u: f64, v: f64, only: Option<usize>) -> Option<Ret> {
+fn trace(
+    scene: &TofScene,
+    rig: &TofRig,
+    fx: &TofEffects,
+    u: f64,
+    v: f64,
+    only: Option<usize>,
+) -> Option<Ret> {
     let (x, y) = rig.camera.ray(u, v);
     let d = rig.world_from_camera.rotate([x, y, 1.0]);
     let o = *rig.world_from_camera.translation();
@@ -514,7 +532,9 @@ fn trace(scene: &TofScene, rig: &TofRig, fx: &TofEffects, u: f64, v: f64, only: 
     let bump = wrinkle(p, m.wrinkle_m);
     let z = (t + (bump + extra) / norm(d)).max(T_MIN_Z);
     let shade = 0.4 + 0.6 * (-dot(n, LIGHT)).max(0.0);
-    let color = m.color.map(|c| (c as f64 * shade).round().clamp(0.0, 255.0) as u8);
+    let color = m
+        .color
+        .map(|c| (c as f64 * shade).round().clamp(0.0, 255.0) as u8);
     Some(Ret {
         z,
         item: if item == usize::MAX { 0 } else { item + 1 },
@@ -548,14 +568,16 @@ pub fn render_tof(scene: &TofScene, rig: &TofRig, fx: &TofEffects, seed: u64) ->
             let mut rng = Rng::new(seed ^ (i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
             let (mut z, mut amp) = (r.z, r.amplitude);
             if fx.flying_pixels {
-                let edge = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
-                    let (x2, y2) = (u as i64 + dx, v as i64 + dy);
-                    x2 >= 0
-                        && y2 >= 0
-                        && (x2 as usize) < w
-                        && (y2 as usize) < h
-                        && (z_of(y2 as usize * w + x2 as usize) - r.z).abs() > 0.03 * r.z
-                });
+                let edge = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .any(|&(dx, dy)| {
+                        let (x2, y2) = (u as i64 + dx, v as i64 + dy);
+                        x2 >= 0
+                            && y2 >= 0
+                            && (x2 as usize) < w
+                            && (y2 as usize) < h
+                            && (z_of(y2 as usize * w + x2 as usize) - r.z).abs() > 0.03 * r.z
+                    });
                 if edge {
                     // The pixel's footprint: four sub-rays, phases mixed by amplitude (a miss returns nothing).
                     let (mut sw, mut sz) = (0.0, 0.0);
@@ -584,7 +606,11 @@ pub fn render_tof(scene: &TofScene, rig: &TofRig, fx: &TofEffects, seed: u64) ->
                 * (fx.reference_amplitude / amp).sqrt().clamp(0.5, 4.0);
             let zm = z + s * rng.normal();
             let mm = (zm * 1000.0).round();
-            let mm = if (1.0..=65534.0).contains(&mm) { mm as u16 } else { 0 };
+            let mm = if (1.0..=65534.0).contains(&mm) {
+                mm as u16
+            } else {
+                0
+            };
             (mm, ir, r.color, r.item as u16)
         })
         .collect();
@@ -651,7 +677,9 @@ fn person_truth(
         let (mut u0, mut u1, mut v0, mut v1) = (0usize, w, 0usize, h);
         if cc[2] > r {
             if let Some(q) = rig.camera.project(cc) {
-                let rad = r / (cc[2] - r) * rig.camera.intrinsics.fx.max(rig.camera.intrinsics.fy) * 1.5 + 2.0;
+                let rad =
+                    r / (cc[2] - r) * rig.camera.intrinsics.fx.max(rig.camera.intrinsics.fy) * 1.5
+                        + 2.0;
                 u0 = (q[0] - rad).max(0.0) as usize;
                 u1 = ((q[0] + rad).max(0.0) as usize).min(w);
                 v0 = (q[1] - rad).max(0.0) as usize;
@@ -661,7 +689,16 @@ fn person_truth(
         let mut count = 0;
         for v in v0..v1 {
             for u in u0..u1 {
-                if trace(scene, rig, &TofEffects::ideal(), u as f64, v as f64, Some(idx)).is_some() {
+                if trace(
+                    scene,
+                    rig,
+                    &TofEffects::ideal(),
+                    u as f64,
+                    v as f64,
+                    Some(idx),
+                )
+                .is_some()
+                {
                     count += 1;
                 }
             }
@@ -713,7 +750,10 @@ mod tests {
                 }
                 let p = rig.camera.unproject(u as f64, v as f64, d as f64 / 1000.0);
                 let err = dot(n, p) + 1.0;
-                assert!(err.abs() < 0.002 * (d as f64 / 1000.0).max(1.0), "{u},{v}: {err}");
+                assert!(
+                    err.abs() < 0.002 * (d as f64 / 1000.0).max(1.0),
+                    "{u},{v}: {err}"
+                );
                 seen += 1;
             }
         }
@@ -758,8 +798,14 @@ mod tests {
         let dropped: usize = b.iter().filter(|&&d| d == 0).count();
         assert!(dropped > none + 100, "{dropped} vs {none}");
         let t = &real.people[0];
-        assert!(t.must_find() && t.visible_px * 10 > t.unoccluded_px * 8, "{t:?}");
-        assert_eq!(render_tof(&scene, &rig, &TofEffects::default(), 3).unwrap(), real);
+        assert!(
+            t.must_find() && t.visible_px * 10 > t.unoccluded_px * 8,
+            "{t:?}"
+        );
+        assert_eq!(
+            render_tof(&scene, &rig, &TofEffects::default(), 3).unwrap(),
+            real
+        );
     }
 
     #[test]

@@ -102,9 +102,7 @@ impl Prim {
     pub fn bound(&self) -> (Vec3, f64) {
         match *self {
             Prim::Sphere { center, radius } => (center, radius),
-            Prim::Ellipsoid { center, radii, .. } => {
-                (center, radii[0].max(radii[1]).max(radii[2]))
-            }
+            Prim::Ellipsoid { center, radii, .. } => (center, radii[0].max(radii[1]).max(radii[2])),
             Prim::Capsule { a, b, radius } => {
                 (scale(add(a, b), 0.5), norm(sub(b, a)) / 2.0 + radius)
             }
@@ -128,9 +126,7 @@ impl Prim {
             Prim::Ellipsoid { center, radii, yaw } => {
                 f(&center) && yaw.is_finite() && radii.iter().all(|r| r.is_finite() && *r > 0.0)
             }
-            Prim::Capsule { a, b, radius } => {
-                f(&a) && f(&b) && radius.is_finite() && radius > 0.0
-            }
+            Prim::Capsule { a, b, radius } => f(&a) && f(&b) && radius.is_finite() && radius > 0.0,
             Prim::Box { center, half, yaw } => {
                 f(&center) && yaw.is_finite() && half.iter().all(|h| h.is_finite() && *h > 0.0)
             }
@@ -139,11 +135,7 @@ impl Prim {
                 height,
                 radius,
             } => {
-                f(&base)
-                    && height.is_finite()
-                    && height > 0.0
-                    && radius.is_finite()
-                    && radius > 0.0
+                f(&base) && height.is_finite() && height > 0.0 && radius.is_finite() && radius > 0.0
             }
         }
     }

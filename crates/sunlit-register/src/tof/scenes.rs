@@ -78,7 +78,11 @@ fn person_spec(rng: &mut Rng, foot: [f64; 2]) -> PersonSpec {
         height_m: height,
         heading_rad: rng.range(-std::f64::consts::PI, std::f64::consts::PI),
         phase_rad: rng.range(0.0, std::f64::consts::TAU),
-        stride: if rng.chance(0.3) { 0.0 } else { rng.range(0.3, 1.0) },
+        stride: if rng.chance(0.3) {
+            0.0
+        } else {
+            rng.range(0.3, 1.0)
+        },
         carrying: !child && rng.chance(0.15),
         coat: rng.chance(0.2),
         outfit: Outfit::random(rng),
@@ -96,7 +100,13 @@ fn far_enough(p: [f64; 2], taken: &[[f64; 2]], d: f64) -> bool {
         .all(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() >= d)
 }
 
-fn add_negatives(rng: &mut Rng, scene: &mut TofScene, rig: &TofRig, taken: &mut Vec<[f64; 2]>, many: bool) {
+fn add_negatives(
+    rng: &mut Rng,
+    scene: &mut TofScene,
+    rig: &TofRig,
+    taken: &mut Vec<[f64; 2]>,
+    many: bool,
+) {
     let n_poles = if many { 1 + rng.below(3) } else { rng.below(2) };
     for _ in 0..n_poles {
         let p = at(rng.range(1.0, 8.0), rng.range(-0.55, 0.55));
@@ -111,7 +121,11 @@ fn add_negatives(rng: &mut Rng, scene: &mut TofScene, rig: &TofRig, taken: &mut 
         let p = at(rng.range(1.0, 7.0), rng.range(-0.55, 0.55));
         if far_enough(p, taken, 0.9) {
             taken.push(p);
-            let size = [rng.range(0.3, 0.9), rng.range(0.3, 1.1), rng.range(0.3, 0.8)];
+            let size = [
+                rng.range(0.3, 0.9),
+                rng.range(0.3, 1.1),
+                rng.range(0.3, 0.8),
+            ];
             let m = TofMaterial::new(rng.range(0.2, 0.7), [160, 120, 70]);
             scene.add(body::clutter(p, size, rng.range(-1.0, 1.0), m));
         }
@@ -137,10 +151,16 @@ fn add_robot_part(rng: &mut Rng, scene: &mut TofScene, rig: &TofRig) {
     let (hx, hy) = (k.cx / k.fx, k.cy / k.fy);
     // At the bottom border (a bumper, a tray) or at a side (an arm, a gripper).
     let (dir, size) = if rng.chance(0.5) {
-        ([rng.range(-0.5, 0.5) * hx, hy * rng.range(0.95, 1.15)], [rng.range(0.2, 0.5), 0.12, 0.2])
+        (
+            [rng.range(-0.5, 0.5) * hx, hy * rng.range(0.95, 1.15)],
+            [rng.range(0.2, 0.5), 0.12, 0.2],
+        )
     } else {
         let side = if rng.chance(0.5) { -1.0 } else { 1.0 };
-        ([side * hx * rng.range(0.95, 1.15), rng.range(-0.3, 0.6) * hy], [0.1, rng.range(0.1, 0.35), 0.25])
+        (
+            [side * hx * rng.range(0.95, 1.15), rng.range(-0.3, 0.6) * hy],
+            [0.1, rng.range(0.1, 0.35), 0.25],
+        )
     };
     let range = rng.range(0.15, 0.45);
     scene.add(body::robot_part(dir, range, size, |p| rig.to_world(p)));
@@ -148,7 +168,10 @@ fn add_robot_part(rng: &mut Rng, scene: &mut TofScene, rig: &TofRig) {
 
 fn ground_material(rng: &mut Rng) -> TofMaterial {
     let g = rng.range(70.0, 150.0) as u8;
-    TofMaterial::new(rng.range(0.12, 0.45), [g, g.saturating_sub(10), g.saturating_sub(30)])
+    TofMaterial::new(
+        rng.range(0.12, 0.45),
+        [g, g.saturating_sub(10), g.saturating_sub(30)],
+    )
 }
 
 /// Frame `index` of the set `seed` on `camera`.
@@ -178,7 +201,13 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
         let (lo, hi) = BANDS[rng.below(BANDS.len())];
         rng.range(lo, hi)
     };
-    fn place(rng: &mut Rng, scene: &mut TofScene, taken: &mut Vec<[f64; 2]>, p: [f64; 2], touching: bool) {
+    fn place(
+        rng: &mut Rng,
+        scene: &mut TofScene,
+        taken: &mut Vec<[f64; 2]>,
+        p: [f64; 2],
+        touching: bool,
+    ) {
         let spec = person_spec(rng, p);
         let i = scene.add_person(spec);
         scene.people[i].touching = touching;
@@ -224,7 +253,10 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
             // Side by side across the view, all touching.
             for k in 0..n {
                 let off = (k as f64 - (n - 1) as f64 / 2.0) * gap;
-                let p = [base[0] + off * a.cos(), base[1] - off * a.sin() + rng.range(-0.08, 0.08)];
+                let p = [
+                    base[0] + off * a.cos(),
+                    base[1] - off * a.sin() + rng.range(-0.08, 0.08),
+                ];
                 place(&mut rng, &mut scene, &mut taken, p, true);
             }
             add_negatives(&mut rng, &mut scene, &rig, &mut taken, false);
@@ -245,14 +277,26 @@ pub fn generate(camera: &CameraModel, seed: u64, index: usize) -> Result<Generat
             let along = [n[2], -n[0]];
             for _ in 0..1 + rng.below(2) {
                 let t = rng.range(-2.0, 2.0);
-                let foot = [face[0] + along[0] * t + n[0] * 0.01, face[2] + along[1] * t + n[2] * 0.01];
+                let foot = [
+                    face[0] + along[0] * t + n[0] * 0.01,
+                    face[2] + along[1] * t + n[2] * 0.01,
+                ];
                 let h = rng.range(0.8, 1.6);
                 let mp = TofMaterial::new(rng.range(0.2, 0.9), [220, 60, 60]);
-                scene.add(body::poster(foot, h, n[0].atan2(n[2]), rng.range(0.2, 0.6), mp));
+                scene.add(body::poster(
+                    foot,
+                    h,
+                    n[0].atan2(n[2]),
+                    rng.range(0.2, 0.6),
+                    mp,
+                ));
             }
             let t = rng.range(-1.5, 1.5);
             let off = rng.range(0.13, 0.22);
-            let p = [face[0] + along[0] * t + n[0] * off, face[2] + along[1] * t + n[2] * off];
+            let p = [
+                face[0] + along[0] * t + n[0] * off,
+                face[2] + along[1] * t + n[2] * off,
+            ];
             place(&mut rng, &mut scene, &mut taken, p, true);
             if rng.chance(0.6) {
                 let p = at(rng.range(0.8, (wz - 0.8).max(1.0)), rng.range(-0.4, 0.4));
