@@ -26,6 +26,7 @@ struct Args {
     dump: Option<PathBuf>,
     verbose: bool,
     real: bool,
+    confirm: bool,
 }
 
 fn args() -> Args {
@@ -37,6 +38,7 @@ fn args() -> Args {
         dump: None,
         verbose: false,
         real: false,
+        confirm: false,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -66,6 +68,7 @@ fn args() -> Args {
             }
             "--verbose" => a.verbose = true,
             "--real" => a.real = true,
+            "--confirm" => a.confirm = true,
             other => panic!("unknown argument {other}"),
         }
         i += 1;
@@ -201,10 +204,84 @@ fn real_frames(a: &Args) {
     }
 }
 
+/// Average precision (all-point interpolated) of scored detections (score, true person?) against `people`.
+fn average_precision(mut v: Vec<(f64, bool)>, people: usize) -> f64 {
+    v.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let (mut tp, mut ap, mut last_r) = (0usize, 0.0, 0.0);
+    let mut prec: Vec<(f64, f64)> = Vec::new();
+    for (k, (_, t)) in v.iter().enumerate() {
+        tp += *t as usize;
+        prec.push((tp as f64 / people.max(1) as f64, tp as f64 / (k + 1) as f64));
+    }
+    // Interpolated: the best precision at any recall at least this.
+    let mut best = 0.0f64;
+    for i in (0..prec.len()).rev() {
+        best = best.max(prec[i].1);
+        prec[i].1 = best;
+    }
+    for (r, p) in prec {
+        ap += (r - last_r) * p;
+        last_r = r;
+    }
+    ap
+}
+
+/// Depth alone against depth confirmed by HOG (OpenCV's default people model, scored only around each candidate
+/// at its scale) in the frame's colour image, ranked by the combined confidence.
+fn confirmation(a: &Args) {
+    use sunlit_depth::{confirm, ConfirmSpec, ImageScores};
+    use sunlit_hog::{AroundSpec, Detector, DetectorSpec, Model};
+    let cam = kinect2();
+    let low = DepthDetector::new(
+        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.02, ..Default::default() }).unwrap(),
+        &cam,
+    )
+    .unwrap();
+    let hog = Detector::new(Model::builtin("opencv-default").unwrap(), DetectorSpec::default()).unwrap();
+    let weights = sunlit_people::ModalityWeights { color: 1.0, ir: 1.0 };
+    let (mut depth_only, mut fused, mut people, mut confirmed, mut confirmed_tp) = (Vec::new(), Vec::new(), 0, 0, 0);
+    let mut hog_ms = Vec::new();
+    for i in 0..a.frames {
+        let r = render(&cam, a.set, i);
+        let out = low.detect(&r.frame.depth, Some(&r.plane)).unwrap();
+        let dets: Vec<Det> = out.candidates.iter().map(Det::from_candidate).collect();
+        let s = score_frame(&r.frame.people, &dets, &r.plane, f64::NEG_INFINITY, 0.5);
+        people += s.people.iter().filter(|p| p.1).count();
+        for (c, (_, m, ign)) in out.candidates.iter().zip(&s.dets) {
+            if *ign {
+                continue;
+            }
+            let t0 = std::time::Instant::now();
+            let color = c
+                .project_body(&cam, &sunlit_camera::RigidTransform::identity())
+                .and_then(|b| hog.score_around_rgb(&r.frame.color, &b, &AroundSpec::default()).ok())
+                .and_then(|s| s.best.map(|b| b.score));
+            hog_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+            let f = confirm(c.confidence, &ImageScores { color, ir: None }, weights, &ConfirmSpec::default());
+            depth_only.push((c.confidence, m.is_some()));
+            fused.push((f.confidence, m.is_some()));
+            if f.by_color {
+                confirmed += 1;
+                confirmed_tp += m.is_some() as usize;
+            }
+        }
+    }
+    hog_ms.sort_by(f64::total_cmp);
+    println!("confirmation on set {} ({} frames, {people} people to find): HOG around a candidate median {:.2} ms",
+        a.set, a.frames, hog_ms.get(hog_ms.len() / 2).copied().unwrap_or(f64::NAN));
+    println!("| ranking | average precision |\n|---|---|");
+    println!("| depth alone | {:.3} |", average_precision(depth_only, people));
+    println!("| depth + colour HOG confirmation | {:.3} |", average_precision(fused, people));
+    println!("candidates HOG confirmed (score >= 0): {confirmed}, of them true people: {confirmed_tp}");
+}
+
 fn main() {
     let a = args();
     if a.real {
         return real_frames(&a);
+    }
+    if a.confirm {
+        return confirmation(&a);
     }
     let cam = kinect2();
     let det = DepthDetector::new(DepthDetectorSpec::default(), &cam).unwrap();
