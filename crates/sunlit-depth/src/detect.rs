@@ -709,6 +709,7 @@ impl Ctx<'_> {
     fn remove_walls(&self, members: &mut Vec<u32>, seed: u64) -> bool {
         let o = self.det.spec.options();
         let mut removed = false;
+        let mut walls: Vec<([f64; 2], [f64; 2])> = Vec::new();
         let mut rng = Lcg(seed.wrapping_mul(0x9E37_79B9) ^ members.len() as u64);
         for _ in 0..3 {
             if members.len() < 40 {
@@ -817,9 +818,18 @@ impl Ctx<'_> {
                 hhi = hhi.max(h);
             }
             let rms = (rss / inl.len() as f64).sqrt();
-            let sig = self.local_noise(&inl).unwrap_or(sig / inl.len() as f64);
+            let model = sig / inl.len() as f64;
+            // Measured on the wall, but never far above what the sensor model allows (a mixed set of points reads
+            // noisier than it is).
+            let sig = self.local_noise(&inl).unwrap_or(model).min(2.0 * model);
+            // Another wall, not what is left in front of the last one (a corner is; the speckle is not).
+            let again = walls.iter().any(|(wm, wn): &([f64; 2], [f64; 2])| {
+                let parallel = (wn[0] * n[0] + wn[1] * n[1]).abs() > 20f64.to_radians().cos();
+                parallel && ((m[0] - wm[0]) * wn[0] + (m[1] - wm[1]) * wn[1]).abs() < 0.5
+            });
             // Flat to within the measured noise (plus a little for multipath at the floor and a slight bow).
-            let wall = span >= o.min_wall_m
+            let wall = !again
+                && span >= o.min_wall_m
                 && coverage >= 0.6
                 && rms <= 1.6 * sig + 0.012
                 && hhi - hlo >= 1.0;
@@ -841,6 +851,7 @@ impl Ctx<'_> {
                 !(d <= front && d >= -(tol(k) + 0.05))
             });
             removed |= members.len() < before;
+            walls.push((m, n));
         }
         removed
     }
