@@ -27,6 +27,7 @@ struct Args {
     verbose: bool,
     real: bool,
     confirm: bool,
+    min_confidence: Option<f64>,
 }
 
 fn args() -> Args {
@@ -39,6 +40,7 @@ fn args() -> Args {
         verbose: false,
         real: false,
         confirm: false,
+        min_confidence: None,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -69,6 +71,10 @@ fn args() -> Args {
             "--verbose" => a.verbose = true,
             "--real" => a.real = true,
             "--confirm" => a.confirm = true,
+            "--min-confidence" => {
+                a.min_confidence = Some(val(i).parse().expect("--min-confidence X"));
+                i += 1;
+            }
             other => panic!("unknown argument {other}"),
         }
         i += 1;
@@ -233,13 +239,25 @@ fn confirmation(a: &Args) {
     use sunlit_hog::{AroundSpec, Detector, DetectorSpec, Model};
     let cam = kinect2();
     let low = DepthDetector::new(
-        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions { min_confidence: 0.02, ..Default::default() }).unwrap(),
+        DepthDetectorSpec::new(sunlit_depth::DepthDetectorOptions {
+            min_confidence: 0.02,
+            ..Default::default()
+        })
+        .unwrap(),
         &cam,
     )
     .unwrap();
-    let hog = Detector::new(Model::builtin("opencv-default").unwrap(), DetectorSpec::default()).unwrap();
-    let weights = sunlit_people::ModalityWeights { color: 1.0, ir: 1.0 };
-    let (mut depth_only, mut fused, mut people, mut confirmed, mut confirmed_tp) = (Vec::new(), Vec::new(), 0, 0, 0);
+    let hog = Detector::new(
+        Model::builtin("opencv-default").unwrap(),
+        DetectorSpec::default(),
+    )
+    .unwrap();
+    let weights = sunlit_people::ModalityWeights {
+        color: 1.0,
+        ir: 1.0,
+    };
+    let (mut depth_only, mut fused, mut people, mut confirmed, mut confirmed_tp) =
+        (Vec::new(), Vec::new(), 0, 0, 0);
     let mut hog_ms = Vec::new();
     for i in 0..a.frames {
         let r = render(&cam, a.set, i);
@@ -254,10 +272,18 @@ fn confirmation(a: &Args) {
             let t0 = std::time::Instant::now();
             let color = c
                 .project_body(&cam, &sunlit_camera::RigidTransform::identity())
-                .and_then(|b| hog.score_around_rgb(&r.frame.color, &b, &AroundSpec::default()).ok())
+                .and_then(|b| {
+                    hog.score_around_rgb(&r.frame.color, &b, &AroundSpec::default())
+                        .ok()
+                })
                 .and_then(|s| s.best.map(|b| b.score));
             hog_ms.push(t0.elapsed().as_secs_f64() * 1e3);
-            let f = confirm(c.confidence, &ImageScores { color, ir: None }, weights, &ConfirmSpec::default());
+            let f = confirm(
+                c.confidence,
+                &ImageScores { color, ir: None },
+                weights,
+                &ConfirmSpec::default(),
+            );
             depth_only.push((c.confidence, m.is_some()));
             fused.push((f.confidence, m.is_some()));
             if f.by_color {
@@ -270,9 +296,17 @@ fn confirmation(a: &Args) {
     println!("confirmation on set {} ({} frames, {people} people to find): HOG around a candidate median {:.2} ms",
         a.set, a.frames, hog_ms.get(hog_ms.len() / 2).copied().unwrap_or(f64::NAN));
     println!("| ranking | average precision |\n|---|---|");
-    println!("| depth alone | {:.3} |", average_precision(depth_only, people));
-    println!("| depth + colour HOG confirmation | {:.3} |", average_precision(fused, people));
-    println!("candidates HOG confirmed (score >= 0): {confirmed}, of them true people: {confirmed_tp}");
+    println!(
+        "| depth alone | {:.3} |",
+        average_precision(depth_only, people)
+    );
+    println!(
+        "| depth + colour HOG confirmation | {:.3} |",
+        average_precision(fused, people)
+    );
+    println!(
+        "candidates HOG confirmed (score >= 0): {confirmed}, of them true people: {confirmed_tp}"
+    );
 }
 
 fn main() {
@@ -284,7 +318,11 @@ fn main() {
         return confirmation(&a);
     }
     let cam = kinect2();
-    let det = DepthDetector::new(DepthDetectorSpec::default(), &cam).unwrap();
+    let mut opts = sunlit_depth::DepthDetectorOptions::default();
+    if let Some(c) = a.min_confidence {
+        opts.min_confidence = c;
+    }
+    let det = DepthDetector::new(DepthDetectorSpec::new(opts).unwrap(), &cam).unwrap();
     let mut ours = Tally::default();
     let mut pcl = Tally::default();
     let mut pcl_geom = Tally::default();

@@ -1201,8 +1201,7 @@ impl Ctx<'_> {
                 } else {
                     1.0
                 };
-                let relief = relief * varied;
-                relief
+                relief * varied
             } else {
                 0.0
             };
@@ -1231,8 +1230,7 @@ impl Ctx<'_> {
                         .count()
                 };
                 measures.continued_share = (continues * pstep) as f64 / n as f64;
-                let alone = logistic((0.15 - measures.continued_share) / 0.04);
-                alone
+                logistic((0.15 - measures.continued_share) / 0.04)
             } else {
                 1.0
             };
@@ -1310,39 +1308,39 @@ fn relief_rms(v: impl Iterator<Item = (f64, f64, f64)>) -> f64 {
     if pts.len() < 4 {
         return 0.0;
     }
-    let fit =
-        |keep: &dyn Fn(&(f64, f64, f64)) -> bool| -> Option<(f64, f64, f64, (f64, f64, f64))> {
-            let sel: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| keep(p)).collect();
-            let n = sel.len() as f64;
-            if n < 4.0 {
-                return None;
-            }
-            let m = sel
-                .iter()
-                .fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
-            let m = (m.0 / n, m.1 / n, m.2 / n);
-            let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for p in &sel {
-                let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
-                sxx += x * x;
-                sxy += x * y;
-                syy += y * y;
-                sxd += x * d;
-                syd += y * d;
-            }
-            let det = sxx * syy - sxy * sxy;
-            let (a, b) = if det.abs() > 1e-12 {
-                ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
-            } else {
-                (0.0, 0.0)
-            };
-            let mut r: Vec<f64> = pts
-                .iter()
-                .map(|p| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs())
-                .collect();
-            let spread = 1.4826 * quantile(&mut r, 0.5);
-            Some((a, b, spread, m))
+    type Fit = (f64, f64, f64, (f64, f64, f64));
+    let fit = |keep: &dyn Fn(&(f64, f64, f64)) -> bool| -> Option<Fit> {
+        let sel: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| keep(p)).collect();
+        let n = sel.len() as f64;
+        if n < 4.0 {
+            return None;
+        }
+        let m = sel
+            .iter()
+            .fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
+        let m = (m.0 / n, m.1 / n, m.2 / n);
+        let (mut sxx, mut sxy, mut syy, mut sxd, mut syd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in &sel {
+            let (x, y, d) = (p.0 - m.0, p.1 - m.1, p.2 - m.2);
+            sxx += x * x;
+            sxy += x * y;
+            syy += y * y;
+            sxd += x * d;
+            syd += y * d;
+        }
+        let det = sxx * syy - sxy * sxy;
+        let (a, b) = if det.abs() > 1e-12 {
+            ((sxd * syy - syd * sxy) / det, (syd * sxx - sxd * sxy) / det)
+        } else {
+            (0.0, 0.0)
         };
+        let mut r: Vec<f64> = pts
+            .iter()
+            .map(|p| ((p.2 - m.2) - a * (p.0 - m.0) - b * (p.1 - m.1)).abs())
+            .collect();
+        let spread = 1.4826 * quantile(&mut r, 0.5);
+        Some((a, b, spread, m))
+    };
     let Some((a, b, s1, m)) = fit(&|_| true) else {
         return 0.0;
     };

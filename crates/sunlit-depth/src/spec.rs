@@ -75,14 +75,8 @@ impl Default for DepthDetectorOptions {
 /// assert!(DepthDetectorSpec::new(DepthDetectorOptions { stride: 0, ..Default::default() }).is_err());
 /// assert!(DepthDetectorSpec::new(DepthDetectorOptions { max_height_m: 0.5, ..Default::default() }).is_err());
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct DepthDetectorSpec(DepthDetectorOptions);
-
-impl Default for DepthDetectorSpec {
-    fn default() -> Self {
-        Self(DepthDetectorOptions::default())
-    }
-}
 
 impl DepthDetectorSpec {
     pub fn new(o: DepthDetectorOptions) -> Result<Self, DepthError> {

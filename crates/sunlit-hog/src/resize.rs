@@ -307,7 +307,7 @@ mod tests {
         fn a_rect_of_the_resize_is_the_resize_there(sw in 8usize..90, sh in 8usize..70, dw in 4usize..120, dh in 4usize..90,
                                                    ch in prop::sample::select(vec![1usize, 3]), a in 0.0..1.0f64, b in 0.0..1.0f64,
                                                    c in 0.0..1.0f64, d in 0.0..1.0f64, seed in 0u32..1000) {
-            let src: Vec<u8> = (0..sw * sh * ch).map(|i| ((i as u32 * 2654435761u32 ^ seed) >> 13) as u8).collect();
+            let src: Vec<u8> = (0..sw * sh * ch).map(|i| (((i as u32).wrapping_mul(2654435761) ^ seed) >> 13) as u8).collect();
             let full = resize_u8(&src, sw, sh, ch, dw, dh);
             let (x0, x1) = ((a * dw as f64) as usize, (b * dw as f64) as usize);
             let (y0, y1) = ((c * dh as f64) as usize, (d * dh as f64) as usize);
