@@ -6,7 +6,10 @@
 //!
 //! Code map:
 //! - [`simulate`](simulate()) / [`apply`] / [`Degradation`]: a clean image under [`SimCondition`]s (dark, dusk,
-//!   diffuse, direct light into the lens, overexposed, backlit), seeded; [`render_ir`] for the IR path.
+//!   diffuse, direct light into the lens, overexposed, backlit), seeded; [`render_ir`] for the IR path. This is
+//!   degradation model A.
+//! - [`capture`] / [`CameraShot`]: model B, written apart from A: the same conditions through a camera's lens,
+//!   auto-exposure, Bayer sensor and ISP, down to JPEG. [`SimModel`] picks one; tune on one, score on the other.
 //! - [`LightingStats::measure`]: exposure, noise, clipped / crushed shares, glare regions; [`LightingSpec`]
 //!   turns them into a [`LightingCondition`] and [`ModalityWeights`] (the measure `sunlit-people` fuses by).
 //! - [`adapt`](mod@adapt): integer denoising to 12-bit luma, tone curves ([`Tone`]).
@@ -24,10 +27,12 @@
 
 pub mod adapt;
 mod analysis;
+mod camera;
 mod color;
 #[cfg(feature = "detector")]
 mod detect;
 mod error;
+mod jpeg;
 mod rng;
 mod simulate;
 
@@ -37,6 +42,7 @@ pub use analysis::{
 };
 #[cfg(feature = "detector")]
 pub use detect::{AdaptiveDetector, AdaptiveOptions, AdaptiveResult};
+pub use camera::{capture, capture_with, CameraShot, Ghost, LightSource, SimModel, Sky};
 pub use error::LightError;
 pub use simulate::{
     apply, apply_with_subjects, render_ir, simulate, simulate_with_subjects, Degradation,

@@ -44,8 +44,13 @@ pub struct Args {
     /// Simulated lighting (comma-separated: clean, dark, dusk, diffuse, direct, overexposed, backlit, or `all`):
     /// the ground truth's images (Sunlit GT `image`, relative to the GT file) are degraded under each condition
     /// and detected here, and the paper's table comes out per condition. No --pred needed.
+    /// `raw` is the image as read, no simulation (real light; its row is scored like the others).
     #[arg(long, value_delimiter = ',')]
     pub simulate: Vec<String>,
+    /// With --simulate: degradation model, `a` (light on the scene, then sensor noise) or `b` (a camera: lens
+    /// glare, auto-exposure, Bayer sensor, ISP, JPEG). Tune on one, score on the other.
+    #[arg(long, default_value = "a")]
+    pub sim_model: String,
     /// With --simulate: lighting modes to compare, each a column (off: the plain detector; auto: adaptive).
     #[arg(long, value_delimiter = ',', default_values_t = vec!["off".to_string(), "auto".to_string()])]
     pub lighting: Vec<String>,

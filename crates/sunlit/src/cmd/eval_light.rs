@@ -12,8 +12,8 @@ use sunlit_eval::conditions::{replicate, Confusion};
 use sunlit_eval::evaluate::PredictionSet;
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping};
 use sunlit_light::{
-    render_ir, simulate_with_subjects, AdaptiveDetector, AdaptiveOptions, LightingCondition,
-    LightingOptions, LightingSpec, SimCondition,
+    render_ir, AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingOptions,
+    LightingSpec, SimCondition, SimModel,
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
@@ -67,18 +67,97 @@ pub fn adaptive_settings(
     Ok((o, LightingSpec::new(lo)?))
 }
 
-fn conditions(names: &[String]) -> anyhow::Result<Vec<SimCondition>> {
+/// A row of the table: the image as read, or one simulated condition.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Light {
+    Raw,
+    Sim(SimCondition),
+}
+
+impl Light {
+    fn name(self) -> &'static str {
+        match self {
+            Light::Raw => "raw",
+            Light::Sim(c) => c.name(),
+        }
+    }
+    /// The analysis's expected label (`raw` has none: real light is what it is).
+    fn expected(self) -> &'static str {
+        match self {
+            Light::Raw => "raw",
+            Light::Sim(c) => c.expected().name(),
+        }
+    }
+}
+
+fn conditions(names: &[String]) -> anyhow::Result<Vec<Light>> {
     let mut v = Vec::new();
     for n in names {
-        if n.trim() == "all" {
-            v.extend(SimCondition::ALL);
-        } else {
-            v.push(SimCondition::parse(n)?);
+        match n.trim() {
+            "all" => v.extend(SimCondition::ALL.map(Light::Sim)),
+            "raw" => v.push(Light::Raw),
+            other => v.push(Light::Sim(SimCondition::parse(other)?)),
         }
     }
     v.dedup();
     Ok(v)
 }
+
+/// Share of a person's pixels (the middle of the labelled window: 60 % of its width, 80 % of its height) with a
+/// channel at 250 or more.
+fn clipped_share(img: &Image<Rgb8>, window: &sunlit_core::BBox) -> f64 {
+    let (cx, cy) = window.center();
+    let b = sunlit_core::BBox::from_center(cx, cy, window.w * 0.6, window.h * 0.8);
+    let (w, h) = img.size();
+    let x0 = b.x.max(0.0) as usize;
+    let y0 = b.y.max(0.0) as usize;
+    let x1 = (b.right().max(0.0) as usize).min(w);
+    let y1 = (b.bottom().max(0.0) as usize).min(h);
+    let (mut n, mut k) = (0usize, 0usize);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if let Some(p) = img.pixel(x, y) {
+                n += 1;
+                k += usize::from(p.iter().any(|&v| v >= 250));
+            }
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        k as f64 / n as f64
+    }
+}
+
+/// Mean and standard deviation of the luma inside `b`.
+fn luma_mean_sd(img: &Image<Rgb8>, b: &sunlit_core::BBox) -> (f64, f64) {
+    let (w, h) = img.size();
+    let (x0, y0) = (b.x.max(0.0) as usize, b.y.max(0.0) as usize);
+    let (x1, y1) = (
+        (b.right().max(0.0) as usize).min(w),
+        (b.bottom().max(0.0) as usize).min(h),
+    );
+    let (mut n, mut s, mut s2) = (0f64, 0f64, 0f64);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if let Some(p) = img.pixel(x, y) {
+                let l = 0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64;
+                n += 1.0;
+                s += l;
+                s2 += l * l;
+            }
+        }
+    }
+    if n == 0.0 {
+        return (0.0, 0.0);
+    }
+    let m = s / n;
+    (m, (s2 / n - m * m).max(0.0).sqrt())
+}
+
+/// A person more than half of whose pixels are clipped is not visible to anyone looking at the frame (the
+/// light erased them): their box becomes an ignore region, so finding them is not required and not wrong.
+const INVISIBLE_CLIPPED: f64 = 0.5;
 
 fn pred_frame(frame: u64, dets: &[Detection]) -> PredFrame {
     PredFrame {
@@ -172,6 +251,7 @@ pub fn condition_table(r: &sunlit_eval::evaluate::EvalReport) -> String {
 
 pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     let conds = conditions(&args.simulate)?;
+    let sim_model = SimModel::parse(&args.sim_model)?;
     let model = sunlit_io::model::load_model(&args.model)?;
     let plain = Detector::new(model.clone(), DetectorSpec::default())?;
     let (options, lighting) = adaptive_settings(&args.without, &args.adapt)?;
@@ -193,7 +273,8 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     };
     let root = args.gt.parent().unwrap_or(Path::new("."));
     let names: Vec<&str> = conds.iter().map(|c| c.name()).collect();
-    let out_gt = replicate(&base, &names);
+    let mut out_gt = replicate(&base, &names);
+    let mut invisible = vec![0usize; conds.len()];
     let n = base.frames.len();
     let mut labels: Vec<String> = args.lighting.clone();
     if args.ir {
@@ -201,10 +282,8 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     }
     let mut per: Vec<Vec<PredFrame>> = vec![Vec::new(); labels.len()];
     let mut confusion = Confusion::new(&LightingCondition::ALL.map(|c| c.name()));
-    let mut by_condition: Vec<Confusion> = conds
-        .iter()
-        .map(|_| Confusion::new(&LightingCondition::ALL.map(|c| c.name())))
-        .collect();
+    // Per row: how many frames the analysis gave each label.
+    let mut analysed = vec![[0usize; 4]; conds.len()];
     let bar = ProgressBar::new((n * conds.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {eta}")
@@ -220,7 +299,8 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 .with_context(|| format!("{}: cannot create folder", d.display()))?;
         }
     }
-    let mut dets_csv = String::from("frame,image,simulated,label,x,y,w,h,score\n");
+    let mut dets_csv =
+        String::from("frame,image,simulated,label,x,y,w,h,score,match,clipped,luma_mean,luma_sd\n");
     let (t_adapt, t_plain) = (std::cell::Cell::new(0.0), std::cell::Cell::new(0.0));
     for (i, f) in base.frames.iter().enumerate() {
         let Some(rel) = &f.image else {
@@ -250,8 +330,19 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
         };
         for (ci, c) in conds.iter().enumerate() {
             let frame = (ci * n + i + 1) as u64;
-            let deg = simulate_with_subjects(&img, *c, seed, &subjects)
-                .with_context(|| path.display().to_string())?;
+            let deg = match c {
+                Light::Raw => img.clone(),
+                Light::Sim(c) => sim_model
+                    .degrade(&img, *c, seed, &subjects)
+                    .with_context(|| path.display().to_string())?,
+            };
+            let g = &mut out_gt.frames[ci * n + i];
+            let (seen, erased): (Vec<_>, Vec<_>) = std::mem::take(&mut g.boxes)
+                .into_iter()
+                .partition(|b| clipped_share(&deg, &b.bbox) <= INVISIBLE_CLIPPED);
+            invisible[ci] += erased.len();
+            g.ignore_regions.extend(erased.iter().map(|b| b.bbox));
+            g.boxes = seen;
             if i == 0 {
                 samples.push((c.name(), deg.clone()));
             }
@@ -260,12 +351,16 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 sunlit_io::image_io::write_png(&path, &deg)?;
             }
             let t = std::time::Instant::now();
-            let off = plain.detect_rgb(&deg)?;
+            let off = if args.lighting.iter().any(|m| m == "off") {
+                plain.detect_rgb(&deg)?
+            } else {
+                Vec::new()
+            };
             t_plain.set(t_plain.get() + t.elapsed().as_secs_f64());
             let t = std::time::Instant::now();
             let auto = adaptive.detect_rgb(&deg)?;
             t_adapt.set(t_adapt.get() + t.elapsed().as_secs_f64());
-            confusion.add(c.expected().name(), auto.condition.name());
+            confusion.add(c.expected(), auto.condition.name());
             let st = &auto.stats;
             csv.push_str(&format!(
                 "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.3},{:.4},{:.4},{:.4},{},{}\n",
@@ -285,7 +380,9 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 st.glare_regions.len(),
                 auto.applied.join("+")
             ));
-            by_condition[ci].add(c.expected().name(), auto.condition.name());
+            if let Some(j) = LightingCondition::ALL.iter().position(|&l| l == auto.condition) {
+                analysed[ci][j] += 1;
+            }
             let fused = if args.ir {
                 let w = lighting.weights(auto.condition).color;
                 // Tuned on the training-split scenes: 0.5 (the first choice) dropped lone detections the
@@ -303,18 +400,33 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 outputs.push(("ir", &ir_dets));
                 outputs.push(("both", &fused));
             }
+            let g = &out_gt.frames[ci * n + i];
             for (k, (label, d)) in outputs.iter().enumerate() {
                 per[k].push(pred_frame(frame, d));
                 for det in *d {
                     let b = det.window;
+                    // A rough label for looking at detections (the scoring itself matches one to one).
+                    let kind = if g.boxes.iter().any(|t| t.bbox.iou(&b) >= 0.5) {
+                        "person"
+                    } else if g
+                        .ignore_regions
+                        .iter()
+                        .any(|r| b.intersection_over_area(r) >= 0.5)
+                    {
+                        "ignore"
+                    } else {
+                        "background"
+                    };
+                    let (m, sd) = luma_mean_sd(&deg, &b);
                     dets_csv.push_str(&format!(
-                        "{frame},{rel},{},{label},{:.1},{:.1},{:.1},{:.1},{:.4}\n",
+                        "{frame},{rel},{},{label},{:.1},{:.1},{:.1},{:.1},{:.4},{kind},{:.3},{m:.1},{sd:.1}\n",
                         c.name(),
                         b.x,
                         b.y,
                         b.w,
                         b.h,
-                        det.score
+                        det.score,
+                        clipped_share(&deg, &b),
                     ));
                 }
             }
@@ -337,19 +449,31 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
         })
         .collect();
     let mut text = format!(
-        "\nlighting analysis on the simulated frames (expected label per condition: {}):\n{}",
+        "\ndegradation model {} ({:?}); people more than {:.0} % clipped, not visible, ignored: {}\n",
+        sim_model.name(),
+        sim_model,
+        100.0 * INVISIBLE_CLIPPED,
         conds
             .iter()
-            .map(|c| format!("{}→{}", c.name(), c.expected().name()))
+            .zip(&invisible)
+            .map(|(c, k)| format!("{} {k}", c.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    text.push_str(&format!(
+        "lighting analysis on the simulated frames (expected label per condition: {}):\n{}",
+        conds
+            .iter()
+            .map(|c| format!("{}→{}", c.name(), c.expected()))
             .collect::<Vec<_>>()
             .join(", "),
         confusion.table()
-    );
-    for (c, m) in conds.iter().zip(&by_condition) {
+    ));
+    for (c, m) in conds.iter().zip(&analysed) {
         let row: Vec<String> = LightingCondition::ALL
             .iter()
-            .enumerate()
-            .map(|(j, l)| format!("{} {}", l.name(), m.counts[c.expected() as usize][j]))
+            .zip(m)
+            .map(|(l, k)| format!("{} {k}", l.name()))
             .collect();
         text.push_str(&format!("  {:<12} {}\n", c.name(), row.join(", ")));
     }

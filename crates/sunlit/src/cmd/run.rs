@@ -258,6 +258,7 @@ pub fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         conditions: None,
         out: Some(out.join("eval-ir")),
         simulate: Vec::new(),
+        sim_model: "a".into(),
         lighting: Vec::new(),
         model: "opencv-default".into(),
         ir: false,
