@@ -67,6 +67,10 @@ pub struct LightingStats {
     /// small tiles (none with clipped or crushed pixels), their 10th percentile, scaled to read σ on pure noise.
     /// Texture hardly reaches it: a clean photograph reads well under 1, a camera's shot noise 1.5 and up.
     pub noise_floor: f64,
+    /// The same estimate at twice the pixel scale (luma binned 2x2, the result doubled): white noise reads as
+    /// `noise_floor`, noise a camera's demosaicing, noise reduction and JPEG have smeared over neighbouring
+    /// pixels reads higher. A frame the camera's gain brightened after too little light is noisy here.
+    pub noise_coarse: f64,
     /// Share of sampled pixels with a channel at ≥ 250 (clipped highlights).
     pub clipped_share: f64,
     /// Share of sampled pixels with luma ≤ 5 (crushed shadows).
@@ -93,6 +97,8 @@ struct CellMap {
 }
 
 const MAX_SAMPLES: usize = 16_384;
+/// Grey levels per unit of [`LightingSpec::confidence`].
+const LEVELS: f64 = 16.0;
 const CLIP: u8 = 250;
 const CRUSH: u8 = 5;
 /// Cells are CELL x CELL samples.
@@ -247,7 +253,8 @@ fn measure(src: Src<'_>, w: usize, h: usize) -> LightingStats {
         p50: pct(0.5),
         p99: pct(0.99),
         noise_sigma,
-        noise_floor: noise_floor(&src, w, h),
+        noise_floor: noise_floor(&src, w, h, 1),
+        noise_coarse: 2.0 * noise_floor(&src, w, h, 2),
         clipped_share: clipped as f64 / nf,
         crushed_share: hist[..=CRUSH as usize].iter().sum::<u32>() as f64 / nf,
         glare_share: glare_cells as f64 / cells,
@@ -279,24 +286,36 @@ const NOISE_TILES: usize = 512;
 /// On pure Gaussian noise the 10th percentile of 8x8-tile estimates reads 0.75 σ (36 correlated values each).
 const NOISE_FLOOR_BIAS: f64 = 0.75;
 
-fn noise_floor(src: &Src<'_>, w: usize, h: usize) -> f64 {
+/// Immerkær's estimate in tiles of `NOISE_TILE` x `NOISE_TILE` cells of `scale` x `scale` pixels (each cell the
+/// sum of its pixels' luma, the estimate divided back to one pixel's units), the 10th percentile of the tiles.
+fn noise_floor(src: &Src<'_>, w: usize, h: usize, scale: usize) -> f64 {
     const T: usize = NOISE_TILE;
-    if w < T || h < T {
+    let side = T * scale;
+    if w < side || h < side {
         return 0.0;
     }
-    let spacing = (((w * h) as f64 / NOISE_TILES as f64).sqrt().ceil() as usize).max(T);
+    // About the same number of pixels read at every scale.
+    let tiles = NOISE_TILES / (scale * scale);
+    let spacing = (((w * h) as f64 / tiles as f64).sqrt().ceil() as usize).max(side);
     let mut tile = [0i32; T * T];
-    let mut est = Vec::with_capacity(NOISE_TILES * 2);
-    for ty in (0..=h - T).step_by(spacing) {
-        'tile: for tx in (0..=w - T).step_by(spacing) {
+    let mut est = Vec::with_capacity(tiles * 2);
+    for ty in (0..=h - side).step_by(spacing) {
+        'tile: for tx in (0..=w - side).step_by(spacing) {
             for y in 0..T {
                 for x in 0..T {
-                    let (l, clip) = src.luma_clipped((ty + y) * w + tx + x);
-                    // Clipped and crushed pixels have lost their noise: such a tile would read flat.
-                    if clip || l <= CRUSH {
-                        continue 'tile;
+                    let mut sum = 0i32;
+                    for dy in 0..scale {
+                        for dx in 0..scale {
+                            let (l, clip) = src
+                                .luma_clipped((ty + y * scale + dy) * w + tx + x * scale + dx);
+                            // Clipped and crushed pixels have lost their noise: such a tile would read flat.
+                            if clip || l <= CRUSH {
+                                continue 'tile;
+                            }
+                            sum += l as i32;
+                        }
                     }
-                    tile[y * T + x] = l as i32;
+                    tile[y * T + x] = sum;
                 }
             }
             let mut sum = 0u32;
@@ -305,7 +324,7 @@ fn noise_floor(src: &Src<'_>, w: usize, h: usize) -> f64 {
                     sum += immerkaer(|dx, dy| tile[(y + dy - 1) * T + x + dx - 1]).unsigned_abs();
                 }
             }
-            est.push(sum as f64 / ((T - 2) * (T - 2)) as f64);
+            est.push(sum as f64 / ((T - 2) * (T - 2) * scale * scale) as f64);
         }
     }
     if est.is_empty() {
@@ -380,8 +399,15 @@ pub struct LightingOptions {
     pub overexposed_median: f64,
     /// Dark when the exposure is below this many stops (relative to mid-grey) ...
     pub dark_ev: f64,
-    /// ... and the 99th percentile is below this (a frame with bright highlights is not dark).
+    /// ... and the 99th percentile is below this (a frame with bright highlights is not dark) ...
     pub dark_p99: f64,
+    /// ... or it is photon-starved however bright it looks: the camera's gain made up for too little light and its
+    /// noise reduction smeared the noise into blotches, leaving coarse noise ([`LightingStats::noise_coarse`])
+    /// above `dark_noise` and at least `dark_smear` times the frame's fine-scale activity (`noise_sigma`, which
+    /// the noise reduction flattened). White sensor noise reads about equal at both scales, texture more at the
+    /// fine one.
+    pub dark_noise: f64,
+    pub dark_smear: f64,
     /// Glare when blacks are lifted by veiling glare (1st percentile above this) ...
     pub veil_p01: f64,
     /// ... and a bright source is in view: more than this share clipped ...
@@ -402,6 +428,8 @@ impl Default for LightingOptions {
             overexposed_median: 190.0,
             dark_ev: -1.5,
             dark_p99: 150.0,
+            dark_noise: 1.0,
+            dark_smear: 2.5,
             veil_p01: 35.0,
             glare_share: 0.005,
             glare_p99: 240.0,
@@ -437,6 +465,8 @@ impl LightingSpec {
         check_range("veil_p01", o.veil_p01, 0.0, 255.0)?;
         check_range("glare_p99", o.glare_p99, 0.0, 256.0)?;
         check_range("dark_ev", o.dark_ev, -12.0, 12.0)?;
+        check_range("dark_noise", o.dark_noise, 0.01, 255.0)?;
+        check_range("dark_smear", o.dark_smear, 0.01, 1e3)?;
         for (f, v) in [
             ("overexposed_share", o.overexposed_share),
             ("glare_share", o.glare_share),
@@ -461,16 +491,53 @@ impl LightingSpec {
 
     /// The condition of a frame with statistics `s`.
     pub fn classify(&self, s: &LightingStats) -> LightingCondition {
+        self.decide(s).0
+    }
+
+    /// How sure [`LightingSpec::classify`] is: the distance of the deciding statistics from the thresholds they
+    /// were compared with, each in its own unit (a stop of exposure, 16 grey levels, a factor of 2 in a share
+    /// or a noise level), the smallest over the tests that decided (0 on a threshold). A frame at 0.1 is a
+    /// tenth of a stop, or 1.6 grey levels, from being called something else.
+    pub fn confidence(&self, s: &LightingStats) -> f64 {
+        self.decide(s).1
+    }
+
+    /// Dark by light (exposure and highlights), not only by noise: the frames whose tones need stretching.
+    pub fn dim(&self, s: &LightingStats) -> bool {
+        self.dark_by_light(s) > 0.0
+    }
+
+    fn dark_by_light(&self, s: &LightingStats) -> f64 {
         let o = &self.o;
-        if s.clipped_share > o.overexposed_share || s.p50 > o.overexposed_median {
-            LightingCondition::Overexposed
-        } else if s.exposure_ev < o.dark_ev && s.p99 < o.dark_p99 {
-            LightingCondition::Dark
-        } else if s.p01 > o.veil_p01 && (s.clipped_share > o.glare_share || s.p99 >= o.glare_p99) {
-            LightingCondition::Glare
-        } else {
-            LightingCondition::Normal
+        (o.dark_ev - s.exposure_ev).min((o.dark_p99 - s.p99) / LEVELS)
+    }
+
+    /// The condition and its confidence. Every test is a margin, positive when it holds; `and` is the
+    /// smaller, `or` the larger margin, so the margin's size is the distance to the test's flipping.
+    fn decide(&self, s: &LightingStats) -> (LightingCondition, f64) {
+        let o = &self.o;
+        let stops = |v: f64, t: f64| (v.max(1e-6) / t).log2();
+        let over = stops(s.clipped_share, o.overexposed_share)
+            .max((s.p50 - o.overexposed_median) / LEVELS);
+        let starved = stops(s.noise_coarse, o.dark_noise)
+            .min(stops(s.noise_coarse / s.noise_sigma.max(1e-3), o.dark_smear));
+        let dark = self.dark_by_light(s).max(starved);
+        // "At least glare_p99": p99 is a whole grey level.
+        let glare = ((s.p01 - o.veil_p01) / LEVELS).min(
+            stops(s.clipped_share, o.glare_share).max((s.p99 - o.glare_p99 + 0.5) / LEVELS),
+        );
+        let mut sure = f64::INFINITY;
+        for (m, c) in [
+            (over, LightingCondition::Overexposed),
+            (dark, LightingCondition::Dark),
+            (glare, LightingCondition::Glare),
+        ] {
+            sure = sure.min(m.abs());
+            if m > 0.0 {
+                return (c, sure);
+            }
         }
+        (LightingCondition::Normal, sure)
     }
 
     /// Modality weights for condition `c`.

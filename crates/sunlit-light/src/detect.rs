@@ -1,37 +1,46 @@
-//! Lighting-adaptive detection: analyse the frame, then do what its condition calls for before and after the
-//! HOG detector (`sunlit_hog::Detector`, untouched). A well-lit, low-noise frame goes to the plain detector with
-//! only its hit threshold changed; with `AdaptiveOptions::off` every frame goes to it unchanged (OpenCV's results).
+//! Lighting-adaptive detection: analyse the frame, then do what its measured degradation calls for before and after
+//! the HOG detector (`sunlit_hog::Detector`, untouched). Each measure answers a measurement: sensor noise is
+//! smoothed, a photon-starved frame is denoised (and stretched when it is dim), windows are down-weighted by the
+//! clipped pixels they hold, and the hit threshold is lowered only where a degradation was measured. A clean,
+//! well-lit frame, and any frame the analysis is not sure about, goes to the plain detector unchanged: OpenCV's
+//! results. With `AdaptiveOptions::off` every frame does.
 
 use crate::adapt::{denoise_gray, denoise_gray8, remove_veil, smooth_rgb, tone_rgb, Tone};
 use crate::analysis::{LightingCondition, LightingSpec, LightingStats};
 use crate::error::{check_range, LightError};
 use serde::Serialize;
-use sunlit_core::{Detection, Gray8, Image, Rgb8};
+use sunlit_core::{BBox, Detection, Gray8, Image, Rgb8};
 use sunlit_hog::{Detector, DetectorSpec, Model};
 
 /// Which adaptive measures run, and their settings. Each can be switched off alone, to measure it alone.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AdaptiveOptions {
-    /// Dark: detect on luma smoothed by a binomial filter (radius 1 or 2 by the measured noise).
+    /// Dark frames (too little light: dim, or brightened by the camera's gain and as noisy as dim): detect on
+    /// luma smoothed by a binomial filter of radius `dark_radius` (0: 1 or 2 by the measured noise).
     pub denoise: bool,
+    pub dark_radius: usize,
     /// Normal and glare frames whose sensor noise ([`LightingStats::noise_floor`]) exceeds `smooth_noise` grey
     /// levels: every channel smoothed by [1 2 1]/4 before the detector ([`crate::adapt::smooth_rgb`]).
     pub smooth: bool,
     pub smooth_noise: f64,
-    /// Tone mapping per condition: dark frames stretched with a shadow-lifting gamma; overexposed frames get
-    /// their compressed highlights expanded when `over_gamma` ≠ 1.
+    /// Tone mapping per condition: dim dark frames ([`LightingSpec::dim`]) stretched with a shadow-lifting gamma;
+    /// overexposed frames get their compressed highlights expanded when `over_gamma` ≠ 1.
     pub tone: bool,
-    /// Glare: drop detections whose box lies mostly inside clipped glare regions.
+    /// Glare and overexposed frames: each detection's score is lowered by `clip_penalty` times the share of
+    /// clipped pixels (a channel ≥ 250) in its person box, and it is kept while it still reaches the threshold.
+    /// Mostly-clipped windows are what washed-out frames turn into false people (the few gradients left in a
+    /// white area are normalised to full strength); a person beside or partly inside a bloom keeps most of
+    /// their score.
     pub glare_mask: bool,
+    pub clip_penalty: f64,
     /// Per-condition hit thresholds: `hit_offset[c]` is added to the detector's threshold for condition `c`
-    /// (order: dark, normal, glare, overexposed).
+    /// (order: dark, normal, glare, overexposed) where noise was measured and filtered (smoothing, the dark
+    /// path) or the frame is overexposed; elsewhere OpenCV's threshold stands. Lowering it without removing the
+    /// noise that cost people their score only adds false detections.
     pub thresholds: bool,
     pub hit_offset: [f64; 4],
-    /// A detection is dropped when more than this share of its person box is glare.
-    pub max_glare_overlap: f64,
-    /// A detection is dropped when its person box holds the centre of a glare region covering at least this
-    /// share of the frame (> 1: never).
-    pub min_source_share: f64,
+    /// Frames the analysis is less sure of ([`LightingSpec::confidence`]) go to the plain detector unchanged.
+    pub min_confidence: f64,
     /// Gamma of the dark stretch (< 1 lifts shadows).
     pub dark_gamma: f64,
     /// Gamma of the overexposed highlight expansion (> 1; 1 leaves overexposed frames alone).
@@ -44,25 +53,21 @@ impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
             denoise: true,
+            dark_radius: 0,
             smooth: true,
             // Between a clean photograph's noise floor (the raw training-split scenes: 90 % read < 0.52) and a
-            // sensor's shot noise at normal exposure (every simulated frame reads > 1.5).
+            // sensor's shot noise at normal exposure (model A's frames read > 1.5).
             smooth_noise: 1.0,
             tone: true,
             glare_mask: true,
+            clip_penalty: 1.0,
             thresholds: true,
-            // Tuned on scenes from the training split (`lighting_valset --split train`, seed 0): OpenCV's hit
-            // threshold 0 is conservative on every condition but overexposure (RESULTS.md has the grid). Glare
-            // was −0.6 before smoothing: smoothed glare frames score higher, and their F1 is flat over −0.3..−0.4.
             hit_offset: [-0.2, -0.2, -0.3, 0.0],
-            max_glare_overlap: 0.3,
-            min_source_share: 0.0,
+            min_confidence: 0.25,
             dark_gamma: 0.7,
-            // Measured: expanding highlights (1.6) and masking clipped cells both cost F1 on overexposed frames;
-            // the plain detector does best there, so 1 (off) is the default.
+            // Measured: expanding highlights costs F1 on overexposed frames; 1 (off) is the default.
             over_gamma: 1.0,
-            // Measured: not robust (+0.03 / +0.05 F1 direct / backlit on 40 scenes, −0.03 / −0.02 on 102 with
-            // another seed), and with the per-condition thresholds no better than without (RESULTS.md). Off.
+            // Measured: not robust, and with the per-condition thresholds no better than without. Off.
             veil_removal: 0.0,
         }
     }
@@ -88,9 +93,11 @@ pub struct AdaptiveResult {
     pub detections: Vec<Detection>,
     pub stats: LightingStats,
     pub condition: LightingCondition,
+    /// [`LightingSpec::confidence`] of the condition; below `min_confidence` nothing was changed.
+    pub confidence: f64,
     /// The measures that ran on this frame (`denoise`, `smooth`, `tone`, `veil`, `glare_mask`, `threshold`).
     pub applied: Vec<&'static str>,
-    /// Detections dropped by the glare mask.
+    /// Detections the clipped-pixel penalty took below the threshold.
     pub masked: usize,
 }
 
@@ -108,8 +115,9 @@ pub struct AdaptiveResult {
 /// ```
 #[derive(Debug, Clone)]
 pub struct AdaptiveDetector {
-    /// One detector per condition (they differ only in hit threshold).
+    /// One detector per condition (they differ only in hit threshold), and the plain one.
     detectors: Vec<Detector>,
+    plain: Detector,
     lighting: LightingSpec,
     o: AdaptiveOptions,
 }
@@ -127,20 +135,50 @@ fn with_threshold(s: &DetectorSpec, t: f64) -> Result<DetectorSpec, LightError> 
         .build()?)
 }
 
-/// True when a person box in a glare frame is the glare itself: mostly clipped cells, or around a light source —
-/// a source cannot shine through a person, so a box holding a glare region's centre is the bloom, its streaks
-/// and halo, not someone standing in front of it.
-fn is_glare(stats: &LightingStats, person: &sunlit_core::BBox, o: &AdaptiveOptions) -> bool {
-    stats.glare_overlap(person) > o.max_glare_overlap
-        || stats
-            .glare_regions
-            .iter()
-            .filter(|r| r.share >= o.min_source_share)
-            .any(|r| {
-                let (x, y) = r.bbox.center();
-                person.contains(x, y)
-            })
+/// Clipped pixels (a channel ≥ 250) of a frame as a summed-area table, to count them in any box.
+struct ClipMap {
+    w: usize,
+    h: usize,
+    sum: Vec<u32>,
 }
+
+impl ClipMap {
+    fn new(w: usize, h: usize, clipped: impl Fn(usize) -> bool) -> Self {
+        let mut sum = vec![0u32; (w + 1) * (h + 1)];
+        for y in 0..h {
+            let mut row = 0u32;
+            for x in 0..w {
+                row += u32::from(clipped(y * w + x));
+                sum[(y + 1) * (w + 1) + x + 1] = sum[y * (w + 1) + x + 1] + row;
+            }
+        }
+        Self { w, h, sum }
+    }
+    fn rgb(img: &Image<Rgb8>) -> Self {
+        let d = img.as_slice();
+        Self::new(img.width(), img.height(), |i| {
+            d[i * 3].max(d[i * 3 + 1]).max(d[i * 3 + 2]) >= CLIP
+        })
+    }
+    fn gray(img: &Image<Gray8>) -> Self {
+        let d = img.as_slice();
+        Self::new(img.width(), img.height(), |i| d[i] >= CLIP)
+    }
+    /// Share of the pixels of `b` (clipped to the frame) that are clipped; 0 for a box outside it.
+    fn share(&self, b: &BBox) -> f64 {
+        let cl = |v: f64, n: usize| (v.round().max(0.0) as usize).min(n);
+        let (x0, x1) = (cl(b.x, self.w), cl(b.right(), self.w));
+        let (y0, y1) = (cl(b.y, self.h), cl(b.bottom(), self.h));
+        if x1 <= x0 || y1 <= y0 {
+            return 0.0;
+        }
+        let at = |x: usize, y: usize| self.sum[y * (self.w + 1) + x] as i64;
+        let k = at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
+        k as f64 / ((x1 - x0) * (y1 - y0)) as f64
+    }
+}
+
+const CLIP: u8 = 250;
 
 impl AdaptiveDetector {
     pub fn new(
@@ -152,8 +190,9 @@ impl AdaptiveDetector {
         for v in o.hit_offset {
             check_range("hit_offset", v, -5.0, 5.0)?;
         }
-        check_range("max_glare_overlap", o.max_glare_overlap, 0.0, 1.0)?;
-        check_range("min_source_share", o.min_source_share, 0.0, 2.0)?;
+        check_range("clip_penalty", o.clip_penalty, 0.0, 100.0)?;
+        check_range("min_confidence", o.min_confidence, 0.0, 100.0)?;
+        check_range("dark_radius", o.dark_radius as f64, 0.0, 2.0)?;
         check_range("dark_gamma", o.dark_gamma, 0.1, 10.0)?;
         check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
         check_range("veil_removal", o.veil_removal, 0.0, 1.0)?;
@@ -174,6 +213,7 @@ impl AdaptiveDetector {
         }
         Ok(Self {
             detectors,
+            plain: Detector::new(model, spec)?,
             lighting,
             o,
         })
@@ -185,19 +225,28 @@ impl AdaptiveDetector {
     pub fn lighting(&self) -> &LightingSpec {
         &self.lighting
     }
-    /// The plain detector (normal condition).
+    /// The plain detector (OpenCV's threshold).
     pub fn plain(&self) -> &Detector {
-        &self.detectors[LightingCondition::Normal.index()]
+        &self.plain
     }
 
-    fn detector(&self, c: LightingCondition, applied: &mut Vec<&'static str>) -> &Detector {
+    /// The detector for a frame of condition `c`: its own threshold where a degradation was measured.
+    fn detector(
+        &self,
+        c: LightingCondition,
+        degraded: bool,
+        applied: &mut Vec<&'static str>,
+    ) -> &Detector {
+        if !degraded {
+            return &self.plain;
+        }
         if self.o.thresholds && self.o.hit_offset[c.index()] != 0.0 {
             applied.push("threshold");
         }
         &self.detectors[c.index()]
     }
 
-    /// The dark-frame stretch: 1st..99.5th-ish percentile to the full range.
+    /// The dark-frame stretch: 1st..99th percentile to the full range.
     fn dark_tone(&self, s: &LightingStats) -> Tone {
         let lo = s.p01.min(250.0);
         let hi = s.p99.max(lo + 8.0).min(255.0);
@@ -214,138 +263,178 @@ impl AdaptiveDetector {
         self.o.smooth && s.noise_floor > self.o.smooth_noise
     }
 
-    fn dark_radius(s: &LightingStats) -> usize {
+    fn dark_radius(&self, s: &LightingStats) -> usize {
+        if self.o.dark_radius > 0 {
+            return self.o.dark_radius;
+        }
         // Noise relative to the frame's range decides: a −4-stop frame needs the wider filter.
         let range = (s.p99 - s.p01).max(1.0);
-        if s.noise_sigma / range > 0.04 {
+        if s.noise_sigma.max(s.noise_coarse) / range > 0.04 {
             2
         } else {
             1
         }
     }
 
+    /// The dark path's luma filter radius and tone curve, with what they add to `applied`.
+    fn dark_plan(&self, s: &LightingStats, applied: &mut Vec<&'static str>) -> (usize, Tone) {
+        let radius = if self.o.denoise {
+            applied.push("denoise");
+            self.dark_radius(s)
+        } else {
+            0
+        };
+        let tone = if self.o.tone && self.lighting.dim(s) {
+            applied.push("tone");
+            self.dark_tone(s)
+        } else {
+            Tone::identity()
+        };
+        (radius, tone)
+    }
+
     /// People in a colour frame.
     pub fn detect_rgb(&self, img: &Image<Rgb8>) -> Result<AdaptiveResult, LightError> {
         let stats = LightingStats::measure(img)?;
         let condition = self.lighting.classify(&stats);
+        let confidence = self.lighting.confidence(&stats);
         let mut applied = Vec::new();
         let o = &self.o;
-        let detections = match condition {
+        if confidence < o.min_confidence {
+            let detections = self.plain.detect_rgb(img)?;
+            return Ok(AdaptiveResult {
+                detections,
+                stats,
+                condition,
+                confidence,
+                applied,
+                masked: 0,
+            });
+        }
+        let (detections, thr) = match condition {
             LightingCondition::Normal | LightingCondition::Glare => {
-                let d = self.detector(condition, &mut applied);
+                let smooth = self.smooths(&stats);
+                let d = self.detector(condition, smooth, &mut applied);
                 let mut frame = std::borrow::Cow::Borrowed(img);
                 if condition == LightingCondition::Glare && o.tone && o.veil_removal > 0.0 {
                     applied.push("veil");
                     frame = std::borrow::Cow::Owned(remove_veil(img, o.veil_removal));
                 }
-                if self.smooths(&stats) {
+                if smooth {
                     applied.push("smooth");
                     frame = std::borrow::Cow::Owned(smooth_rgb(&frame));
                 }
-                d.detect_rgb(&frame)?
+                (d.detect_rgb(&frame)?, d.spec().hit_threshold())
             }
             LightingCondition::Dark if o.denoise || o.tone => {
-                let radius = if o.denoise {
-                    applied.push("denoise");
-                    Self::dark_radius(&stats)
-                } else {
-                    0
-                };
-                let tone = if o.tone {
-                    applied.push("tone");
-                    self.dark_tone(&stats)
-                } else {
-                    Tone::identity()
-                };
+                let (radius, tone) = self.dark_plan(&stats, &mut applied);
+                let d = self.detector(condition, true, &mut applied);
                 let g = denoise_gray(img, radius, &tone);
-                self.detector(condition, &mut applied).detect_gray(&g)?
+                (d.detect_gray(&g)?, d.spec().hit_threshold())
             }
-            LightingCondition::Dark => self.detector(condition, &mut applied).detect_rgb(img)?,
+            LightingCondition::Dark => {
+                let d = self.detector(condition, true, &mut applied);
+                (d.detect_rgb(img)?, d.spec().hit_threshold())
+            }
             LightingCondition::Overexposed => {
-                let d = self.detector(condition, &mut applied);
-                if o.tone && o.over_gamma != 1.0 {
+                let d = self.detector(condition, true, &mut applied);
+                let found = if o.tone && o.over_gamma != 1.0 {
                     applied.push("tone");
                     d.detect_rgb(&tone_rgb(img, &self.over_tone(&stats)))?
                 } else {
                     d.detect_rgb(img)?
-                }
+                };
+                (found, d.spec().hit_threshold())
             }
         };
-        Ok(self.finish(detections, stats, condition, applied))
+        let clip = || ClipMap::rgb(img);
+        Ok(self.finish(
+            detections, thr, clip, stats, condition, confidence, applied,
+        ))
     }
 
     /// People in a grey frame (colour camera in grey, or IR already mapped to 8 bits).
     pub fn detect_gray(&self, img: &Image<Gray8>) -> Result<AdaptiveResult, LightError> {
         let stats = LightingStats::measure_gray(img)?;
         let condition = self.lighting.classify(&stats);
+        let confidence = self.lighting.confidence(&stats);
         let mut applied = Vec::new();
         let o = &self.o;
-        let (radius, tone) = match condition {
-            LightingCondition::Normal | LightingCondition::Glare => {
-                (usize::from(self.smooths(&stats)), Tone::identity())
-            }
-            LightingCondition::Dark => (
-                if o.denoise {
-                    Self::dark_radius(&stats)
-                } else {
-                    0
-                },
-                if o.tone {
-                    self.dark_tone(&stats)
-                } else {
-                    Tone::identity()
-                },
-            ),
-            LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
-                (0, self.over_tone(&stats))
-            }
-            LightingCondition::Overexposed => (0, Tone::identity()),
-        };
-        if radius > 0 {
-            applied.push(if condition == LightingCondition::Dark {
-                "denoise"
-            } else {
-                "smooth"
+        if confidence < o.min_confidence {
+            let detections = self.plain.detect_gray(img)?;
+            return Ok(AdaptiveResult {
+                detections,
+                stats,
+                condition,
+                confidence,
+                applied,
+                masked: 0,
             });
         }
-        let toned = o.tone
-            && match condition {
-                LightingCondition::Dark => true,
-                LightingCondition::Overexposed => o.over_gamma != 1.0,
-                _ => false,
-            };
-        if toned {
-            applied.push("tone");
-        }
-        let d = self.detector(condition, &mut applied);
-        let detections = if radius > 0 || toned {
+        let (radius, tone, degraded) = match condition {
+            LightingCondition::Normal | LightingCondition::Glare => {
+                let smooth = self.smooths(&stats);
+                if smooth {
+                    applied.push("smooth");
+                }
+                (usize::from(smooth), Tone::identity(), smooth)
+            }
+            LightingCondition::Dark => {
+                let (r, t) = self.dark_plan(&stats, &mut applied);
+                (r, t, true)
+            }
+            LightingCondition::Overexposed if o.tone && o.over_gamma != 1.0 => {
+                applied.push("tone");
+                (0, self.over_tone(&stats), true)
+            }
+            LightingCondition::Overexposed => (0, Tone::identity(), true),
+        };
+        let d = self.detector(condition, degraded, &mut applied);
+        let changed = radius > 0 || applied.contains(&"tone");
+        let detections = if changed {
             d.detect_gray(&denoise_gray8(img, radius, &tone))?
         } else {
             d.detect_gray(img)?
         };
-        Ok(self.finish(detections, stats, condition, applied))
+        let thr = d.spec().hit_threshold();
+        let clip = || ClipMap::gray(img);
+        Ok(self.finish(
+            detections, thr, clip, stats, condition, confidence, applied,
+        ))
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn finish(
         &self,
         mut detections: Vec<Detection>,
+        threshold: f64,
+        clip: impl FnOnce() -> ClipMap,
         stats: LightingStats,
         condition: LightingCondition,
+        confidence: f64,
         mut applied: Vec<&'static str>,
     ) -> AdaptiveResult {
         let mut masked = 0;
-        // Only for glare: in an overexposed frame the people themselves are often clipped (measured: masking
-        // there costs most of the recall).
-        if self.o.glare_mask && condition == LightingCondition::Glare {
+        let clipped_frame = matches!(
+            condition,
+            LightingCondition::Glare | LightingCondition::Overexposed
+        );
+        if self.o.glare_mask && clipped_frame && stats.clipped_share > 0.0 && !detections.is_empty()
+        {
             applied.push("glare_mask");
+            let map = clip();
             let before = detections.len();
-            detections.retain(|d| !is_glare(&stats, &d.person, &self.o));
+            for d in &mut detections {
+                d.score -= self.o.clip_penalty * map.share(&d.person);
+            }
+            detections.retain(|d| d.score >= threshold);
             masked = before - detections.len();
         }
         AdaptiveResult {
             detections,
             stats,
             condition,
+            confidence,
             applied,
             masked,
         }
@@ -397,30 +486,72 @@ mod tests {
     }
 
     #[test]
-    fn boxes_around_a_light_source_or_on_clipped_cells_are_glare() {
-        // Grey frame with a clipped 48x48 "sun" centred at (400, 120).
-        let mut img = Image::<Rgb8>::filled(640, 480, 90);
-        for y in 96..144 {
-            if let Some(row) = img.row_mut(y) {
-                row[376 * 3..424 * 3].fill(255);
-            }
+    fn clip_map_counts_clipped_pixels_in_any_box() {
+        let mut img = Image::<Rgb8>::filled(40, 30, 90);
+        for y in 10..20 {
+            img.row_mut(y).unwrap()[10 * 3..20 * 3].fill(255);
         }
+        let m = ClipMap::rgb(&img);
+        assert_eq!(m.share(&BBox::new(10.0, 10.0, 10.0, 10.0)), 1.0);
+        assert_eq!(m.share(&BBox::new(0.0, 0.0, 40.0, 30.0)), 100.0 / 1200.0);
+        assert_eq!(m.share(&BBox::new(15.0, 10.0, 10.0, 10.0)), 0.5);
+        assert_eq!(m.share(&BBox::new(-50.0, -50.0, 10.0, 10.0)), 0.0);
+        assert_eq!(m.share(&BBox::new(30.0, 0.0, 100.0, 100.0)), 0.0);
+        let g = ClipMap::gray(&img.to_gray());
+        assert_eq!(g.share(&BBox::new(10.0, 10.0, 10.0, 10.0)), 1.0);
+    }
+
+    #[test]
+    fn the_clip_penalty_keeps_people_beside_or_partly_in_a_bloom() {
+        // A clipped 100x100 bloom at (300..400, 100..200) in a glare frame.
+        let mut img = Image::<Rgb8>::filled(640, 480, 90);
+        for y in 100..200 {
+            img.row_mut(y).unwrap()[300 * 3..400 * 3].fill(255);
+        }
+        let det = AdaptiveDetector::new(
+            Model::builtin("opencv-default").unwrap(),
+            DetectorSpec::default(),
+            LightingSpec::default(),
+            AdaptiveOptions::default(),
+        )
+        .unwrap();
         let stats = LightingStats::measure(&img).unwrap();
-        assert!(!stats.glare_regions.is_empty());
-        let o = AdaptiveOptions::default();
-        // A tall box whose middle holds the sun, only ~10 % clipped: glare by the source rule alone.
-        let around = BBox::new(360.0, 20.0, 90.0, 200.0);
-        assert!(stats.glare_overlap(&around) <= o.max_glare_overlap);
-        assert!(is_glare(&stats, &around, &o));
-        let off = AdaptiveOptions {
-            min_source_share: 2.0,
-            ..o
+        let d = |x: f64, y: f64, score: f64| {
+            let b = BBox::new(x, y, 64.0, 128.0);
+            Detection {
+                window: b,
+                person: b,
+                score,
+            }
         };
-        assert!(!is_glare(&stats, &around, &off));
-        // Beside the sun, and far away: people.
-        assert!(!is_glare(&stats, &BBox::new(440.0, 60.0, 60.0, 150.0), &o));
-        assert!(!is_glare(&stats, &BBox::new(50.0, 200.0, 80.0, 200.0), &o));
-        // Mostly on the clipped block: glare by the overlap rule.
-        assert!(is_glare(&stats, &BBox::new(378.0, 98.0, 40.0, 40.0), &off));
+        let found = vec![
+            d(230.0, 90.0, 0.4),  // beside it: nothing clipped
+            d(280.0, 90.0, 0.6),  // a third inside it
+            d(320.0, 100.0, 0.5), // in it: 78 % clipped
+        ];
+        let r = det.finish(
+            found,
+            -0.3,
+            || ClipMap::rgb(&img),
+            stats.clone(),
+            LightingCondition::Glare,
+            1.0,
+            Vec::new(),
+        );
+        let xs: Vec<f64> = r.detections.iter().map(|d| d.window.x).collect();
+        assert_eq!(xs, vec![230.0, 280.0], "{r:?}");
+        assert_eq!(r.masked, 1);
+        assert_eq!(r.detections[0].score, 0.4);
+        // Normal frames are not penalised.
+        let n = det.finish(
+            vec![d(320.0, 100.0, 0.5)],
+            -0.3,
+            || ClipMap::rgb(&img),
+            stats,
+            LightingCondition::Normal,
+            1.0,
+            Vec::new(),
+        );
+        assert_eq!(n.detections.len(), 1);
     }
 }

@@ -156,6 +156,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // The plain detector, reporting the analysis it did not act on.
     let plain = |stats: LightingStats, dets: Vec<Detection>| AdaptiveResult {
         condition: lighting.classify(&stats),
+        confidence: lighting.confidence(&stats),
         stats,
         detections: dets,
         applied: Vec::new(),

@@ -17,7 +17,7 @@ use sunlit_light::{
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
-/// over_gamma, veil_removal, max_glare_overlap, min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare,
+/// over_gamma, veil_removal, clip_penalty, min_confidence, dark_radius, smooth_noise, hit_dark, hit_normal, hit_glare,
 /// hit_overexposed), and the lighting spec with the colour weights among them (color_weight_dark,
 /// color_weight_glare, color_weight_overexposed). Any other key is an error.
 pub fn adaptive_settings(
@@ -38,13 +38,28 @@ pub fn adaptive_settings(
             "dark_gamma" => o.dark_gamma = v,
             "over_gamma" => o.over_gamma = v,
             "veil_removal" => o.veil_removal = v,
-            "max_glare_overlap" => o.max_glare_overlap = v,
-            "min_source_share" => o.min_source_share = v,
+            "clip_penalty" => o.clip_penalty = v,
+            "min_confidence" => o.min_confidence = v,
+            "dark_radius" => {
+                if !(0.0..=2.0).contains(&v) || v.fract() != 0.0 {
+                    bail!("--adapt dark_radius={v}: use 0 (by the noise), 1 or 2");
+                }
+                o.dark_radius = v as usize
+            }
+            "dark_noise" => lo.dark_noise = v,
+            "dark_smear" => lo.dark_smear = v,
             "smooth_noise" => o.smooth_noise = v,
             "hit_dark" => o.hit_offset[0] = v,
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
             "hit_overexposed" => o.hit_offset[3] = v,
+            "overexposed_share" => lo.overexposed_share = v,
+            "overexposed_median" => lo.overexposed_median = v,
+            "dark_ev" => lo.dark_ev = v,
+            "dark_p99" => lo.dark_p99 = v,
+            "veil_p01" => lo.veil_p01 = v,
+            "glare_share" => lo.glare_share = v,
+            "glare_p99" => lo.glare_p99 = v,
             "color_weight_dark" => lo.color_weight_dark = v,
             "color_weight_glare" => lo.color_weight_glare = v,
             "color_weight_overexposed" => lo.color_weight_overexposed = v,
@@ -291,7 +306,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
     );
     bar.set_message("simulated lighting");
     let mut samples = Vec::new();
-    let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,noise_floor,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
+    let mut csv = String::from("frame,image,simulated,analysed,mean_luminance,exposure_ev,p01,p50,p99,noise_sigma,noise_floor,noise_coarse,clipped_share,crushed_share,glare_share,glare_regions,applied\n");
     if let Some(dir) = &args.save_images {
         for c in &conds {
             let d = dir.join(c.name());
@@ -363,7 +378,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
             confusion.add(c.expected(), auto.condition.name());
             let st = &auto.stats;
             csv.push_str(&format!(
-                "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.3},{:.4},{:.4},{:.4},{},{}\n",
+                "{frame},{},{},{},{:.2},{:.3},{},{},{},{:.3},{:.3},{:.3},{:.4},{:.4},{:.4},{},{}\n",
                 rel,
                 c.name(),
                 auto.condition.name(),
@@ -374,6 +389,7 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 st.p99,
                 st.noise_sigma,
                 st.noise_floor,
+                st.noise_coarse,
                 st.clipped_share,
                 st.crushed_share,
                 st.glare_share,
