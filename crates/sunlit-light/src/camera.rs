@@ -331,7 +331,7 @@ fn sample_source(
             let tints = [[0.3, 1.0, 0.4], [0.9, 0.3, 1.0], [1.0, 0.7, 0.2], [0.3, 0.6, 1.0]];
             Ghost {
                 magnification: m,
-                radius_px: (r.range(6.0, 14.0) + 40.0 * m.abs()) * scale,
+                radius_px: ((r.range(6.0, 14.0) + 40.0 * m.abs()) * scale).max(1.0),
                 rotation: r.range(0.0, std::f64::consts::FRAC_PI_3),
                 reflectance: r.range(2e-5, 2e-4),
                 tint: tints[(r.unit() * 4.0) as usize % 4],
@@ -344,7 +344,7 @@ fn sample_source(
         radius_px: (SUN_RADIUS_DEG * px_per_deg).max(1.0),
         radiance: 10f64.powf(r.range(4.3, 5.0)),
         scatter: r.range(0.01, 0.08),
-        psf_core_px: r.range(2.0, 6.0) * scale,
+        psf_core_px: (r.range(2.0, 6.0) * scale).max(0.5),
         psf_slope: r.range(1.15, 1.6),
         ghosts,
     }
@@ -869,16 +869,6 @@ mod tests {
         i.as_slice().iter().map(|&v| v as f64).sum::<f64>() / i.as_slice().len() as f64
     }
 
-    fn luma_sd_flat(i: &Image<Rgb8>) -> f64 {
-        // Residual of the [1 2 1] smooth on luma: a noise measure that ignores the slow ramp.
-        let g = i.to_gray();
-        let (w, h) = g.size();
-        let p: Vec<f32> = g.as_slice().iter().map(|&v| v as f32).collect();
-        let s = binomial(&p, w, h);
-        let d: Vec<f64> = p.iter().zip(&s).map(|(a, b)| (a - b) as f64).collect();
-        (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt()
-    }
-
     #[test]
     fn every_condition_is_seeded_sized_and_valid() {
         let img = scene(96, 72);
@@ -912,17 +902,39 @@ mod tests {
 
     #[test]
     fn darkness_is_gain_and_noise_not_just_a_darker_image() {
-        let img = scene(160, 120);
-        let clean = capture(&img, SimCondition::Clean, 5, &[]).unwrap();
-        let dark = capture(&img, SimCondition::Dark, 5, &[]).unwrap();
-        let s = CameraShot::sample(SimCondition::Dark, 160, 120, 5, &[]);
-        // The auto-exposure makes up at most shutter + gain; the picture is never brighter than clean.
-        assert!(mean(&dark) <= mean(&clean) + 3.0);
-        let made_up = s.max_shutter_stops + s.max_gain.log2();
-        if -s.light_stops < made_up - 0.5 {
-            assert!(mean(&dark) > 0.7 * mean(&clean), "{} {}", mean(&dark), mean(&clean));
+        // A smooth ramp: what the noise estimates see is noise.
+        let img = Image::<Rgb8>::from_vec(
+            160,
+            120,
+            (0..160 * 120)
+                .flat_map(|i| {
+                    let v = (50 + i % 160) as u8;
+                    [v, v, v.saturating_sub(20)]
+                })
+                .collect(),
+        )
+        .unwrap();
+        for seed in [5, 6, 7] {
+            let clean = capture(&img, SimCondition::Clean, seed, &[]).unwrap();
+            let mut s = CameraShot::sample(SimCondition::Dark, 160, 120, seed, &[]);
+            let dark = capture_with(&img, &s, &[]).unwrap();
+            // The auto-exposure makes up at most shutter + gain; the picture is never brighter than clean.
+            assert!(mean(&dark) <= mean(&clean) + 3.0, "{seed}");
+            let made_up = s.max_shutter_stops + s.max_gain.log2();
+            if -s.light_stops < made_up - 0.5 {
+                assert!(mean(&dark) > 0.7 * mean(&clean), "{seed}: {} {}", mean(&dark), mean(&clean));
+            }
+            // Deep night: the gain at its limit, noise reduction at full strength, coarse noise (blotches)
+            // well above the clean frame's.
+            s.light_stops = -7.5;
+            let night = capture_with(&img, &s, &[]).unwrap();
+            let (c, d) = (
+                crate::LightingStats::measure(&clean).unwrap(),
+                crate::LightingStats::measure(&night).unwrap(),
+            );
+            assert!(d.noise_coarse > 2.0 * c.noise_coarse + 0.5, "{seed}: {c:?} {d:?}");
+            assert!(mean(&night) < mean(&dark) + 1.0);
         }
-        assert!(luma_sd_flat(&dark) > 2.0 * luma_sd_flat(&clean));
     }
 
     #[test]

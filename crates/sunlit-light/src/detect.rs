@@ -526,12 +526,12 @@ mod tests {
         };
         let found = vec![
             d(230.0, 90.0, 0.4),  // beside it: nothing clipped
-            d(280.0, 90.0, 0.6),  // a third inside it
+            d(280.0, 90.0, 0.6),  // half inside it: 54 % clipped
             d(320.0, 100.0, 0.5), // in it: 78 % clipped
         ];
         let r = det.finish(
             found,
-            -0.3,
+            0.0,
             || ClipMap::rgb(&img),
             stats.clone(),
             LightingCondition::Glare,

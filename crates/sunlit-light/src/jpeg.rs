@@ -143,6 +143,7 @@ mod tests {
         assert_eq!(round_trip(&mid, 50), mid);
         let flat = Image::<Rgb8>::filled(19, 11, 97);
         assert!(mean_abs(&round_trip(&flat, 50), &flat) <= 1.0);
+        // Busy texture: the error grows as the quality falls.
         let tex = Image::<Rgb8>::from_vec(
             40,
             24,
@@ -157,7 +158,14 @@ mod tests {
             mean_abs(&round_trip(&tex, 10), &tex),
         );
         assert!(e95 < e50 && e50 < e10, "{e95} {e50} {e10}");
-        assert!(e95 < 12.0, "{e95}");
+        // A smooth ramp at high quality is nearly untouched.
+        let ramp = Image::<Rgb8>::from_vec(
+            40,
+            24,
+            (0..40 * 24 * 3).map(|i| (40 + (i / 3) % 40 * 3 + (i / 120) * 2) as u8).collect(),
+        )
+        .unwrap();
+        assert!(mean_abs(&round_trip(&ramp, 95), &ramp) < 1.0);
         assert_eq!(round_trip(&Image::new(0, 0), 80).size(), (0, 0));
         assert_eq!(round_trip(&Image::filled(1, 1, 3), 80).size(), (1, 1));
     }
