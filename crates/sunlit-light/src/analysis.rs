@@ -675,6 +675,22 @@ mod tests {
     }
 
     #[test]
+    fn confidence_is_the_distance_to_the_nearest_threshold() {
+        let spec = LightingSpec::default();
+        let at = |v: u8| {
+            let s = LightingStats::measure(&Image::filled(64, 64, v)).unwrap();
+            (spec.classify(&s), spec.confidence(&s))
+        };
+        // Median 191 and 200 against the overexposed median 190: 1 and 10 grey levels, in units of 16.
+        assert_eq!(at(191), (LightingCondition::Overexposed, 1.0 / 16.0));
+        assert_eq!(at(200), (LightingCondition::Overexposed, 10.0 / 16.0));
+        // Mid grey: normal, and the nearest threshold is the exposure, 1.5 stops away from dark.
+        let (c, k) = at(118);
+        assert_eq!(c, LightingCondition::Normal);
+        assert!((k - 1.5).abs() < 0.02, "{k}");
+    }
+
+    #[test]
     fn conditions_and_weights() {
         let spec = LightingSpec::default();
         let half = Image::<Rgb8>::from_vec(

@@ -483,6 +483,15 @@ mod tests {
             ..AdaptiveOptions::default()
         });
         assert!(!off.detect_rgb(&noisy).unwrap().applied.contains(&"smooth"));
+        // Not sure enough: nothing changes, in colour and in grey.
+        let unsure = det(AdaptiveOptions {
+            min_confidence: 100.0,
+            ..AdaptiveOptions::default()
+        });
+        let r = unsure.detect_rgb(&noisy).unwrap();
+        assert!(r.applied.is_empty() && r.confidence < 100.0, "{:?}", r.applied);
+        assert_eq!(r.detections, unsure.plain().detect_rgb(&noisy).unwrap());
+        assert!(unsure.detect_gray(&noisy.to_gray()).unwrap().applied.is_empty());
     }
 
     #[test]

@@ -191,3 +191,109 @@ fn adaptive_detection_finds_a_person_in_the_dark_that_plain_detection_misses_les
         "auto {auto_hits} plain {plain_hits}"
     );
 }
+
+fn read_rgb(p: &std::path::Path) -> Image<Rgb8> {
+    let i = image::open(p).unwrap().to_rgb8();
+    let (w, h) = i.dimensions();
+    Image::from_vec(w as usize, h as usize, i.into_raw()).unwrap()
+}
+
+#[test]
+fn a_person_beside_or_partly_inside_a_bloom_is_kept() {
+    // INRIA people in a veiled frame (blacks lifted: a glare frame) with a clipped bloom touching the side of
+    // their box. Wherever the plain detector finds the person, the adaptive one must too.
+    let Some(dir) = sunlit_testdata::shared("data/inria-person/pos") else {
+        return;
+    };
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    let d = detector();
+    let (mut found, mut kept, mut penalised) = (0, 0, 0);
+    for p in files.iter().step_by(97).take(16) {
+        let crop = read_rgb(p);
+        let (cw, ch) = crop.size();
+        let (fw, fh) = (cw + 160, ch + 80);
+        let (ox, oy) = (40, 40);
+        // The labelled window is the crop's centre 64x128.
+        let person = sunlit_core::BBox::new((ox + 16) as f64, (oy + 16) as f64, 64.0, 128.0);
+        let (bx, by, r) = ((ox + cw - 8) as f64, (oy + 60) as f64, 30.0);
+        let mut frame = Image::<Rgb8>::filled(fw, fh, 0);
+        for y in 0..fh {
+            for x in 0..fw {
+                let inside = x >= ox && x < ox + cw && y >= oy && y < oy + ch;
+                let src = if inside {
+                    crop.pixel(x - ox, y - oy).unwrap().to_vec()
+                } else {
+                    vec![(90 + (x * 7 + y * 3) % 40) as u8; 3]
+                };
+                let bloom = ((x as f64 - bx).powi(2) + (y as f64 - by).powi(2)).sqrt() < r;
+                let px = &mut frame.as_mut_slice()[(y * fw + x) * 3..][..3];
+                for c in 0..3 {
+                    px[c] = if bloom { 255 } else { src[c] / 2 + 90 };
+                }
+            }
+        }
+        let hit = |dets: &[sunlit_core::Detection]| dets.iter().any(|x| x.window.iou(&person) >= 0.5);
+        if !hit(&d.plain().detect_rgb(&frame).unwrap()) {
+            continue;
+        }
+        found += 1;
+        let r = d.detect_rgb(&frame).unwrap();
+        assert_eq!(r.condition, LightingCondition::Glare, "{}", p.display());
+        penalised += usize::from(r.applied.contains(&"glare_mask"));
+        kept += usize::from(hit(&r.detections));
+    }
+    assert!(found >= 4, "plain found {found}");
+    assert!(penalised >= 1);
+    assert_eq!(kept, found, "kept {kept} of {found}");
+}
+
+#[test]
+fn a_night_frame_the_camera_brightened_is_dark() {
+    // Model B at deep night: the gain makes it look normally exposed; the smeared noise gives it away.
+    let mut dark = 0;
+    for seed in 0..8 {
+        let img = scene(seed);
+        let (w, h) = img.size();
+        let mut s = CameraShot::sample(SimCondition::Dark, w, h, seed, &[]);
+        s.light_stops = -7.5;
+        let spec = LightingSpec::default();
+        let night = LightingStats::measure(&capture_with(&img, &s, &[]).unwrap()).unwrap();
+        dark += usize::from(spec.classify(&night) == LightingCondition::Dark);
+        let clean = LightingStats::measure(&capture(&img, SimCondition::Clean, seed, &[]).unwrap())
+            .unwrap();
+        assert_ne!(spec.classify(&clean), LightingCondition::Dark, "{seed}: {clean:?}");
+    }
+    assert!(dark >= 6, "{dark} of 8");
+}
+
+#[test]
+fn in_a_camera_s_night_frame_adaptive_detection_keeps_more_people() {
+    let Some(p) = sunlit_testdata::shared("data/opencv-samples/basketball1.png") else {
+        return;
+    };
+    let img = read_rgb(&p);
+    let d = detector();
+    let truth = d.plain().detect_rgb(&img).unwrap();
+    let (mut plain_hits, mut auto_hits) = (0, 0);
+    for seed in 0..4 {
+        let (w, h) = img.size();
+        let mut s = CameraShot::sample(SimCondition::Dark, w, h, seed, &[]);
+        s.light_stops = -6.5;
+        let night = capture_with(&img, &s, &[]).unwrap();
+        let hit = |dets: &[sunlit_core::Detection]| {
+            truth
+                .iter()
+                .filter(|t| dets.iter().any(|x| x.window.iou(&t.window) >= 0.5))
+                .count()
+        };
+        plain_hits += hit(&d.plain().detect_rgb(&night).unwrap());
+        let r = d.detect_rgb(&night).unwrap();
+        assert_eq!(r.condition, LightingCondition::Dark, "{seed}: {:?}", r.stats);
+        auto_hits += hit(&r.detections);
+    }
+    assert!(auto_hits >= plain_hits, "auto {auto_hits} plain {plain_hits}");
+}
