@@ -53,17 +53,24 @@ impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
             denoise: true,
-            dark_radius: 0,
+            // Radius 2 on the training scenes of both models (dark F1, first 60 scenes: model A 0.892 vs 0.866
+            // by the noise, model B 0.780 vs 0.746).
+            dark_radius: 2,
             smooth: true,
             // Between a clean photograph's noise floor (the raw training-split scenes: 90 % read < 0.52) and a
             // sensor's shot noise at normal exposure (model A's frames read > 1.5).
             smooth_noise: 1.0,
             tone: true,
             glare_mask: true,
-            clip_penalty: 1.0,
+            // Best on the training scenes of both models (overexposed F1 0.867 / 0.891 at 1.5; 0.822 / 0.837
+            // without the penalty).
+            clip_penalty: 1.5,
             thresholds: true,
+            // Chosen on model A's training scenes (normal and glare where smoothed, dark); model B's agree for
+            // dark within 0.003. Overexposed keeps OpenCV's threshold.
             hit_offset: [-0.2, -0.2, -0.3, 0.0],
-            min_confidence: 0.25,
+            // A tenth of a stop, 1.6 grey levels or 7 % of a share from a threshold: too close to call.
+            min_confidence: 0.1,
             dark_gamma: 0.7,
             // Measured: expanding highlights costs F1 on overexposed frames; 1 (off) is the default.
             over_gamma: 1.0,
