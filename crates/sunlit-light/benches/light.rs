@@ -1,14 +1,14 @@
 //! Cost of the lighting analysis and of each adaptive step at 640x480, beside the plain HOG detector on the
 //! same frames in the same run (the budget: analysis + adaptation ≤ 20 % of detection).
-//! Input: `shared/data/opencv-samples/basketball1.png` (640x480) under simulated light; without ../shared a
-//! deterministic texture of the same size.
+//! Input: `shared/data/opencv-samples/basketball1.png` (640x480) under simulated light, model A (`a-...`) and
+//! model B (`b-...`); without ../shared a deterministic texture of the same size.
 use divan::{black_box, Bencher};
 use std::sync::OnceLock;
 use sunlit_core::{Image, Rgb8};
 use sunlit_hog::{Detector, DetectorSpec, Model};
 use sunlit_light::adapt::{denoise_gray, remove_veil, smooth_rgb};
 use sunlit_light::{
-    simulate, AdaptiveDetector, AdaptiveOptions, LightingSpec, LightingStats, SimCondition, Tone,
+    AdaptiveDetector, AdaptiveOptions, LightingSpec, LightingStats, SimCondition, SimModel, Tone,
 };
 
 fn main() {
@@ -34,9 +34,29 @@ fn clean() -> &'static Image<Rgb8> {
     })
 }
 
-fn frame(c: SimCondition) -> Image<Rgb8> {
-    simulate(clean(), c, 1).unwrap()
+/// `model-condition`, e.g. `b-dark`.
+fn frame_named(name: &str) -> Image<Rgb8> {
+    let (m, c) = name.split_once('-').unwrap();
+    SimModel::parse(m)
+        .unwrap()
+        .degrade(clean(), SimCondition::parse(c).unwrap(), 1, &[])
+        .unwrap()
 }
+
+fn frame(c: SimCondition) -> Image<Rgb8> {
+    SimModel::Scene.degrade(clean(), c, 1, &[]).unwrap()
+}
+
+const FRAMES: [&str; 8] = [
+    "a-clean",
+    "a-dark",
+    "a-direct",
+    "a-overexposed",
+    "b-clean",
+    "b-dark",
+    "b-direct",
+    "b-overexposed",
+];
 
 fn adaptive() -> AdaptiveDetector {
     AdaptiveDetector::new(
@@ -68,14 +88,23 @@ fn smooth_rgb_640x480(b: Bencher) {
 }
 
 #[divan::bench]
+fn camera_model_b_direct_640x480(b: Bencher) {
+    b.bench(|| {
+        SimModel::Camera
+            .degrade(black_box(clean()), SimCondition::Direct, 1, &[])
+            .unwrap()
+    });
+}
+
+#[divan::bench]
 fn veil_removal_640x480(b: Bencher) {
     let img = frame(SimCondition::Direct);
     b.bench(|| remove_veil(black_box(&img), 0.9));
 }
 
-#[divan::bench(args = ["clean", "dark", "direct", "overexposed"])]
+#[divan::bench(args = FRAMES)]
 fn plain_detect_640x480(b: Bencher, c: &str) {
-    let img = frame(SimCondition::parse(c).unwrap());
+    let img = frame_named(c);
     let d = Detector::new(
         Model::builtin("opencv-default").unwrap(),
         DetectorSpec::default(),
@@ -84,9 +113,9 @@ fn plain_detect_640x480(b: Bencher, c: &str) {
     b.bench(|| d.detect_rgb(black_box(&img)).unwrap());
 }
 
-#[divan::bench(args = ["clean", "dark", "direct", "overexposed"])]
+#[divan::bench(args = FRAMES)]
 fn adaptive_detect_640x480(b: Bencher, c: &str) {
-    let img = frame(SimCondition::parse(c).unwrap());
+    let img = frame_named(c);
     let d = adaptive();
     b.bench(|| d.detect_rgb(black_box(&img)).unwrap());
 }

@@ -405,9 +405,11 @@ pub struct LightingOptions {
     /// noise reduction smeared the noise into blotches, leaving coarse noise ([`LightingStats::noise_coarse`])
     /// above `dark_noise` and at least `dark_smear` times the frame's fine-scale activity (`noise_sigma`, which
     /// the noise reduction flattened). White sensor noise reads about equal at both scales, texture more at the
-    /// fine one.
+    /// fine one. The gain brings a starved frame up to mid grey at most, so it is no brighter than
+    /// `dark_noise_ev` stops.
     pub dark_noise: f64,
     pub dark_smear: f64,
+    pub dark_noise_ev: f64,
     /// Glare when blacks are lifted by veiling glare (1st percentile above this) ...
     pub veil_p01: f64,
     /// ... and a bright source is in view: more than this share clipped ...
@@ -428,8 +430,13 @@ impl Default for LightingOptions {
             overexposed_median: 190.0,
             dark_ev: -1.5,
             dark_p99: 150.0,
+            // Set so that white noise (model A: coarse / fine ≤ 1.3 on its training scenes) and texture (raw
+            // photographs ≤ 1.5) never pass; model B's training night frames pass 56 of 60. The exposure bound
+            // (model B's night frames ≤ +0.14 stops) keeps out bright, coarsely textured photos (OpenCV's aloeR,
+            // +1.2 stops, reads 2.8).
             dark_noise: 1.0,
             dark_smear: 2.5,
+            dark_noise_ev: 0.5,
             veil_p01: 35.0,
             glare_share: 0.005,
             glare_p99: 240.0,
@@ -467,6 +474,7 @@ impl LightingSpec {
         check_range("dark_ev", o.dark_ev, -12.0, 12.0)?;
         check_range("dark_noise", o.dark_noise, 0.01, 255.0)?;
         check_range("dark_smear", o.dark_smear, 0.01, 1e3)?;
+        check_range("dark_noise_ev", o.dark_noise_ev, -12.0, 12.0)?;
         for (f, v) in [
             ("overexposed_share", o.overexposed_share),
             ("glare_share", o.glare_share),
@@ -520,7 +528,8 @@ impl LightingSpec {
         let over = stops(s.clipped_share, o.overexposed_share)
             .max((s.p50 - o.overexposed_median) / LEVELS);
         let starved = stops(s.noise_coarse, o.dark_noise)
-            .min(stops(s.noise_coarse / s.noise_sigma.max(1e-3), o.dark_smear));
+            .min(stops(s.noise_coarse / s.noise_sigma.max(1e-3), o.dark_smear))
+            .min(o.dark_noise_ev - s.exposure_ev);
         let dark = self.dark_by_light(s).max(starved);
         // "At least glare_p99": p99 is a whole grey level.
         let glare = ((s.p01 - o.veil_p01) / LEVELS).min(

@@ -48,6 +48,7 @@ pub fn adaptive_settings(
             }
             "dark_noise" => lo.dark_noise = v,
             "dark_smear" => lo.dark_smear = v,
+            "dark_noise_ev" => lo.dark_noise_ev = v,
             "smooth_noise" => o.smooth_noise = v,
             "hit_dark" => o.hit_offset[0] = v,
             "hit_normal" => o.hit_offset[1] = v,
