@@ -306,8 +306,8 @@ fn noise_floor(src: &Src<'_>, w: usize, h: usize, scale: usize) -> f64 {
                     let mut sum = 0i32;
                     for dy in 0..scale {
                         for dx in 0..scale {
-                            let (l, clip) = src
-                                .luma_clipped((ty + y * scale + dy) * w + tx + x * scale + dx);
+                            let (l, clip) =
+                                src.luma_clipped((ty + y * scale + dy) * w + tx + x * scale + dx);
                             // Clipped and crushed pixels have lost their noise: such a tile would read flat.
                             if clip || l <= CRUSH {
                                 continue 'tile;
@@ -528,13 +528,15 @@ impl LightingSpec {
         let over = stops(s.clipped_share, o.overexposed_share)
             .max((s.p50 - o.overexposed_median) / LEVELS);
         let starved = stops(s.noise_coarse, o.dark_noise)
-            .min(stops(s.noise_coarse / s.noise_sigma.max(1e-3), o.dark_smear))
+            .min(stops(
+                s.noise_coarse / s.noise_sigma.max(1e-3),
+                o.dark_smear,
+            ))
             .min(o.dark_noise_ev - s.exposure_ev);
         let dark = self.dark_by_light(s).max(starved);
         // "At least glare_p99": p99 is a whole grey level.
-        let glare = ((s.p01 - o.veil_p01) / LEVELS).min(
-            stops(s.clipped_share, o.glare_share).max((s.p99 - o.glare_p99 + 0.5) / LEVELS),
-        );
+        let glare = ((s.p01 - o.veil_p01) / LEVELS)
+            .min(stops(s.clipped_share, o.glare_share).max((s.p99 - o.glare_p99 + 0.5) / LEVELS));
         let mut sure = f64::INFINITY;
         for (m, c) in [
             (over, LightingCondition::Overexposed),

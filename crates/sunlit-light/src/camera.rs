@@ -35,7 +35,11 @@ use sunlit_core::{BBox, Image, Rgb8};
 
 /// The camera's colour matrix (camera RGB → linear sRGB; rows sum to 1, white stays white): a typical small
 /// sensor's, whose colour filters overlap, so the matrix amplifies noise and mixes channels.
-const CCM: [[f64; 3]; 3] = [[1.72, -0.56, -0.16], [-0.22, 1.47, -0.25], [0.03, -0.55, 1.52]];
+const CCM: [[f64; 3]; 3] = [
+    [1.72, -0.56, -0.16],
+    [-0.22, 1.47, -0.25],
+    [0.03, -0.55, 1.52],
+];
 /// Raw response of the red, green and blue photosites to white daylight (green = 1).
 const SENSITIVITY: [f64; 3] = [0.48, 1.0, 0.62];
 /// Linear mean the auto-exposure aims at (mid grey).
@@ -328,7 +332,12 @@ fn sample_source(
             } else {
                 r.range(0.2, 0.8)
             };
-            let tints = [[0.3, 1.0, 0.4], [0.9, 0.3, 1.0], [1.0, 0.7, 0.2], [0.3, 0.6, 1.0]];
+            let tints = [
+                [0.3, 1.0, 0.4],
+                [0.9, 0.3, 1.0],
+                [1.0, 0.7, 0.2],
+                [0.3, 0.6, 1.0],
+            ];
             Ghost {
                 magnification: m,
                 radius_px: ((r.range(6.0, 14.0) + 40.0 * m.abs()) * scale).max(1.0),
@@ -389,7 +398,11 @@ fn irradiance(image: &Image<Rgb8>, s: &CameraShot, subjects: &[BBox]) -> Vec<f32
         let (k, air) = (s.relief as f32, (s.haze as f32) * mean);
         for p in e.chunks_exact_mut(3) {
             let y = luma(p);
-            let f = if y > 0.0 { mean * (y / mean).powf(k) / y } else { 1.0 };
+            let f = if y > 0.0 {
+                mean * (y / mean).powf(k) / y
+            } else {
+                1.0
+            };
             for (c, v) in p.iter_mut().enumerate() {
                 *v = *v * f + air * [0.95, 1.0, 1.08][c];
             }
@@ -421,7 +434,9 @@ fn irradiance(image: &Image<Rgb8>, s: &CameraShot, subjects: &[BBox]) -> Vec<f32
         flux += std::f64::consts::PI * r * r * src.radiance;
         let sun = [1.0, 0.96, 0.9];
         let (b, c) = (src.psf_slope, src.psf_core_px);
-        let norm = (b - 1.0) / (std::f64::consts::PI * c * c) * src.radiance * src.scatter
+        let norm = (b - 1.0) / (std::f64::consts::PI * c * c)
+            * src.radiance
+            * src.scatter
             * std::f64::consts::PI
             * r
             * r;
@@ -508,7 +523,13 @@ fn meter(e: &[f32], w: usize, h: usize) -> f64 {
         }
     }
     let wsum: f64 = samples.iter().map(|s| s.1).sum();
-    let mean_at = |k: f64| samples.iter().map(|s| (s.0 * k).min(1.0) * s.1).sum::<f64>() / wsum;
+    let mean_at = |k: f64| {
+        samples
+            .iter()
+            .map(|s| (s.0 * k).min(1.0) * s.1)
+            .sum::<f64>()
+            / wsum
+    };
     // Monotone in the exposure: bisect in stops.
     let (mut lo, mut hi) = (-20.0f64, 20.0f64);
     if mean_at(2f64.powf(hi)) < AE_TARGET {
@@ -594,13 +615,16 @@ pub fn capture_with(
         .map(|_| s.row_noise_e * rng.normal2().0 as f64)
         .collect();
     let mut raw = vec![0f32; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
+    for ((out, charge), row) in raw
+        .chunks_exact_mut(w)
+        .zip(n.chunks_exact(w))
+        .zip(&rows)
+    {
+        for (o, &e) in out.iter_mut().zip(charge) {
             let (a, b) = rng.normal2();
-            let el = n[i].min(fw) + s.read_noise_e * a as f64 + rows[y];
+            let el = e.min(fw) + s.read_noise_e * a as f64 + row;
             let dn = el * gain / fw + s.adc_noise_dn / 1023.0 * b as f64;
-            raw[i] = ((dn * 1023.0).round() / 1023.0).clamp(0.0, 1.0) as f32;
+            *o = ((dn * 1023.0).round() / 1023.0).clamp(0.0, 1.0) as f32;
         }
     }
     let rgb = demosaic(&raw, w, h, site);
@@ -613,7 +637,10 @@ pub fn capture_with(
     for (o, p) in lin.chunks_exact_mut(3).zip(rgb.chunks_exact(3)) {
         let cam: [f64; 3] = std::array::from_fn(|c| (p[c] as f64 * wb[c]).min(1.0));
         for (k, v) in o.iter_mut().enumerate() {
-            *v = (0..3).map(|j| CCM[k][j] * cam[j]).sum::<f64>().clamp(0.0, 1.0) as f32;
+            *v = (0..3)
+                .map(|j| CCM[k][j] * cam[j])
+                .sum::<f64>()
+                .clamp(0.0, 1.0) as f32;
         }
     }
     let nr = (s.noise_reduction + 0.25 * gain.log2()).clamp(0.0, 1.0) as f32;
@@ -857,7 +884,8 @@ mod tests {
             (0..w * h)
                 .flat_map(|i| {
                     let (x, y) = (i % w, i / w);
-                    let v = (40 + (x * 160) / w + if (x / 8 + y / 8) % 2 == 0 { 30 } else { 0 }) as u8;
+                    let v =
+                        (40 + (x * 160) / w + if (x / 8 + y / 8) % 2 == 0 { 30 } else { 0 }) as u8;
                     [v, v.saturating_sub(10), v / 2 + 40]
                 })
                 .collect(),
@@ -922,7 +950,12 @@ mod tests {
             assert!(mean(&dark) <= mean(&clean) + 3.0, "{seed}");
             let made_up = s.max_shutter_stops + s.max_gain.log2();
             if -s.light_stops < made_up - 0.5 {
-                assert!(mean(&dark) > 0.7 * mean(&clean), "{seed}: {} {}", mean(&dark), mean(&clean));
+                assert!(
+                    mean(&dark) > 0.7 * mean(&clean),
+                    "{seed}: {} {}",
+                    mean(&dark),
+                    mean(&clean)
+                );
             }
             // Deep night: the gain at its limit, noise reduction at full strength, coarse noise (blotches)
             // well above the clean frame's.
@@ -932,7 +965,10 @@ mod tests {
                 crate::LightingStats::measure(&clean).unwrap(),
                 crate::LightingStats::measure(&night).unwrap(),
             );
-            assert!(d.noise_coarse > 2.0 * c.noise_coarse + 0.5, "{seed}: {c:?} {d:?}");
+            assert!(
+                d.noise_coarse > 2.0 * c.noise_coarse + 0.5,
+                "{seed}: {c:?} {d:?}"
+            );
             assert!(mean(&night) < mean(&dark) + 1.0);
         }
     }
@@ -951,7 +987,10 @@ mod tests {
         let base = capture_with(&img, &plain, &[]).unwrap();
         // Far from the source: the veil lifts the darkest values, and the exposure came down.
         let far = |i: &Image<Rgb8>| {
-            let (fx, fy) = (if sx < 160 { 300 } else { 20 }, if sy < 120 { 220 } else { 20 });
+            let (fx, fy) = (
+                if sx < 160 { 300 } else { 20 },
+                if sy < 120 { 220 } else { 20 },
+            );
             i.pixel(fx, fy).unwrap()[1] as i32
         };
         assert_ne!(far(&out), far(&base));
@@ -969,8 +1008,14 @@ mod tests {
         let lit = capture(&img, SimCondition::Clean, 9, &[]).unwrap();
         let back = capture(&img, SimCondition::Backlit, 9, &[person]).unwrap();
         let at = |i: &Image<Rgb8>, x, y| i.pixel(x, y).unwrap()[1];
-        assert!(at(&back, 100, 30) + 20 < at(&lit, 100, 30), "person in shadow");
-        assert!(at(&back, 10, 3) > at(&back, 100, 30) + 60, "sky beside them is bright");
+        assert!(
+            at(&back, 100, 30) + 20 < at(&lit, 100, 30),
+            "person in shadow"
+        );
+        assert!(
+            at(&back, 10, 3) > at(&back, 100, 30) + 60,
+            "sky beside them is bright"
+        );
     }
 
     #[test]
@@ -991,14 +1036,15 @@ mod tests {
     #[test]
     fn colour_matrix_inverse_and_demosaic_of_a_flat_field() {
         let inv = invert(&CCM);
-        for i in 0..3 {
-            for j in 0..3 {
-                let v: f64 = (0..3).map(|k| CCM[i][k] * inv[k][j]).sum();
-                assert!((v - f64::from(i == j)).abs() < 1e-9);
-            }
+        for ij in 0..9 {
+            let (i, j) = (ij / 3, ij % 3);
+            let v: f64 = (0..3).map(|k| CCM[i][k] * inv[k][j]).sum();
+            assert!((v - f64::from(i == j)).abs() < 1e-9);
         }
         let site = |x: usize, y: usize| [[0, 1], [1, 2]][y % 2][x % 2];
-        let raw: Vec<f32> = (0..36).map(|i| [0.2, 0.5, 0.8][site(i % 6, i / 6)]).collect();
+        let raw: Vec<f32> = (0..36)
+            .map(|i| [0.2, 0.5, 0.8][site(i % 6, i / 6)])
+            .collect();
         let rgb = demosaic(&raw, 6, 6, site);
         for p in rgb.chunks_exact(3) {
             assert_eq!(p, [0.2, 0.5, 0.8]);

@@ -355,9 +355,7 @@ impl AdaptiveDetector {
             }
         };
         let clip = || ClipMap::rgb(img);
-        Ok(self.finish(
-            detections, thr, clip, stats, condition, confidence, applied,
-        ))
+        Ok(self.finish(detections, thr, clip, stats, condition, confidence, applied))
     }
 
     /// People in a grey frame (colour camera in grey, or IR already mapped to 8 bits).
@@ -405,9 +403,7 @@ impl AdaptiveDetector {
         };
         let thr = d.spec().hit_threshold();
         let clip = || ClipMap::gray(img);
-        Ok(self.finish(
-            detections, thr, clip, stats, condition, confidence, applied,
-        ))
+        Ok(self.finish(detections, thr, clip, stats, condition, confidence, applied))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -496,9 +492,17 @@ mod tests {
             ..AdaptiveOptions::default()
         });
         let r = unsure.detect_rgb(&noisy).unwrap();
-        assert!(r.applied.is_empty() && r.confidence < 100.0, "{:?}", r.applied);
+        assert!(
+            r.applied.is_empty() && r.confidence < 100.0,
+            "{:?}",
+            r.applied
+        );
         assert_eq!(r.detections, unsure.plain().detect_rgb(&noisy).unwrap());
-        assert!(unsure.detect_gray(&noisy.to_gray()).unwrap().applied.is_empty());
+        assert!(unsure
+            .detect_gray(&noisy.to_gray())
+            .unwrap()
+            .applied
+            .is_empty());
     }
 
     #[test]

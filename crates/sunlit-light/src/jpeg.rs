@@ -6,14 +6,14 @@ use sunlit_core::{Image, Rgb8};
 
 /// ITU T.81 Annex K.1 tables (natural order).
 const LUMA_Q: [u16; 64] = [
-    16, 11, 10, 16, 24, 40, 51, 61, 12, 12, 14, 19, 26, 58, 60, 55, 14, 13, 16, 24, 40, 57, 69, 56, 14,
-    17, 22, 29, 51, 87, 80, 62, 18, 22, 37, 56, 68, 109, 103, 77, 24, 35, 55, 64, 81, 104, 113, 92, 49,
-    64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99,
+    16, 11, 10, 16, 24, 40, 51, 61, 12, 12, 14, 19, 26, 58, 60, 55, 14, 13, 16, 24, 40, 57, 69, 56,
+    14, 17, 22, 29, 51, 87, 80, 62, 18, 22, 37, 56, 68, 109, 103, 77, 24, 35, 55, 64, 81, 104, 113,
+    92, 49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99,
 ];
 const CHROMA_Q: [u16; 64] = [
-    17, 18, 24, 47, 99, 99, 99, 99, 18, 21, 26, 66, 99, 99, 99, 99, 24, 26, 56, 99, 99, 99, 99, 99, 47,
-    66, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99,
-    99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99,
+    17, 18, 24, 47, 99, 99, 99, 99, 18, 21, 26, 66, 99, 99, 99, 99, 24, 26, 56, 99, 99, 99, 99, 99,
+    47, 66, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99,
+    99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99, 99,
 ];
 
 /// IJG's `jpeg_quality_scaling`: quality 1..=100 → table entries, clamped to 1..=255 (baseline).
@@ -38,6 +38,8 @@ fn basis() -> [[f32; 8]; 8] {
 
 /// One plane (values 0..255, row-major `w x h`) through DCT, quantisation by `q` and the inverse, in place.
 /// The plane is padded to whole blocks by repeating its last row and column, as encoders do.
+// The separable transform reads as the index arithmetic of its formula.
+#[allow(clippy::needless_range_loop)]
 fn code_plane(p: &mut [f32], w: usize, h: usize, q: &[f32; 64], b: &[[f32; 8]; 8]) {
     let mut blk = [0f32; 64];
     let mut tmp = [0f32; 64];
@@ -115,7 +117,11 @@ pub(crate) fn round_trip(img: &Image<Rgb8>, quality: u8) -> Image<Rgb8> {
         for x in 0..w {
             let k = (y / 2) * cw + x / 2;
             let (l, u, v) = (yp[y * w + x], cb[k] - 128.0, cr[k] - 128.0);
-            for c in [l + 1.402 * v, l - 0.344_136 * u - 0.714_136 * v, l + 1.772 * u] {
+            for c in [
+                l + 1.402 * v,
+                l - 0.344_136 * u - 0.714_136 * v,
+                l + 1.772 * u,
+            ] {
                 out.push(c.round().clamp(0.0, 255.0) as u8);
             }
         }
@@ -162,7 +168,9 @@ mod tests {
         let ramp = Image::<Rgb8>::from_vec(
             40,
             24,
-            (0..40 * 24 * 3).map(|i| (40 + (i / 3) % 40 * 3 + (i / 120) * 2) as u8).collect(),
+            (0..40 * 24 * 3)
+                .map(|i| (40 + (i / 3) % 40 * 3 + (i / 120) * 2) as u8)
+                .collect(),
         )
         .unwrap();
         assert!(mean_abs(&round_trip(&ramp, 95), &ramp) < 1.0);

@@ -40,9 +40,9 @@ pub use adapt::Tone;
 pub use analysis::{
     GlareRegion, LightingCondition, LightingOptions, LightingSpec, LightingStats, ModalityWeights,
 };
+pub use camera::{capture, capture_with, CameraShot, Ghost, LightSource, SimModel, Sky};
 #[cfg(feature = "detector")]
 pub use detect::{AdaptiveDetector, AdaptiveOptions, AdaptiveResult};
-pub use camera::{capture, capture_with, CameraShot, Ghost, LightSource, SimModel, Sky};
 pub use error::LightError;
 pub use simulate::{
     apply, apply_with_subjects, render_ir, simulate, simulate_with_subjects, Degradation,

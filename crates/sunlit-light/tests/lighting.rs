@@ -236,7 +236,8 @@ fn a_person_beside_or_partly_inside_a_bloom_is_kept() {
                 }
             }
         }
-        let hit = |dets: &[sunlit_core::Detection]| dets.iter().any(|x| x.window.iou(&person) >= 0.5);
+        let hit =
+            |dets: &[sunlit_core::Detection]| dets.iter().any(|x| x.window.iou(&person) >= 0.5);
         if !hit(&d.plain().detect_rgb(&frame).unwrap()) {
             continue;
         }
@@ -265,7 +266,11 @@ fn a_night_frame_the_camera_brightened_is_dark() {
         dark += usize::from(spec.classify(&night) == LightingCondition::Dark);
         let clean = LightingStats::measure(&capture(&img, SimCondition::Clean, seed, &[]).unwrap())
             .unwrap();
-        assert_ne!(spec.classify(&clean), LightingCondition::Dark, "{seed}: {clean:?}");
+        assert_ne!(
+            spec.classify(&clean),
+            LightingCondition::Dark,
+            "{seed}: {clean:?}"
+        );
     }
     assert!(dark >= 6, "{dark} of 8");
 }
@@ -292,8 +297,16 @@ fn in_a_camera_s_night_frame_adaptive_detection_keeps_more_people() {
         };
         plain_hits += hit(&d.plain().detect_rgb(&night).unwrap());
         let r = d.detect_rgb(&night).unwrap();
-        assert_eq!(r.condition, LightingCondition::Dark, "{seed}: {:?}", r.stats);
+        assert_eq!(
+            r.condition,
+            LightingCondition::Dark,
+            "{seed}: {:?}",
+            r.stats
+        );
         auto_hits += hit(&r.detections);
     }
-    assert!(auto_hits >= plain_hits, "auto {auto_hits} plain {plain_hits}");
+    assert!(
+        auto_hits >= plain_hits,
+        "auto {auto_hits} plain {plain_hits}"
+    );
 }

@@ -12,8 +12,8 @@ use sunlit_eval::conditions::{replicate, Confusion};
 use sunlit_eval::evaluate::PredictionSet;
 use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping};
 use sunlit_light::{
-    render_ir, AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingOptions,
-    LightingSpec, SimCondition, SimModel,
+    render_ir, AdaptiveDetector, AdaptiveOptions, LightingCondition, LightingOptions, LightingSpec,
+    SimCondition, SimModel,
 };
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
@@ -397,7 +397,10 @@ pub fn simulated(args: &Args, gt: &GroundTruth) -> anyhow::Result<Simulated> {
                 st.glare_regions.len(),
                 auto.applied.join("+")
             ));
-            if let Some(j) = LightingCondition::ALL.iter().position(|&l| l == auto.condition) {
+            if let Some(j) = LightingCondition::ALL
+                .iter()
+                .position(|&l| l == auto.condition)
+            {
                 analysed[ci][j] += 1;
             }
             let fused = if args.ir {
