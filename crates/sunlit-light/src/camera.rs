@@ -615,11 +615,7 @@ pub fn capture_with(
         .map(|_| s.row_noise_e * rng.normal2().0 as f64)
         .collect();
     let mut raw = vec![0f32; w * h];
-    for ((out, charge), row) in raw
-        .chunks_exact_mut(w)
-        .zip(n.chunks_exact(w))
-        .zip(&rows)
-    {
+    for ((out, charge), row) in raw.chunks_exact_mut(w).zip(n.chunks_exact(w)).zip(&rows) {
         for (o, &e) in out.iter_mut().zip(charge) {
             let (a, b) = rng.normal2();
             let el = e.min(fw) + s.read_noise_e * a as f64 + row;

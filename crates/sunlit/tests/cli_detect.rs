@@ -138,6 +138,7 @@ fn lighting_auto_reports_the_analysis_and_survives_black_white_and_flat_frames()
                 "exposure_ev",
                 "noise_sigma",
                 "noise_floor",
+                "noise_coarse",
                 "clipped_share",
                 "crushed_share",
             ] {

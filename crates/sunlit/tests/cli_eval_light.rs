@@ -67,4 +67,35 @@ fn simulated_conditions_give_a_table_a_confusion_matrix_and_files() {
     ]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("fog"));
+    // Model B, and the images as they are.
+    let o = sunlit(&[
+        "eval",
+        "--gt",
+        gt_path.to_str().unwrap(),
+        "--simulate",
+        "raw,dark",
+        "--sim-model",
+        "b",
+        "--match",
+        "window",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("degradation model b"), "{stdout}");
+    assert!(stdout.lines().any(|l| l.starts_with("raw ")), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("lighting.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 2);
+    let bad = sunlit(&[
+        "eval",
+        "--gt",
+        gt_path.to_str().unwrap(),
+        "--simulate",
+        "dark",
+        "--sim-model",
+        "c",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("`c`"));
 }

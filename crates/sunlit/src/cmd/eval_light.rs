@@ -540,6 +540,25 @@ mod tests {
     }
 
     #[test]
+    fn people_the_light_clipped_to_white_are_not_visible() {
+        let mut img = Image::<Rgb8>::filled(200, 200, 90);
+        let person = sunlit_core::BBox::new(20.0, 20.0, 64.0, 128.0);
+        assert_eq!(clipped_share(&img, &person), 0.0);
+        // White over the top 60 % of the person (the middle 60 % x 80 % of the window is what counts).
+        for y in 0..97 {
+            img.row_mut(y).unwrap()[..120 * 3].fill(255);
+        }
+        let s = clipped_share(&img, &person);
+        assert!(s > INVISIBLE_CLIPPED && s < 1.0, "{s}");
+        assert_eq!(
+            clipped_share(&img, &sunlit_core::BBox::new(500.0, 0.0, 10.0, 10.0)),
+            0.0
+        );
+        let (m, sd) = luma_mean_sd(&Image::filled(10, 10, 40), &person);
+        assert_eq!((m, sd), (40.0, 0.0));
+    }
+
+    #[test]
     fn measures_switch_off_by_name_and_settings_parse() {
         let (o, l) = adaptive_settings(
             &["denoise".into()],
@@ -554,6 +573,10 @@ mod tests {
         assert!(adaptive_settings(&["magic".into()], &[]).is_err());
         assert!(adaptive_settings(&[], &["dark_gamma".into()]).is_err());
         assert!(adaptive_settings(&[], &["hit_dark=x".into()]).is_err());
+        assert!(adaptive_settings(&[], &["dark_radius=1.5".into()]).is_err());
+        let (o, l) =
+            adaptive_settings(&[], &["dark_radius=1".into(), "dark_smear=3".into()]).unwrap();
+        assert_eq!((o.dark_radius, l.options().dark_smear), (1, 3.0));
         assert!(conditions(&["all".into()]).unwrap().len() == 7);
         assert!(conditions(&["fog".into()]).is_err());
     }
