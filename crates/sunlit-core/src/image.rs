@@ -45,6 +45,27 @@ pixel!(
     /// Depth in metres along the optical axis; 0 or non-finite means "no measurement".
     DepthM, f32, 1, "depth_m");
 
+/// Fails unless `len` channel values are exactly a `width x height` image of `P` (no overflow).
+pub(crate) fn check_len<P: Pixel>(width: usize, height: usize, len: usize) -> Result<()> {
+    let expected = width
+        .checked_mul(height)
+        .and_then(|n| n.checked_mul(P::CHANNELS))
+        .ok_or(CoreError::Invalid {
+            field: "image size",
+            reason: format!("{width}x{height} overflows"),
+        })?;
+    if len != expected {
+        return Err(CoreError::BufferLength {
+            width,
+            height,
+            channels: P::CHANNELS,
+            expected,
+            actual: len,
+        });
+    }
+    Ok(())
+}
+
 /// A dense, row-major image of pixel format `P`.
 ///
 /// Channels are interleaved (`RGBRGB...`); rows are contiguous with no padding.
@@ -74,22 +95,7 @@ impl<P: Pixel> Image<P> {
 
     /// Wraps a buffer of `width * height * P::CHANNELS` values.
     pub fn from_vec(width: usize, height: usize, data: Vec<P::Channel>) -> Result<Self> {
-        let expected = width
-            .checked_mul(height)
-            .and_then(|n| n.checked_mul(P::CHANNELS))
-            .ok_or(CoreError::Invalid {
-                field: "image size",
-                reason: format!("{width}x{height} overflows"),
-            })?;
-        if data.len() != expected {
-            return Err(CoreError::BufferLength {
-                width,
-                height,
-                channels: P::CHANNELS,
-                expected,
-                actual: data.len(),
-            });
-        }
+        check_len::<P>(width, height, data.len())?;
         Ok(Self {
             width,
             height,
@@ -141,6 +147,10 @@ impl<P: Pixel> Image<P> {
     /// All channel values, row-major, interleaved.
     pub fn as_slice(&self) -> &[P::Channel] {
         &self.data
+    }
+    /// The image borrowed as an [`ImageView`](crate::ImageView).
+    pub fn view(&self) -> crate::ImageView<'_, P> {
+        crate::ImageView::from(self)
     }
     pub fn as_mut_slice(&mut self) -> &mut [P::Channel] {
         &mut self.data

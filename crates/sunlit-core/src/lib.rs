@@ -1,4 +1,4 @@
-//! Sunlit's vocabulary: typed images, boxes, detections and frames.
+//! Sunlit's vocabulary: typed images (owned, and borrowed as [`ImageView`]), boxes, detections and frames.
 //!
 //! Every other crate speaks these types. This crate does no IO, prints nothing and
 //! depends on nothing heavier than `serde` and `thiserror`. It also holds what every crate shares: the seeded
@@ -18,12 +18,14 @@ mod geometry;
 mod image;
 pub mod rng;
 pub mod simd;
+mod view;
 
 pub use assignment::assign;
 pub use error::CoreError;
 pub use frame::{Frame, Modality};
 pub use geometry::{BBox, Detection};
 pub use image::{DepthM, DepthMm, Gray8, GrayF32, Image, Ir16, Pixel, Rgb8};
+pub use view::ImageView;
 
 /// Result alias for this crate.
 pub type Result<T, E = CoreError> = std::result::Result<T, E>;

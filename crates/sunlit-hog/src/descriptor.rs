@@ -1,5 +1,5 @@
 //! Public descriptor entry points on [`HogSpec`].
-use sunlit_core::{Gray8, Image, Rgb8};
+use sunlit_core::{Gray8, Image, ImageView, Rgb8};
 
 use crate::error::{HogError, Result};
 use crate::features::{block_map, BlockMap, Region, Src};
@@ -107,14 +107,27 @@ impl HogSpec {
     /// OpenCV's `HOGDescriptor::compute(img)` with its defaults (window stride = cell size, no padding):
     /// the descriptors of all windows, row-major, concatenated.
     pub fn compute_gray(&self, img: &Image<Gray8>) -> Result<Vec<f32>> {
-        let step = crate::params::gcd_pair(self.params.cell, self.params.block_stride);
-        self.compute_all(&self.block_map_gray(img, (0, 0), step)?)
+        self.compute_gray_view(img.view())
     }
 
     /// As [`HogSpec::compute_gray`] for colour input.
     pub fn compute_rgb(&self, img: &Image<Rgb8>) -> Result<Vec<f32>> {
+        self.compute_rgb_view(img.view())
+    }
+
+    /// [`HogSpec::compute_gray`] on borrowed pixels (read in place, not copied).
+    pub fn compute_gray_view(&self, img: ImageView<'_, Gray8>) -> Result<Vec<f32>> {
+        self.compute_src(Src::Gray(img.as_slice()), img.size())
+    }
+
+    /// [`HogSpec::compute_rgb`] on borrowed pixels (read in place, not copied).
+    pub fn compute_rgb_view(&self, img: ImageView<'_, Rgb8>) -> Result<Vec<f32>> {
+        self.compute_src(Src::Rgb(img.as_slice()), img.size())
+    }
+
+    fn compute_src(&self, src: Src<'_>, (w, h): (usize, usize)) -> Result<Vec<f32>> {
         let step = crate::params::gcd_pair(self.params.cell, self.params.block_stride);
-        self.compute_all(&self.block_map_rgb(img, (0, 0), step)?)
+        self.compute_all(&self.map(src, w, h, (0, 0), step)?)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Multi-scale detection: OpenCV's pyramid, one block map per level, SVM scoring as a dense correlation.
 use rayon::prelude::*;
-use sunlit_core::{BBox, Detection, Gray8, Image, Rgb8};
+use sunlit_core::{BBox, Detection, Gray8, Image, ImageView, Rgb8};
 
 use crate::error::{HogError, Result};
 use crate::features::{block_map, BlockMap, Region, Src};
@@ -29,6 +29,53 @@ impl Default for Grouping {
             threshold: 2,
             eps: 0.2,
         }
+    }
+}
+
+impl Grouping {
+    /// The names [`Grouping::named`] takes.
+    pub const NAMES: [&'static str; 4] = ["opencv", "meanshift", "nms", "none"];
+
+    /// A grouping by name with its one parameter, or its default when `threshold` is `None`: `opencv`
+    /// (clusters of more than `threshold` hits, a whole number; 2), `meanshift` (density; 2), `nms` (IoU; 0.5),
+    /// `none`. The value is checked when the [`DetectorSpec`] is built.
+    ///
+    /// ```
+    /// use sunlit_hog::Grouping;
+    /// assert_eq!(Grouping::named("opencv", None).unwrap(), Grouping::default());
+    /// assert_eq!(Grouping::named("nms", Some(0.3)).unwrap(), Grouping::Nms { iou: 0.3 });
+    /// assert!(Grouping::named("opencv", Some(1.5)).is_err());
+    /// assert!(Grouping::named("kmeans", None).is_err());
+    /// ```
+    pub fn named(name: &str, threshold: Option<f64>) -> Result<Self> {
+        Ok(match name {
+            "opencv" => {
+                let t = threshold.unwrap_or(2.0);
+                if !(t >= 0.0 && t.fract() == 0.0 && t <= 1e6) {
+                    return Err(HogError::InvalidParam {
+                        field: "grouping.threshold",
+                        reason: format!("{t}: opencv grouping needs a whole number >= 0"),
+                    });
+                }
+                Grouping::OpenCv {
+                    threshold: t as usize,
+                    eps: 0.2,
+                }
+            }
+            "meanshift" => Grouping::MeanShift {
+                threshold: threshold.unwrap_or(2.0),
+            },
+            "nms" => Grouping::Nms {
+                iou: threshold.unwrap_or(0.5),
+            },
+            "none" => Grouping::None,
+            other => {
+                return Err(HogError::InvalidParam {
+                    field: "grouping",
+                    reason: format!("`{other}` is not one of {}", Self::NAMES.join(", ")),
+                })
+            }
+        })
     }
 }
 
@@ -300,6 +347,8 @@ pub struct Detector {
 enum Input<'a> {
     Gray(&'a Image<Gray8>),
     Rgb(&'a Image<Rgb8>),
+    /// Borrowed pixels: the data, `(width, height)` and channels (1 grey, 3 RGB).
+    Pixels(&'a [u8], (usize, usize), usize),
 }
 
 impl Input<'_> {
@@ -307,12 +356,14 @@ impl Input<'_> {
         match self {
             Input::Gray(i) => i.size(),
             Input::Rgb(i) => i.size(),
+            Input::Pixels(_, size, _) => *size,
         }
     }
     fn data(&self) -> (&[u8], usize) {
         match self {
             Input::Gray(i) => (i.as_slice(), 1),
             Input::Rgb(i) => (i.as_slice(), 3),
+            Input::Pixels(d, _, ch) => (d, *ch),
         }
     }
 }
@@ -366,6 +417,14 @@ impl Detector {
     /// People in a colour image (per pixel, the channel with the strongest gradient is used).
     pub fn detect_rgb(&self, img: &Image<Rgb8>) -> Result<Vec<Detection>> {
         self.detect(Input::Rgb(img))
+    }
+    /// [`Detector::detect_gray`] on borrowed pixels (read in place, not copied).
+    pub fn detect_gray_view(&self, img: ImageView<'_, Gray8>) -> Result<Vec<Detection>> {
+        self.detect(Input::Pixels(img.as_slice(), img.size(), 1))
+    }
+    /// [`Detector::detect_rgb`] on borrowed pixels (read in place, not copied).
+    pub fn detect_rgb_view(&self, img: ImageView<'_, Rgb8>) -> Result<Vec<Detection>> {
+        self.detect(Input::Pixels(img.as_slice(), img.size(), 3))
     }
     /// Raw multi-scale hits (no grouping, not clipped), level by level.
     pub fn raw_hits_gray(&self, img: &Image<Gray8>) -> Result<Vec<RawHit>> {

@@ -5,7 +5,7 @@
 //! fixed values; map `v` to `round(255 * clamp((v - lo) / (hi - lo), 0, 1) ^ gamma)`. Default gamma 0.5
 //! lifts the dark majority of Kinect v2 IR (which spans 0..65535 with most content low). A constant or
 //! all-zero frame has `hi <= lo` and maps to 0 everywhere: never NaN, never a panic.
-use sunlit_core::{Gray8, Image, Ir16};
+use sunlit_core::{Gray8, Image, ImageView, Ir16};
 
 use crate::error::{HogError, Result};
 
@@ -93,12 +93,16 @@ impl IrMapping {
 
     /// The raw `[lo, hi]` this mapping uses for `ir`.
     pub fn bounds(&self, ir: &Image<Ir16>) -> (u16, u16) {
+        self.bounds_of(ir.as_slice())
+    }
+
+    fn bounds_of(&self, ir: &[u16]) -> (u16, u16) {
         match self.range {
             IrRange::Fixed { low, high } => (low, high),
             IrRange::Percentile { low, high } => {
                 let mut hist = vec![0u32; 65536];
                 let mut n = 0u64;
-                for &v in ir.as_slice() {
+                for &v in ir {
                     if v != 0 || !self.ignore_zero {
                         hist[v as usize] += 1;
                         n += 1;
@@ -127,7 +131,12 @@ impl IrMapping {
 
 /// Maps 16-bit IR to 8-bit grey by `mapping` (see the module docs for the rule).
 pub fn ir_to_gray8(ir: &Image<Ir16>, mapping: &IrMapping) -> Image<Gray8> {
-    let (lo, hi) = mapping.bounds(ir);
+    ir_to_gray8_view(ir.view(), mapping)
+}
+
+/// [`ir_to_gray8`] on borrowed pixels (read in place, not copied).
+pub fn ir_to_gray8_view(ir: ImageView<'_, Ir16>, mapping: &IrMapping) -> Image<Gray8> {
+    let (lo, hi) = mapping.bounds_of(ir.as_slice());
     let mut out = vec![0u8; ir.len()];
     if hi > lo {
         let span = (hi - lo) as f64;

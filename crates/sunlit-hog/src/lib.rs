@@ -53,7 +53,7 @@ pub use detect::{
 };
 pub use error::{HogError, Result};
 pub use features::BlockMap;
-pub use ir::{ir_to_gray8, IrMapping, IrRange};
+pub use ir::{ir_to_gray8, ir_to_gray8_view, IrMapping, IrRange};
 pub use model::{default_person_box, Model};
 pub use model_file::ModelFile;
 pub use params::{HogParams, HogSpec};

@@ -1,4 +1,5 @@
-//! Ground-truth, prediction and condition files by path (formats: `sunlit_eval::annotations`, `FORMATS.md`).
+//! Ground-truth, prediction and condition files by path (formats: `sunlit_eval::annotations`, `FORMATS.md`), and
+//! scoring such files as `sunlit eval` does ([`score_files`]).
 //!
 //! Errors name the file and, from the parser, the line: `gt.txt: line 3: negative or zero box size 10 x -4`.
 //!
@@ -11,6 +12,7 @@
 use crate::{IoError, Result};
 use std::path::Path;
 use sunlit_eval::annotations::{self, ConditionRange, GroundTruth, Predictions};
+use sunlit_eval::evaluate::{check_frames, evaluate, EvalReport, EvalSpec, PredictionSet};
 use sunlit_eval::EvalError;
 
 fn read_text(path: &Path) -> Result<String> {
@@ -29,10 +31,7 @@ fn read_text(path: &Path) -> Result<String> {
 
 fn parse<T>(path: &Path, f: impl FnOnce(&str) -> std::result::Result<T, EvalError>) -> Result<T> {
     let text = read_text(path)?;
-    f(&text).map_err(|e| IoError::Invalid {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
+    f(&text).map_err(|e| invalid(path, e))
 }
 
 /// Ground truth in any supported format: MOTChallenge `gt.txt`, CVML XML, Sunlit GT JSON lines.
@@ -48,6 +47,67 @@ pub fn read_predictions(path: &Path) -> Result<Predictions> {
 /// A conditions file: `first[-last] condition [illuminance_lux]` per line.
 pub fn read_conditions(path: &Path) -> Result<Vec<ConditionRange>> {
     parse(path, annotations::parse_conditions)
+}
+
+/// Prediction files as labelled sets for [`sunlit_eval::evaluate::evaluate`], in order: each `(path, label)`
+/// read, labelled (`None`: the file's modality, else its file stem), and checked against `gt`'s frames so an error
+/// names its file. Repeated labels get `#k` (`ir`, `ir#2`): they name table columns and plot series.
+pub fn read_prediction_sets(
+    files: &[(&Path, Option<&str>)],
+    gt: &GroundTruth,
+    spec: &EvalSpec,
+) -> Result<Vec<PredictionSet>> {
+    let mut sets: Vec<PredictionSet> = Vec::with_capacity(files.len());
+    for &(path, label) in files {
+        let preds = read_predictions(path)?;
+        let label = match label {
+            Some(l) => l.to_owned(),
+            None => preds
+                .modality()
+                .map(str::to_owned)
+                .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .unwrap_or_else(|| "predictions".into()),
+        };
+        let mut set = PredictionSet::new(label, preds);
+        check_frames(gt, &set, spec).map_err(|e| invalid(path, e))?;
+        if sets.iter().any(|s| s.label == set.label) {
+            set.label = format!("{}#{}", set.label, sets.len() + 1);
+        }
+        sets.push(set);
+    }
+    Ok(sets)
+}
+
+/// What `sunlit eval` computes, from files: the ground truth (with the conditions file's ranges applied, when
+/// given) against the prediction files of [`read_prediction_sets`]. The report is what `report.json` holds
+/// (`sunlit_eval::report::json`).
+///
+/// ```no_run
+/// use sunlit_eval::evaluate::EvalSpec;
+/// let gt = std::path::Path::new("seq/gt/gt.txt");
+/// let r = sunlit_io::annotations::score_files(gt, &[("out/tracks.txt".as_ref(), None)], None, &EvalSpec::default())?;
+/// println!("{}", sunlit_eval::report::table(&r));
+/// # Ok::<(), sunlit_io::IoError>(())
+/// ```
+pub fn score_files(
+    gt_path: &Path,
+    predictions: &[(&Path, Option<&str>)],
+    conditions: Option<&Path>,
+    spec: &EvalSpec,
+) -> Result<EvalReport> {
+    let mut gt = read_ground_truth(gt_path)?;
+    if let Some(c) = conditions {
+        gt.apply_conditions(&read_conditions(c)?);
+    }
+    let sets = read_prediction_sets(predictions, &gt, spec)?;
+    evaluate(&gt, &sets, spec).map_err(|e| invalid(gt_path, e))
+}
+
+fn invalid(path: &Path, e: EvalError) -> IoError {
+    IoError::Invalid {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@
 use crate::color::{luma, srgb_to_linear_lut};
 use crate::error::{check_range, nonempty, LightError};
 use serde::{Deserialize, Serialize};
-use sunlit_core::{BBox, Gray8, Image, Rgb8};
+use sunlit_core::{BBox, Gray8, Image, ImageView, Rgb8};
 
 /// What the light does to a colour camera.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -128,13 +128,23 @@ impl LightingStats {
     /// assert_eq!(LightingSpec::default().classify(&s), LightingCondition::Dark);
     /// ```
     pub fn measure(image: &Image<Rgb8>) -> Result<Self, LightError> {
+        Self::measure_view(image.view())
+    }
+
+    /// Measures a grey frame.
+    pub fn measure_gray(image: &Image<Gray8>) -> Result<Self, LightError> {
+        Self::measure_gray_view(image.view())
+    }
+
+    /// [`LightingStats::measure`] on borrowed pixels (read in place, not copied).
+    pub fn measure_view(image: ImageView<'_, Rgb8>) -> Result<Self, LightError> {
         let (w, h) = image.size();
         nonempty("colour image for lighting", w, h)?;
         Ok(measure(Src::Rgb(image.as_slice()), w, h))
     }
 
-    /// Measures a grey frame.
-    pub fn measure_gray(image: &Image<Gray8>) -> Result<Self, LightError> {
+    /// [`LightingStats::measure_gray`] on borrowed pixels (read in place, not copied).
+    pub fn measure_gray_view(image: ImageView<'_, Gray8>) -> Result<Self, LightError> {
         let (w, h) = image.size();
         nonempty("grey image for lighting", w, h)?;
         Ok(measure(Src::Gray(image.as_slice()), w, h))

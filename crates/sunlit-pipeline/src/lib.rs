@@ -25,9 +25,11 @@
 //! - [`runner`]: [`Source`], the [`Sink`] interface, [`run`] and [`Summary`].
 //! - [`outputs`]: the recording writers (`detections.jsonl`, `tracks.txt`, `follow.csv`, `lighting.csv`,
 //!   `frames/`, `summary.json`).
+//! - [`detect`]: people in single images ([`detect::ImageDetector`]: plain or lighting-adaptive, as `sunlit detect`).
 //! - [`draw`]: annotated frames; [`demo`]: the generated greenhouse recording and its scoring.
 
 pub mod demo;
+pub mod detect;
 pub mod draw;
 pub mod options;
 pub mod outputs;

@@ -45,6 +45,20 @@ pub enum Occlusion {
     Footprint,
 }
 
+impl std::str::FromStr for Occlusion {
+    type Err = crate::RegisterError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "zbuffer" => Ok(Self::PixelZBuffer),
+            "footprint" => Ok(Self::Footprint),
+            other => Err(option(
+                "occlusion",
+                format!("`{other}` is not one of zbuffer, footprint"),
+            )),
+        }
+    }
+}
+
 /// Registration options as a user gives them; validate with [`RegisterSpec::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RegisterOptions {

@@ -9,13 +9,14 @@
 use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
-use sunlit_core::{Detection, Image, Rgb8};
+use sunlit_core::{Image, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
-use sunlit_hog::{Detector, DetectorSpec, Grouping};
+use sunlit_hog::{DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;
 use sunlit_light::{
-    AdaptiveDetector, AdaptiveResult, LightingCondition, LightingSpec, LightingStats,
+    AdaptiveOptions, AdaptiveResult, LightingCondition, LightingSpec, LightingStats,
 };
+use sunlit_pipeline::detect::ImageDetector;
 use sunlit_pipeline::draw;
 
 use super::opts::named;
@@ -110,27 +111,13 @@ struct ImageOut<'a> {
 }
 
 fn grouping(a: &Args) -> anyhow::Result<Grouping> {
-    let t = a.group_threshold;
-    Ok(match a.group {
-        GroupArg::Opencv => {
-            let th = t.unwrap_or(2.0);
-            anyhow::ensure!(
-                th >= 0.0 && th.fract() == 0.0,
-                "--group-threshold for opencv grouping is a whole number >= 0"
-            );
-            Grouping::OpenCv {
-                threshold: th as usize,
-                eps: 0.2,
-            }
-        }
-        GroupArg::Meanshift => Grouping::MeanShift {
-            threshold: t.unwrap_or(2.0),
-        },
-        GroupArg::Nms => Grouping::Nms {
-            iou: t.unwrap_or(0.5),
-        },
-        GroupArg::None => Grouping::None,
-    })
+    let name = match a.group {
+        GroupArg::Opencv => "opencv",
+        GroupArg::Meanshift => "meanshift",
+        GroupArg::Nms => "nms",
+        GroupArg::None => "none",
+    };
+    Grouping::named(name, a.group_threshold).context("--group-threshold")
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -144,24 +131,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .grouping(grouping(args)?)
         .build()
         .context("detector options")?;
-    let (adaptive, lighting) = match args.lighting {
-        LightingMode::Auto => {
-            let (options, lighting) =
-                super::eval_light::adaptive_settings(&args.without, &args.adapt)?;
-            let d = AdaptiveDetector::new(model.clone(), spec.clone(), lighting, options)?;
-            (Some(d), lighting)
-        }
-        LightingMode::Off => (None, LightingSpec::default()),
+    let (options, lighting) = match args.lighting {
+        LightingMode::Auto => super::eval_light::adaptive_settings(&args.without, &args.adapt)?,
+        LightingMode::Off => (AdaptiveOptions::default(), LightingSpec::default()),
     };
-    let detector = Detector::new(model, spec)?;
-    // The plain detector, reporting the analysis it did not act on.
-    let plain = |stats: LightingStats, dets: Vec<Detection>| AdaptiveResult {
-        condition: lighting.classify(&stats),
-        stats,
-        detections: dets,
-        applied: Vec::new(),
-        masked: 0,
-    };
+    let detector = ImageDetector::new(model, spec, args.lighting, options, lighting)?;
     if let Some(d) = &args.draw {
         std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
     }
@@ -171,33 +145,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for path in &args.images {
         let result = (|| -> anyhow::Result<(Image<Rgb8>, AdaptiveResult)> {
             let ctx = || path.display().to_string();
-            let grey = if args.ir {
+            if args.ir {
                 let ir = sunlit_io::image_io::read_ir16(path)?;
-                Some(ir_to_gray8(&ir, &mapping))
-            } else {
-                match sunlit_io::image_io::read_image8(path)? {
-                    Image8::Gray(grey) => Some(grey),
-                    Image8::Rgb(rgb) => {
-                        let r = match &adaptive {
-                            Some(a) => a.detect_rgb(&rgb).with_context(ctx)?,
-                            None => plain(
-                                LightingStats::measure(&rgb).with_context(ctx)?,
-                                detector.detect_rgb(&rgb).with_context(ctx)?,
-                            ),
-                        };
-                        return Ok((rgb, r));
-                    }
+                let grey = ir_to_gray8(&ir, &mapping);
+                let r = detector.detect_gray(grey.view()).with_context(ctx)?;
+                return Ok((grey.to_rgb(), r));
+            }
+            Ok(match sunlit_io::image_io::read_image8(path)? {
+                Image8::Gray(grey) => {
+                    let r = detector.detect_gray(grey.view()).with_context(ctx)?;
+                    (grey.to_rgb(), r)
                 }
-            };
-            let grey = grey.expect("grey branch");
-            let r = match &adaptive {
-                Some(a) => a.detect_gray(&grey).with_context(ctx)?,
-                None => plain(
-                    LightingStats::measure_gray(&grey).with_context(ctx)?,
-                    detector.detect_gray(&grey).with_context(ctx)?,
-                ),
-            };
-            Ok((grey.to_rgb(), r))
+                Image8::Rgb(rgb) => {
+                    let r = detector.detect_rgb(rgb.view()).with_context(ctx)?;
+                    (rgb, r)
+                }
+            })
         })();
         let (img, r) = match result {
             Ok(r) => r,

@@ -2,8 +2,8 @@
 
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
-use sunlit_eval::annotations::{GroundTruth, Predictions};
-use sunlit_eval::evaluate::{check_frames, evaluate, EvalReport, EvalSpec, PredictionSet};
+use sunlit_eval::annotations::GroundTruth;
+use sunlit_eval::evaluate::{evaluate, EvalReport, EvalSpec, PredictionSet};
 use sunlit_eval::matching::{MatchOn, MatchSpec};
 use sunlit_eval::plot::{self, PlotKind};
 use sunlit_eval::report;
@@ -102,15 +102,7 @@ impl Args {
     }
 }
 
-fn default_label(path: &Path, preds: &Predictions) -> String {
-    preds
-        .modality()
-        .map(str::to_owned)
-        .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()))
-        .unwrap_or_else(|| "predictions".into())
-}
-
-/// The prediction sets, each checked against the ground truth's frames so errors name their file.
+/// The prediction sets of `--pred-color`, `--pred-ir` and `--pred` (with `--label`), in that order.
 fn load_sets(args: &Args, gt: &GroundTruth, spec: &EvalSpec) -> anyhow::Result<Vec<PredictionSet>> {
     if args.label.len() > args.pred.len() {
         bail!(
@@ -119,38 +111,21 @@ fn load_sets(args: &Args, gt: &GroundTruth, spec: &EvalSpec) -> anyhow::Result<V
             args.pred.len()
         );
     }
-    let mut sets = Vec::new();
+    let mut files: Vec<(&Path, Option<&str>)> = Vec::new();
     for (path, fixed) in [(&args.pred_color, "color"), (&args.pred_ir, "ir")] {
         if let Some(p) = path {
-            sets.push((
-                p,
-                PredictionSet::new(fixed, sunlit_io::annotations::read_predictions(p)?),
-            ));
+            files.push((p, Some(fixed)));
         }
     }
     for (k, p) in args.pred.iter().enumerate() {
-        let preds = sunlit_io::annotations::read_predictions(p)?;
-        let label = args
-            .label
-            .get(k)
-            .cloned()
-            .unwrap_or_else(|| default_label(p, &preds));
-        sets.push((p, PredictionSet::new(label, preds)));
+        files.push((p, args.label.get(k).map(String::as_str)));
     }
-    if sets.is_empty() {
+    if files.is_empty() {
         bail!("no predictions: give --pred FILE (or --pred-color / --pred-ir)");
     }
-    for (p, set) in &sets {
-        check_frames(gt, set, spec).with_context(|| format!("{}", p.display()))?;
-    }
-    let mut sets: Vec<PredictionSet> = sets.into_iter().map(|(_, s)| s).collect();
-    // labels name table columns and plot series: keep them distinct
-    for k in 1..sets.len() {
-        if sets[..k].iter().any(|s| s.label == sets[k].label) {
-            sets[k].label = format!("{}#{}", sets[k].label, k + 1);
-        }
-    }
-    Ok(sets)
+    Ok(sunlit_io::annotations::read_prediction_sets(
+        &files, gt, spec,
+    )?)
 }
 
 /// Everything `--out` receives, rendered before anything is written.
