@@ -1,5 +1,6 @@
 //! People in single images, as `sunlit detect` finds them: the plain HOG detector (OpenCV's results) or, with
-//! [`LightingMode::Auto`], the lighting-adaptive one, with the image's lighting analysis reported either way.
+//! [`LightingMode::Auto`], the lighting-adaptive one, with the image's lighting analysis reported either way; and
+//! the JSON line `sunlit detect` writes per image ([`ImageRecord`]).
 //!
 //! ```
 //! use sunlit_core::{Image, Rgb8};
@@ -15,10 +16,12 @@
 
 use crate::options::LightingMode;
 use crate::RunError;
+use serde::Serialize;
 use sunlit_core::{Detection, Gray8, ImageView, Ir16, Rgb8};
 use sunlit_hog::{ir_to_gray8_view, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_light::{
-    AdaptiveDetector, AdaptiveOptions, AdaptiveResult, LightingSpec, LightingStats,
+    AdaptiveDetector, AdaptiveOptions, AdaptiveResult, LightingCondition, LightingSpec,
+    LightingStats,
 };
 
 /// A single-image people detector that chooses the plain or the adaptive detector once, by [`LightingMode`].
@@ -125,6 +128,68 @@ impl ImageDetector {
     }
 }
 
+/// One image as `sunlit detect` writes it: a JSON line that `sunlit eval` reads as predictions (`FORMATS.md`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageRecord<'a> {
+    /// The image's path or name (matched to ground truth by its file stem or trailing number).
+    pub image: &'a str,
+    pub width: usize,
+    pub height: usize,
+    pub lighting: LightingReport<'a>,
+    pub detections: Vec<BoxRecord>,
+}
+
+/// The lighting analysis of an image, the condition it was classified as, and the adaptive measures that ran
+/// (none with [`LightingMode::Off`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct LightingReport<'a> {
+    #[serde(flatten)]
+    pub stats: &'a LightingStats,
+    pub condition: LightingCondition,
+    pub applied: &'a [&'static str],
+}
+
+/// A detection in `sunlit detect`'s output: window, person box (`box`) and score.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BoxRecord {
+    pub window: [f64; 4],
+    #[serde(rename = "box")]
+    pub person: [f64; 4],
+    pub score: f64,
+}
+
+impl<'a> LightingReport<'a> {
+    /// The lighting part of `r`.
+    pub fn new(r: &'a AdaptiveResult) -> Self {
+        Self {
+            stats: &r.stats,
+            condition: r.condition,
+            applied: &r.applied,
+        }
+    }
+}
+
+impl<'a> ImageRecord<'a> {
+    /// The record of `r`, found in the image `image` of `(width, height)` pixels.
+    pub fn new(image: &'a str, (width, height): (usize, usize), r: &'a AdaptiveResult) -> Self {
+        Self {
+            image,
+            width,
+            height,
+            lighting: LightingReport::new(r),
+            detections: r
+                .detections
+                .iter()
+                .map(|d| BoxRecord {
+                    window: d.window.to_array(),
+                    person: d.person.to_array(),
+                    score: d.score,
+                })
+                .collect(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,6 +235,36 @@ mod tests {
             auto.detect_gray(grey.view()).unwrap(),
             adaptive.detect_gray(&grey).unwrap()
         );
+    }
+
+    #[test]
+    fn records_are_what_sunlit_eval_reads() {
+        let d = ImageDetector::plain(
+            Model::builtin("opencv-default").unwrap(),
+            DetectorSpec::default(),
+        )
+        .unwrap();
+        let img = texture(200, 240);
+        let mut r = d.detect_rgb(img.view()).unwrap();
+        r.detections.push(Detection {
+            window: sunlit_core::BBox::new(10.0, 20.0, 64.0, 128.0),
+            person: sunlit_core::BBox::new(18.0, 36.0, 48.0, 96.0),
+            score: 0.75,
+        });
+        let line =
+            serde_json::to_string(&ImageRecord::new("img1/000007.png", img.size(), &r)).unwrap();
+        let preds = sunlit_eval::annotations::parse_predictions(&line).unwrap();
+        assert_eq!(preds.frames.len(), 1);
+        let boxes = &preds.frames[0].boxes;
+        assert_eq!(boxes.len(), r.detections.len());
+        assert_eq!(
+            boxes.last().unwrap().bbox.to_array(),
+            [18.0, 36.0, 48.0, 96.0]
+        );
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert!(v["lighting"]["condition"].is_string());
+        assert!(v["lighting"]["mean_luminance"].is_number());
+        assert_eq!(v["width"], 200);
     }
 
     #[test]

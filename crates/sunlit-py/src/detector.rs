@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use sunlit_core::{Gray8, Ir16, Rgb8};
 use sunlit_hog::{DetectorSpec, Grouping, IrMapping};
 use sunlit_light::{AdaptiveOptions, AdaptiveResult, LightingSpec};
-use sunlit_pipeline::detect::ImageDetector;
+use sunlit_pipeline::detect::{ImageDetector, ImageRecord, LightingReport};
 use sunlit_pipeline::LightingMode;
 
 /// A HOG people detector (OpenCV's `HOGDescriptor.detectMultiScale`, optionally lighting-adaptive).
@@ -41,49 +41,47 @@ pub struct Detections {
     windows: Py<PyAny>,
     #[pyo3(get)]
     scores: Py<PyAny>,
-    #[pyo3(get)]
-    lighting: Py<PyAny>,
-    n: usize,
+    result: AdaptiveResult,
+    /// The image's (width, height).
+    size: (usize, usize),
 }
 
 #[pymethods]
 impl Detections {
+    /// The image's lighting analysis, its condition and the adaptive measures that ran.
+    #[getter]
+    fn lighting<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json::to_py(py, &LightingReport::new(&self.result))
+    }
+
+    /// record(image) -> dict
+    ///
+    /// The line `sunlit detect` writes for this image (image, width, height, lighting, detections), which
+    /// `sunlit.eval.score` and `sunlit eval` read as predictions: write one json.dumps(record) per line. image: the
+    /// image's path or name (matched to ground truth by its file stem, or by the number it ends in).
+    fn record<'py>(&self, py: Python<'py>, image: &str) -> PyResult<Bound<'py, PyAny>> {
+        json::to_py(py, &ImageRecord::new(image, self.size, &self.result))
+    }
+
     fn __len__(&self) -> usize {
-        self.n
+        self.result.detections.len()
     }
+
     fn __repr__(&self) -> String {
-        format!("<sunlit.Detections: {} people>", self.n)
+        format!("<sunlit.Detections: {} people>", self.__len__())
     }
 }
 
-/// The lighting part of `sunlit detect`'s output line.
-#[derive(serde::Serialize)]
-struct LightingOut<'a> {
-    #[serde(flatten)]
-    stats: &'a sunlit_light::LightingStats,
-    condition: sunlit_light::LightingCondition,
-    applied: &'a [&'static str],
-}
-
-fn detections(py: Python<'_>, r: AdaptiveResult) -> PyResult<Detections> {
-    let n = r.detections.len();
+fn detections(py: Python<'_>, r: AdaptiveResult, size: (usize, usize)) -> PyResult<Detections> {
     let flat = |f: &dyn Fn(&sunlit_core::Detection) -> [f64; 4]| -> Vec<f64> {
         r.detections.iter().flat_map(f).collect()
     };
-    let lighting = json::to_py(
-        py,
-        &LightingOut {
-            stats: &r.stats,
-            condition: r.condition,
-            applied: &r.applied,
-        },
-    )?;
     Ok(Detections {
         boxes: rows(py, 4, flat(&|d| d.person.to_array()))?.unbind(),
         windows: rows(py, 4, flat(&|d| d.window.to_array()))?.unbind(),
         scores: vector(py, r.detections.iter().map(|d| d.score).collect()).unbind(),
-        lighting: lighting.unbind(),
-        n,
+        result: r,
+        size,
     })
 }
 
@@ -146,22 +144,22 @@ impl Detector {
     /// C-contiguous; it is read in place (not copied) while the GIL is released.
     #[pyo3(signature = (image, *, ir = false))]
     fn detect(&self, py: Python<'_>, image: &Bound<'_, PyAny>, ir: bool) -> PyResult<Detections> {
-        let r = if ir {
+        let (r, size) = if ir {
             let p = pixels::<u16>(image, "image", &[1])?;
             let v = p.view::<Ir16>()?;
-            py.detach(|| self.inner.detect_ir(v, &self.mapping))
+            (py.detach(|| self.inner.detect_ir(v, &self.mapping)), p.size)
         } else {
             let p = pixels::<u8>(image, "image", &[1, 3])?;
-            if p.channels == 3 {
+            let r = if p.channels == 3 {
                 let v = p.view::<Rgb8>()?;
                 py.detach(|| self.inner.detect_rgb(v))
             } else {
                 let v = p.view::<Gray8>()?;
                 py.detach(|| self.inner.detect_gray(v))
-            }
-        }
-        .map_err(run)?;
-        detections(py, r)
+            };
+            (r, p.size)
+        };
+        detections(py, r.map_err(run)?, size)
     }
 
     /// compute(image) -> numpy.ndarray

@@ -7,16 +7,13 @@
 //! exit status is non-zero.
 
 use anyhow::Context;
-use serde::Serialize;
 use std::path::PathBuf;
 use sunlit_core::{Image, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_hog::{DetectorSpec, Grouping};
 use sunlit_io::image_io::Image8;
-use sunlit_light::{
-    AdaptiveOptions, AdaptiveResult, LightingCondition, LightingSpec, LightingStats,
-};
-use sunlit_pipeline::detect::ImageDetector;
+use sunlit_light::{AdaptiveOptions, AdaptiveResult, LightingSpec};
+use sunlit_pipeline::detect::{ImageDetector, ImageRecord};
 use sunlit_pipeline::draw;
 
 use super::opts::named;
@@ -84,32 +81,6 @@ pub struct Args {
     pub adapt: Vec<String>,
 }
 
-#[derive(Serialize)]
-struct DetOut {
-    window: [f64; 4],
-    #[serde(rename = "box")]
-    person: [f64; 4],
-    score: f64,
-}
-
-#[derive(Serialize)]
-struct LightingOut {
-    #[serde(flatten)]
-    stats: LightingStats,
-    condition: LightingCondition,
-    /// Adaptive measures that ran (empty with --lighting off).
-    applied: Vec<&'static str>,
-}
-
-#[derive(Serialize)]
-struct ImageOut<'a> {
-    image: &'a str,
-    width: usize,
-    height: usize,
-    lighting: LightingOut,
-    detections: Vec<DetOut>,
-}
-
 fn grouping(a: &Args) -> anyhow::Result<Grouping> {
     let name = match a.group {
         GroupArg::Opencv => "opencv",
@@ -170,25 +141,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 continue;
             }
         };
-        let dets = r.detections;
-        let out = ImageOut {
-            image: &path.to_string_lossy(),
-            width: img.width(),
-            height: img.height(),
-            lighting: LightingOut {
-                stats: r.stats,
-                condition: r.condition,
-                applied: r.applied,
-            },
-            detections: dets
-                .iter()
-                .map(|d| DetOut {
-                    window: d.window.to_array(),
-                    person: d.person.to_array(),
-                    score: d.score,
-                })
-                .collect(),
-        };
+        let name = path.to_string_lossy();
+        let out = ImageRecord::new(&name, img.size(), &r);
         {
             use std::io::Write;
             let mut lock = stdout.lock();
@@ -197,7 +151,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         if let Some(dir) = &args.draw {
             let mut canvas = img;
-            for d in &dets {
+            for d in &r.detections {
                 draw::rect(&mut canvas, &d.window, draw::YELLOW, 1);
                 draw::rect(&mut canvas, &d.person, draw::GREEN, 2);
             }
