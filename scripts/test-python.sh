@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The Python package (`crates/sunlit-py`): builds the `sunlit` wheel with maturin, installs it into .venv-peers
+# (beside OpenCV, from scripts/setup-peers.sh) and runs its pytest suite, which also runs the `sunlit` command.
+#   bash scripts/test-python.sh [--release] [pytest args]
+# The default profile is `test` (opt-level 2), the profile `cargo test` builds, so after scripts/test.sh only the
+# binding itself compiles; --release builds the wheel users get (and the benchmark's).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+profile=test
+dir=debug
+if [ "${1:-}" = "--release" ]; then
+  profile=release
+  dir=release
+  shift
+fi
+py="$(bash scripts/setup-peers.sh | tail -n 1)"
+"$py" -m pip install --quiet --disable-pip-version-check "maturin>=1.9.4,<2" "pytest>=7"
+# the tests compare with `sunlit run`, `sunlit detect` and `sunlit eval`
+cargo build --profile "$profile" -p sunlit
+rm -f target/wheels/sunlit-*.whl
+"$py" -m maturin build --profile "$profile" -m crates/sunlit-py/Cargo.toml --out target/wheels
+"$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/sunlit-*.whl
+SUNLIT_BIN="$PWD/target/$dir/sunlit" PYTHONDONTWRITEBYTECODE=1 \
+  "$py" -m pytest -p no:cacheprovider crates/sunlit-py/tests "$@"
