@@ -27,4 +27,7 @@ pub enum CoreError {
     /// A value outside its allowed range (name of the field and why).
     #[error("invalid {field}: {reason}")]
     Invalid { field: &'static str, reason: String },
+    /// One of the [`crate::Limits`] was exceeded.
+    #[error(transparent)]
+    Limit(#[from] crate::LimitExceeded),
 }

@@ -1,6 +1,6 @@
 //! Sunlit's vocabulary: typed images, boxes, detections and frames.
 //!
-//! Every other crate speaks these types. This crate does no IO, prints nothing and
+//! Every other crate speaks these types, and [`Limits`] (the caps on what one input may cost). This crate does no IO, prints nothing and
 //! depends on nothing heavier than `serde` and `thiserror`.
 //!
 //! ```
@@ -15,12 +15,14 @@ mod error;
 mod frame;
 mod geometry;
 mod image;
+pub mod limits;
 
-pub use assignment::assign;
+pub use assignment::{assign, assign_sparse};
 pub use error::CoreError;
 pub use frame::{Frame, Modality};
 pub use geometry::{BBox, Detection};
 pub use image::{DepthM, DepthMm, Gray8, GrayF32, Image, Ir16, Pixel, Rgb8};
+pub use limits::{Limit, LimitExceeded, Limits};
 
 /// Result alias for this crate.
 pub type Result<T, E = CoreError> = std::result::Result<T, E>;
