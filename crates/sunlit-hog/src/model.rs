@@ -1,5 +1,5 @@
 //! Linear SVM people models: OpenCV HOGDescriptor YAML/XML, plain vectors, and the two built-in OpenCV models.
-use sunlit_core::BBox;
+use sunlit_core::{BBox, Limit, Limits};
 
 use crate::error::{HogError, Result};
 use crate::params::{HogParams, HogSpec};
@@ -104,12 +104,24 @@ impl Model {
     /// Plain text: one float per line, weights in OpenCV's order, bias last (the `shared/data/hog-models` format).
     /// The window must be given; the other HOG parameters are OpenCV's defaults. `#` starts a comment.
     pub fn from_plain(text: &str, window: (usize, usize)) -> Result<Self> {
+        Self::from_plain_with(text, window, &Limits::DEFAULT)
+    }
+
+    /// [`Model::from_plain`] with at most `limits.max_elements` values.
+    pub fn from_plain_with(text: &str, window: (usize, usize), limits: &Limits) -> Result<Self> {
         let mut v = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let t = line.split('#').next().unwrap_or("").trim();
             if t.is_empty() {
                 continue;
             }
+            limits
+                .check(Limit::Elements, v.len() as u64 + 1)
+                .map_err(|e| HogError::Parse {
+                    line: i + 1,
+                    field: "weight".into(),
+                    reason: e.to_string(),
+                })?;
             let x: f32 = t.parse().map_err(|_| HogError::Parse {
                 line: i + 1,
                 field: "weight".into(),
@@ -142,24 +154,39 @@ impl Model {
 
     /// An OpenCV `HOGDescriptor::save` YAML file (`%YAML:1.0`, winSize, ..., SVMDetector).
     pub fn from_opencv_yaml(text: &str) -> Result<Self> {
-        Self::from_leaves(&yaml_leaves(text)?)
+        Self::from_opencv_yaml_with(text, &Limits::DEFAULT)
+    }
+
+    /// [`Model::from_opencv_yaml`] within `limits` (entries and numbers per file).
+    pub fn from_opencv_yaml_with(text: &str, limits: &Limits) -> Result<Self> {
+        Self::from_leaves(&yaml_leaves(text, limits)?, limits)
     }
 
     /// An OpenCV `HOGDescriptor::save` XML file.
     pub fn from_opencv_xml(text: &str) -> Result<Self> {
-        Self::from_leaves(&xml_leaves(text)?)
+        Self::from_opencv_xml_with(text, &Limits::DEFAULT)
+    }
+
+    /// [`Model::from_opencv_xml`] within `limits` (elements and numbers per file).
+    pub fn from_opencv_xml_with(text: &str, limits: &Limits) -> Result<Self> {
+        Self::from_leaves(&xml_leaves(text, limits)?, limits)
     }
 
     /// YAML or XML, told apart by the first non-blank character.
     pub fn from_opencv(text: &str) -> Result<Self> {
+        Self::from_opencv_with(text, &Limits::DEFAULT)
+    }
+
+    /// [`Model::from_opencv`] within `limits`.
+    pub fn from_opencv_with(text: &str, limits: &Limits) -> Result<Self> {
         if text.trim_start().starts_with('<') {
-            Self::from_opencv_xml(text)
+            Self::from_opencv_xml_with(text, limits)
         } else {
-            Self::from_opencv_yaml(text)
+            Self::from_opencv_yaml_with(text, limits)
         }
     }
 
-    fn from_leaves(leaves: &[Leaf]) -> Result<Self> {
+    fn from_leaves(leaves: &[Leaf], limits: &Limits) -> Result<Self> {
         let find = |k: &str| {
             leaves
                 .iter()
@@ -167,7 +194,7 @@ impl Model {
         };
         let nums = |k: &'static str| -> Result<Option<(usize, Vec<f64>)>> {
             match find(k) {
-                Some((_, line, raw)) => Ok(Some((*line, numbers(k, *line, raw)?))),
+                Some((_, line, raw)) => Ok(Some((*line, numbers(k, *line, raw, limits)?))),
                 None => Ok(None),
             }
         };

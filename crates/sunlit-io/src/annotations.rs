@@ -13,22 +13,8 @@ use std::path::Path;
 use sunlit_eval::annotations::{self, ConditionRange, GroundTruth, Predictions};
 use sunlit_eval::EvalError;
 
-fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::fs(path, e))?;
-    String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|b| **b == b'\n')
-            .count();
-        IoError::Invalid {
-            path: path.to_path_buf(),
-            reason: format!("line {line}: not UTF-8 text"),
-        }
-    })
-}
-
 fn parse<T>(path: &Path, f: impl FnOnce(&str) -> std::result::Result<T, EvalError>) -> Result<T> {
-    let text = read_text(path)?;
+    let text = crate::files::read_text(path)?;
     f(&text).map_err(|e| IoError::Invalid {
         path: path.to_path_buf(),
         reason: e.to_string(),

@@ -25,7 +25,7 @@ pub struct SizeHint {
 }
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))
+    crate::files::read_text(path)
 }
 
 fn camera_err(path: &Path) -> impl FnOnce(sunlit_camera::CameraError) -> IoError + '_ {

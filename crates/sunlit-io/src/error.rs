@@ -31,6 +31,12 @@ pub enum IoError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// One of the [`sunlit_core::Limits`] was exceeded by this file (or the message / chunk it names).
+    #[error("{path}: {source}")]
+    Limit {
+        path: PathBuf,
+        source: sunlit_core::LimitExceeded,
+    },
     /// The middleware (DDS) failed: `what` names the entity (participant, topic, publisher).
     #[error("ROS 2 {what}: {reason}")]
     Middleware { what: String, reason: String },

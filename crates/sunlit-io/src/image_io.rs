@@ -9,34 +9,106 @@ use crate::{IoError, Result};
 use image::{DynamicImage, ImageFormat};
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
-use sunlit_core::{DepthMm, Gray8, Image, Ir16, Pixel, Rgb8};
+use sunlit_core::{DepthMm, Gray8, Image, Ir16, Limit, Limits, Pixel, Rgb8};
 
 fn describe(img: &DynamicImage) -> String {
     format!("{:?} {}x{}", img.color(), img.width(), img.height())
 }
 
-fn decode_bytes(path: &Path, bytes: &[u8]) -> Result<DynamicImage> {
-    let format = image::guess_format(bytes).map_err(|e| IoError::Decode {
-        path: path.to_path_buf(),
-        reason: format!("unknown image format ({e})"),
-    })?;
+/// Where a JPEG ends short of its end-of-image marker, if it does. The decoder fills a cut JPEG with grey
+/// without a word, so the marker structure is walked here: segments with lengths up to each scan, the scan's
+/// entropy-coded data up to the next marker (`FF` followed by anything but a stuffed `00` or a restart marker).
+fn jpeg_truncated_at(b: &[u8]) -> Option<usize> {
+    let mut i = 2; // after SOI
+    loop {
+        // a marker, after any fill bytes
+        if i >= b.len() || b[i] != 0xFF {
+            return Some(i.min(b.len()));
+        }
+        while i < b.len() && b[i] == 0xFF {
+            i += 1;
+        }
+        let Some(&m) = b.get(i) else {
+            return Some(b.len());
+        };
+        i += 1;
+        match m {
+            0xD9 => return None,
+            0x01 | 0xD0..=0xD7 => continue,
+            _ => {}
+        }
+        let Some(len) = b
+            .get(i..i + 2)
+            .map(|l| u16::from_be_bytes([l[0], l[1]]) as usize)
+        else {
+            return Some(b.len());
+        };
+        if len < 2 || i + len > b.len() {
+            return Some(b.len());
+        }
+        i += len;
+        if m == 0xDA {
+            // entropy-coded data up to the next real marker
+            loop {
+                let Some(off) = b[i..].iter().position(|&x| x == 0xFF) else {
+                    return Some(b.len());
+                };
+                i += off;
+                match b.get(i + 1) {
+                    None => return Some(b.len()),
+                    Some(0x00 | 0xD0..=0xD7) => i += 2,
+                    Some(0xFF) => i += 1,
+                    Some(_) => break,
+                }
+            }
+        }
+    }
+}
+
+/// Decodes PNG or JPEG bytes (`name` is used in errors) within `limits`: the pixel count is read from the header
+/// and checked before anything is decoded, and a JPEG cut short is an error (not a grey-filled image).
+pub fn decode_image_with(name: &Path, bytes: &[u8], limits: &Limits) -> Result<DynamicImage> {
+    let decode_err = |reason: String| IoError::Decode {
+        path: name.to_path_buf(),
+        reason,
+    };
+    let format = image::guess_format(bytes)
+        .map_err(|e| decode_err(format!("unknown image format ({e})")))?;
     if !matches!(format, ImageFormat::Png | ImageFormat::Jpeg) {
         return Err(IoError::Format {
-            path: path.to_path_buf(),
+            path: name.to_path_buf(),
             expected: "PNG or JPEG".into(),
             found: format!("{format:?}"),
         });
     }
-    image::load_from_memory_with_format(bytes, format).map_err(|e| IoError::Decode {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
+    let reader = || image::ImageReader::with_format(Cursor::new(bytes), format);
+    let (w, h) = reader()
+        .into_dimensions()
+        .map_err(|e| decode_err(e.to_string()))?;
+    limits
+        .check(Limit::Pixels, w as u64 * h as u64)
+        .map_err(|e| crate::files::limit_err(name, e))?;
+    if format == ImageFormat::Jpeg {
+        if let Some(at) = jpeg_truncated_at(bytes) {
+            return Err(decode_err(format!(
+                "JPEG ends at byte {at} of {} without its end-of-image marker (truncated)",
+                bytes.len()
+            )));
+        }
+    }
+    let mut r = reader();
+    let mut il = image::Limits::no_limits();
+    // the widest decoded pixel is 16-bit RGBA (8 bytes); the pixel check above is the real bound
+    il.max_alloc = Some((w as u64 * h as u64).saturating_mul(8).max(1 << 20));
+    r.limits(il);
+    r.decode().map_err(|e| decode_err(e.to_string()))
 }
 
-/// Decodes an image file (PNG or JPEG).
+/// Decodes an image file (PNG or JPEG) within the process's limits ([`crate::limits`]).
 pub fn read_dynamic(path: &Path) -> Result<DynamicImage> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::fs(path, e))?;
-    decode_bytes(path, &bytes)
+    let limits = crate::limits();
+    let bytes = crate::files::read_file_with(path, &limits)?;
+    decode_image_with(path, &bytes, &limits)
 }
 
 fn wrap<P: Pixel>(path: &Path, w: u32, h: u32, data: Vec<P::Channel>) -> Result<Image<P>> {
@@ -76,8 +148,9 @@ pub fn read_gray8(path: &Path) -> Result<Image<Gray8>> {
             wrap(path, w, h, g.into_raw())
         }
         DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) | DynamicImage::ImageLumaA8(_) => {
-            let rgb = read_rgb8(path)?;
-            Ok(rgb.to_gray())
+            let rgb = img.to_rgb8();
+            let (w, h) = rgb.dimensions();
+            Ok(wrap::<Rgb8>(path, w, h, rgb.into_raw())?.to_gray())
         }
         other => Err(IoError::Format {
             path: path.to_path_buf(),
@@ -337,6 +410,101 @@ mod tests {
         let back = read_rgb8(&p).unwrap();
         assert_eq!(back.size(), (32, 16));
         assert!(back.as_slice().iter().all(|&v| (v as i32 - 128).abs() <= 2));
+    }
+
+    /// A PNG of `w x h` whose header is real and whose pixel data is one empty IDAT: enough for the header check.
+    fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+        let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+        let chunk = |out: &mut Vec<u8>, kind: &[u8], data: &[u8]| {
+            out.extend((data.len() as u32).to_be_bytes());
+            let mut c = kind.to_vec();
+            c.extend_from_slice(data);
+            out.extend_from_slice(&c);
+            out.extend(crc32fast::hash(&c).to_be_bytes());
+        };
+        let mut ihdr = Vec::new();
+        ihdr.extend(w.to_be_bytes());
+        ihdr.extend(h.to_be_bytes());
+        ihdr.extend([8, 0, 0, 0, 0]); // 8-bit grey
+        chunk(&mut out, b"IHDR", &ihdr);
+        chunk(
+            &mut out,
+            b"IDAT",
+            &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+        );
+        chunk(&mut out, b"IEND", &[]);
+        out
+    }
+
+    #[test]
+    fn pixel_cap_is_checked_from_the_header_before_decoding() {
+        let dir = TempDir::new("pixels");
+        // 13000x13000 (169 M pixels) in a few bytes: refused from its header, nothing decoded
+        let p = dir.path().join("huge.png");
+        std::fs::write(&p, png_header_only(13000, 13000)).unwrap();
+        let e = read_gray8(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("huge.png") && e.contains("169000000 pixels") && e.contains("--max-pixels"),
+            "{e}"
+        );
+        // the same cap, lowered, on a real image; a raised cap lets it through
+        let q = dir.path().join("small.png");
+        write_png(&q, &Image::<Gray8>::filled(16, 16, 7)).unwrap();
+        let bytes = std::fs::read(&q).unwrap();
+        let low = Limits {
+            max_pixels: 255,
+            ..Limits::DEFAULT
+        };
+        let e = decode_image_with(&q, &bytes, &low).unwrap_err().to_string();
+        assert!(e.contains("256 pixels"), "{e}");
+        let ok = Limits {
+            max_pixels: 256,
+            ..Limits::DEFAULT
+        };
+        assert_eq!(decode_image_with(&q, &bytes, &ok).unwrap().width(), 16);
+    }
+
+    #[test]
+    fn truncated_jpeg_is_an_error_not_a_grey_image() {
+        let dir = TempDir::new("jpg-cut");
+        let img = Image::<Rgb8>::from_fn(64, 48, |x, y| ((x * 37 + y * 11) % 251) as u8);
+        let p = dir.path().join("c.jpg");
+        write_jpeg(&p, &img, 90).unwrap();
+        let full = std::fs::read(&p).unwrap();
+        assert!(jpeg_truncated_at(&full).is_none());
+        // trailing bytes after the end marker are not truncation
+        let mut tail = full.clone();
+        tail.extend_from_slice(b"trailer");
+        assert!(jpeg_truncated_at(&tail).is_none());
+        // cut inside the headers: the decoder itself says so
+        let h = dir.path().join("head.jpg");
+        std::fs::write(&h, &full[..200]).unwrap();
+        assert!(read_rgb8(&h).unwrap_err().to_string().contains("head.jpg"));
+        // cut inside the scan: the decoder would return a grey-filled image
+        for cut in [full.len() - 2, full.len() * 2 / 3, full.len() / 2] {
+            let t = dir.path().join(format!("cut{cut}.jpg"));
+            std::fs::write(&t, &full[..cut]).unwrap();
+            let e = read_rgb8(&t).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("cut{cut}.jpg")) && e.contains("truncated"),
+                "{cut}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn real_jpegs_are_complete() {
+        for rel in [
+            "data/opencv-samples/messi5.jpg",
+            "data/azure-kinect/color_0.jpg",
+        ] {
+            let Some(p) = sunlit_testdata::shared(rel) else {
+                continue;
+            };
+            let bytes = std::fs::read(&p).unwrap();
+            assert_eq!(jpeg_truncated_at(&bytes), None, "{rel}");
+            assert!(read_rgb8(&p).unwrap().width() > 100);
+        }
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! Sunlit's file and device layer: the only crate that touches the file system.
 //!
 //! Code map:
+//! - `files`: reading input files within the resource limits (regular files only, size-capped); the process's
+//!   [`sunlit_core::Limits`] ([`limits`], [`set_limits`]).
 //! - `image_io`: PNG (8/16-bit) and JPEG read/write into typed images.
 //! - `calib`: calibration files by path (iai_kinect2 folders, ROS CameraInfo, Azure Kinect JSON, Sunlit TOML).
 //! - `model`: HOG model files by path.
@@ -23,6 +25,7 @@ pub mod annotations;
 pub mod bag;
 pub mod calib;
 pub mod cloud;
+pub mod files;
 pub mod image_io;
 #[cfg(feature = "freenect2")]
 pub mod kinect2;
@@ -32,6 +35,7 @@ pub mod ros;
 #[cfg(feature = "ros2")]
 pub mod ros2;
 pub mod stream;
+pub use files::{limits, set_limits};
 #[cfg(feature = "rerun")]
 pub mod viewer;
 

@@ -44,12 +44,14 @@ pub fn load_model(name_or_path: &str) -> Result<Model> {
             ),
         });
     }
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))?;
+    let text = crate::files::read_text(path)?;
     match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
         Some("json") => sunlit_train::model::SunlitModel::from_json(&text)
             .and_then(|m| m.to_hog_model())
             .map_err(train_err(path)),
-        Some("yml" | "yaml" | "xml") => Model::from_opencv(&text).map_err(hog_err(path)),
+        Some("yml" | "yaml" | "xml") => {
+            Model::from_opencv_with(&text, &crate::limits()).map_err(hog_err(path))
+        }
         Some("txt") => {
             let n = text.lines().filter(|l| !l.trim().is_empty()).count();
             let window = match n {
@@ -62,7 +64,7 @@ pub fn load_model(name_or_path: &str) -> Result<Model> {
                     })
                 }
             };
-            Model::from_plain(&text, window).map_err(hog_err(path))
+            Model::from_plain_with(&text, window, &crate::limits()).map_err(hog_err(path))
         }
         _ => Err(IoError::Invalid {
             path: path.to_path_buf(),

@@ -156,16 +156,23 @@ impl Recording {
             listing_warnings: Vec::new(),
             bag: None,
         };
+        // an unreadable folder is said so here, not found empty below
+        std::fs::read_dir(root).map_err(|e| IoError::fs(root, e))?;
         let csv = root.join("frames.csv");
-        if csv.exists() {
+        if present(&csv)?.is_some() {
             rec.list_csv(&csv)?;
         } else {
             for s in Stream::ALL {
                 let dir = root.join(s.dir_name());
-                if dir.is_dir() {
-                    rec.list_dir(s, &dir)?;
+                match present(&dir)? {
+                    Some(m) if m.is_dir() => rec.list_dir(s, &dir)?,
+                    Some(_) => rec
+                        .listing_warnings
+                        .push(format!("{}: not a folder, skipped", dir.display())),
+                    None => {}
                 }
             }
+            rec.drop_duplicate_timestamps();
         }
         for v in rec.streams.values_mut() {
             v.sort_by_key(|f| f.timestamp_ns);
@@ -215,6 +222,38 @@ impl Recording {
         self.bag.as_ref().map(|b| b.calibration(hint))
     }
 
+    /// Two files of one stream with the same timestamp (`x.png` beside `x.jpg`, `0001066666667.png` beside
+    /// `1066666667.png`) would become two frames: the first by name is kept, the others skipped with a warning.
+    fn drop_duplicate_timestamps(&mut self) {
+        for (s, frames) in self.streams.iter_mut() {
+            frames.sort_by(|a, b| {
+                (a.timestamp_ns, a.source.path()).cmp(&(b.timestamp_ns, b.source.path()))
+            });
+            let mut kept: Vec<StreamFrame> = Vec::with_capacity(frames.len());
+            for f in frames.drain(..) {
+                match kept.last() {
+                    Some(k) if k.timestamp_ns == f.timestamp_ns => {
+                        let name = |f: &StreamFrame| {
+                            f.source
+                                .path()
+                                .map(|p| p.display().to_string())
+                                .unwrap_or_default()
+                        };
+                        self.listing_warnings.push(format!(
+                            "{}: same timestamp {} ns as {} in stream {}, skipped",
+                            name(&f),
+                            f.timestamp_ns,
+                            name(k),
+                            s.dir_name()
+                        ));
+                    }
+                    _ => kept.push(f),
+                }
+            }
+            *frames = kept;
+        }
+    }
+
     fn list_dir(&mut self, s: Stream, dir: &Path) -> Result<()> {
         let entries = std::fs::read_dir(dir).map_err(|e| IoError::fs(dir, e))?;
         for entry in entries {
@@ -239,7 +278,8 @@ impl Recording {
     }
 
     fn list_csv(&mut self, csv: &Path) -> Result<()> {
-        let text = std::fs::read_to_string(csv).map_err(|e| IoError::fs(csv, e))?;
+        let text = crate::files::read_text(csv)?;
+        let mut seen: std::collections::HashMap<(Stream, u64), usize> = Default::default();
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
             if line.is_empty() || line.starts_with('#') || (i == 0 && line.starts_with("stream")) {
@@ -259,10 +299,23 @@ impl Recording {
                 .trim()
                 .parse::<u64>()
                 .map_err(|_| bad(format!("timestamp_ns `{t}` is not an integer")))?;
-            let path = self.root.join(f.trim());
-            self.streams.entry(stream).or_default().push(StreamFrame {
+            let rel = Path::new(f.trim());
+            if !stays_inside(rel) {
+                return Err(bad(format!(
+                    "file `{}` leaves the recording (only relative paths without `..` are allowed)",
+                    f.trim()
+                )));
+            }
+            let frames = self.streams.entry(stream).or_default();
+            if let Some(line0) = seen.insert((stream, timestamp_ns), i + 1) {
+                return Err(bad(format!(
+                    "timestamp_ns {timestamp_ns} of stream `{}` is already on line {line0}",
+                    stream.dir_name()
+                )));
+            }
+            frames.push(StreamFrame {
                 timestamp_ns,
-                source: FrameSource::File(path),
+                source: FrameSource::File(self.root.join(rel)),
             });
         }
         Ok(())
@@ -376,6 +429,25 @@ impl Recording {
         }
         Ok(f)
     }
+}
+
+/// The metadata of `p`, `None` if nothing is there; any other failure (no permission, a symlink loop) is an
+/// error naming it, so an unreadable recording is not mistaken for an empty one.
+fn present(p: &Path) -> Result<Option<std::fs::Metadata>> {
+    match std::fs::metadata(p) {
+        Ok(m) => Ok(Some(m)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(IoError::fs(p, e)),
+    }
+}
+
+/// A `frames.csv` path names a file inside the recording: relative, no `..`, no root or drive prefix.
+fn stays_inside(rel: &Path) -> bool {
+    use std::path::Component;
+    !rel.as_os_str().is_empty()
+        && rel
+            .components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
 }
 
 fn set(plan: &mut FramePlan, s: Stream, p: FrameSource) {
@@ -549,6 +621,96 @@ mod tests {
             e.contains("frames.csv") && e.contains("line 2") && e.contains("sonar"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn frames_csv_paths_may_not_leave_the_recording() {
+        let dir = TempDir::new("csv-escape");
+        make(dir.path());
+        for (f, ok) in [
+            ("depth/1000000000.png", true),
+            ("./depth/1000000000.png", true),
+            ("../../../etc/passwd", false),
+            ("depth/../../x.png", false),
+            ("/etc/passwd", false),
+            ("", false),
+        ] {
+            std::fs::write(
+                dir.path().join("frames.csv"),
+                format!("stream,timestamp_ns,file\ndepth,5,{f}\n"),
+            )
+            .unwrap();
+            match Recording::open(dir.path()) {
+                Ok(r) => {
+                    assert!(ok, "{f} accepted");
+                    assert_eq!(r.stream(Stream::Depth).len(), 1);
+                }
+                Err(e) => {
+                    let e = e.to_string();
+                    assert!(!ok, "{f}: {e}");
+                    assert!(e.contains("frames.csv") && e.contains("line 2"), "{f}: {e}");
+                }
+            }
+        }
+        // the same timestamp twice in one stream is an error naming both lines
+        std::fs::write(
+            dir.path().join("frames.csv"),
+            "stream,timestamp_ns,file\ndepth,5,depth/1000000000.png\nir,5,ir/1000000000.png\ndepth,5,depth/1050000000.png\n",
+        )
+        .unwrap();
+        let e = Recording::open(dir.path()).unwrap_err().to_string();
+        assert!(
+            e.contains("line 4") && e.contains("already on line 2"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn duplicate_timestamps_in_a_folder_are_one_frame_and_a_warning() {
+        let dir = TempDir::new("dup-ts");
+        make(dir.path());
+        let d = dir.path().join("depth");
+        std::fs::copy(d.join("1000000000.png"), d.join("0001000000000.png")).unwrap();
+        std::fs::copy(d.join("1050000000.png"), d.join("1050000000.jpg")).unwrap();
+        let rec = Recording::open(dir.path()).unwrap();
+        assert_eq!(rec.stream(Stream::Depth).len(), 6);
+        assert_eq!(rec.listing_warnings.len(), 2, "{:?}", rec.listing_warnings);
+        let w = rec.listing_warnings.join("\n");
+        assert!(
+            w.contains("1000000000.png: same timestamp 1000000000 ns as")
+                && w.contains("0001000000000.png")
+                && w.contains("1050000000.png: same timestamp"),
+            "{w}"
+        );
+    }
+
+    #[test]
+    fn an_unreadable_stream_folder_is_an_error_not_no_frames() {
+        let dir = TempDir::new("unreadable");
+        make(dir.path());
+        // a symlink loop cannot be read by anyone (root included)
+        std::fs::remove_dir_all(dir.path().join("ir")).unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink("ir", dir.path().join("ir")).unwrap();
+            let e = Recording::open(dir.path()).unwrap_err().to_string();
+            assert!(e.contains("ir") && !e.contains("no frames"), "{e}");
+        }
+        // a folder without read permission (only testable when not running as root)
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let locked = dir.path().join("locked");
+            make(&locked);
+            std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o000)).unwrap();
+            let readable = std::fs::read_dir(&locked).is_ok();
+            let r = Recording::open(&locked);
+            std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+            if !readable {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains("locked") && e.contains("ermission"), "{e}");
+            }
+        }
     }
 
     #[test]

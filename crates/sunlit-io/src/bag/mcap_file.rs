@@ -119,7 +119,7 @@ impl State {
     }
 }
 
-pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
+pub(super) fn scan(buf: &[u8], limits: &sunlit_core::Limits) -> Result<Scan, String> {
     let mut st = State::default();
     let mut warnings = Vec::new();
     let recs = records(buf, MAGIC.len(), "data section", &mut warnings);
@@ -152,26 +152,53 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
         };
         // message start/end time, uncompressed size, crc, compression string, records length
         let data_off = 8 + 8 + 8 + 4 + 4 + header.compression.len() + 8;
-        let (d_start, d_len) = (start + data_off, len.saturating_sub(data_off));
+        let at_chunk = format!("chunk at byte {}", start - 9);
+        // parse_record checked that the records length fits in the record
+        let d_start = start + data_off;
+        let d_len = usize::try_from(header.compressed_size).unwrap_or(usize::MAX);
+        if d_start.checked_add(d_len) != Some(start + len) {
+            st.scan.warnings.push(format!(
+                "{at_chunk}: records length {} leaves {} bytes of the chunk record unused (damaged?); its messages are skipped",
+                header.compressed_size,
+                (start + len).saturating_sub(d_start.saturating_add(d_len))
+            ));
+            continue;
+        }
         let compression = match header.compression.as_str() {
             "" => Compression::None,
             "zstd" => Compression::Zstd,
             "lz4" => Compression::Lz4,
             other => {
                 st.scan.warnings.push(format!(
-                    "chunk at byte {}: compression `{other}` is not supported (zstd, lz4); its messages are skipped",
-                    start - 9
+                    "{at_chunk}: compression `{other}` is not supported (zstd, lz4); its messages are skipped"
                 ));
                 continue;
             }
         };
-        let at_chunk = format!("chunk at byte {}", start - 9);
+        let records_bytes = &buf[d_start..d_start + d_len];
         if compression == Compression::None {
-            let inner = records(buf, d_start, &at_chunk, &mut st.scan.warnings);
-            for (op, s, l) in inner
-                .into_iter()
-                .filter(|(_, s, l)| s + l <= d_start + d_len)
+            if header.uncompressed_size != d_len as u64 {
+                st.scan.warnings.push(format!(
+                    "{at_chunk}: uncompressed size {} differs from its {d_len} bytes of records (damaged); its messages are skipped",
+                    header.uncompressed_size
+                ));
+                continue;
+            }
+            if header.uncompressed_crc != 0
+                && crc32fast::hash(records_bytes) != header.uncompressed_crc
             {
+                st.scan.warnings.push(format!(
+                    "{at_chunk}: CRC mismatch (damaged); its messages are skipped"
+                ));
+                continue;
+            }
+            let inner = records(
+                &buf[..d_start + d_len],
+                d_start,
+                &at_chunk,
+                &mut st.scan.warnings,
+            );
+            for (op, s, l) in inner {
                 st.record(
                     op,
                     &buf[s..s + l],
@@ -184,8 +211,8 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
             }
             continue;
         }
-        let size = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
-        let data = match super::decompress(compression, &buf[d_start..d_start + d_len], size) {
+        let size = header.uncompressed_size;
+        let data = match super::decompress(compression, records_bytes, size, limits) {
             Ok(d) => d,
             Err(e) => {
                 st.scan

@@ -35,6 +35,7 @@ use crate::{IoError, Result};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+use sunlit_core::{Limit, Limits};
 
 /// The two bag formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,7 +119,7 @@ struct ChunkLoc {
     start: usize,
     len: usize,
     compression: Compression,
-    uncompressed: usize,
+    uncompressed: u64,
 }
 
 /// Message count of one topic.
@@ -154,6 +155,7 @@ pub struct Bag {
     pub messages: Vec<MessageEntry>,
     chunks: Vec<ChunkLoc>,
     cache: Mutex<Option<(usize, Arc<Vec<u8>>)>>,
+    limits: Limits,
     /// What could not be read (damaged records, unknown chunk compression), one line each.
     pub warnings: Vec<String>,
 }
@@ -203,11 +205,20 @@ fn header_stamp(bytes: &[u8], wire: Wire) -> Option<u64> {
         .and_then(|h| h.stamp.to_ns())
 }
 
-/// Decompresses `data` into at most `size` bytes; the output grows with what the stream yields, so a hostile size
-/// field cannot make it allocate up front.
-fn decompress(c: Compression, data: &[u8], size: usize) -> std::result::Result<Vec<u8>, String> {
+/// Decompresses `data` into exactly `size` bytes. The declared size is checked against the limit before anything
+/// is decompressed, and the output grows only with what the stream yields (never reserved from the header), so
+/// neither a hostile size field nor a decompression bomb can make it allocate more than the limit.
+fn decompress(
+    c: Compression,
+    data: &[u8],
+    size: u64,
+    limits: &Limits,
+) -> std::result::Result<Vec<u8>, String> {
+    limits
+        .check(Limit::DecompressedBytes, size)
+        .map_err(|e| format!("declared uncompressed size: {e}"))?;
     let mut out = Vec::new();
-    let limit = (size as u64).saturating_add(1);
+    let limit = size.saturating_add(1);
     let r = match c {
         Compression::None => {
             out.extend_from_slice(data);
@@ -224,10 +235,15 @@ fn decompress(c: Compression, data: &[u8], size: usize) -> std::result::Result<V
             .read_to_end(&mut out),
     };
     r.map_err(|e| format!("cannot decompress: {e}"))?;
-    if out.len() != size {
+    if out.len() as u64 != size {
         return Err(format!(
-            "decompressed to {} bytes, the chunk header says {size}",
-            out.len()
+            "decompressed to {}{} bytes, the chunk header says {size}",
+            if out.len() as u64 > size {
+                "more than "
+            } else {
+                ""
+            },
+            out.len().min(size as usize)
         ));
     }
     Ok(out)
@@ -236,27 +252,40 @@ fn decompress(c: Compression, data: &[u8], size: usize) -> std::result::Result<V
 impl Bag {
     /// Opens and indexes a bag; the format comes from the file's first bytes (MCAP magic or `#ROSBAG V2.0`).
     pub fn open(path: &Path) -> Result<Self> {
-        let file = std::fs::File::open(path).map_err(|e| IoError::fs(path, e))?;
+        Self::open_with(path, &crate::limits())
+    }
+
+    /// [`Bag::open`] within `limits` (decompressed chunk sizes).
+    pub fn open_with(path: &Path, limits: &Limits) -> Result<Self> {
+        let (file, _) = crate::files::open_regular_any_size(path)?;
         // SAFETY: the map is read-only; a bag being written to while it is read may show torn records, which
         // the scanner treats like any damaged record (bounds-checked, never trusted).
         let data = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| IoError::fs(path, e))?;
-        Self::index(path, Data::Map(data))
+        Self::index(path, Data::Map(data), limits)
     }
 
     /// Indexes a bag held in memory (`name` is used in messages); for tests and fuzzing.
     pub fn from_bytes(name: &Path, bytes: Vec<u8>) -> Result<Self> {
-        Self::index(name, Data::Owned(bytes))
+        Self::index(name, Data::Owned(bytes), &crate::limits())
     }
 
-    fn index(path: &Path, data: Data) -> Result<Self> {
+    /// [`Bag::from_bytes`] within `limits`.
+    pub fn from_bytes_with(name: &Path, bytes: Vec<u8>, limits: &Limits) -> Result<Self> {
+        Self::index(name, Data::Owned(bytes), limits)
+    }
+
+    fn index(path: &Path, data: Data, limits: &Limits) -> Result<Self> {
         let invalid = |reason: String| IoError::Invalid {
             path: path.to_path_buf(),
             reason,
         };
         let (format, scan) = if data.starts_with(mcap_file::MAGIC) {
-            (BagFormat::Mcap, mcap_file::scan(&data).map_err(invalid)?)
+            (
+                BagFormat::Mcap,
+                mcap_file::scan(&data, limits).map_err(invalid)?,
+            )
         } else if data.starts_with(ros1::MAGIC) {
-            (BagFormat::Ros1, ros1::scan(&data).map_err(invalid)?)
+            (BagFormat::Ros1, ros1::scan(&data, limits).map_err(invalid)?)
         } else {
             return Err(invalid(
                 "not a bag: expected the MCAP magic or `#ROSBAG V2.0` at the start".into(),
@@ -270,6 +299,7 @@ impl Bag {
             messages: scan.messages,
             chunks: scan.chunks,
             cache: Mutex::new(None),
+            limits: *limits,
             warnings: scan.warnings,
         })
     }
@@ -349,6 +379,7 @@ impl Bag {
                 c.compression,
                 &self.data[c.start..c.start + c.len],
                 c.uncompressed,
+                &self.limits,
             )
             .map_err(|reason| IoError::Invalid {
                 path: self.path.clone(),

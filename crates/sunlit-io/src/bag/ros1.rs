@@ -159,9 +159,11 @@ impl State {
     }
 }
 
-pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
+pub(super) fn scan(buf: &[u8], limits: &sunlit_core::Limits) -> Result<Scan, String> {
     let mut st = State::default();
     let mut pos = MAGIC.len();
+    // bag header: index_pos, and whether it announces any connection or chunk
+    let mut index_pos: Option<(u64, bool)> = None;
     while pos < buf.len() {
         let Some((r, next)) = record(buf, pos) else {
             st.scan.warnings.push(format!(
@@ -187,22 +189,37 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
                     }
                 };
                 let data = &buf[r.data_start..r.data_start + r.data_len];
+                let size = r.u32("size");
                 if comp == Compression::None {
+                    if size != Some(r.data_len as u32) {
+                        st.scan.warnings.push(format!(
+                            "{at}: size field {size:?} differs from its {} bytes of data (damaged); its messages are skipped",
+                            r.data_len
+                        ));
+                        pos = next;
+                        continue;
+                    }
                     let base = r.data_start;
                     st.region(&buf[..base + r.data_len], base, &at, &|s, l| Loc::File {
                         start: s,
                         len: l,
                     });
                 } else {
-                    let size = r.u32("size").unwrap_or(0) as usize;
-                    match super::decompress(comp, data, size) {
+                    let Some(size) = size else {
+                        st.scan
+                            .warnings
+                            .push(format!("{at}: no size field; its messages are skipped"));
+                        pos = next;
+                        continue;
+                    };
+                    match super::decompress(comp, data, size as u64, limits) {
                         Ok(d) => {
                             let chunk = st.scan.chunks.len();
                             st.scan.chunks.push(ChunkLoc {
                                 start: r.data_start,
                                 len: r.data_len,
                                 compression: comp,
-                                uncompressed: size,
+                                uncompressed: size as u64,
                             });
                             st.region(&d, 0, &at, &|s, l| Loc::Chunk {
                                 chunk,
@@ -220,7 +237,15 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
             Some(OP_CONN) | Some(OP_MSG) => {
                 st.one(buf, &r, pos, &|s, l| Loc::File { start: s, len: l })
             }
-            Some(OP_BAG) | Some(OP_INDEX) | Some(OP_CHUNK_INFO) => {}
+            Some(OP_BAG) => {
+                let announced =
+                    r.u32("conn_count").unwrap_or(1) > 0 || r.u32("chunk_count").unwrap_or(1) > 0;
+                index_pos = r
+                    .field("index_pos")
+                    .and_then(|v| v.try_into().ok())
+                    .map(|v| (u64::from_le_bytes(v), announced));
+            }
+            Some(OP_INDEX) | Some(OP_CHUNK_INFO) => {}
             other => st.scan.warnings.push(format!(
                 "record at byte {pos} has unknown op {other:?}; skipped"
             )),
@@ -232,6 +257,22 @@ pub(super) fn scan(buf: &[u8]) -> Result<Scan, String> {
             "{} messages on connections never declared were skipped",
             st.unknown_conn
         ));
+    }
+    // the writer patches index_pos when it closes the bag: 0 means it never did, a position past the end means
+    // the file was cut (perhaps at a record boundary, where the scan above saw nothing wrong)
+    match index_pos {
+        None => st
+            .scan
+            .warnings
+            .push("no bag header record with index_pos (damaged?)".into()),
+        Some((0, _)) => st.scan.warnings.push(
+            "index_pos is 0: the bag was never closed (recording interrupted?); its index is missing".into(),
+        ),
+        Some((p, announced)) if p > buf.len() as u64 || (p == buf.len() as u64 && announced) => st.scan.warnings.push(format!(
+            "the index should start at byte {p} but the file ends at byte {} (truncated); messages after the cut are lost",
+            buf.len()
+        )),
+        Some(_) => {}
     }
     Ok(st.scan)
 }

@@ -1,6 +1,6 @@
 use super::*;
 use crate::ros::*;
-use sunlit_core::{DepthMm, Image, Rgb8};
+use sunlit_core::{DepthMm, Image, Limits, Rgb8};
 use sunlit_testdata::TempDir;
 
 fn depth(k: u16) -> Image<DepthMm> {
@@ -168,4 +168,253 @@ fn unfinished_writer_leaves_nothing() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     write_bag(&p, BagFormat::Mcap, McapCompression::None, 1);
     assert!(BagWriter::create(&p, BagFormat::Mcap, McapCompression::None).is_err());
+}
+
+/// The ROS 1 record writer, again, for hand-made bags (the crate's writer only writes uncompressed chunks).
+fn ros1_field(out: &mut Vec<u8>, name: &str, value: &[u8]) {
+    out.extend_from_slice(&((name.len() + 1 + value.len()) as u32).to_le_bytes());
+    out.extend_from_slice(name.as_bytes());
+    out.push(b'=');
+    out.extend_from_slice(value);
+}
+
+fn ros1_record(out: &mut Vec<u8>, fields: &[(&str, &[u8])], data: &[u8]) {
+    let mut h = Vec::new();
+    for (n, v) in fields {
+        ros1_field(&mut h, n, v);
+    }
+    out.extend_from_slice(&(h.len() as u32).to_le_bytes());
+    out.extend_from_slice(&h);
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    out.extend_from_slice(data);
+}
+
+/// A ROS 1 bag with one bz2 chunk holding one depth image message; the chunk's `size` field says `declared`
+/// (`None`: the truth).
+fn ros1_bz2_bag(pixels: usize, declared: Option<u32>) -> Vec<u8> {
+    let mut chunk = Vec::new();
+    let mut conn = Vec::new();
+    ros1_field(&mut conn, "topic", b"/kinect2/sd/image_depth_rect");
+    ros1_field(&mut conn, "type", b"sensor_msgs/Image");
+    ros1_record(
+        &mut chunk,
+        &[
+            ("op", &[0x07]),
+            ("conn", &0u32.to_le_bytes()),
+            ("topic", b"/kinect2/sd/image_depth_rect"),
+        ],
+        &conn,
+    );
+    let img = Image::<DepthMm>::filled(pixels, 1, 1500);
+    let msg = image_from_u16(&img, hdr(1_000_000_000, "ir")).encode(Wire::Ros1);
+    let mut time = [0u8; 8];
+    time[..4].copy_from_slice(&1u32.to_le_bytes());
+    ros1_record(
+        &mut chunk,
+        &[
+            ("op", &[0x02]),
+            ("conn", &0u32.to_le_bytes()),
+            ("time", &time),
+        ],
+        &msg,
+    );
+    let mut z = Vec::new();
+    std::io::copy(
+        &mut bzip2::read::BzEncoder::new(&chunk[..], bzip2::Compression::best()),
+        &mut z,
+    )
+    .unwrap();
+    let mut out = b"#ROSBAG V2.0\n".to_vec();
+    let size = declared.unwrap_or(chunk.len() as u32);
+    let mut body = Vec::new();
+    ros1_record(
+        &mut body,
+        &[
+            ("op", &[0x05]),
+            ("compression", b"bz2"),
+            ("size", &size.to_le_bytes()),
+        ],
+        &z,
+    );
+    let index_pos = (out.len() + 4096 + body.len()) as u64;
+    let mut h = Vec::new();
+    ros1_record(
+        &mut h,
+        &[
+            ("op", &[0x03]),
+            ("index_pos", &index_pos.to_le_bytes()),
+            ("conn_count", &1u32.to_le_bytes()),
+            ("chunk_count", &1u32.to_le_bytes()),
+        ],
+        &[],
+    );
+    // the bag header record is padded to 4096 bytes, as rosbag writes it
+    let pad = 4096 - h.len();
+    let mut hdr_rec = Vec::new();
+    let hl = u32::from_le_bytes([h[0], h[1], h[2], h[3]]) as usize;
+    hdr_rec.extend_from_slice(&h[..4 + hl]);
+    hdr_rec.extend_from_slice(&(pad as u32).to_le_bytes());
+    hdr_rec.extend(std::iter::repeat_n(b' ', pad));
+    out.extend_from_slice(&hdr_rec);
+    out.extend_from_slice(&body);
+    // connection record of the index, where index_pos points
+    ros1_record(
+        &mut out,
+        &[
+            ("op", &[0x07]),
+            ("conn", &0u32.to_le_bytes()),
+            ("topic", b"/kinect2/sd/image_depth_rect"),
+        ],
+        &conn,
+    );
+    out
+}
+
+#[test]
+fn decompression_is_bounded_by_the_declared_size_and_the_limit() {
+    let small = Limits {
+        max_decompressed_bytes: 1 << 20,
+        ..Limits::DEFAULT
+    };
+    // ROS 1 bz2: a chunk of ~4 MB that compresses to a few hundred bytes
+    let bag = ros1_bz2_bag(2 << 20, None);
+    assert!(bag.len() < 10_000, "{}", bag.len());
+    let b = Bag::from_bytes_with(Path::new("bz2.bag"), bag.clone(), &Limits::DEFAULT).unwrap();
+    assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+    assert_eq!(b.messages.len(), 1);
+    let img = b
+        .with_message(0, |m| depth_from_image(&ImageMsg::decode(m, Wire::Ros1)?))
+        .unwrap()
+        .unwrap();
+    assert_eq!(img.size(), (2 << 20, 1));
+    let b = Bag::from_bytes_with(Path::new("bz2.bag"), bag, &small).unwrap();
+    assert_eq!(b.messages.len(), 0);
+    let w = b.warnings.join("\n");
+    assert!(
+        w.contains("exceeds the limit") && w.contains("--max-decompressed-bytes"),
+        "{w}"
+    );
+    // a size field claiming 3 GiB is refused before anything is decompressed; one that lies low is caught after
+    let b = Bag::from_bytes_with(
+        Path::new("lie.bag"),
+        ros1_bz2_bag(64, Some(3 << 30)),
+        &Limits::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(b.messages.len(), 0);
+    assert!(
+        b.warnings.join("\n").contains("3221225472"),
+        "{:?}",
+        b.warnings
+    );
+    let b = Bag::from_bytes_with(
+        Path::new("low.bag"),
+        ros1_bz2_bag(64, Some(10)),
+        &Limits::DEFAULT,
+    )
+    .unwrap();
+    assert_eq!(b.messages.len(), 0);
+    assert!(
+        b.warnings.join("\n").contains("more than 10 bytes"),
+        "{:?}",
+        b.warnings
+    );
+    // MCAP zstd: the same bound
+    let dir = TempDir::new("bags-bomb");
+    let p = dir.path().join("z.mcap");
+    let mut w = BagWriter::create(&p, BagFormat::Mcap, McapCompression::Zstd).unwrap();
+    let m = image_from_u16(&Image::<DepthMm>::filled(1 << 20, 1, 7), hdr(5, "ir"));
+    w.write(
+        "/kinect2/sd/image_depth_rect",
+        MsgKind::Image,
+        5,
+        &m.encode(w.wire()),
+    )
+    .unwrap();
+    w.finish().unwrap();
+    assert!(std::fs::metadata(&p).unwrap().len() < 20_000);
+    assert_eq!(Bag::open(&p).unwrap().messages.len(), 1);
+    let b = Bag::open_with(&p, &small).unwrap();
+    assert_eq!(b.messages.len(), 0);
+    assert!(
+        b.warnings.join("\n").contains("exceeds the limit"),
+        "{:?}",
+        b.warnings
+    );
+}
+
+#[test]
+fn uncompressed_mcap_chunks_have_their_crc_and_sizes_checked() {
+    let dir = TempDir::new("bags-crc");
+    let p = dir.path().join("a.mcap");
+    write_bag(&p, BagFormat::Mcap, McapCompression::None, 6);
+    let full = std::fs::read(&p).unwrap();
+    assert_eq!(Bag::from_bytes(&p, full.clone()).unwrap().messages.len(), 9);
+    // a flipped byte inside the first depth image's pixels
+    let bag = Bag::from_bytes(&p, full.clone()).unwrap();
+    let Loc::File { start, len } = bag.messages[0].loc else {
+        panic!("uncompressed messages are read in place")
+    };
+    let mut b = full.clone();
+    b[start + len - 10] ^= 0x01;
+    let bag = Bag::from_bytes(&p, b).unwrap();
+    assert!(bag.messages.len() < 9);
+    assert!(
+        bag.warnings.join("\n").contains("CRC mismatch"),
+        "{:?}",
+        bag.warnings
+    );
+    // the chunk's uncompressed size field changed: the chunk is damaged
+    let mut chunk_at = 8;
+    while full[chunk_at] != 0x06 {
+        let len = u64::from_le_bytes(full[chunk_at + 1..chunk_at + 9].try_into().unwrap());
+        chunk_at += 9 + len as usize;
+    }
+    let mut b = full.clone();
+    // opcode, record length (8), start, end (16): the uncompressed size follows
+    b[chunk_at + 9 + 16] ^= 0x40;
+    let bag = Bag::from_bytes(&p, b).unwrap();
+    assert!(
+        bag.warnings.join("\n").contains("uncompressed size"),
+        "{:?}",
+        bag.warnings
+    );
+}
+
+#[test]
+fn ros1_bags_cut_at_a_record_boundary_or_with_wrong_sizes_say_so() {
+    let dir = TempDir::new("bags-idx");
+    let p = dir.path().join("r.bag");
+    write_bag(&p, BagFormat::Ros1, McapCompression::None, 8);
+    let full = std::fs::read(&p).unwrap();
+    let at = full.windows(10).position(|w| w == b"index_pos=").unwrap() + 10;
+    let index_pos = u64::from_le_bytes(full[at..at + 8].try_into().unwrap()) as usize;
+    assert!(index_pos < full.len());
+    // cut exactly where the index begins: every record before it is whole
+    let bag = Bag::from_bytes(&p, full[..index_pos].to_vec()).unwrap();
+    assert_eq!(bag.messages.len(), 12);
+    let w = bag.warnings.join("\n");
+    assert!(
+        w.contains("truncated") && w.contains(&index_pos.to_string()),
+        "{w}"
+    );
+    // an index_pos of 0: never closed
+    let mut b = full.clone();
+    b[at..at + 8].copy_from_slice(&0u64.to_le_bytes());
+    assert!(Bag::from_bytes(&p, b)
+        .unwrap()
+        .warnings
+        .join("\n")
+        .contains("never closed"));
+    // the uncompressed chunk's size field disagrees with its data
+    let s = full.windows(5).position(|w| w == b"size=").unwrap() + 5;
+    let mut b = full.clone();
+    b[s] ^= 0x01;
+    let bag = Bag::from_bytes(&p, b).unwrap();
+    assert_eq!(bag.messages.len(), 0);
+    assert!(
+        bag.warnings.join("\n").contains("size field"),
+        "{:?}",
+        bag.warnings
+    );
 }

@@ -33,6 +33,9 @@ fn rows<'m>(m: &'m ImageMsg, bpp: usize) -> Result<impl Iterator<Item = &'m [u8]
     if w == 0 || h == 0 {
         return Err(img_err("width", format!("empty image {w}x{h}")));
     }
+    crate::limits()
+        .check(sunlit_core::Limit::Pixels, w as u64 * h as u64)
+        .map_err(|e| img_err("width", e.to_string()))?;
     let row = w
         .checked_mul(bpp)
         .ok_or_else(|| img_err("width", format!("{w} overflows")))?;
@@ -275,11 +278,22 @@ fn decode_compressed(m: &CompressedImageMsg) -> Result<image::DynamicImage, IoEr
             format!("`{}` is neither JPEG nor PNG", m.format),
         ));
     }
-    image::load_from_memory(payload(m)).map_err(|e| {
+    // the same decoder as image files: pixel limit from the header, truncated JPEG refused
+    crate::image_io::decode_image_with(
+        std::path::Path::new(&m.format),
+        payload(m),
+        &crate::limits(),
+    )
+    .map_err(|e| {
+        let reason = match e {
+            IoError::Decode { reason, .. } => reason,
+            IoError::Limit { source, .. } => source.to_string(),
+            other => other.to_string(),
+        };
         msg_err(
             CompressedImageMsg::TYPE,
             "data",
-            format!("cannot decode `{}`: {e}", m.format),
+            format!("cannot decode `{}`: {reason}", m.format),
         )
     })
 }
