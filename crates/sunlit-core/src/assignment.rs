@@ -230,6 +230,9 @@ pub fn assign_sparse(
             done[j] = false;
         }
         touched.clear();
+        // equal distances pop first in, first out: a breadth-first walk over ties finds the short augmenting
+        // paths first (ties are the rule in identity assignments, where every weight may be 1)
+        let mut seq = 0u64;
         let mut relax = |i: usize,
                          di: f64,
                          u: &[f64],
@@ -263,7 +266,8 @@ pub fn assign_sparse(
                     }
                     dist[j] = d;
                     pred[j] = i;
-                    heap.push(Key(d, j));
+                    seq += 1;
+                    heap.push(Key(d, seq, j));
                 }
             }
             Ok(())
@@ -281,7 +285,7 @@ pub fn assign_sparse(
             &mut heap,
         )?;
         let (free, d_free) = loop {
-            let Some(Key(d, j)) = heap.pop() else {
+            let Some(Key(d, _, j)) = heap.pop() else {
                 return Err(input(
                     "assignment costs",
                     "no augmenting column found (non-finite potentials)",
@@ -338,9 +342,10 @@ pub fn assign_sparse(
     Ok(out)
 }
 
-/// A heap entry ordered so the smallest distance pops first.
+/// A heap entry (distance, insertion number, column) ordered so the smallest distance, then the earliest, pops
+/// first.
 #[derive(PartialEq)]
-struct Key(f64, usize);
+struct Key(f64, u64, usize);
 
 impl Eq for Key {}
 

@@ -39,7 +39,7 @@ impl Limits {
         max_pixels: 1 << 26,
         max_decompressed_bytes: 512 << 20,
         max_boxes_per_frame: 100_000,
-        max_assignment_steps: 500_000_000,
+        max_assignment_steps: 200_000_000,
         max_elements: 1_000_000,
     };
 

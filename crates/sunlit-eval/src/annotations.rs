@@ -17,7 +17,7 @@
 use crate::EvalError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use sunlit_core::BBox;
+use sunlit_core::{BBox, Limit, Limits};
 
 /// A doubtful line that was skipped (reported with its line so users can fix their files).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -176,12 +176,23 @@ fn index(line: usize, field: &'static str, s: &str) -> Result<u64, EvalError> {
     Ok(v as u64)
 }
 
+/// The largest coordinate or size a box may have, in pixels: a frame of a million pixels on a side is beyond any
+/// camera; past it a box is a unit mix-up or garbage (1e308 would also overflow the areas the matching computes).
+pub const MAX_BOX_COORD: f64 = 1.0e6;
+
 fn checked_box(line: usize, b: [f64; 4]) -> Result<BBox, EvalError> {
     if b.iter().any(|v| !v.is_finite()) {
         return Err(EvalError::Field {
             line,
             field: "box",
             reason: format!("{b:?} is not finite"),
+        });
+    }
+    if b.iter().any(|v| v.abs() > MAX_BOX_COORD) {
+        return Err(EvalError::Field {
+            line,
+            field: "box",
+            reason: format!("{b:?} lies beyond ±{MAX_BOX_COORD} pixels"),
         });
     }
     if b[2] <= 0.0 || b[3] <= 0.0 {
@@ -303,6 +314,7 @@ pub fn parse_mot_gt(text: &str) -> Result<GroundTruth, EvalError> {
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawGtBox {
     #[serde(rename = "box")]
     bbox: [f64; 4],
@@ -315,6 +327,7 @@ struct RawGtBox {
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawGtFrame {
     #[serde(default)]
     frame: Option<u64>,
@@ -623,12 +636,33 @@ pub fn parse_cvml(text: &str) -> Result<GroundTruth, EvalError> {
 }
 
 /// Ground truth in any supported format, told apart by the first character (`<` CVML, `{` Sunlit, else MOT).
+/// Ground truth without a single frame (an empty file, only comments) is an error: nothing could be scored.
 pub fn parse_ground_truth(text: &str) -> Result<GroundTruth, EvalError> {
-    match text.trim_start().chars().next() {
+    parse_ground_truth_with(text, &Limits::DEFAULT)
+}
+
+/// [`parse_ground_truth`] within `limits` (boxes per frame).
+pub fn parse_ground_truth_with(text: &str, limits: &Limits) -> Result<GroundTruth, EvalError> {
+    let gt = match text.trim_start().chars().next() {
         Some('<') => parse_cvml(text),
         Some('{') => parse_sunlit_gt(text),
         _ => parse_mot_gt(text),
+    }?;
+    if gt.frames.is_empty() {
+        return Err(EvalError::Empty {
+            what: "ground-truth frames",
+        });
     }
+    for f in &gt.frames {
+        check_boxes(f.line, f.boxes.len() + f.ignore_regions.len(), limits)?;
+    }
+    Ok(gt)
+}
+
+fn check_boxes(line: usize, n: usize, limits: &Limits) -> Result<(), EvalError> {
+    limits
+        .check(Limit::BoxesPerFrame, n as u64)
+        .map_err(|source| EvalError::LineLimit { line, source })
 }
 
 #[derive(Deserialize)]
@@ -776,12 +810,30 @@ pub fn parse_mot_results(text: &str) -> Result<Predictions, EvalError> {
     })
 }
 
-/// Predictions in any supported format (`{` JSON lines, else MOT results).
+/// Predictions in any supported format (`{` JSON lines, else MOT results). A file without a single prediction
+/// line is read as "nothing detected" with a warning (it is more often the wrong file than an honest result).
 pub fn parse_predictions(text: &str) -> Result<Predictions, EvalError> {
-    match text.trim_start().chars().next() {
+    parse_predictions_with(text, &Limits::DEFAULT)
+}
+
+/// [`parse_predictions`] within `limits` (boxes per frame).
+pub fn parse_predictions_with(text: &str, limits: &Limits) -> Result<Predictions, EvalError> {
+    let mut p = match text.trim_start().chars().next() {
         Some('{') => parse_prediction_jsonl(text),
         _ => parse_mot_results(text),
+    }?;
+    for f in &p.frames {
+        check_boxes(f.line, f.boxes.len(), limits)?;
     }
+    if p.frames.is_empty() {
+        p.warnings.push(Warning {
+            line: 0,
+            message:
+                "no predictions in the file (empty?): every frame is scored as nothing detected"
+                    .into(),
+        });
+    }
+    Ok(p)
 }
 
 /// Condition labels by frame range, for ground truth that carries none (MOT, CVML):

@@ -31,6 +31,24 @@ pub enum EvalError {
     Spec { field: &'static str, reason: String },
     #[error("{what}: {reason}")]
     Render { what: &'static str, reason: String },
+    /// A file that holds nothing usable.
+    #[error("no {what} in the file (empty, or only comments?)")]
+    Empty { what: &'static str },
+    /// One of the [`sunlit_core::Limits`] was exceeded.
+    #[error(transparent)]
+    Limit(sunlit_core::LimitExceeded),
+    /// A limit was exceeded by one frame.
+    #[error("frame {frame}: {source}")]
+    FrameLimit {
+        frame: u64,
+        source: sunlit_core::LimitExceeded,
+    },
+    /// A frame holds more boxes than the limit allows.
+    #[error("line {line}: {source}")]
+    LineLimit {
+        line: usize,
+        source: sunlit_core::LimitExceeded,
+    },
 }
 
 impl EvalError {
@@ -43,7 +61,8 @@ impl EvalError {
             | EvalError::Json { line, .. }
             | EvalError::Xml { line, .. }
             | EvalError::UnknownFrame { line, .. }
-            | EvalError::DuplicateFrame { line, .. } => Some(*line),
+            | EvalError::DuplicateFrame { line, .. }
+            | EvalError::LineLimit { line, .. } => Some(*line),
             _ => None,
         }
     }

@@ -19,10 +19,11 @@ use crate::annotations::{
 use crate::curves::Curves;
 use crate::frames::Counts;
 use crate::matching::{match_frame, MatchSpec};
-use crate::mot::{evaluate_tracks, MotMetrics, TrackBox};
+use crate::mot::{evaluate_tracks_with, MotMetrics, TrackBox};
 use crate::EvalError;
 use serde::Serialize;
 use std::collections::HashMap;
+use sunlit_core::Limits;
 
 /// Validated evaluation options.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -30,6 +31,9 @@ pub struct EvalSpec {
     pub matching: MatchSpec,
     /// Frame metrics count predictions with score ≥ this (curves use every prediction).
     min_score: Option<f64>,
+    /// Bounds the tracking metrics' assignment work per frame.
+    #[serde(skip)]
+    limits: Limits,
 }
 
 impl EvalSpec {
@@ -43,7 +47,16 @@ impl EvalSpec {
         Ok(EvalSpec {
             matching,
             min_score,
+            limits: Limits::DEFAULT,
         })
+    }
+    /// The same options within `limits` (default: [`Limits::DEFAULT`]).
+    pub fn with_limits(mut self, limits: Limits) -> Self {
+        self.limits = limits;
+        self
+    }
+    pub fn limits(&self) -> &Limits {
+        &self.limits
     }
     pub fn min_score(&self) -> Option<f64> {
         self.min_score
@@ -291,8 +304,16 @@ pub fn evaluate(
                 }
             }
         }
-        let tracking = (tracks_ok && !gt_tracks.is_empty() && !hyp_tracks.is_empty())
-            .then(|| evaluate_tracks(&gt_tracks, &hyp_tracks, spec.matching.iou()));
+        let tracking = if tracks_ok && !gt_tracks.is_empty() && !hyp_tracks.is_empty() {
+            Some(evaluate_tracks_with(
+                &gt_tracks,
+                &hyp_tracks,
+                spec.matching.iou(),
+                &spec.limits,
+            )?)
+        } else {
+            None
+        };
         for (row, c) in rows.iter_mut().zip(per_cond) {
             row.counts.push(c);
         }

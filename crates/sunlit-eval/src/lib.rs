@@ -27,9 +27,11 @@
 //! - `report`: paper-shaped table, Markdown and JSON as strings.
 //! - `plot`: per-condition bars, PR and MR–FPPI curves as SVG strings / PNG bytes.
 //! - `hungarian` (private): rectangular minimum-cost assignment.
+//! - `overlap` (private): which boxes of two sets overlap, through a grid (crowd frames stay near-linear).
 
 mod error;
 mod hungarian;
+mod overlap;
 
 pub mod annotations;
 pub mod conditions;

@@ -136,14 +136,19 @@ pub fn match_boxes(
         gt_of: vec![None; preds.len()],
         ..FrameMatch::default()
     };
+    // candidates through a grid over the ground truth: a crowd frame costs its overlaps, not preds × gt
+    let mut grid = crate::overlap::Grid::new(gt);
+    let mut near = Vec::new();
     for &k in &order {
         let p = &preds[k].0;
+        grid.overlapping(p, &mut near);
         let mut best: Option<(usize, f64)> = None;
-        for (g, b) in gt.iter().enumerate() {
+        for &g in &near {
+            let g = g as usize;
             if taken[g] || is_ignored(g) {
                 continue;
             }
-            let iou = p.iou(b);
+            let iou = p.iou(&gt[g]);
             if iou >= spec.iou && best.is_none_or(|(_, bi)| iou > bi) {
                 best = Some((g, iou));
             }
@@ -155,13 +160,12 @@ pub fn match_boxes(
             m.gt_of[k] = Some(g);
             continue;
         }
-        let on_ignore = gt
+        let on_ignore = near.iter().any(|&g| {
+            let g = g as usize;
+            is_ignored(g) && p.intersection_over_area(&gt[g]) >= spec.iou
+        }) || ignore_regions
             .iter()
-            .enumerate()
-            .any(|(g, b)| is_ignored(g) && p.intersection_over_area(b) >= spec.iou)
-            || ignore_regions
-                .iter()
-                .any(|r| p.intersection_over_area(r) >= spec.iou);
+            .any(|r| p.intersection_over_area(r) >= spec.iou);
         if on_ignore {
             m.ignored += 1;
             m.outcomes[k].1 = Outcome::Ignored;

@@ -27,9 +27,10 @@
 //! ```
 
 use crate::hungarian::{assign, assign_partial};
+use crate::EvalError;
 use serde::Serialize;
 use std::collections::{BTreeMap, HashMap};
-use sunlit_core::BBox;
+use sunlit_core::{BBox, Limit, Limits};
 
 /// One box of a track (ground truth or hypothesis) in one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,7 +87,180 @@ fn ratio(num: f64, den: f64) -> f64 {
 
 /// Evaluates hypothesis tracks against ground-truth tracks at `iou_threshold` (motmetrics
 /// `iou_matrix(max_iou = 1 − iou_threshold)` semantics: a pair may match when `1 − IoU ≤ 1 − iou_threshold`).
+/// For trusted input (no limit on the work); untrusted input goes through [`evaluate_tracks_with`].
 pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) -> MotMetrics {
+    match evaluate_tracks_with(gt, hyp, iou_threshold, &Limits::NONE) {
+        Ok(m) => m,
+        // unreachable: without limits the matching cannot fail
+        Err(_) => evaluate_tracks_with(&[], &[], iou_threshold, &Limits::NONE)
+            .unwrap_or_else(|_| unreachable!()),
+    }
+}
+
+/// Components of a bipartite graph (`adj[a]` lists the columns of row `a`) with at most this many cells are
+/// solved by the dense solver, larger ones by the sparse one.
+const DENSE_CELLS: usize = 4096;
+
+/// Minimum-cost matching of maximum cardinality over the pairs `adj[a] = [(b, cost)]` (rows `rows`, columns
+/// `cols` of the frame, both ascending), one connected component at a time: a crowd frame costs what its
+/// clusters of overlapping boxes cost, not rows × cols. `steps` is the work budget left.
+fn assign_components(
+    rows: &[usize],
+    cols: &[usize],
+    adj: &[Vec<(u32, f64)>],
+    nh: usize,
+    steps: &mut u64,
+    dense_cells: usize,
+) -> Result<Vec<(usize, usize)>, EvalError> {
+    let mut col_slot = vec![usize::MAX; nh];
+    for (k, &b) in cols.iter().enumerate() {
+        col_slot[b] = k;
+    }
+    // union–find over rows (0..R) and columns (R..R+C)
+    let nr = rows.len();
+    let mut parent: Vec<usize> = (0..nr + cols.len()).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for (r, &a) in rows.iter().enumerate() {
+        for &(b, _) in &adj[a] {
+            let c = col_slot[b as usize];
+            if c != usize::MAX {
+                let (x, y) = (find(&mut parent, r), find(&mut parent, nr + c));
+                if x != y {
+                    parent[x] = y;
+                }
+            }
+        }
+    }
+    let mut comps: std::collections::BTreeMap<usize, (Vec<usize>, Vec<usize>)> = Default::default();
+    for r in 0..nr {
+        let root = find(&mut parent, r);
+        comps.entry(root).or_default().0.push(r);
+    }
+    for c in 0..cols.len() {
+        let root = find(&mut parent, nr + c);
+        comps.entry(root).or_default().1.push(c);
+    }
+    let mut out = Vec::new();
+    for (crows, ccols) in comps.values() {
+        if crows.is_empty() || ccols.is_empty() {
+            continue;
+        }
+        let mut local = vec![usize::MAX; cols.len()];
+        for (k, &c) in ccols.iter().enumerate() {
+            local[c] = k;
+        }
+        let (h, w) = (crows.len(), ccols.len());
+        let pairs = if h * w <= dense_cells {
+            let mut sub = vec![None; h * w];
+            for (i, &r) in crows.iter().enumerate() {
+                for &(b, d) in &adj[rows[r]] {
+                    let c = col_slot[b as usize];
+                    if c != usize::MAX {
+                        sub[i * w + local[c]] = Some(d);
+                    }
+                }
+            }
+            *steps = steps.saturating_sub((h * w) as u64);
+            assign_partial(&sub, h, w)
+        } else {
+            let mut edges = Vec::new();
+            for (i, &r) in crows.iter().enumerate() {
+                for &(b, d) in &adj[rows[r]] {
+                    let c = col_slot[b as usize];
+                    if c != usize::MAX {
+                        edges.push((i, local[c], d));
+                    }
+                }
+            }
+            let before = *steps;
+            let a = sunlit_core::assign_sparse(h, w, &edges, before).map_err(|e| match e {
+                sunlit_core::CoreError::Limit(l) => EvalError::Limit(l),
+                other => EvalError::Spec {
+                    field: "assignment",
+                    reason: other.to_string(),
+                },
+            })?;
+            // the sparse solver counts its own steps; charge the edges as a lower bound of them
+            *steps = before.saturating_sub(edges.len() as u64);
+            a.into_iter()
+                .enumerate()
+                .filter_map(|(i, c)| c.map(|c| (i, c)))
+                .collect()
+        };
+        out.extend(
+            pairs
+                .into_iter()
+                .map(|(i, k)| (rows[crows[i]], cols[ccols[k]])),
+        );
+    }
+    out.sort_unstable();
+    Ok(out)
+}
+
+/// The candidate pairs of one frame: for each object box, the hypotheses within `max_dist = 1 − IoU`
+/// (ascending hypothesis index, with the distance).
+fn gated_pairs(
+    o: &[BBox],
+    h: &[BBox],
+    max_dist: f64,
+    max_pairs: u64,
+) -> Result<Vec<Vec<(u32, f64)>>, EvalError> {
+    let keep = |a: &BBox, b: &BBox| {
+        let d = 1.0 - a.iou(b);
+        (!(d > max_dist || d.is_nan())).then_some(d)
+    };
+    if max_dist >= 1.0 {
+        // a threshold of 0 lets boxes that do not overlap pair: every pair is a candidate
+        let n = (o.len() as u64).saturating_mul(h.len() as u64);
+        if n > max_pairs {
+            return Err(EvalError::Limit(sunlit_core::LimitExceeded {
+                limit: Limit::AssignmentSteps,
+                amount: n,
+                max: max_pairs,
+            }));
+        }
+        return Ok(o
+            .iter()
+            .map(|a| {
+                h.iter()
+                    .enumerate()
+                    .filter_map(|(j, b)| keep(a, b).map(|d| (j as u32, d)))
+                    .collect()
+            })
+            .collect());
+    }
+    let near = crate::overlap::overlapping(o, h, max_pairs).map_err(EvalError::Limit)?;
+    Ok(near
+        .into_iter()
+        .zip(o)
+        .map(|(js, a)| {
+            js.into_iter()
+                .filter_map(|j| keep(a, &h[j as usize]).map(|d| (j, d)))
+                .collect()
+        })
+        .collect())
+}
+
+/// The most candidate pairs one frame may hold: linear in its boxes (a crowd box overlaps tens of others), and
+/// never more than the frame's assignment steps.
+pub(crate) fn max_pairs(boxes: usize, limits: &Limits) -> u64 {
+    ((boxes as u64).saturating_mul(1024) + (1 << 20)).min(limits.max_assignment_steps)
+}
+
+/// [`evaluate_tracks`] within `limits`: each frame's matching may take at most `limits.max_assignment_steps`
+/// (a frame whose boxes all overlap one another is an error naming the frame, not a hang).
+pub fn evaluate_tracks_with(
+    gt: &[TrackBox],
+    hyp: &[TrackBox],
+    iou_threshold: f64,
+    limits: &Limits,
+) -> Result<MotMetrics, EvalError> {
     let max_dist = 1.0 - iou_threshold;
     let mut frames: BTreeMap<u64, (Vec<usize>, Vec<usize>)> = BTreeMap::new();
     for (i, b) in gt.iter().enumerate() {
@@ -105,20 +279,24 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
     let mut dist_sum = 0.0f64;
     let mut fragmentations = 0usize;
 
-    let mut dist: Vec<Option<f64>> = Vec::new();
-    for (oi, hi) in frames.values() {
+    for (&frame_no, (oi, hi)) in &frames {
+        let at_frame = |e: EvalError| match e {
+            EvalError::Limit(l) => EvalError::FrameLimit {
+                frame: frame_no,
+                source: l,
+            },
+            other => other,
+        };
         let (no, nh) = (oi.len(), hi.len());
-        dist.clear();
-        for &i in oi {
-            for &j in hi {
-                let d = 1.0 - gt[i].bbox.iou(&hyp[j].bbox);
-                dist.push(if d > max_dist || d.is_nan() {
-                    None
-                } else {
-                    Some(d)
-                });
-            }
-        }
+        let ob: Vec<BBox> = oi.iter().map(|&i| gt[i].bbox).collect();
+        let hb: Vec<BBox> = hi.iter().map(|&j| hyp[j].bbox).collect();
+        let adj = gated_pairs(&ob, &hb, max_dist, max_pairs(no + nh, limits)).map_err(at_frame)?;
+        let dist = |a: usize, b: usize| -> Option<f64> {
+            adj[a]
+                .binary_search_by_key(&(b as u32), |e| e.0)
+                .ok()
+                .map(|k| adj[a][k].1)
+        };
         // Frames counted once per id even if an id repeats inside a frame (motmetrics counts unique frames).
         let mut seen_o: Vec<u64> = oi.iter().map(|&i| gt[i].id).collect();
         seen_o.sort_unstable();
@@ -133,26 +311,33 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
             *hyp_frames.entry(h).or_default() += 1;
         }
         for (a, &i) in oi.iter().enumerate() {
-            for (b, &j) in hi.iter().enumerate() {
-                if dist[a * nh + b].is_some() {
-                    *pair_hits.entry((gt[i].id, hyp[j].id)).or_default() += 1;
-                }
+            for &(b, _) in &adj[a] {
+                *pair_hits
+                    .entry((gt[i].id, hyp[hi[b as usize]].id))
+                    .or_default() += 1;
             }
         }
 
         let mut o_done = vec![false; no];
         let mut h_done = vec![false; nh];
         if no > 0 && nh > 0 {
-            // 1. carry established pairs forward
+            // 1. carry established pairs forward: the first hypothesis box of the previous id still unused
+            let mut by_id: HashMap<u64, Vec<usize>> = HashMap::new();
+            for (b, &j) in hi.iter().enumerate() {
+                by_id.entry(hyp[j].id).or_default().push(b);
+            }
             for a in 0..no {
                 let o = gt[oi[a]].id;
                 let Some(&hprev) = last_hyp.get(&o) else {
                     continue;
                 };
-                let Some(b) = (0..nh).find(|&b| !h_done[b] && hyp[hi[b]].id == hprev) else {
+                let Some(b) = by_id
+                    .get(&hprev)
+                    .and_then(|v| v.iter().copied().find(|&b| !h_done[b]))
+                else {
                     continue;
                 };
-                if let Some(d) = dist[a * nh + b] {
+                if let Some(d) = dist(a, b) {
                     o_done[a] = true;
                     h_done[b] = true;
                     matches += 1;
@@ -163,14 +348,11 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
             let rows: Vec<usize> = (0..no).filter(|&a| !o_done[a]).collect();
             let cols: Vec<usize> = (0..nh).filter(|&b| !h_done[b]).collect();
             if !rows.is_empty() && !cols.is_empty() {
-                let sub: Vec<Option<f64>> = rows
-                    .iter()
-                    .flat_map(|&a| cols.iter().map(move |&b| (a, b)))
-                    .map(|(a, b)| dist[a * nh + b])
-                    .collect();
-                for (r, c) in assign_partial(&sub, rows.len(), cols.len()) {
-                    let (a, b) = (rows[r], cols[c]);
-                    let Some(d) = dist[a * nh + b] else { continue };
+                let mut steps = limits.max_assignment_steps;
+                for (a, b) in assign_components(&rows, &cols, &adj, nh, &mut steps, DENSE_CELLS)
+                    .map_err(at_frame)?
+                {
+                    let Some(d) = dist(a, b) else { continue };
                     let (o, h) = (gt[oi[a]].id, hyp[hi[b]].id);
                     if last_hyp.get(&o).is_some_and(|&p| p != h) {
                         switches += 1;
@@ -218,7 +400,7 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
         }
     }
 
-    let tp_sum = identity_true_positives(&pair_hits);
+    let tp_sum = identity_true_positives(&pair_hits, limits, DENSE_CELLS)?;
     let num_unique_objects = obj_frames.len();
     let sum_oc: usize = obj_frames.values().sum();
     let sum_hc: usize = hyp_frames.values().sum();
@@ -229,7 +411,7 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
     let idtp = num_objects.saturating_sub(idfn);
     let num_detections = matches + switches;
 
-    MotMetrics {
+    Ok(MotMetrics {
         mota: 1.0 - ratio((misses + switches + fps) as f64, num_objects as f64),
         motp: ratio(dist_sum, num_detections as f64),
         idf1: ratio(2.0 * idtp as f64, (num_objects + num_predictions) as f64),
@@ -253,13 +435,17 @@ pub fn evaluate_tracks(gt: &[TrackBox], hyp: &[TrackBox], iou_threshold: f64) ->
         idtp,
         idfp,
         idfn,
-    }
+    })
 }
 
 /// The global identity assignment: the largest Σ `pair_hits` over one-to-one pairings of object and hypothesis ids.
 /// Solved per connected component of the "ever overlapped" graph (ids that never overlap cannot gain from being
 /// paired), so thousands of fragmented track ids stay cheap.
-fn identity_true_positives(pair_hits: &HashMap<(u64, u64), usize>) -> usize {
+fn identity_true_positives(
+    pair_hits: &HashMap<(u64, u64), usize>,
+    limits: &Limits,
+    dense_cells: usize,
+) -> Result<usize, EvalError> {
     // union–find over object ids (even slots) and hypothesis ids (odd slots)
     let mut slot: HashMap<(bool, u64), usize> = HashMap::new();
     let mut parent: Vec<usize> = Vec::new();
@@ -304,16 +490,135 @@ fn identity_true_positives(pair_hits: &HashMap<(u64, u64), usize>) -> usize {
             total += comp.iter().map(|e| e.2).max().unwrap_or(0);
             continue;
         }
-        let mut cost = vec![0.0f64; rows.len() * cols.len()];
-        for &(a, b, n) in &comp {
-            if let (Ok(r), Ok(c)) = (rows.binary_search(&a), cols.binary_search(&b)) {
-                cost[r * cols.len() + c] = -(n as f64);
+        if rows.len() * cols.len() <= dense_cells {
+            let mut cost = vec![0.0f64; rows.len() * cols.len()];
+            for &(a, b, n) in &comp {
+                if let (Ok(r), Ok(c)) = (rows.binary_search(&a), cols.binary_search(&b)) {
+                    cost[r * cols.len() + c] = -(n as f64);
+                }
+            }
+            total += assign(&cost, rows.len(), cols.len())
+                .iter()
+                .map(|&(r, c)| (-cost[r * cols.len() + c]) as usize)
+                .sum::<usize>();
+            continue;
+        }
+        // A large component, sparsely: maximum weight is the cheapest full assignment when every row may also
+        // take a private column of its own at the price of leaving it unpaired (costs shifted to be ≥ 0).
+        // The smaller side gets the private columns, so few of its searches end unpaired.
+        let top = comp.iter().map(|e| e.2).max().unwrap_or(0) as f64;
+        let flip = rows.len() > cols.len();
+        let (side, other) = if flip { (&cols, &rows) } else { (&rows, &cols) };
+        let mut edges: Vec<(usize, usize, f64)> = comp
+            .iter()
+            .filter_map(|&(a, b, n)| {
+                let (a, b) = if flip { (b, a) } else { (a, b) };
+                let (r, c) = (side.binary_search(&a).ok()?, other.binary_search(&b).ok()?);
+                Some((r, c, top - n as f64))
+            })
+            .collect();
+        let nc = other.len();
+        edges.extend((0..side.len()).map(|r| (r, nc + r, top)));
+        let a = sunlit_core::assign_sparse(
+            side.len(),
+            nc + side.len(),
+            &edges,
+            limits.max_assignment_steps,
+        )
+        .map_err(|e| match e {
+            sunlit_core::CoreError::Limit(l) => EvalError::Limit(l),
+            other => EvalError::Spec {
+                field: "identity assignment",
+                reason: other.to_string(),
+            },
+        })?;
+        for (r, c) in a.into_iter().enumerate() {
+            if let Some(c) = c.filter(|&c| c < nc) {
+                let (ra, cb) = if flip {
+                    (other[c], side[r])
+                } else {
+                    (side[r], other[c])
+                };
+                if let Ok(k) = comp.binary_search_by(|e| (e.0, e.1).cmp(&(ra, cb))) {
+                    total += comp[k].2;
+                }
             }
         }
-        total += assign(&cost, rows.len(), cols.len())
-            .iter()
-            .map(|&(r, c)| (-cost[r * cols.len() + c]) as usize)
-            .sum::<usize>();
     }
-    total
+    Ok(total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The sparse path (large clusters) finds what the dense solver finds on the whole frame: the same number
+    /// of pairs and the same total distance, for frames of one big cluster.
+    #[test]
+    fn sparse_clusters_match_the_dense_solution() {
+        for seed in 1..6u64 {
+            let mut r = Rng(seed * 7919);
+            let n = 300;
+            let o: Vec<BBox> = (0..n)
+                .map(|_| BBox::new(r.unit() * 400.0, r.unit() * 200.0, 40.0, 100.0))
+                .collect();
+            let h: Vec<BBox> = (0..n - 40)
+                .map(|_| BBox::new(r.unit() * 400.0, r.unit() * 200.0, 40.0, 100.0))
+                .collect();
+            let adj = gated_pairs(&o, &h, 0.5, u64::MAX).unwrap();
+            let rows: Vec<usize> = (0..o.len()).collect();
+            let cols: Vec<usize> = (0..h.len()).collect();
+            let cost = |p: &[(usize, usize)]| -> f64 {
+                p.iter()
+                    .map(|&(a, b)| {
+                        adj[a][adj[a].binary_search_by_key(&(b as u32), |e| e.0).unwrap()].1
+                    })
+                    .sum()
+            };
+            let mut steps = u64::MAX;
+            let sparse = assign_components(&rows, &cols, &adj, h.len(), &mut steps, 0).unwrap();
+            let dense =
+                assign_components(&rows, &cols, &adj, h.len(), &mut steps, usize::MAX).unwrap();
+            // one frame-wide dense matrix, as before clusters were split
+            let mut full = vec![None; o.len() * h.len()];
+            for (a, v) in adj.iter().enumerate() {
+                for &(b, d) in v {
+                    full[a * h.len() + b as usize] = Some(d);
+                }
+            }
+            let whole = assign_partial(&full, o.len(), h.len());
+            assert!(sparse.len() > 100, "{}", sparse.len());
+            assert_eq!(sparse.len(), whole.len());
+            assert_eq!(dense.len(), whole.len());
+            assert!((cost(&sparse) - cost(&whole)).abs() < 1e-9);
+            assert!((cost(&dense) - cost(&whole)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn sparse_identity_assignment_matches_the_dense_one() {
+        for seed in 1..6u64 {
+            let mut r = Rng(seed * 104_729);
+            let mut hits: HashMap<(u64, u64), usize> = HashMap::new();
+            for _ in 0..900 {
+                let o = (r.unit() * 80.0) as u64;
+                let h = (r.unit() * 60.0) as u64;
+                *hits.entry((o, h)).or_default() += 1 + (r.unit() * 3.0) as usize;
+            }
+            let sparse = identity_true_positives(&hits, &Limits::NONE, 0).unwrap();
+            let dense = identity_true_positives(&hits, &Limits::NONE, usize::MAX).unwrap();
+            assert!(sparse > 60);
+            assert_eq!(sparse, dense);
+        }
+    }
 }

@@ -364,3 +364,75 @@ fn fuzz_parsers_on_mutated_samples() {
     }
     *CUR.lock().unwrap() = None;
 }
+
+#[test]
+fn a_misspelt_key_in_sunlit_gt_is_an_error_not_an_empty_frame() {
+    let e = parse_ground_truth(r#"{"frame":1,"boxez":[{"box":[0,0,10,20]}]}"#).unwrap_err();
+    assert_eq!(e.line(), Some(1));
+    assert!(e.to_string().contains("boxez"), "{e}");
+    let e = parse_ground_truth(r#"{"frame":1,"boxes":[{"box":[0,0,10,20],"visibel":false}]}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("visibel"), "{e}");
+    // the right keys still read
+    let gt =
+        parse_ground_truth(r#"{"frame":1,"boxes":[{"box":[0,0,10,20],"visible":false}]}"#).unwrap();
+    assert!(gt.frames[0].boxes[0].ignore);
+}
+
+#[test]
+fn absurd_boxes_are_errors_naming_the_line() {
+    for text in [
+        "1,1,0,0,1e308,10\n",
+        "1,1,-2e6,0,10,10\n",
+        "1,1,0,0,10,10\n2,1,0,3e6,10,10\n",
+    ] {
+        let e = parse_ground_truth(text).unwrap_err();
+        assert!(e.to_string().contains("beyond"), "{text}: {e}");
+        let e2 = parse_predictions(text).unwrap_err();
+        assert_eq!(e.line(), e2.line());
+    }
+    let e =
+        parse_predictions(r#"{"image":"a.png","detections":[{"box":[0,0,1e300,5],"score":1}]}"#)
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("line 1") && e.contains("beyond"), "{e}");
+}
+
+#[test]
+fn empty_files_are_an_error_for_ground_truth_and_a_warning_for_predictions() {
+    for text in ["", "\n\n", "# only a comment\n"] {
+        let e = parse_ground_truth(text).unwrap_err().to_string();
+        assert!(e.contains("no ground-truth frames"), "{e}");
+        let p = parse_predictions(text).unwrap();
+        assert!(p.frames.is_empty());
+        assert_eq!(p.warnings.len(), 1);
+        assert!(
+            p.warnings[0].message.contains("no predictions"),
+            "{:?}",
+            p.warnings
+        );
+    }
+}
+
+#[test]
+fn boxes_per_frame_are_limited() {
+    use sunlit_core::Limits;
+    use sunlit_eval::annotations::{parse_ground_truth_with, parse_predictions_with};
+    let l = Limits {
+        max_boxes_per_frame: 3,
+        ..Limits::DEFAULT
+    };
+    let text: String = (0..4).map(|k| format!("2,{k},0,0,10,20\n")).collect();
+    let e = parse_ground_truth_with(&text, &l).unwrap_err();
+    assert_eq!(e.line(), Some(1));
+    assert!(e.to_string().contains("4 boxes in one frame"), "{e}");
+    assert!(parse_predictions_with(&text, &l).is_err());
+    let ok: String = (0..3).map(|k| format!("2,{k},0,0,10,20\n")).collect();
+    assert_eq!(
+        parse_ground_truth_with(&ok, &l).unwrap().frames[1]
+            .boxes
+            .len(),
+        3
+    );
+}

@@ -23,12 +23,16 @@ fn parse<T>(path: &Path, f: impl FnOnce(&str) -> std::result::Result<T, EvalErro
 
 /// Ground truth in any supported format: MOTChallenge `gt.txt`, CVML XML, Sunlit GT JSON lines.
 pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
-    parse(path, annotations::parse_ground_truth)
+    parse(path, |t| {
+        annotations::parse_ground_truth_with(t, &crate::limits())
+    })
 }
 
 /// Predictions in any supported format: `sunlit detect` / `sunlit run` JSON lines, MOT results, `tracks.txt`.
 pub fn read_predictions(path: &Path) -> Result<Predictions> {
-    parse(path, annotations::parse_predictions)
+    parse(path, |t| {
+        annotations::parse_predictions_with(t, &crate::limits())
+    })
 }
 
 /// A conditions file: `first[-last] condition [illuminance_lux]` per line.
@@ -60,6 +64,16 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("none.txt"));
+        // an empty ground-truth file is its own error, not the prediction file's
+        std::fs::write(&p, "").unwrap();
+        let e = read_ground_truth(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("gt.txt") && e.contains("no ground-truth frames"),
+            "{e}"
+        );
+        assert!(read_predictions(&p).unwrap().warnings[0]
+            .message
+            .contains("no predictions"));
         std::fs::write(&p, "1-10 dark 2.5\n").unwrap();
         assert_eq!(read_conditions(&p).unwrap()[0].last, 10);
         std::fs::remove_dir_all(&dir).unwrap();

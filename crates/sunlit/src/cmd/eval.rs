@@ -117,6 +117,12 @@ fn load_sets(args: &Args, gt: &GroundTruth) -> anyhow::Result<Vec<PredictionSet>
     }
     for (p, set) in &sets {
         check_frames(gt, set).with_context(|| format!("{}", p.display()))?;
+        if set.predictions.frames.is_empty() {
+            eprintln!(
+                "warning: {}: no predictions in the file (empty?): every frame is scored as nothing detected",
+                p.display()
+            );
+        }
     }
     let mut sets: Vec<PredictionSet> = sets.into_iter().map(|(_, s)| s).collect();
     // labels name table columns and plot series: keep them distinct
