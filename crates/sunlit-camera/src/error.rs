@@ -67,6 +67,17 @@ impl CameraError {
         }
     }
 
+    /// Prefixes the field of an [`CameraError::InvalidParameter`] with `prefix.` (`camera` + `fx` → `camera.fx`).
+    pub(crate) fn under_dot(self, prefix: &str) -> Self {
+        match self {
+            Self::InvalidParameter { field, reason } => Self::InvalidParameter {
+                field: format!("{prefix}.{field}"),
+                reason,
+            },
+            other => other,
+        }
+    }
+
     /// Prefixes the field of an [`CameraError::InvalidParameter`] / [`CameraError::MissingField`] with `prefix`
     /// (`"cameraMatrix"` + `"fx"` → `"cameraMatrix (fx)"`).
     pub(crate) fn under(self, prefix: &str) -> Self {

@@ -30,7 +30,7 @@ mod transform;
 mod undistort;
 
 pub use error::CameraError;
-pub use model::{newton_2d, CameraModel, Distortion, Intrinsics, RgbdCalibration};
+pub use model::{newton_2d, plausible, CameraModel, Distortion, Intrinsics, RgbdCalibration};
 pub use transform::RigidTransform;
 pub use undistort::UndistortMap;
 

@@ -235,6 +235,142 @@ pub struct RgbdCalibration {
     pub depth_shift_mm: f64,
 }
 
+/// What a real camera can be: the bounds [`CameraModel::check_plausible`] and [`RgbdCalibration::validate`]
+/// apply to parsed calibrations. Finite but absurd values (a focal length of 1e308 or 1e-308, a principal point
+/// a million pixels away, cameras 100 m apart) otherwise run to "0 pixels with depth" without a word.
+pub mod plausible {
+    /// Focal length per pixel of the larger image side: 0.05 is a 169° field of view, 1000 is 0.06°.
+    pub const FOCAL_PER_SIDE: (f64, f64) = (0.05, 1000.0);
+    /// The principal point may lie at most this share of the image outside it (a cropped or shifted sensor).
+    pub const PRINCIPAL_OUTSIDE: f64 = 0.5;
+    /// Largest |k1|, |k2|, |k3| (strong real lenses stay below 10).
+    pub const MAX_RADIAL: f64 = 1000.0;
+    /// Largest |p1|, |p2|.
+    pub const MAX_TANGENTIAL: f64 = 1.0;
+    /// Largest distance between the two cameras of a rig, metres.
+    pub const MAX_BASELINE_M: f64 = 10.0;
+    /// Largest |depth shift|, millimetres.
+    pub const MAX_DEPTH_SHIFT_MM: f64 = 1000.0;
+}
+
+impl CameraModel {
+    /// Fails unless the intrinsics and distortion could belong to a real camera ([`plausible`]); the error
+    /// names the field (`fx`, `cx`, `k1`, ...).
+    pub fn check_plausible(&self) -> Result<()> {
+        let k = &self.intrinsics;
+        Intrinsics::new(k.width, k.height, k.fx, k.fy, k.cx, k.cy)?;
+        let side = k.width.max(k.height) as f64;
+        let (lo, hi) = plausible::FOCAL_PER_SIDE;
+        for (name, f) in [("fx", k.fx), ("fy", k.fy)] {
+            if !(lo * side..=hi * side).contains(&f) {
+                return Err(invalid(
+                    name,
+                    format!(
+                        "focal length {} px is not between {} and {} px for a {}x{} image",
+                        num(f),
+                        num(lo * side),
+                        num(hi * side),
+                        k.width,
+                        k.height
+                    ),
+                ));
+            }
+        }
+        let m = plausible::PRINCIPAL_OUTSIDE;
+        for (name, c, n) in [("cx", k.cx, k.width as f64), ("cy", k.cy, k.height as f64)] {
+            if !(-m * n..=(1.0 + m) * n).contains(&c) {
+                return Err(invalid(
+                    name,
+                    format!(
+                        "principal point {} lies far outside the {}x{} image: the calibration is for another image size (use images of that size or scale the calibration explicitly)",
+                        num(c), k.width, k.height
+                    ),
+                ));
+            }
+        }
+        let d = &self.distortion;
+        for (name, v, max) in [
+            ("k1", d.k1, plausible::MAX_RADIAL),
+            ("k2", d.k2, plausible::MAX_RADIAL),
+            ("k3", d.k3, plausible::MAX_RADIAL),
+            ("p1", d.p1, plausible::MAX_TANGENTIAL),
+            ("p2", d.p2, plausible::MAX_TANGENTIAL),
+        ] {
+            if !(v.abs() <= max) {
+                return Err(invalid(
+                    name,
+                    format!("distortion coefficient {} is beyond ±{max}", num(v)),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RgbdCalibration {
+    /// Checks every field: the constructors' rules (its fields are public, so they may not have gone through
+    /// them) and [`plausible`] values. Fields are named `color.fx`, `color_from_depth.translation`,
+    /// `depth_shift_mm`, ...
+    pub fn validate(&self) -> Result<()> {
+        for (name, cam) in [("color", &self.color), ("depth", &self.depth)] {
+            cam.check_plausible().map_err(|e| match e {
+                CameraError::InvalidParameter { field, reason } => CameraError::InvalidParameter {
+                    field: format!("{name}.{field}"),
+                    reason,
+                },
+                other => other,
+            })?;
+        }
+        let t = &self.color_from_depth;
+        RigidTransform::new(*t.rotation(), *t.translation(), "color_from_depth")?;
+        check_baseline(t.translation(), "color_from_depth.translation")?;
+        check_depth_shift(self.depth_shift_mm, "depth_shift_mm")
+    }
+}
+
+/// Fails unless `t` (metres) is within [`plausible::MAX_BASELINE_M`].
+pub(crate) fn check_baseline(t: &[f64; 3], field: &str) -> Result<()> {
+    let n = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    if !(n <= plausible::MAX_BASELINE_M) {
+        return Err(invalid(
+            field,
+            format!(
+                "[{}, {}, {}] puts the cameras {} m apart (more than {} m: not metres?)",
+                num(t[0]),
+                num(t[1]),
+                num(t[2]),
+                num(n),
+                plausible::MAX_BASELINE_M
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Fails unless `v` (mm) is finite and within [`plausible::MAX_DEPTH_SHIFT_MM`].
+pub(crate) fn check_depth_shift(v: f64, field: &str) -> Result<()> {
+    if !(v.abs() <= plausible::MAX_DEPTH_SHIFT_MM) {
+        return Err(invalid(
+            field,
+            format!(
+                "must be finite and within ±{} mm, got {}",
+                plausible::MAX_DEPTH_SHIFT_MM,
+                num(v)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A number for messages: plain when moderate, in exponent form when huge or tiny (1e308 is not 309 digits).
+pub(crate) fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Solves `f(x, y) = target` by damped Newton steps from `target` (each step halved until the residual shrinks,
 /// which keeps it from jumping to another branch of a strong lens), for at most `iterations` steps or until the
 /// squared residual is at most `tol_sq`. Returns the point and its squared residual (check it: a singular or

@@ -396,3 +396,104 @@ fn azure_kinect_json() {
         "calibration.json",
     );
 }
+
+#[test]
+fn azure_rational_6kt_is_refused_not_read_as_brown_conrady() {
+    let p = |t: &str| azure::parse_azure_kinect(t, (1280, 720), (640, 576));
+    let e = expect_err(
+        "Rational6KT",
+        p(&AZURE.replacen("BrownConrady", "Rational6KT", 1)),
+        "calibration.json: CalibrationInformation.Cameras[0].Intrinsics.ModelType",
+    );
+    assert!(e.to_string().contains("Rational6KT"), "{e}");
+}
+
+/// Finite but absurd values in every format: an error naming the file role and the field, never "0 pixels with
+/// depth" later.
+#[test]
+fn absurd_finite_values_are_refused_in_every_format() {
+    let r = rig();
+    let mut bad = Vec::new();
+    for (what, f) in [
+        ("fx 1e308", (|c: &mut RgbdCalibration| c.color.intrinsics.fx = 1e308) as fn(&mut RgbdCalibration)),
+        ("fx 1e-308", |c| c.color.intrinsics.fx = 1e-308),
+        ("cx 1e6", |c| c.depth.intrinsics.cx = 1e6),
+        ("cx -1e6", |c| c.depth.intrinsics.cx = -1e6),
+        ("k1 1e300", |c| c.color.distortion.k1 = 1e300),
+        ("p2 5", |c| c.depth.distortion.p2 = 5.0),
+        ("translation 100 m", |c| {
+            c.color_from_depth = RigidTransform::from_translation([100.0, 0.0, 0.0])
+        }),
+        ("translation 1e300", |c| {
+            c.color_from_depth = RigidTransform::from_translation([0.0, 1e300, 0.0])
+        }),
+        ("depth shift 1e30", |c| c.depth_shift_mm = 1e30),
+    ] {
+        let mut c = r;
+        f(&mut c);
+        bad.push((what, c));
+    }
+    for (what, c) in &bad {
+        assert!(c.validate().is_err(), "{what}");
+        // Sunlit TOML names the field
+        let e = sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(c)).expect_err(what);
+        let want = match *what {
+            "fx 1e308" | "fx 1e-308" => "color.fx",
+            "cx 1e6" | "cx -1e6" => "depth.cx",
+            "k1 1e300" => "color.k1",
+            "p2 5" => "depth.p2",
+            "depth shift 1e30" => "depth_shift_mm",
+            _ => "color_from_depth.translation_m",
+        };
+        assert_eq!(located(&e), want, "{what}: {e}");
+        // iai_kinect2 names the file and the key
+        let (file, text) = match *what {
+            "fx 1e308" | "fx 1e-308" | "k1 1e300" => {
+                ("calib_color.yaml", iai::write_calib_camera(&c.color))
+            }
+            "cx 1e6" | "cx -1e6" | "p2 5" => ("calib_ir.yaml", iai::write_calib_camera(&c.depth)),
+            "depth shift 1e30" => ("calib_depth.yaml", iai::write_calib_depth(c.depth_shift_mm)),
+            _ => ("calib_pose.yaml", iai::write_calib_pose(&c.color_from_depth)),
+        };
+        let e = match file {
+            "calib_color.yaml" => iai::parse_calib_camera(&text, file, (1920, 1080)).map(|_| ()),
+            "calib_ir.yaml" => iai::parse_calib_camera(&text, file, (512, 424)).map(|_| ()),
+            "calib_depth.yaml" => iai::parse_calib_depth(&text).map(|_| ()),
+            _ => iai::parse_calib_pose(&text).map(|_| ()),
+        }
+        .expect_err(what);
+        assert!(e.to_string().contains(file), "{what}: {e}");
+    }
+    // ROS CameraInfo
+    let mut cam = r.color;
+    cam.intrinsics.fx = 1e308;
+    let e = ros::parse_camera_info(&ros::write_camera_info(&cam, "c")).unwrap_err();
+    assert!(located(&e).ends_with("camera_matrix (fx)"), "{e}");
+    assert!(e.to_string().contains("1e308 px"), "{e}");
+    cam = r.color;
+    cam.distortion.k1 = 1e300;
+    let e = ros::parse_camera_info(&ros::write_camera_info(&cam, "c")).unwrap_err();
+    assert!(located(&e).ends_with("distortion_coefficients (k1)"), "{e}");
+    // the real values stay accepted
+    assert!(r.validate().is_ok());
+}
+
+#[test]
+fn iai_files_applied_to_images_of_another_size_are_refused() {
+    let r = rig();
+    let color = iai::write_calib_camera(&r.color);
+    let ir = iai::write_calib_camera(&r.depth);
+    let pose = iai::write_calib_pose(&r.color_from_depth);
+    // a 1920x1080 calibration on 320x180 (cx = 959.75 lies outside) and on 1280x720 (inside, but off-centre)
+    for size in [(320, 180), (1280, 720)] {
+        let e = iai::parse_kinect2_sized(&color, &ir, &pose, None, size, (512, 424)).unwrap_err();
+        let t = e.to_string();
+        assert!(t.contains("calib_color.yaml") && t.contains("another"), "{size:?}: {t}");
+    }
+    assert!(iai::parse_kinect2_sized(&color, &ir, &pose, None, (1920, 1080), (512, 424)).is_ok());
+    // a calibration made at another size, applied at that size, is fine
+    let mut half = r;
+    half.color.intrinsics = r.color.intrinsics.scaled_to(960, 540).unwrap();
+    let c2 = iai::write_calib_camera(&half.color);
+    assert!(iai::parse_kinect2_sized(&c2, &ir, &pose, None, (960, 540), (512, 424)).is_ok());
+}

@@ -72,6 +72,42 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
     }
 }
 
+/// [`load_calibration`] for images that are a resized copy of the calibrated ones: the calibration is read at
+/// its own size (iai_kinect2 files: the Kinect v2 sizes) and each camera scaled to the size in `hint` — asked for
+/// explicitly, because applying a calibration to images of another size is otherwise an error. The aspect ratio
+/// must agree within 1 % (scaling cannot turn 16:9 into 4:3).
+pub fn load_calibration_scaled(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
+    let iai = path.is_dir() && path.join("calib_color.yaml").exists();
+    let mut c = if iai {
+        load_calibration(path, SizeHint::default())?
+    } else {
+        load_calibration(path, hint)?
+    };
+    for (cam, size, what) in [
+        (&mut c.color, hint.color, "colour"),
+        (&mut c.depth, hint.depth, "depth"),
+    ] {
+        let Some((w, h)) = size else { continue };
+        let k = cam.intrinsics;
+        if (w, h) == (k.width, k.height) {
+            continue;
+        }
+        let (a0, a1) = (k.width as f64 / k.height as f64, w as f64 / h as f64);
+        if (a0 / a1 - 1.0).abs() > 0.01 {
+            return Err(IoError::Invalid {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "the {what} calibration is for {}x{} and cannot be scaled to {w}x{h} images (another aspect ratio)",
+                    k.width, k.height
+                ),
+            });
+        }
+        cam.intrinsics = k.scaled_to(w, h).map_err(camera_err(path))?;
+    }
+    c.validate().map_err(camera_err(path))?;
+    Ok(c)
+}
+
 fn load_iai(dir: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
     let p = |n: &str| -> PathBuf { dir.join(n) };
     let color = read(&p("calib_color.yaml"))?;
@@ -159,6 +195,44 @@ mod tests {
         )
         .unwrap();
         assert_eq!(c.color.width(), 1280);
+    }
+
+    #[test]
+    fn a_calibration_for_other_sizes_is_refused_unless_scaled_explicitly() {
+        let Some(root) = shared("data/kinect2-calib") else {
+            return;
+        };
+        let first = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|d| d.join("calib_color.yaml").exists())
+            .unwrap();
+        let small = SizeHint {
+            color: Some((320, 180)),
+            depth: Some((512, 424)),
+        };
+        let e = load_calibration(&first, small).unwrap_err().to_string();
+        assert!(
+            e.contains("calib_color.yaml") && e.contains("320x180") && e.contains("scale"),
+            "{e}"
+        );
+        let full = load_calibration(&first, SizeHint::default()).unwrap();
+        let c = load_calibration_scaled(&first, small).unwrap();
+        assert_eq!((c.color.width(), c.color.height()), (320, 180));
+        let s = 320.0 / 1920.0;
+        assert!((c.color.intrinsics.fx - full.color.intrinsics.fx * s).abs() < 1e-9);
+        assert_eq!(c.depth, full.depth);
+        let four_three = SizeHint {
+            color: Some((640, 480)),
+            depth: None,
+        };
+        let e = load_calibration_scaled(&first, four_three).unwrap_err().to_string();
+        assert!(e.contains("aspect ratio"), "{e}");
+        // a file that states its size is scaled from it
+        let dir = TempDir::new("calib-scale");
+        let t = dir.path().join("rig.toml");
+        write_calibration_toml(&t, &full).unwrap();
+        assert_eq!(load_calibration_scaled(&t, small).unwrap().color, c.color);
     }
 
     #[test]

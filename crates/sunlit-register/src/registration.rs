@@ -1,7 +1,7 @@
 //! Depth → colour registration with precomputed ray tables, z-buffer, patch rasterisation and upsampling.
 
 use rayon::prelude::*;
-use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{DepthMm, Gray8, Image, Ir16, Rgb8};
 
 use crate::error::option;
@@ -152,7 +152,7 @@ pub struct ColorOnDepth {
 /// written as `(u16)(z·1000 + 0.5)`.
 ///
 /// ```
-/// use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
+/// use sunlit_camera::{CameraModel, RgbdCalibration};
 /// use sunlit_core::{DepthMm, Image};
 /// use sunlit_register::{Registration, RegisterSpec, Upsample};
 ///
@@ -198,38 +198,9 @@ pub struct Registration {
 }
 
 /// Checks every field of a calibration (its fields are public, so they may not have gone through the validating
-/// constructors).
+/// constructors): the one set of rules, `RgbdCalibration::validate`.
 pub(crate) fn validate_calibration(calib: &RgbdCalibration) -> Result<()> {
-    for (name, cam) in [("color", &calib.color), ("depth", &calib.depth)] {
-        let k = &cam.intrinsics;
-        Intrinsics::new(k.width, k.height, k.fx, k.fy, k.cx, k.cy).map_err(|e| prefix(e, name))?;
-        Distortion::from_coeffs(&cam.distortion.coeffs(), &format!("{name}.distortion"))?;
-    }
-    let t = &calib.color_from_depth;
-    RigidTransform::new(*t.rotation(), *t.translation(), "color_from_depth")?;
-    if !calib.depth_shift_mm.is_finite() || calib.depth_shift_mm.abs() > 1000.0 {
-        return Err(sunlit_camera::CameraError::InvalidParameter {
-            field: "depth_shift_mm".into(),
-            reason: format!(
-                "must be finite and within ±1000 mm, got {}",
-                calib.depth_shift_mm
-            ),
-        }
-        .into());
-    }
-    Ok(())
-}
-
-fn prefix(e: sunlit_camera::CameraError, name: &str) -> sunlit_camera::CameraError {
-    match e {
-        sunlit_camera::CameraError::InvalidParameter { field, reason } => {
-            sunlit_camera::CameraError::InvalidParameter {
-                field: format!("{name}.{field}"),
-                reason,
-            }
-        }
-        other => other,
-    }
+    Ok(calib.validate()?)
 }
 
 /// Largest squared undistorted radius over the border of a camera's image.

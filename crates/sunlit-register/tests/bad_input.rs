@@ -52,7 +52,7 @@ fn degenerate_calibrations_are_rejected_naming_the_field() {
     c.color.distortion.k2 = f64::INFINITY;
     assert_eq!(
         field_of(&Registration::new(&c, RegisterSpec::default()).unwrap_err()),
-        "color.distortion"
+        "color.k2"
     );
     let mut c = small_rig();
     c.color_from_depth = RigidTransform::from_rodrigues([f64::NAN, 0.0, 0.0], [0.0; 3]);

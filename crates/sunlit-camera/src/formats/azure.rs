@@ -149,12 +149,14 @@ pub fn parse_azure_kinect(
         .color
         .this_from_depth
         .then(&raw.depth.this_from_depth.inverse());
-    Ok(RgbdCalibration {
+    let rig = RgbdCalibration {
         color: color.model,
         depth: depth.model,
         color_from_depth,
         depth_shift_mm: 0.0,
-    })
+    };
+    rig.validate().map_err(|e| e.in_role(ROLE))?;
+    Ok(rig)
 }
 
 /// `calibration.json` as stored, for callers that want the exact rational model or other modes.
@@ -217,14 +219,14 @@ fn camera(cam: &Value, path: &str) -> Result<AzureCamera> {
         .get("ModelType")
         .and_then(Value::as_str)
         .ok_or_else(|| missing(format!("{ip}.ModelType")))?;
-    if !matches!(
-        model,
-        "CALIBRATION_LensDistortionModelBrownConrady"
-            | "CALIBRATION_LensDistortionModelRational6KT"
-    ) {
+    // The SDK's Rational6KT (early internal devices only) distorts about a centre (codx, cody) with its own
+    // tangential terms: reading it as Brown–Conrady would be silently wrong.
+    if model != "CALIBRATION_LensDistortionModelBrownConrady" {
         return Err(invalid(
             format!("{ip}.ModelType"),
-            format!("unsupported lens model `{model}`"),
+            format!(
+                "unsupported lens model `{model}` (only CALIBRATION_LensDistortionModelBrownConrady, what production devices report)"
+            ),
         ));
     }
     let p = nums(intr, "ModelParameters", 14, &ip)?;

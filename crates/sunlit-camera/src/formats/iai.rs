@@ -57,15 +57,49 @@ pub fn parse_kinect2_sized(
     color_size: (usize, usize),
     ir_size: (usize, usize),
 ) -> Result<RgbdCalibration> {
+    let color = parse_calib_camera(color_yaml, "calib_color.yaml", color_size)?;
+    let depth = parse_calib_camera(ir_yaml, "calib_ir.yaml", ir_size)?;
+    for (cam, role, kinect) in [
+        (&color, "calib_color.yaml", KINECT2_COLOR_SIZE),
+        (&depth, "calib_ir.yaml", KINECT2_IR_SIZE),
+    ] {
+        check_centred(cam, kinect).map_err(|e| e.in_role(role))?;
+    }
     Ok(RgbdCalibration {
-        color: parse_calib_camera(color_yaml, "calib_color.yaml", color_size)?,
-        depth: parse_calib_camera(ir_yaml, "calib_ir.yaml", ir_size)?,
+        color,
+        depth,
         color_from_depth: parse_calib_pose(pose_yaml)?,
         depth_shift_mm: match depth_yaml {
             Some(t) => parse_calib_depth(t)?,
             None => 0.0,
         },
     })
+}
+
+/// How far (share of the image side) the principal point of an iai_kinect2 camera may lie from the image centre.
+/// Real lenses stay within a few percent; a calibration applied to images of another size lands far off.
+pub const MAX_CENTRE_OFFSET: f64 = 0.15;
+
+/// iai_kinect2 files carry no image size, so the size they are applied to is a claim: a principal point far from
+/// that image's centre says the files were made for another size (a 1920x1080 calibration on 320x180 images).
+fn check_centred(cam: &CameraModel, kinect: (usize, usize)) -> Result<()> {
+    let k = &cam.intrinsics;
+    let (dx, dy) = (
+        (k.cx - (k.width as f64 - 1.0) / 2.0).abs() / k.width as f64,
+        (k.cy - (k.height as f64 - 1.0) / 2.0).abs() / k.height as f64,
+    );
+    if dx > MAX_CENTRE_OFFSET || dy > MAX_CENTRE_OFFSET {
+        return Err(invalid(
+            "cameraMatrix",
+            format!(
+                "principal point ({}, {}) is far from the centre of the {}x{} images it is applied to: these files \
+                 carry no image size and were made for another one (a Kinect v2 camera is {}x{}); use images of \
+                 the calibrated size or scale the calibration explicitly",
+                k.cx, k.cy, k.width, k.height, kinect.0, kinect.1
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn root(text: &str, role: &'static str) -> Result<FsNode> {
@@ -96,7 +130,17 @@ pub fn parse_calib_camera(
         .map_err(|e| e.in_role(role))?;
     let distortion =
         distortion_from_mat(dist, "distortionCoefficients").map_err(|e| e.in_role(role))?;
-    Ok(CameraModel::new(intrinsics, distortion))
+    let cam = CameraModel::new(intrinsics, distortion);
+    cam.check_plausible().map_err(|e| {
+        let field = match &e {
+            CameraError::InvalidParameter { field, .. } if field.starts_with('k') || field.starts_with('p') => {
+                "distortionCoefficients"
+            }
+            _ => "cameraMatrix",
+        };
+        e.under(field).in_role(role)
+    })?;
+    Ok(cam)
 }
 
 /// A 3x3 camera matrix (zero skew, last row 0 0 1) at `size` → intrinsics; errors name `cameraMatrix`.
@@ -149,6 +193,7 @@ pub fn parse_calib_pose(text: &str) -> Result<RigidTransform> {
         .mat("translation")
         .and_then(|m| m.vector(3, "translation"))
         .map_err(|e| e.in_role(ROLE))?;
+    crate::model::check_baseline(&[t[0], t[1], t[2]], "translation").map_err(|e| e.in_role(ROLE))?;
     RigidTransform::new(rot, [t[0], t[1], t[2]], "rotation").map_err(|e| e.in_role(ROLE))
 }
 
@@ -157,9 +202,7 @@ pub fn parse_calib_depth(text: &str) -> Result<f64> {
     const ROLE: &str = "calib_depth.yaml";
     let r = root(text, ROLE)?;
     let v = r.f64("depthShift").map_err(|e| e.in_role(ROLE))?;
-    if !v.is_finite() {
-        return Err(invalid("depthShift", format!("must be finite, got {v}")).in_role(ROLE));
-    }
+    crate::model::check_depth_shift(v, "depthShift").map_err(|e| e.in_role(ROLE))?;
     Ok(v)
 }
 

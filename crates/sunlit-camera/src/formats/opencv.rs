@@ -480,6 +480,7 @@ impl Block {
 
     fn map(&mut self, indent: usize, depth: usize) -> Result<FsNode> {
         let mut entries = Vec::new();
+        let mut lines_of: std::collections::HashMap<String, usize> = Default::default();
         while let Some(l) = self.lines.get(self.pos) {
             if l.indent != indent {
                 break;
@@ -509,6 +510,14 @@ impl Block {
                 inline(v, line, depth)?
             };
             let node = apply_tag(tag, node, line, &key)?;
+            if let Some(first) = lines_of.get(&key) {
+                // OpenCV keeps one of them silently; which one a reader gets is not a guess to make
+                return Err(perr(
+                    line,
+                    format!("key `{key}` appears twice (first at line {first})"),
+                ));
+            }
+            lines_of.insert(key.clone(), line);
             entries.push((key, node));
         }
         self.check_dedent(indent)?;
@@ -571,14 +580,30 @@ fn to_mat(node: &FsNode) -> Result<FsMat> {
             ))
         }
     };
-    let channels: usize = {
-        let digits: String = dt.chars().take_while(char::is_ascii_digit).collect();
-        if digits.is_empty() {
-            1
-        } else {
-            digits
-                .parse()
-                .map_err(|_| invalid("dt", format!("bad type code `{dt}`")))?
+    let digits: String = dt.chars().take_while(char::is_ascii_digit).collect();
+    let channels: usize = if digits.is_empty() {
+        1
+    } else {
+        digits
+            .parse()
+            .ok()
+            .filter(|&c| (1..=512).contains(&c))
+            .ok_or_else(|| invalid("dt", format!("bad type code `{dt}`")))?
+    };
+    // the element type: integers must be integers in its range, floats within f32 for `f`
+    let (lo, hi, integer) = match &dt[digits.len()..] {
+        "u" => (0.0, 255.0, true),
+        "c" => (-128.0, 127.0, true),
+        "w" => (0.0, 65535.0, true),
+        "s" => (-32768.0, 32767.0, true),
+        "i" => (i32::MIN as f64, i32::MAX as f64, true),
+        "f" => (f32::MIN as f64, f32::MAX as f64, false),
+        "d" => (f64::MIN, f64::MAX, false),
+        other => {
+            return Err(invalid(
+                "dt",
+                format!("unknown element type `{other}` in `{dt}` (u, c, w, s, i, f or d)"),
+            ))
         }
     };
     let data = match node.get("data") {
@@ -593,6 +618,23 @@ fn to_mat(node: &FsNode) -> Result<FsMat> {
                 "{} values for {rows}x{cols} elements of type `{dt}` (needs {want})",
                 data.len()
             ),
+        ));
+    }
+    if let Some((k, v)) = data
+        .iter()
+        .enumerate()
+        // non-finite floats are left to the fields that read them (they say which value is not finite)
+        .find(|(_, v)| {
+            if integer {
+                v.fract() != 0.0 || !(lo..=hi).contains(*v)
+            } else {
+                v.is_finite() && !(lo..=hi).contains(*v)
+            }
+        })
+    {
+        return Err(invalid(
+            "data",
+            format!("value {k} ({v}) is not of the element type `{dt}`"),
         ));
     }
     Ok(FsMat {
@@ -1030,6 +1072,14 @@ impl<'a> Xml<'a> {
         } else if children.iter().all(|(k, _)| k == "_") {
             FsNode::Seq(children.into_iter().map(|(_, v)| v).collect())
         } else {
+            let mut seen = std::collections::HashSet::new();
+            if let Some((k, _)) = children.iter().find(|(k, _)| !seen.insert(k.as_str())) {
+                return Err(xerr(
+                    self.t,
+                    self.i,
+                    format!("`<{name}>` holds `<{k}>` twice"),
+                ));
+            }
             FsNode::Map(children)
         };
         if attrs
@@ -1325,7 +1375,49 @@ mod tests {
         let deep_block: String = (0..500)
             .map(|i| format!("{}- \n", " ".repeat(i * 2)))
             .collect();
-        assert!(parse_yaml(&deep_block).is_ok() || parse_yaml(&deep_block).is_err());
+        let e = parse_yaml(&deep_block).unwrap_err().to_string();
+        assert!(e.contains("nesting too deep"), "{e}");
+        // just under the guard, the same shape parses: 30 nested sequences around one empty item
+        let shallow: String = (0..30)
+            .map(|i| format!("{}- \n", " ".repeat(i * 2)))
+            .collect();
+        let mut n = parse_yaml(&shallow).unwrap();
+        let mut levels = 0;
+        while let FsNode::Seq(mut v) = n {
+            levels += 1;
+            n = v.pop().unwrap_or(FsNode::None);
+        }
+        assert_eq!(levels, 30);
+    }
+
+    #[test]
+    fn duplicate_keys_and_mistyped_matrices_are_errors() {
+        let t = "%YAML:1.0\nK: !!opencv-matrix\n   rows: 1\n   cols: 1\n   dt: d\n   data: [ 1. ]\nn: 3\nK: 4\n";
+        let e = parse_yaml(t).unwrap_err().to_string();
+        assert!(e.contains("line 8") && e.contains("`K` appears twice (first at line 2)"), "{e}");
+        let x = "<opencv_storage><K>1</K><K>2</K></opencv_storage>";
+        assert!(parse_xml(x).unwrap_err().to_string().contains("`<K>` twice"));
+        // sequences of `_` items repeat by design
+        assert!(parse_xml("<opencv_storage><s><_>1</_><_>2</_></s></opencv_storage>").is_ok());
+        let mat = |dt: &str, data: &str| {
+            parse_yaml(&format!(
+                "M: !!opencv-matrix\n   rows: 1\n   cols: 2\n   dt: {dt}\n   data: [ {data} ]\n"
+            ))
+        };
+        assert!(mat("u", "0, 255").is_ok());
+        assert!(mat("d", "0.5, 1e300").is_ok());
+        for (dt, data, what) in [
+            ("u", "0.5, 1", "element type `u`"),
+            ("u", "256, 1", "element type `u`"),
+            ("c", "-129, 1", "element type `c`"),
+            ("i", "1, 3e9", "element type `i`"),
+            ("f", "1, 1e300", "element type `f`"),
+            ("q", "1, 2", "unknown element type"),
+            ("0d", "1, 2", "bad type code"),
+        ] {
+            let e = mat(dt, data).unwrap_err().to_string();
+            assert!(e.contains(what) && e.contains("line 1"), "{dt} {data}: {e}");
+        }
     }
 
     #[test]
@@ -1380,7 +1472,7 @@ mod tests {
         let m = FsNode::Mat(FsMat {
             rows: 1,
             cols: 2,
-            dt: "3".into(),
+            dt: "3u".into(),
             data: vec![1.0; 6],
         });
         for root in [

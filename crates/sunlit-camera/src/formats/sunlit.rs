@@ -237,12 +237,20 @@ pub fn parse_rgbd_toml(text: &str) -> Result<RgbdCalibration> {
         None => 0.0,
         Some(v) => real(v, "depth_shift_mm")?,
     };
-    Ok(RgbdCalibration {
+    let rig = RgbdCalibration {
         color: camera(table(&t, "color", "")?, "color")?,
         depth: camera(table(&t, "depth", "")?, "depth")?,
         color_from_depth,
         depth_shift_mm,
-    })
+    };
+    rig.validate().map_err(|e| match e {
+        CameraError::InvalidParameter { field, reason } => CameraError::InvalidParameter {
+            field: field.replace("color_from_depth.translation", "color_from_depth.translation_m"),
+            reason,
+        },
+        other => other,
+    })?;
+    Ok(rig)
 }
 
 /// A single-camera TOML → [`CameraModel`].
@@ -250,7 +258,9 @@ pub fn parse_camera_toml(text: &str) -> Result<CameraModel> {
     let t = parse_table(text)?;
     header(&t, CAMERA)?;
     no_unknown(&t, &["format", "version", "camera"], "")?;
-    camera(table(&t, "camera", "")?, "camera")
+    let cam = camera(table(&t, "camera", "")?, "camera")?;
+    cam.check_plausible().map_err(|e| e.under_dot("camera"))?;
+    Ok(cam)
 }
 
 /// Shortest round-trip real that TOML reads as a float (`1.0`, `1e-5`).

@@ -371,12 +371,21 @@ pub fn camera_info_from_msg(m: &CameraInfoMsg) -> Result<CameraInfo, IoError> {
             ))
         }
     };
+    let model = CameraModel::new(intrinsics, distortion);
+    model.check_plausible().map_err(|x| match &x {
+        sunlit_camera::CameraError::InvalidParameter { field, .. }
+            if field.starts_with('k') || field.starts_with('p') =>
+        {
+            e("d", x.to_string())
+        }
+        _ => e("k", x.to_string()),
+    })?;
     let r = &m.r;
     let p = &m.p;
     let all_zero = |v: &[f64]| v.iter().all(|x| *x == 0.0);
     Ok(CameraInfo {
         camera_name: m.header.frame_id.clone(),
-        model: CameraModel::new(intrinsics, distortion),
+        model,
         // an uncalibrated publisher leaves R and P zero
         rectification: if all_zero(r) {
             [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]

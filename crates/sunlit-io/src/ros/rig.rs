@@ -52,12 +52,20 @@ pub fn rig_calibration(
     } else {
         color_from_depth(c.frame_id, depth.frame_id)?
     };
-    Ok(RgbdCalibration {
+    let rig = RgbdCalibration {
         color: color_model,
         depth: depth_model,
         color_from_depth,
         depth_shift_mm: 0.0,
-    })
+    };
+    // the cameras were checked one by one above; what is left is the transform between them
+    rig.validate().map_err(|e| IoError::Message {
+        origin: format!("transform {} -> {}", depth.frame_id, c.frame_id),
+        msg_type: "tf2_msgs/TFMessage".into(),
+        field: "transforms".into(),
+        reason: e.to_string(),
+    })?;
+    Ok(rig)
 }
 
 /// `parent_from_child` among `transforms` (one hop, either direction; leading `/` ignored), if there.
