@@ -415,7 +415,10 @@ fn absurd_finite_values_are_refused_in_every_format() {
     let r = rig();
     let mut bad = Vec::new();
     for (what, f) in [
-        ("fx 1e308", (|c: &mut RgbdCalibration| c.color.intrinsics.fx = 1e308) as fn(&mut RgbdCalibration)),
+        (
+            "fx 1e308",
+            (|c: &mut RgbdCalibration| c.color.intrinsics.fx = 1e308) as fn(&mut RgbdCalibration),
+        ),
         ("fx 1e-308", |c| c.color.intrinsics.fx = 1e-308),
         ("cx 1e6", |c| c.depth.intrinsics.cx = 1e6),
         ("cx -1e6", |c| c.depth.intrinsics.cx = -1e6),
@@ -453,7 +456,10 @@ fn absurd_finite_values_are_refused_in_every_format() {
             }
             "cx 1e6" | "cx -1e6" | "p2 5" => ("calib_ir.yaml", iai::write_calib_camera(&c.depth)),
             "depth shift 1e30" => ("calib_depth.yaml", iai::write_calib_depth(c.depth_shift_mm)),
-            _ => ("calib_pose.yaml", iai::write_calib_pose(&c.color_from_depth)),
+            _ => (
+                "calib_pose.yaml",
+                iai::write_calib_pose(&c.color_from_depth),
+            ),
         };
         let e = match file {
             "calib_color.yaml" => iai::parse_calib_camera(&text, file, (1920, 1080)).map(|_| ()),
@@ -488,7 +494,10 @@ fn iai_files_applied_to_images_of_another_size_are_refused() {
     for size in [(320, 180), (1280, 720)] {
         let e = iai::parse_kinect2_sized(&color, &ir, &pose, None, size, (512, 424)).unwrap_err();
         let t = e.to_string();
-        assert!(t.contains("calib_color.yaml") && t.contains("another"), "{size:?}: {t}");
+        assert!(
+            t.contains("calib_color.yaml") && t.contains("another"),
+            "{size:?}: {t}"
+        );
     }
     assert!(iai::parse_kinect2_sized(&color, &ir, &pose, None, (1920, 1080), (512, 424)).is_ok());
     // a calibration made at another size, applied at that size, is fine

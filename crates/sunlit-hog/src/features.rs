@@ -1511,14 +1511,20 @@ mod tests {
         type Kernel =
             unsafe fn(&[f32], &[f32], f32, i32, &mut [f32], &mut [f32], &mut [u32], &mut [u32]);
         let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+        // what the CPU has, whatever SUNLIT_SIMD caps the dispatch to: this compares the kernels themselves
         #[cfg(target_arch = "x86_64")]
         {
-            if crate::simd::has_avx512() {
+            if crate::simd::cpu_level() >= 2 {
                 kernels.push(("avx512", bin_row_avx512));
             }
-            if crate::simd::has_avx2() {
+            if crate::simd::cpu_level() >= 1 {
                 kernels.push(("avx2", bin_row_avx2));
             }
+        }
+        if kernels.is_empty() {
+            sunlit_testdata::skip(
+                "this CPU has neither AVX2 nor AVX-512: no vector kernel to compare",
+            );
         }
         let run = |k: Option<Kernel>| {
             let (mut g0, mut g1, mut q0, mut q1) =

@@ -54,3 +54,4 @@ pub use features::BlockMap;
 pub use ir::{ir_to_gray8, IrMapping, IrRange};
 pub use model::{default_person_box, Model};
 pub use params::{HogParams, HogSpec};
+pub use simd::simd_level;

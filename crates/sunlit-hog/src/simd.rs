@@ -1,34 +1,59 @@
 //! Runtime CPU dispatch on stable Rust: hot kernels are written once as `#[inline(always)]` plain loops with
 //! several accumulators (which LLVM vectorises) and compiled three times: baseline, AVX2+FMA, and AVX-512.
 
-/// The widest instruction set the kernels may use: detected once, capped by `SUNLIT_SIMD=avx2|scalar` so the
-/// narrower paths can be tested (and compared) on a CPU that has more.
-fn level() -> u8 {
-    static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
-    *LEVEL.get_or_init(|| {
-        let cap = match std::env::var("SUNLIT_SIMD").as_deref() {
-            Ok("scalar") => 0,
-            Ok("avx2") => 1,
-            _ => 2,
-        };
-        #[cfg(target_arch = "x86_64")]
-        let detected = if std::arch::is_x86_feature_detected!("avx512f")
+/// What the CPU offers: 2 = AVX-512 (F, BW, VL) with AVX2 and FMA, 1 = AVX2 and FMA, 0 = neither.
+pub(crate) fn cpu_level() -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512bw")
             && std::arch::is_x86_feature_detected!("avx512vl")
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
         {
-            2
-        } else if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
+            return 2;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            1
-        } else {
-            0
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let detected = 0;
-        cap.min(detected)
+            return 1;
+        }
+    }
+    0
+}
+
+/// The cap `SUNLIT_SIMD` asks for: `avx512` (or unset: the widest), `avx2`, `scalar`. Anything else is an
+/// error, and the kernels then run the portable path (never wider than asked).
+fn requested() -> Result<u8, String> {
+    parse_request(std::env::var("SUNLIT_SIMD").ok().as_deref())
+}
+
+fn parse_request(v: Option<&str>) -> Result<u8, String> {
+    match v {
+        None | Some("") | Some("avx512") => Ok(2),
+        Some("avx2") => Ok(1),
+        Some("scalar") => Ok(0),
+        Some(other) => Err(format!(
+            "SUNLIT_SIMD=`{other}` is not one of avx512, avx2, scalar"
+        )),
+    }
+}
+
+/// The widest instruction set the kernels may use: detected once, capped by `SUNLIT_SIMD=avx2|scalar` so the
+/// narrower paths can be tested (and compared) on a CPU that has more.
+fn level() -> u8 {
+    static LEVEL: std::sync::OnceLock<u8> = std::sync::OnceLock::new();
+    *LEVEL.get_or_init(|| requested().unwrap_or(0).min(cpu_level()))
+}
+
+/// The instruction set the HOG kernels use in this process (`avx512`, `avx2` or `scalar`), or why `SUNLIT_SIMD`
+/// was refused (the portable path is then used). Callers that print may report it; the crate itself prints
+/// nothing.
+pub fn simd_level() -> Result<&'static str, String> {
+    requested()?;
+    Ok(match level() {
+        2 => "avx512",
+        1 => "avx2",
+        _ => "scalar",
     })
 }
 
@@ -279,6 +304,23 @@ unsafe fn dot4_avx2(w: &[f32], a: &[f32], off: [usize; 4]) -> [f32; 4] {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_level_in_use_is_the_one_asked_for() {
+        assert_eq!(super::parse_request(Some("avx2")), Ok(1));
+        assert_eq!(super::parse_request(None), Ok(2));
+        let e = super::parse_request(Some("avx-2")).unwrap_err();
+        assert!(e.contains("avx-2"), "{e}");
+        // this process: the scripts/test.sh passes run with SUNLIT_SIMD=avx2 and scalar
+        match super::requested() {
+            Ok(want) => {
+                let names = ["scalar", "avx2", "avx512"];
+                let level = want.min(super::cpu_level()) as usize;
+                assert_eq!(super::simd_level().unwrap(), names[level]);
+            }
+            Err(_) => assert!(super::simd_level().is_err() && !super::has_avx2()),
+        }
+    }
+
     #[test]
     fn dot_matches_naive() {
         let a: Vec<f32> = (0..253).map(|i| (i as f32 * 0.37).sin()).collect();

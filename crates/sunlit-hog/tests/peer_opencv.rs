@@ -115,34 +115,35 @@ fn resize_is_bit_exact_with_cv2() {
 /// A named test image: colour (`Ok`) or grey (`Err`).
 type Case = (String, Result<Image<Rgb8>, Image<Gray8>>);
 
-fn cases() -> Vec<Case> {
-    let mut v = Vec::new();
-    if let Some(p) = sunlit_testdata::shared("data/inria-person/pos/crop001007a.png") {
-        let img = load_rgb(&p);
-        // Enlarge so several pyramid levels exist.
-        v.push((
-            "inria".to_string(),
-            Ok(sunlit_hog::resize_linear_exact_rgb(&img, 240, 400)),
-        ));
-    }
-    if let Some(p) = sunlit_testdata::shared("data/opencv-reference/basketball2.png") {
-        let rgb = load_rgb(&p);
-        v.push(("basketball2-gray".to_string(), Err(opencv_gray(&rgb))));
-    }
-    if let Some(p) = sunlit_testdata::shared("data/azure-kinect/ir_0.png") {
-        let img = image::open(&p).unwrap().to_luma16();
-        let (w, h) = img.dimensions();
-        let ir = Image::<Ir16>::from_vec(w as usize, h as usize, img.into_raw()).unwrap();
-        v.push((
-            "azure-ir".to_string(),
-            Err(ir_to_gray8(&ir, &IrMapping::default())),
-        ));
-    }
-    v
+/// All three test images, or `None` (a skip) without the shared data: a comparison over fewer images would
+/// pass while checking less than it says.
+fn cases() -> Option<Vec<Case>> {
+    let inria = sunlit_testdata::shared("data/inria-person/pos/crop001007a.png")?;
+    let basketball = sunlit_testdata::shared("data/opencv-reference/basketball2.png")?;
+    let ir = sunlit_testdata::shared("data/azure-kinect/ir_0.png")?;
+    let img = load_rgb(&inria);
+    // Enlarge so several pyramid levels exist.
+    let mut v = vec![(
+        "inria".to_string(),
+        Ok(sunlit_hog::resize_linear_exact_rgb(&img, 240, 400)),
+    )];
+    let rgb = load_rgb(&basketball);
+    v.push(("basketball2-gray".to_string(), Err(opencv_gray(&rgb))));
+    let img = image::open(&ir).unwrap().to_luma16();
+    let (w, h) = img.dimensions();
+    let ir = Image::<Ir16>::from_vec(w as usize, h as usize, img.into_raw()).unwrap();
+    v.push((
+        "azure-ir".to_string(),
+        Err(ir_to_gray8(&ir, &IrMapping::default())),
+    ));
+    Some(v)
 }
 
 #[test]
 fn detection_matches_cv2_at_test_time() {
+    let Some(cases) = cases() else {
+        return;
+    };
     let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
         return;
     };
@@ -150,8 +151,7 @@ fn detection_matches_cv2_at_test_time() {
     let (mut raw, mut grouped, mut meanshift) =
         (Tally::default(), Tally::default(), Tally::default());
     let (mut worst_desc, mut worst_score) = (0f32, 0f64);
-    let cases = cases();
-    assert!(!cases.is_empty() || sunlit_testdata::shared("data").is_none());
+    assert_eq!(cases.len(), 3);
     for (name, img) in &cases {
         let png = dir.path().join(format!("{name}.png"));
         match img {
@@ -231,6 +231,14 @@ fn detection_matches_cv2_at_test_time() {
     eprintln!("descriptor max |diff| {worst_desc:.2e}, level-0 score max |diff| {worst_score:.2e}; raw {:.1}% matched {:.1}% extra of {}; grouped {:.1}% matched {:.1}% extra of {}; meanshift {:.1}% matched {:.1}% extra of {}",
         100.0 * raw.recall(), 100.0 * raw.extra(), raw.theirs, 100.0 * grouped.recall(), 100.0 * grouped.extra(), grouped.theirs,
         100.0 * meanshift.recall(), 100.0 * meanshift.extra(), meanshift.theirs);
+    // OpenCV found people (or the recall of zero boxes would be a vacuous 1.0)
+    assert!(
+        raw.theirs > 20 && grouped.theirs > 3 && meanshift.theirs > 3,
+        "{} {} {}",
+        raw.theirs,
+        grouped.theirs,
+        meanshift.theirs
+    );
     assert!(worst_desc <= 1e-4, "descriptor diff {worst_desc}");
     assert!(worst_score <= 1e-3, "score diff {worst_score}");
     assert!(raw.recall() >= 0.95 && raw.extra() <= 0.05);

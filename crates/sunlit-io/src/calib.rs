@@ -6,6 +6,7 @@
 //! | a folder with `calibration.toml` | Sunlit TOML |
 //! | a folder with `calibration.json`, or a `.json` file | Azure Kinect factory calibration (needs the image sizes) |
 //! | a `.toml` file | Sunlit TOML |
+//! | a folder with none of these but a `calib/` folder (a recording's) | whatever `calib/` holds |
 //!
 //! Image sizes: iai_kinect2 files carry none (Kinect v2 sizes are assumed unless [`SizeHint`] says otherwise);
 //! Azure Kinect files hold every sensor mode and need both sizes to pick one. Files that state their sizes (Sunlit
@@ -49,9 +50,14 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
                 return load_calibration(&p, hint);
             }
         }
+        // a recording keeps its calibration in `calib/` (any of the above inside it)
+        let sub = path.join("calib");
+        if sub.is_dir() {
+            return load_calibration(&sub, hint);
+        }
         return Err(IoError::Invalid {
             path: path.to_path_buf(),
-            reason: "no calibration here: expected calib_color.yaml + calib_ir.yaml + calib_pose.yaml (iai_kinect2), calibration.toml (Sunlit) or calibration.json (Azure Kinect)".into(),
+            reason: "no calibration here: expected calib_color.yaml + calib_ir.yaml + calib_pose.yaml (iai_kinect2), calibration.toml (Sunlit), calibration.json (Azure Kinect), or a calib/ folder holding one".into(),
         });
     }
     match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
@@ -226,7 +232,9 @@ mod tests {
             color: Some((640, 480)),
             depth: None,
         };
-        let e = load_calibration_scaled(&first, four_three).unwrap_err().to_string();
+        let e = load_calibration_scaled(&first, four_three)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("aspect ratio"), "{e}");
         // a file that states its size is scaled from it
         let dir = TempDir::new("calib-scale");
@@ -278,6 +286,11 @@ mod tests {
             "{e}"
         );
         assert!(load_calibration(&dir.path().join("nothing"), SizeHint::default()).is_err());
+        // a recording's calib/ folder is found from the recording
+        let rec = dir.path().join("rec");
+        write_calibration_iai(&rec.join("calib"), &c).unwrap();
+        let found = load_calibration(&rec, SizeHint::default()).unwrap();
+        assert_eq!(found.depth.intrinsics, back.depth.intrinsics);
         std::fs::create_dir_all(dir.path().join("empty")).unwrap();
         assert!(
             load_calibration(&dir.path().join("empty"), SizeHint::default())

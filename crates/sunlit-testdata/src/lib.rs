@@ -3,7 +3,10 @@
 //! Tests that need `../shared` call [`shared`] with the path they need. On a developer's fresh clone
 //! without it they are skipped with a message on stderr; in CI (`CI` set) or with
 //! `SUNLIT_REQUIRE_SHARED=1` a missing path fails the test loudly, naming what is missing.
-//! Peers work the same way with `SUNLIT_REQUIRE_PEERS=1` (set by `scripts/test.sh`).
+//! Peers work the same way: required in CI or with `SUNLIT_REQUIRE_PEERS=1`.
+//!
+//! A skipped test still shows as "ok" in cargo's report, so every skip is also appended to the file named by
+//! `SUNLIT_SKIP_LOG` (`scripts/test.sh` sets it and prints the count and the list at the end).
 #![allow(clippy::panic)]
 
 use std::path::{Path, PathBuf};
@@ -43,12 +46,38 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
             p.display()
         );
     }
-    eprintln!("SKIP: shared data `{rel}` not found at {}", p.display());
+    skip(&format!("shared data `{rel}` not found at {}", p.display()));
     None
 }
 
+/// Reports a skipped test: on stderr, and as a line of `$SUNLIT_SKIP_LOG` (test name: reason) when it is set.
+pub fn skip(reason: &str) {
+    let test = std::thread::current().name().unwrap_or("?").to_string();
+    eprintln!("SKIP {test}: {reason}");
+    if let Some(log) = std::env::var_os("SUNLIT_SKIP_LOG") {
+        use std::io::Write;
+        // the test binary, without cargo's hash: `peer_opencv-1a2b3c` → `peer_opencv`
+        let binary = std::env::current_exe()
+            .ok()
+            .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .map(|s| match s.rsplit_once('-') {
+                Some((name, _)) => name.to_string(),
+                None => s,
+            })
+            .unwrap_or_default();
+        if let Ok(mut f) = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(log)
+        {
+            let _ = writeln!(f, "{binary}::{test}: {reason}");
+        }
+    }
+}
+
 /// The Python interpreter of the peers' venv (`$SUNLIT_PEERS_PYTHON`, else `.venv-peers/bin/python`),
-/// checked to import `modules`. Missing: panics when `SUNLIT_REQUIRE_PEERS=1`, else a skip note and `None`.
+/// checked to import `modules`. Missing: panics in CI or when `SUNLIT_REQUIRE_PEERS=1`, else a skip note and
+/// `None`.
 pub fn peer_python(modules: &[&str]) -> Option<PathBuf> {
     let py = match std::env::var_os("SUNLIT_PEERS_PYTHON") {
         Some(p) => PathBuf::from(p),
@@ -66,16 +95,16 @@ pub fn peer_python(modules: &[&str]) -> Option<PathBuf> {
     if ok {
         return Some(py);
     }
-    if std::env::var("SUNLIT_REQUIRE_PEERS").is_ok_and(|v| v == "1") {
+    if required("SUNLIT_REQUIRE_PEERS") {
         panic!(
             "this test needs the Python peers {modules:?} at {} (run scripts/setup-peers.sh)",
             py.display()
         );
     }
-    eprintln!(
-        "SKIP: Python peers {modules:?} not found at {} (run scripts/setup-peers.sh)",
+    skip(&format!(
+        "Python peers {modules:?} not found at {} (run scripts/setup-peers.sh)",
         py.display()
-    );
+    ));
     None
 }
 

@@ -133,7 +133,9 @@ pub fn parse_calib_camera(
     let cam = CameraModel::new(intrinsics, distortion);
     cam.check_plausible().map_err(|e| {
         let field = match &e {
-            CameraError::InvalidParameter { field, .. } if field.starts_with('k') || field.starts_with('p') => {
+            CameraError::InvalidParameter { field, .. }
+                if field.starts_with('k') || field.starts_with('p') =>
+            {
                 "distortionCoefficients"
             }
             _ => "cameraMatrix",
@@ -193,7 +195,8 @@ pub fn parse_calib_pose(text: &str) -> Result<RigidTransform> {
         .mat("translation")
         .and_then(|m| m.vector(3, "translation"))
         .map_err(|e| e.in_role(ROLE))?;
-    crate::model::check_baseline(&[t[0], t[1], t[2]], "translation").map_err(|e| e.in_role(ROLE))?;
+    crate::model::check_baseline(&[t[0], t[1], t[2]], "translation")
+        .map_err(|e| e.in_role(ROLE))?;
     RigidTransform::new(rot, [t[0], t[1], t[2]], "rotation").map_err(|e| e.in_role(ROLE))
 }
 

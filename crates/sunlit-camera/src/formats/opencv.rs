@@ -1394,9 +1394,15 @@ mod tests {
     fn duplicate_keys_and_mistyped_matrices_are_errors() {
         let t = "%YAML:1.0\nK: !!opencv-matrix\n   rows: 1\n   cols: 1\n   dt: d\n   data: [ 1. ]\nn: 3\nK: 4\n";
         let e = parse_yaml(t).unwrap_err().to_string();
-        assert!(e.contains("line 8") && e.contains("`K` appears twice (first at line 2)"), "{e}");
+        assert!(
+            e.contains("line 8") && e.contains("`K` appears twice (first at line 2)"),
+            "{e}"
+        );
         let x = "<opencv_storage><K>1</K><K>2</K></opencv_storage>";
-        assert!(parse_xml(x).unwrap_err().to_string().contains("`<K>` twice"));
+        assert!(parse_xml(x)
+            .unwrap_err()
+            .to_string()
+            .contains("`<K>` twice"));
         // sequences of `_` items repeat by design
         assert!(parse_xml("<opencv_storage><s><_>1</_><_>2</_></s></opencv_storage>").is_ok());
         let mat = |dt: &str, data: &str| {

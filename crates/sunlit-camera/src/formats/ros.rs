@@ -131,7 +131,9 @@ fn parse_root(root: &FsNode) -> Result<CameraInfo> {
     };
     let model = crate::CameraModel::new(intrinsics, distortion);
     model.check_plausible().map_err(|e| match &e {
-        CameraError::InvalidParameter { field, .. } if field.starts_with('k') || field.starts_with('p') => {
+        CameraError::InvalidParameter { field, .. }
+            if field.starts_with('k') || field.starts_with('p') =>
+        {
             e.under("distortion_coefficients")
         }
         _ => e.under("camera_matrix"),

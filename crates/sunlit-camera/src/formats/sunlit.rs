@@ -245,7 +245,10 @@ pub fn parse_rgbd_toml(text: &str) -> Result<RgbdCalibration> {
     };
     rig.validate().map_err(|e| match e {
         CameraError::InvalidParameter { field, reason } => CameraError::InvalidParameter {
-            field: field.replace("color_from_depth.translation", "color_from_depth.translation_m"),
+            field: field.replace(
+                "color_from_depth.translation",
+                "color_from_depth.translation_m",
+            ),
             reason,
         },
         other => other,

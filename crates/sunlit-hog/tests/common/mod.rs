@@ -92,18 +92,13 @@ impl Tally {
         self.ours += o;
         self.theirs += t;
     }
+    /// NaN when the peer found nothing: every `recall() >= x` then fails, so comparing zero boxes proves nothing
+    /// and passes nothing.
     pub fn recall(&self) -> f64 {
-        if self.theirs == 0 {
-            1.0
-        } else {
-            self.matched as f64 / self.theirs as f64
-        }
+        self.matched as f64 / self.theirs as f64
     }
+    /// NaN when the peer found nothing (see [`Tally::recall`]).
     pub fn extra(&self) -> f64 {
-        if self.theirs == 0 {
-            self.ours as f64
-        } else {
-            (self.ours - self.matched) as f64 / self.theirs as f64
-        }
+        (self.ours - self.matched) as f64 / self.theirs as f64
     }
 }
