@@ -158,34 +158,59 @@ fn analysis_tells_simulated_conditions_apart_on_photographs() {
     );
 }
 
+/// INRIA positives, each doubled in size on a plain 320x400 canvas, with their person windows: the dataset's
+/// labels (the centre 64x128 of each 96x160 crop), an independent truth, not any detector's output.
+fn inria_people() -> Option<Vec<(Image<Rgb8>, sunlit_core::BBox)>> {
+    let mut out = Vec::new();
+    for name in ["crop001007a", "crop001030c", "crop001102a", "crop001220a", "crop001564a", "person_086a"] {
+        let p = sunlit_testdata::shared(&format!("data/inria-person/pos/{name}.png"))?;
+        let i = image::open(p).unwrap().to_rgb8();
+        let i = image::imageops::resize(&i, 192, 320, image::imageops::FilterType::Triangle);
+        let (ox, oy) = (64, 40);
+        let mut canvas = image::RgbImage::from_pixel(320, 400, image::Rgb([118, 118, 118]));
+        image::imageops::overlay(&mut canvas, &i, ox, oy);
+        let img = Image::from_vec(320, 400, canvas.into_raw()).unwrap();
+        let label = sunlit_core::BBox::new(ox as f64 + 32.0, oy as f64 + 32.0, 128.0, 256.0);
+        out.push((img, label));
+    }
+    Some(out)
+}
+
+/// Whether a detection window overlaps the labelled window at IoU ≥ 0.5.
+fn found(dets: &[sunlit_core::Detection], label: &sunlit_core::BBox) -> bool {
+    dets.iter().any(|d| d.window.iou(label) >= 0.5)
+}
+
 #[test]
 fn adaptive_detection_finds_a_person_in_the_dark_that_plain_detection_misses_less_often() {
-    // basketball1 has people; in simulated darkness the adaptive path must keep at least as many detections
-    // overlapping the clean ones as the plain detector.
-    let Some(p) = sunlit_testdata::shared("data/opencv-samples/basketball1.png") else {
+    // Labelled people (above): the plain detector finds most of them in the clean images; in simulated darkness
+    // the adaptive path must find labelled people, and at least as many as the plain detector.
+    let Some(people) = inria_people() else {
         return;
     };
-    let i = image::open(p).unwrap().to_rgb8();
-    let (w, h) = i.dimensions();
-    let img = Image::<Rgb8>::from_vec(w as usize, h as usize, i.into_raw()).unwrap();
     let d = detector();
-    let truth = d.plain().detect_rgb(&img).unwrap();
-    assert!(!truth.is_empty());
+    let clean = people
+        .iter()
+        .filter(|(img, l)| found(&d.plain().detect_rgb(img).unwrap(), l))
+        .count();
     let (mut plain_hits, mut auto_hits) = (0, 0);
-    for seed in 0..4 {
-        let dark = simulate(&img, SimCondition::Dark, seed).unwrap();
-        let hit = |dets: &[sunlit_core::Detection]| {
-            truth
-                .iter()
-                .filter(|t| dets.iter().any(|x| x.window.iou(&t.window) >= 0.5))
-                .count()
-        };
-        plain_hits += hit(&d.plain().detect_rgb(&dark).unwrap());
-        let r = d.detect_rgb(&dark).unwrap();
-        assert_eq!(r.condition, LightingCondition::Dark);
-        assert!(r.applied.contains(&"denoise"));
-        auto_hits += hit(&r.detections);
+    for (k, (img, label)) in people.iter().enumerate() {
+        for seed in 0..2 {
+            let dark = simulate(img, SimCondition::Dark, seed + 10 * k as u64).unwrap();
+            plain_hits += found(&d.plain().detect_rgb(&dark).unwrap(), label) as usize;
+            let r = d.detect_rgb(&dark).unwrap();
+            assert_eq!(r.condition, LightingCondition::Dark);
+            assert!(r.applied.contains(&"denoise"));
+            auto_hits += found(&r.detections, label) as usize;
+        }
     }
+    eprintln!(
+        "labelled people found: clean {clean}/{}, dark plain {plain_hits}, dark adaptive {auto_hits} (of {})",
+        people.len(),
+        2 * people.len()
+    );
+    assert!(clean >= 4, "the plain detector finds {clean} of the labelled people in clean images");
+    assert!(auto_hits >= 6, "adaptive found {auto_hits} labelled people in the dark frames");
     assert!(
         auto_hits >= plain_hits,
         "auto {auto_hits} plain {plain_hits}"
