@@ -68,23 +68,49 @@ fn mutate(rng: &mut Rng, seed: &[u8]) -> Vec<u8> {
     b
 }
 
-fn exercise_bag(bytes: Vec<u8>) {
+/// How far one input got: 0 not a bag, 1 indexed, 2 read as a recording, 3 at least one frame decoded.
+fn exercise_bag(bytes: Vec<u8>) -> usize {
     let Ok(bag) = Bag::from_bytes(Path::new("fuzz.bag"), bytes) else {
-        return;
+        return 0;
     };
     for i in 0..bag.messages.len() {
         let _ = bag.with_message(i, |b| b.len());
     }
-    if let Ok(src) = BagSource::from_bag(bag, &BagTopics::default()) {
-        for s in Stream::ALL {
-            if let Some(st) = src.stream(s) {
-                for &i in &st.messages {
-                    let _ = src.load(s, i);
+    let Ok(src) = BagSource::from_bag(bag, &BagTopics::default()) else {
+        return 1;
+    };
+    let mut stage = 2;
+    for s in Stream::ALL {
+        if let Some(st) = src.stream(s) {
+            for &i in &st.messages {
+                if src.load(s, i).is_ok() {
+                    stage = 3;
                 }
             }
         }
-        let _ = src.calibration(Default::default());
     }
+    let _ = src.calibration(Default::default());
+    stage
+}
+
+/// The unmutated seed must go all the way: indexed without warnings, every frame and the calibration read.
+fn check_seed(bytes: &[u8]) {
+    let bag = Bag::from_bytes(Path::new("seed.bag"), bytes.to_vec()).unwrap();
+    assert!(bag.warnings.is_empty(), "{:?}", bag.warnings);
+    assert_eq!(bag.messages.len(), 15);
+    let src = BagSource::from_bag(bag, &BagTopics::default()).unwrap();
+    let mut frames = 0;
+    for s in Stream::ALL {
+        let st = src
+            .stream(s)
+            .unwrap_or_else(|| panic!("no {s:?} stream in the seed"));
+        for &i in &st.messages {
+            src.load(s, i).unwrap();
+            frames += 1;
+        }
+    }
+    assert_eq!(frames, 9);
+    src.calibration(Default::default()).unwrap();
 }
 
 fn exercise_message(data: &[u8]) {
@@ -117,6 +143,10 @@ fn header(t: u64) -> Header {
 fn seed_bags(dir: &Path) -> Vec<Vec<u8>> {
     let cam = sunlit_camera::CameraModel::new(
         sunlit_camera::Intrinsics::new(16, 12, 20.0, 20.0, 8.0, 6.0).unwrap(),
+        Default::default(),
+    );
+    let color_cam = sunlit_camera::CameraModel::new(
+        sunlit_camera::Intrinsics::new(8, 6, 10.0, 10.0, 4.0, 3.0).unwrap(),
         Default::default(),
     );
     let mut out = Vec::new();
@@ -154,6 +184,11 @@ fn seed_bags(dir: &Path) -> Vec<Vec<u8>> {
                     MsgKind::CameraInfo,
                     camera_info_msg(&cam, header(t)).encode(wire),
                 ),
+                (
+                    "/kinect2/hd/camera_info",
+                    MsgKind::CameraInfo,
+                    camera_info_msg(&color_cam, header(t)).encode(wire),
+                ),
             ];
             for (topic, kind, bytes) in msgs {
                 w.write(topic, kind, t, &bytes).unwrap();
@@ -170,10 +205,19 @@ fn mutated_bags_never_panic() {
     let dir = TempDir::new("fuzz-bags");
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     for seed in seed_bags(dir.path()) {
-        exercise_bag(seed.clone());
+        check_seed(&seed);
+        let mut reached = [0usize; 4];
         for _ in 0..iters() {
-            exercise_bag(mutate(&mut rng, &seed));
+            reached[exercise_bag(mutate(&mut rng, &seed))] += 1;
         }
+        // Mutants must reach every stage: ones that all stop at the first check would test nothing past it. A
+        // flipped byte inside a chunk fails its CRC (as it should), so most stop at indexing; the share that
+        // still decodes frames is small but must not be zero.
+        eprintln!("stages reached (not a bag, indexed, recording, frames decoded): {reached:?}");
+        assert!(
+            reached[3] * 100 >= iters() && reached[0] + reached[1] > 0,
+            "stages reached {reached:?}"
+        );
     }
 }
 
@@ -209,6 +253,14 @@ fn mutated_messages_never_panic() {
             }
             .encode(wire),
         ];
+        // each seed decodes as what it is, so the mutants start from a message that reaches the converters
+        depth_from_image(&ImageMsg::decode(&seeds[0], wire).unwrap()).unwrap();
+        camera_info_from_msg(&CameraInfoMsg::decode(&seeds[1], wire).unwrap()).unwrap();
+        color_from_compressed(&CompressedImageMsg::decode(&seeds[2], wire).unwrap()).unwrap();
+        assert_eq!(
+            TfMessage::decode(&seeds[3], wire).unwrap().transforms.len(),
+            1
+        );
         for seed in seeds {
             exercise_message(&seed);
             for _ in 0..iters() * 5 {

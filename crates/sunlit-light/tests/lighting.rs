@@ -162,7 +162,14 @@ fn analysis_tells_simulated_conditions_apart_on_photographs() {
 /// labels (the centre 64x128 of each 96x160 crop), an independent truth, not any detector's output.
 fn inria_people() -> Option<Vec<(Image<Rgb8>, sunlit_core::BBox)>> {
     let mut out = Vec::new();
-    for name in ["crop001007a", "crop001030c", "crop001102a", "crop001220a", "crop001564a", "person_086a"] {
+    for name in [
+        "crop001007a",
+        "crop001030c",
+        "crop001102a",
+        "crop001220a",
+        "crop001564a",
+        "person_086a",
+    ] {
         let p = sunlit_testdata::shared(&format!("data/inria-person/pos/{name}.png"))?;
         let i = image::open(p).unwrap().to_rgb8();
         let i = image::imageops::resize(&i, 192, 320, image::imageops::FilterType::Triangle);
@@ -209,8 +216,14 @@ fn adaptive_detection_finds_a_person_in_the_dark_that_plain_detection_misses_les
         people.len(),
         2 * people.len()
     );
-    assert!(clean >= 4, "the plain detector finds {clean} of the labelled people in clean images");
-    assert!(auto_hits >= 6, "adaptive found {auto_hits} labelled people in the dark frames");
+    assert!(
+        clean >= 4,
+        "the plain detector finds {clean} of the labelled people in clean images"
+    );
+    assert!(
+        auto_hits >= 6,
+        "adaptive found {auto_hits} labelled people in the dark frames"
+    );
     assert!(
         auto_hits >= plain_hits,
         "auto {auto_hits} plain {plain_hits}"

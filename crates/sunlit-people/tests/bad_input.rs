@@ -49,15 +49,37 @@ proptest! {
 
     #[test]
     fn specs_reject_nonsense(a in wild(), b in wild(), c in wild(), d in wild()) {
-        let _ = DepthFilterSpec::band(a, b, c, d);
-        let _ = DepthFilterSpec::paper(a, b);
-        let _ = GroundPlane::from_height_tilt(a, b);
-        let _ = GroundPlane::from_normal_height([a, b, c], d);
-        let _ = DepthNoise::new(a, b, c);
-        let _ = TrackerSpec::new(TrackerOptions { accel_sigma: a, gate_chi2: b, max_coast_s: c, appearance_gate: d, ..Default::default() });
-        let _ = FollowSpec::new(FollowOptions { gate_m: a, max_gate_m: b, max_occluded_s: c, max_lost_s: d, ..Default::default() });
-        let _ = LightingSpec::new(LightingOptions { dark_ev: a, glare_share: b, ..Default::default() });
-        let _ = FusionSpec::new(a);
+        let finite = [a, b, c, d].iter().all(|v| v.is_finite());
+        let inside = |v: f64, lo: f64, hi: f64| v.is_finite() && (lo..=hi).contains(&v);
+        // options validated once into a spec: a non-finite value never becomes one
+        if !finite {
+            prop_assert!(DepthFilterSpec::band(a, b, c, d).is_err());
+            prop_assert!(GroundPlane::from_normal_height([a, b, c], d).is_err());
+            let n = DepthNoise::new(a, b, c);
+            prop_assert!(n.is_err() || [a, b, c].iter().all(|v| v.is_finite()));
+        }
+        if !(a.is_finite() && b.is_finite()) {
+            prop_assert!(DepthFilterSpec::paper(a, b).is_err());
+            prop_assert!(GroundPlane::from_height_tilt(a, b).is_err());
+            let l = LightingSpec::new(LightingOptions { dark_ev: a, glare_share: b, ..Default::default() });
+            prop_assert!(l.is_err());
+        }
+        if !a.is_finite() {
+            prop_assert!(FusionSpec::new(a).is_err());
+        }
+        // the tracker and follow options: accepted exactly inside their documented ranges
+        let opts = TrackerOptions { accel_sigma: a, gate_chi2: b, max_coast_s: c, appearance_gate: d, ..Default::default() };
+        let t = TrackerSpec::new(opts);
+        prop_assert_eq!(
+            t.is_ok(),
+            inside(a, 1e-6, 100.0) && inside(b, 1e-6, 1e6) && inside(c, 0.0, 3600.0) && inside(d, 0.0, 1.0)
+        );
+        let opts = FollowOptions { gate_m: a, max_gate_m: b, max_occluded_s: c, max_lost_s: d, ..Default::default() };
+        let f = FollowSpec::new(opts);
+        prop_assert_eq!(
+            f.is_ok(),
+            inside(a, 0.0, 100.0) && inside(b, a, 1000.0) && inside(c, 0.0, 3600.0) && inside(d, c, 36000.0)
+        );
         if let Ok(s) = DepthFilterSpec::band(a, b, c, d) {
             prop_assert!(a < b && (0.0..=1.0).contains(&c) && d > 0.0);
             let _ = s;
@@ -101,11 +123,20 @@ proptest! {
     #[test]
     fn fusion_lighting_and_histograms(b in bbox(), z in wild(), w in 0usize..30, h in 0usize..30, v in any::<u8>()) {
         let cam = ir_camera();
-        let _ = map_box(&b, z, &cam, &cam, &RigidTransform::from_translation([0.05, 0.0, 0.0]));
+        let mapped = map_box(&b, z, &cam, &cam, &RigidTransform::from_translation([0.05, 0.0, 0.0]));
+        if !(z.is_finite() && z > 0.0 && b.is_valid()) {
+            prop_assert!(mapped.is_none());
+        }
+        if let Some(m) = mapped {
+            prop_assert!(m.is_valid());
+        }
         let img = Image::<Rgb8>::filled(w, h, v);
         let s = LightingStats::measure(&img);
         prop_assert_eq!(s.is_err(), w == 0 || h == 0);
-        let _ = ColorHistogram::from_torso(&img, &b);
+        let hist = ColorHistogram::from_torso(&img, &b);
+        if !b.is_valid() || w == 0 || h == 0 {
+            prop_assert!(hist.is_none());
+        }
         let p = Person3d { camera_m: [z, z, z], camera_cov: [[z; 3]; 3], ground_m: None, ground_cov: None, sigma_z_m: z };
         let l = Located { detection: Detection { window: b, person: b, score: z }, person: p };
         let out = fuse(&[l], &[l, l], &RigidTransform::identity(), ModalityWeights { color: 1.0, ir: 1.0 }, &FusionSpec::default());

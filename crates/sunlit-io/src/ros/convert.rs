@@ -639,8 +639,9 @@ mod tests {
         }
         want.extend([0, 0, 0, 0]);
         assert_eq!(&m.data[..], &want[..]);
-        let rgb = f32::from_le_bytes([1, 128, 255, 0]);
-        assert!(rgb.is_finite());
+        // readers that take `rgb` as a float (PCL) must not see a NaN: the written field, read back as one
+        let rgb = f32::from_le_bytes([m.data[12], m.data[13], m.data[14], m.data[15]]);
+        assert!(rgb.is_finite() && rgb.to_bits() == 0x00FF_8001, "{rgb}");
         // without colours: x y z only
         let m = point_cloud2_msg(
             &PointCloud {
