@@ -116,26 +116,29 @@ fn iters() -> usize {
         .unwrap_or(3000)
 }
 
-/// Runs `body` on `iters()` mutations of every seed.
-fn fuzz(name: &str, seeds: &[String], body: impl FnMut(&str)) {
+/// Runs `body` on `iters()` mutations of every seed. `body` says whether its input parsed: every seed must, and
+/// some mutants must too (mutants that all fail the first check would test nothing past it).
+fn fuzz(name: &str, seeds: &[String], body: impl FnMut(&str) -> bool) {
     fuzz_n(name, seeds, iters(), body)
 }
 
-fn fuzz_n(name: &str, seeds: &[String], iters: usize, mut body: impl FnMut(&str)) {
+fn fuzz_n(name: &str, seeds: &[String], iters: usize, mut body: impl FnMut(&str) -> bool) {
+    assert!(!seeds.is_empty(), "{name}: no seeds");
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ name.len() as u64);
     let start = std::time::Instant::now();
-    let mut n = 0;
-    for seed in seeds {
-        body(seed);
+    let (mut n, mut parsed) = (0, 0);
+    for (k, seed) in seeds.iter().enumerate() {
+        assert!(body(seed), "{name}: seed {k} does not parse:\n{seed}");
         for _ in 0..iters {
-            body(&mutate(&mut rng, seed.as_bytes()));
+            parsed += body(&mutate(&mut rng, seed.as_bytes())) as usize;
             n += 1;
         }
     }
     eprintln!(
-        "fuzz {name}: {n} inputs in {:.2} s",
+        "fuzz {name}: {n} inputs ({parsed} parsed) in {:.2} s",
         start.elapsed().as_secs_f64()
     );
+    assert!(parsed > 0 && parsed < n, "{name}: {parsed} of {n} mutants parsed");
 }
 
 fn rig() -> RgbdCalibration {
@@ -177,63 +180,91 @@ fn shared_files(rel: &[&str]) -> Vec<String> {
         .collect()
 }
 
-fn yaml_body(s: &str) {
-    if let Ok(node) = opencv::parse_yaml(s) {
-        let text = opencv::write_yaml(&node);
-        let back = opencv::parse_yaml(&text)
-            .unwrap_or_else(|e| panic!("re-read failed: {e}\ninput:\n{s}\nwritten:\n{text}"));
-        // NaN != NaN: compare the text instead.
-        assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
-    }
+fn yaml_body(s: &str) -> bool {
+    let Ok(node) = opencv::parse_yaml(s) else {
+        return false;
+    };
+    let text = opencv::write_yaml(&node);
+    let back = opencv::parse_yaml(&text)
+        .unwrap_or_else(|e| panic!("re-read failed: {e}\ninput:\n{s}\nwritten:\n{text}"));
+    // NaN != NaN: compare the text instead.
+    assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
+    true
 }
 
-fn iai_body(s: &str) {
+/// XML parses to the same tree YAML writes and reads back.
+fn xml_body(s: &str) -> bool {
+    let Ok(node) = opencv::parse_xml(s) else {
+        return false;
+    };
+    let text = opencv::write_yaml(&node);
+    let back = opencv::parse_yaml(&text)
+        .unwrap_or_else(|e| panic!("XML tree does not survive YAML: {e}\ninput:\n{s}\nwritten:\n{text}"));
+    assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
+    true
+}
+
+fn iai_body(s: &str) -> bool {
     let size = iai::KINECT2_IR_SIZE;
+    let mut any = false;
     if let Ok(cam) = iai::parse_calib_camera(s, "calib_ir.yaml", size) {
+        any = true;
+        cam.check_plausible().unwrap();
         assert_eq!(
             iai::parse_calib_camera(&iai::write_calib_camera(&cam), "calib_ir.yaml", size).unwrap(),
             cam
         );
     }
     if let Ok(pose) = iai::parse_calib_pose(s) {
+        any = true;
         assert_eq!(
             iai::parse_calib_pose(&iai::write_calib_pose(&pose)).unwrap(),
             pose
         );
     }
     if let Ok(shift) = iai::parse_calib_depth(s) {
+        any = true;
         assert_eq!(
             iai::parse_calib_depth(&iai::write_calib_depth(shift)).unwrap(),
             shift
         );
     }
+    any
 }
 
-fn ros_body(s: &str) {
-    if let Ok(cam) = ros::parse_camera_info(s) {
-        assert_eq!(
-            ros::parse_camera_info(&ros::write_camera_info(&cam, "x")).unwrap(),
-            cam,
-            "input:\n{s}"
-        );
-    }
+fn ros_body(s: &str) -> bool {
+    let Ok(cam) = ros::parse_camera_info(s) else {
+        return false;
+    };
+    assert_eq!(
+        ros::parse_camera_info(&ros::write_camera_info(&cam, "x")).unwrap(),
+        cam,
+        "input:\n{s}"
+    );
+    true
 }
 
-fn azure_body(s: &str) {
-    if let Ok(rig) = azure::parse_azure_kinect(s, (1280, 720), (640, 576)) {
-        assert_eq!(
-            sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
-            rig
-        );
-    }
-    if let Ok(raw) = azure::parse_azure_kinect_raw(s) {
-        let _ = raw.depth.mode((320, 288));
-        let _ = raw.color.mode((4096, 3072));
-    }
+fn azure_body(s: &str) -> bool {
+    let Ok(rig) = azure::parse_azure_kinect(s, (1280, 720), (640, 576)) else {
+        // the raw file may still hold other modes: they must answer, never panic
+        if let Ok(raw) = azure::parse_azure_kinect_raw(s) {
+            let _ = raw.depth.mode((320, 288));
+            let _ = raw.color.mode((4096, 3072));
+        }
+        return false;
+    };
+    rig.validate().unwrap();
+    assert_eq!(
+        sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&rig)).unwrap(),
+        rig
+    );
+    true
 }
 
-fn toml_body(s: &str) {
+fn toml_body(s: &str) -> bool {
+    let mut any = false;
     if let Ok(c) = sunlit::parse_rgbd_toml(s) {
+        any = true;
         assert_eq!(
             sunlit::parse_rgbd_toml(&sunlit::write_rgbd_toml(&c)).unwrap(),
             c,
@@ -241,12 +272,14 @@ fn toml_body(s: &str) {
         );
     }
     if let Ok(c) = sunlit::parse_camera_toml(s) {
+        any = true;
         assert_eq!(
             sunlit::parse_camera_toml(&sunlit::write_camera_toml(&c)).unwrap(),
             c,
             "input:\n{s}"
         );
     }
+    any
 }
 
 /// Inputs libFuzzer found (`tests/fuzz_regressions/<target>-<what>`), replayed through every parser body.
@@ -259,7 +292,7 @@ fn fuzz_regressions() {
         let s = String::from_utf8_lossy(&bytes);
         yaml_body(&s);
         iai_body(&s);
-        let _ = opencv::parse_xml(&s);
+        xml_body(&s);
         ros_body(&s);
         azure_body(&s);
         toml_body(&s);
@@ -282,9 +315,7 @@ fn fuzz_opencv_yaml_and_xml() {
     fuzz("opencv yaml", &seeds, yaml_body);
     let mut xml = vec!["<?xml version=\"1.0\"?>\n<opencv_storage>\n<K type_id=\"opencv-matrix\"><rows>1</rows><cols>2</cols><dt>d</dt><data>1. 2.</data></K>\n<l><_>1</_><_><a>\"x y\"</a></_></l><w>64 128</w></opencv_storage>\n".to_string()];
     xml.extend(shared_files(&["data/opencv-samples/stereo_calib.xml"]));
-    fuzz("opencv xml", &xml, |s| {
-        let _ = opencv::parse_xml(s);
-    });
+    fuzz("opencv xml", &xml, xml_body);
 }
 
 #[test]
@@ -308,9 +339,17 @@ fn fuzz_iai_kinect2() {
         iai::write_calib_depth(r.depth_shift_mm),
     );
     fuzz("iai_kinect2", &seeds, |s| {
-        iai_body(s);
-        let _ = iai::parse_kinect2(&color, s, &pose, Some(&depth));
-        let _ = iai::parse_kinect2(s, &ir, s, None);
+        // a whole rig with one file replaced by the mutant: what parses is a valid calibration
+        for rig in [
+            iai::parse_kinect2(&color, s, &pose, Some(&depth)),
+            iai::parse_kinect2(s, &ir, s, None),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            rig.validate().unwrap();
+        }
+        iai_body(s)
     });
 }
 
@@ -327,11 +366,9 @@ fn fuzz_ros_camera_info() {
 #[test]
 fn fuzz_azure_kinect_json() {
     let seeds = shared_files(&["data/azure-kinect/calibration.json"]);
-    let seeds = if seeds.is_empty() {
-        vec!["{\"CalibrationInformation\": {\"Cameras\": []}}".to_string()]
-    } else {
-        seeds
-    };
+    if seeds.is_empty() {
+        return;
+    }
     // Each successful parse fits the rational lens model (~1.5 ms): fewer iterations.
     fuzz_n("azure kinect json", &seeds, iters() / 6, azure_body);
 }
