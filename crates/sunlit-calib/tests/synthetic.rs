@@ -553,9 +553,21 @@ proptest::proptest! {
     fn detectors_never_panic_on_random_images(w in 1usize..120, h in 1usize..120, seed in 0u64..1_000_000) {
         let mut g = Gauss::new(seed);
         let img = Image::<sunlit_core::Gray8>::from_fn(w, h, |_, _| (g.uniform() * 256.0) as u8);
-        let _ = find_chessboard(&img, &ChessSpec::new(BoardSpec::chessboard(3, 2, 0.01).unwrap(), 3).unwrap());
+        let chess = find_chessboard(&img, &ChessSpec::new(BoardSpec::chessboard(3, 2, 0.01).unwrap(), 3).unwrap());
         let circles = BoardSpec::new(sunlit_calib::BoardKind::SymmetricCircles, 3, 2, 0.01).unwrap();
-        let _ = sunlit_calib::find_circle_grid(&img, &sunlit_calib::CircleSpec::new(circles).unwrap());
+        let grid = sunlit_calib::find_circle_grid(&img, &sunlit_calib::CircleSpec::new(circles).unwrap());
+        for found in [chess, grid] {
+            match found {
+                // whatever is found is a whole 3x2 board inside the image
+                Ok(corners) => {
+                    proptest::prop_assert_eq!(corners.len(), 6);
+                    for c in &corners {
+                        proptest::prop_assert!(c[0] >= 0.0 && c[1] >= 0.0 && c[0] <= w as f64 && c[1] <= h as f64, "{:?}", c);
+                    }
+                }
+                Err(e) => proptest::prop_assert!(matches!(e, sunlit_calib::CalibError::BoardNotFound { .. }), "{}", e),
+            }
+        }
     }
 }
 
@@ -689,9 +701,8 @@ fn stereo_rational_pair_with_same_focal_length_recovers_the_rig() {
     let va = project_lens(&ka, &lens_a, &ps, noise, 21);
     let vb = project_lens(&kb, &lens_b, &pb, noise, 22);
     // The aspect ratio is known (fixed at the guess's), the focal length shared and refined.
-    let guess = |k: &Intrinsics| {
+    let guess = |_: &Intrinsics| {
         let g = Intrinsics::new(1280, 720, 960.0, 960.0 / 1.004, 639.5, 359.5).unwrap();
-        let _ = k;
         rational_spec(true)
             .with_guess(sunlit_calib::CameraGuess {
                 intrinsics: g,
