@@ -138,7 +138,10 @@ fn fuzz_n(name: &str, seeds: &[String], iters: usize, mut body: impl FnMut(&str)
         "fuzz {name}: {n} inputs ({parsed} parsed) in {:.2} s",
         start.elapsed().as_secs_f64()
     );
-    assert!(parsed > 0 && parsed < n, "{name}: {parsed} of {n} mutants parsed");
+    assert!(
+        parsed > 0 && parsed < n,
+        "{name}: {parsed} of {n} mutants parsed"
+    );
 }
 
 fn rig() -> RgbdCalibration {
@@ -198,8 +201,9 @@ fn xml_body(s: &str) -> bool {
         return false;
     };
     let text = opencv::write_yaml(&node);
-    let back = opencv::parse_yaml(&text)
-        .unwrap_or_else(|e| panic!("XML tree does not survive YAML: {e}\ninput:\n{s}\nwritten:\n{text}"));
+    let back = opencv::parse_yaml(&text).unwrap_or_else(|e| {
+        panic!("XML tree does not survive YAML: {e}\ninput:\n{s}\nwritten:\n{text}")
+    });
     assert_eq!(opencv::write_yaml(&back), text, "input:\n{s}");
     true
 }

@@ -203,3 +203,82 @@ fn azure_kinect_frame_matches_register_depth() {
         .unwrap();
     assert_parity("Azure Kinect real frame", &compare(&ours, &peer, None));
 }
+
+/// The depth-undistortion path, which registerDepth cannot check (it ignores the depth lens): against an
+/// independent reference built from OpenCV's `undistortPointsIter` (every depth pixel's ray) and `projectPoints`
+/// (`tests/peers/register_undistorted.py`), on a Kinect v2-like rig with its strong IR lens, a depth shift and
+/// colour distortion. The rays must agree to 1e-9 and the registered depth like registerDepth parity.
+#[test]
+fn depth_undistortion_matches_opencv_undistort_points() {
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+        return;
+    };
+    let calib = common::kinect2_like();
+    assert!(!calib.depth.distortion.is_zero() && calib.depth_shift_mm != 0.0);
+    let scene = Scene::person_in_front_of_wall(2.0, 4.0);
+    let frame = render_rig(&scene, &calib, &RigidTransform::identity()).unwrap();
+    let dir = sunlit_testdata::TempDir::new("register-undistorted");
+    let (k, c) = (&calib.depth.intrinsics, &calib.color.intrinsics);
+    let r = calib.color_from_depth.rotation();
+    let t = calib.color_from_depth.translation();
+    let rt = [
+        r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1], r[2][0], r[2][1],
+        r[2][2], t[2], 0.0, 0.0, 0.0, 1.0,
+    ];
+    let params = serde_json::json!({
+        "depth_w": k.width, "depth_h": k.height, "color_w": c.width, "color_h": c.height,
+        "k_depth": [k.fx, k.fy, k.cx, k.cy], "k_color": [c.fx, c.fy, c.cx, c.cy],
+        "dist_depth": calib.depth.distortion.coeffs(), "dist_color": calib.color.distortion.coeffs(),
+        "rt": rt, "shift_mm": calib.depth_shift_mm,
+    });
+    let pj = dir.path().join("params.json");
+    std::fs::write(&pj, params.to_string()).unwrap();
+    let din = dir.path().join("depth.u16");
+    let bytes: Vec<u8> = frame
+        .depth
+        .as_slice()
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    std::fs::write(&din, bytes).unwrap();
+    let (dout, rays) = (dir.path().join("out.u16"), dir.path().join("rays.f64"));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/peers/register_undistorted.py");
+    sunlit_testdata::run_peer(&py, &script, &[&pj, &din, &dout, &rays]);
+    // 1. every depth pixel's ray
+    let theirs: Vec<f64> = std::fs::read(&rays)
+        .unwrap()
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(theirs.len(), 2 * k.width * k.height);
+    let mut worst = 0f64;
+    for v in 0..k.height {
+        for u in 0..k.width {
+            let (x, y) = calib.depth.ray(u as f64, v as f64);
+            let i = 2 * (v * k.width + u);
+            worst = worst
+                .max((x - theirs[i]).abs())
+                .max((y - theirs[i + 1]).abs());
+        }
+    }
+    eprintln!("depth rays: max |ours − undistortPointsIter| {worst:.2e} (normalised)");
+    assert!(worst < 1e-9, "rays differ by {worst}");
+    // 2. the registered depth
+    let raw = std::fs::read(&dout).unwrap();
+    let peer = Image::<DepthMm>::from_vec(
+        c.width,
+        c.height,
+        raw.chunks_exact(2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]))
+            .collect(),
+    )
+    .unwrap();
+    let ours = Registration::new(&calib, RegisterSpec::opencv())
+        .unwrap()
+        .depth_to_color(&frame.depth, None)
+        .unwrap();
+    assert_parity(
+        "Kinect v2-like rig, depth lens and shift on",
+        &compare(&ours, &peer, None),
+    );
+}
