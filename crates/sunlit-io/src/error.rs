@@ -31,6 +31,9 @@ pub enum IoError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// The work was stopped (Ctrl-C) before `path` was complete; nothing of it was left behind.
+    #[error("{path}: interrupted; nothing written")]
+    Interrupted { path: PathBuf },
     /// One of the [`sunlit_core::Limits`] was exceeded by this file (or the message / chunk it names).
     #[error("{path}: {source}")]
     Limit {

@@ -11,6 +11,8 @@
 //! - `stream`: the frame-source interface (`FrameStream`) shared by recordings and live cameras.
 //! - `kinect2` (feature `freenect2`): a live Kinect v2 through libfreenect2 (C++ shim in `freenect2/`).
 //! - `cloud`: point-cloud files.
+//! - `output`: outputs as transactions (fresh output folders, sets of files, whole-line writers, outputs kept out
+//!   of inputs).
 //! - `bag`: ROS 2 MCAP and ROS 1 bags (indexed random-access reader, writers).
 //! - `ros2` (feature `ros2`): a ROS 2 node over DDS (ros2-client), the serde forms of the messages `sunlit node` uses.
 //! - `ros`: ROS messages (CDR and ROS 1 wire formats) and their conversion to typed images / camera models.
@@ -30,6 +32,7 @@ pub mod image_io;
 #[cfg(feature = "freenect2")]
 pub mod kinect2;
 pub mod model;
+pub mod output;
 pub mod recording;
 pub mod ros;
 #[cfg(feature = "ros2")]

@@ -132,3 +132,73 @@ fn wrong_size_corrupt_depth_and_broken_calibration_fail_cleanly() {
     assert!(err.contains("broken.toml") && err.contains("fx"), "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn a_bad_output_path_fails_before_anything_is_written() {
+    let f = frame();
+    let out = f.root.join("o5");
+    let cloud = f.root.join("nonexistent").join("c.ply");
+    let o = sunlit(&[
+        "register",
+        "--calib",
+        f.calib.to_str().unwrap(),
+        "--depth",
+        f.depth.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--cloud",
+        cloud.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("c.ply"), "{err}");
+    assert!(
+        !out.exists(),
+        "overlay.png / registered_depth.png written before the failure"
+    );
+    // an output folder inside an input (the calibration's folder) is refused
+    let inside = f.calib.parent().unwrap().join("calibration.toml").join("x");
+    let o = register(&f, &f.depth, &f.calib, &inside);
+    assert!(!o.status.success());
+}
+
+#[test]
+fn images_of_another_size_need_an_explicit_scale() {
+    let f = frame();
+    // the colour image at half size: the calibration is for 480x270
+    let half = f.root.join("half.png");
+    image::open(&f.color)
+        .unwrap()
+        .resize_exact(240, 135, image::imageops::FilterType::Triangle)
+        .save(&half)
+        .unwrap();
+    let args = |out: &Path, scale: bool| {
+        let mut v = vec![
+            "register".to_string(),
+            "--calib".into(),
+            f.calib.display().to_string(),
+            "--depth".into(),
+            f.depth.display().to_string(),
+            "--color".into(),
+            half.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
+        if scale {
+            v.push("--scale-calibration".into());
+        }
+        v
+    };
+    let out = f.root.join("o6");
+    let a = args(&out, false);
+    let o = sunlit(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("half.png") && err.contains("240x135"), "{err}");
+    assert!(!out.exists());
+    let a = args(&out, true);
+    let o = sunlit(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reg = image::open(out.join("registered_depth.png")).unwrap();
+    assert_eq!((reg.width(), reg.height()), (240, 135));
+}

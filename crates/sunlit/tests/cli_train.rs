@@ -174,6 +174,38 @@ fn bad_folders_are_clear_errors() {
 }
 
 #[test]
+fn a_bad_output_fails_before_training() {
+    let dir = Dir::new("bad-out");
+    let (pos, neg) = write_set(&dir);
+    for (out, want) in [
+        (dir.sub("a-folder"), "is a folder"),
+        (dir.0.clone(), "holds the input"),
+        (dir.0.join("no-such-dir").join("m.json"), "m.json"),
+        (pos.join("m.json"), "inside the input"),
+    ] {
+        let (ok, stdout, err) = sunlit(&[
+            "train",
+            "--pos",
+            pos.to_str().unwrap(),
+            "--neg",
+            neg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(!ok && err.contains(want), "{}: {err}", out.display());
+        assert!(!stdout.contains("trained"), "{stdout}");
+    }
+    // nothing was left beside the outputs
+    let stray: Vec<_> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(stray.is_empty(), "{stray:?}");
+}
+
+#[test]
 fn training_is_deterministic_counts_skips_and_evaluates() {
     let dir = Dir::new("run");
     let (pos, neg) = write_set(&dir);

@@ -370,14 +370,15 @@ pub struct WriteStats {
 /// Writes a recording (folder or bag) as a bag: each stream as `sensor_msgs/Image` (depth and IR `16UC1`, colour
 /// `rgb8`) on iai_kinect2's topics with a `CameraInfo` beside every image, and the depth camera's pose in the
 /// colour camera on `/tf_static`. Frames that do not decode are skipped and listed in [`WriteStats::skipped`].
-/// `progress` is called after every image.
+/// `progress` is called after every image; returning `Break` stops the writing (Ctrl-C): the partial bag is removed
+/// and the error is [`IoError::Interrupted`].
 pub fn write_bag(
     rec: &Recording,
     calib: Option<&RgbdCalibration>,
     out: &Path,
     format: BagFormat,
     compression: McapCompression,
-    mut progress: impl FnMut(usize),
+    mut progress: impl FnMut(usize) -> std::ops::ControlFlow<()>,
 ) -> Result<WriteStats> {
     let mut w = BagWriter::create(out, format, compression)?;
     let wire = w.wire();
@@ -458,7 +459,12 @@ pub fn write_bag(
             )?;
             stats.camera_infos += 1;
         }
-        progress(stats.images);
+        if progress(stats.images).is_break() {
+            // the writer, dropped unfinished, removes its partial file
+            return Err(IoError::Interrupted {
+                path: out.to_path_buf(),
+            });
+        }
     }
     w.finish()?;
     Ok(stats)

@@ -3,6 +3,10 @@
 //! The direction follows the paths: an output ending in `.mcap` or `.bag` is written as that bag, anything else as a
 //! recording folder. Depth and IR stay 16-bit end to end (`16UC1` messages, 16-bit PNG files), so a round trip is
 //! bit-exact; the calibration travels as `CameraInfo` + `/tf_static` in bags and `calibration.toml` in folders.
+//!
+//! The output appears whole or not at all: a bag is written to `.NAME.partial` and renamed at the end, a folder is
+//! staged beside its target (`sunlit_io::output::OutputDir`); Ctrl-C stops at an image boundary and removes the
+//! partial output. An output inside the input is refused before anything is read.
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -69,6 +73,9 @@ pub(crate) fn size_hint(rec: &Recording) -> SizeHint {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    sunlit_io::output::check_outside(&args.output, &[&args.input])?;
+    // the first Ctrl-C stops between images, so the partial output is removed instead of left behind
+    super::live::stop_on_ctrl_c();
     let rec = Recording::open_with(&args.input, &args.topics.bag_topics())?;
     for w in &rec.listing_warnings {
         eprintln!("warning: {w}");
@@ -101,7 +108,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             &args.output,
             format,
             compression,
-            |n| pb.set_position(n as u64),
+            |n| {
+                pb.set_position(n as u64);
+                if super::live::stopped() {
+                    std::ops::ControlFlow::Break(())
+                } else {
+                    std::ops::ControlFlow::Continue(())
+                }
+            },
         )
         .with_context(|| format!("writing {}", args.output.display()))?;
         pb.finish_and_clear();
@@ -118,15 +132,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let mut w = RecordingWriter::create(&args.output)?;
+    let staged = sunlit_io::output::OutputDir::create(&args.output, &[&args.input])?;
+    let mut w = RecordingWriter::create(staged.path())?;
     let (mut written, mut skipped) = (0usize, 0usize);
     for (s, _) in rec.streams().collect::<Vec<_>>() {
         for f in rec.stream(s) {
+            if super::live::stopped() {
+                // `staged`, dropped uncommitted, removes what was written
+                anyhow::bail!("{}: interrupted; nothing written", args.output.display());
+            }
             pb.inc(1);
             let img = match rec.load_one(s, &f.source) {
                 Ok(i) => i,
                 Err(e) => {
-                    pb.println(format!("warning: skipped {e}"));
+                    // named on stderr even with --quiet (a hidden bar prints nothing)
+                    pb.suspend(|| eprintln!("warning: skipped {e}"));
                     skipped += 1;
                     continue;
                 }
@@ -142,6 +162,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(c) = &calib {
         write_calibration_toml(&w.root().join("calibration.toml"), c)?;
     }
+    staged.commit()?;
     pb.finish_and_clear();
     println!(
         "{}: {written} images ({skipped} skipped){}",

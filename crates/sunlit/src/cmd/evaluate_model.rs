@@ -236,6 +236,40 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             Some(score)
         };
         let f = scores.figures();
+        // scores over no windows are not "n/a", they are a wrong folder: say which files failed
+        for (what, n, files, folder) in [
+            (
+                "positive crops",
+                f.positive_windows,
+                &held.positives,
+                &args.pos,
+            ),
+            (
+                "negative images",
+                f.negative_windows,
+                &held.negatives,
+                &args.neg,
+            ),
+        ] {
+            if n == 0 {
+                let first = files.iter().find_map(|&i| {
+                    let r = if what.starts_with("positive") {
+                        pl(i)
+                    } else {
+                        nl(i)
+                    };
+                    r.err().map(|e| format!("{e:#}"))
+                });
+                bail!(
+                    "{}: none of the {} held-out {what} gave a window to score{}",
+                    folder.display(),
+                    files.len(),
+                    first
+                        .map(|e| format!(" (first failure: {e})"))
+                        .unwrap_or_default()
+                );
+            }
+        }
         rows.push(Row {
             model: m.name.clone(),
             window: m.params.window,

@@ -1,13 +1,15 @@
 //! `sunlit register`: depth → colour registration (and colour → depth), upsampling, a point cloud.
 //!
-//! Everything is computed before anything is written, so bad input (a size that disagrees with the calibration, a
-//! corrupt PNG, a broken calibration) leaves no partial outputs.
+//! Every output path is claimed before the work starts (a missing folder for `--cloud` fails first) and the files
+//! appear together at the end, so bad input (a size that disagrees with the calibration, a corrupt PNG, a broken
+//! calibration, an unwritable output) leaves no partial outputs.
 
 use anyhow::Context;
 use std::path::PathBuf;
 use sunlit_core::{DepthMm, Image, Rgb8};
-use sunlit_io::calib::{load_calibration, SizeHint};
-use sunlit_io::image_io::{read_depth_mm, read_ir16, read_rgb8, write_png};
+use sunlit_io::calib::{load_calibration, load_calibration_scaled, SizeHint};
+use sunlit_io::image_io::{read_depth_mm, read_ir16, read_rgb8, PngImage};
+use sunlit_io::output::OutputFiles;
 use sunlit_register::{RegisterSpec, Registration, Upsample};
 
 /// Upsampling of registered depth to colour resolution.
@@ -48,6 +50,10 @@ pub struct Args {
     /// Write the point cloud as ASCII instead of binary.
     #[arg(long)]
     pub ascii: bool,
+    /// Scale the calibration to the images' sizes (for images resized from the calibrated ones, same aspect
+    /// ratio); without it, images of another size than the calibration's are an error.
+    #[arg(long)]
+    pub scale_calibration: bool,
 }
 
 /// Turbo-like false colour for depth between `near` and `far` mm (black = no depth).
@@ -84,7 +90,49 @@ fn blend(a: &Image<Rgb8>, b: &Image<Rgb8>, mask: &Image<DepthMm>) -> Image<Rgb8>
     out
 }
 
+/// Removes the output folder on drop if this run created it and left it empty (a failed run).
+struct CreatedDir<'a>(Option<&'a std::path::Path>);
+
+impl Drop for CreatedDir<'_> {
+    fn drop(&mut self) {
+        if let Some(d) = self.0 {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    // outputs first: a bad output path fails before anything is read or computed
+    let mut inputs: Vec<&std::path::Path> = vec![&args.calib, &args.depth];
+    inputs.extend(args.color.as_deref());
+    inputs.extend(args.ir.as_deref());
+    if let Some(c) = &args.cloud {
+        sunlit_io::cloud::format_for(c, args.ascii)?;
+    }
+    sunlit_io::output::check_outside(&args.out, &inputs)?;
+    let created = !args.out.exists();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut created = CreatedDir(created.then_some(args.out.as_path()));
+    let mut out = OutputFiles::new();
+    let o_registered = out.add(&args.out.join("registered_depth.png"), &inputs)?;
+    let o_overlay = out.add(&args.out.join("overlay.png"), &inputs)?;
+    let o_color = args
+        .color
+        .as_ref()
+        .map(|_| out.add(&args.out.join("color_on_depth.png"), &inputs))
+        .transpose()?;
+    let o_ir = args
+        .ir
+        .as_ref()
+        .map(|_| out.add(&args.out.join("ir_on_color.png"), &inputs))
+        .transpose()?;
+    let o_cloud = args
+        .cloud
+        .as_ref()
+        .map(|c| out.add(c, &inputs))
+        .transpose()?;
+
     let depth = read_depth_mm(&args.depth)?;
     let color = args.color.as_deref().map(read_rgb8).transpose()?;
     let ir = args.ir.as_deref().map(read_ir16).transpose()?;
@@ -92,7 +140,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         color: color.as_ref().map(|c| c.size()),
         depth: Some(depth.size()),
     };
-    let calib = load_calibration(&args.calib, hint)?;
+    let calib = if args.scale_calibration {
+        load_calibration_scaled(&args.calib, hint)?
+    } else {
+        load_calibration(&args.calib, hint)?
+    };
     let d = &calib.depth.intrinsics;
     d.check_image_size("depth image", depth.width(), depth.height())
         .with_context(|| args.depth.display().to_string())?;
@@ -119,9 +171,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             Upsample::JointBilateral
         }
     };
-    if let Some(c) = &args.cloud {
-        sunlit_io::cloud::format_for(c, args.ascii)?;
-    }
     let mut reg = Registration::new(&calib, RegisterSpec::with_upsample(upsample))?;
     let registered = reg.depth_to_color(&depth, color.as_ref())?;
     let color_on_depth = color
@@ -159,19 +208,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     };
 
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    write_png(&args.out.join("registered_depth.png"), &registered)?;
-    write_png(&args.out.join("overlay.png"), &overlay)?;
-    if let Some(c) = &color_on_depth {
-        write_png(&args.out.join("color_on_depth.png"), &c.color)?;
+    out.write(o_registered, &registered.to_png()?)?;
+    out.write(o_overlay, &overlay.to_png()?)?;
+    if let (Some(id), Some(c)) = (o_color, &color_on_depth) {
+        out.write(id, &c.color.to_png()?)?;
     }
-    if let Some(i) = &ir_on_color {
-        write_png(&args.out.join("ir_on_color.png"), i)?;
+    if let (Some(id), Some(i)) = (o_ir, &ir_on_color) {
+        out.write(id, &i.to_png()?)?;
     }
-    if let (Some(cloud), Some(path)) = (&cloud, &args.cloud) {
-        sunlit_io::cloud::write_cloud(path, cloud, args.ascii)?;
+    if let (Some(id), Some(cloud), Some(path)) = (o_cloud, &cloud, &args.cloud) {
+        let bytes = cloud
+            .encode(sunlit_io::cloud::format_for(path, args.ascii)?)
+            .with_context(|| path.display().to_string())?;
+        out.write(id, &bytes)?;
     }
+    out.commit()?;
+    created.0 = None;
     let valid = registered.as_slice().iter().filter(|&&v| v > 0).count();
     println!(
         "registered {}x{} depth onto {}x{} colour: {} pixels with depth ({:.1}%), outputs in {}",

@@ -180,6 +180,15 @@ pub(crate) fn progress_bar(quiet: bool) -> (ProgressBar, impl Fn(Progress) + Syn
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let start = Instant::now();
+    // the outputs are claimed before the (long) training: `--out .` or a missing folder fails now, not after it
+    let inputs = [args.pos.as_path(), args.neg.as_path()];
+    let mut out = sunlit_io::output::OutputFiles::new();
+    let o_model = out.add(&args.out, &inputs)?;
+    let o_yaml = args
+        .opencv_yaml
+        .as_ref()
+        .map(|y| out.add(y, &inputs))
+        .transpose()?;
     let mut pos = list_images(&args.pos)?;
     if let Some(n) = args.limit_pos {
         pos.truncate(n);
@@ -274,10 +283,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     });
     let t = outcome.metadata.clone();
     let model = SunlitModel::from_svm(&name, params, &outcome.svm, Some(outcome.metadata))?;
-    sunlit_io::image_io::write_atomic(&args.out, model.to_json()?.as_bytes())?;
-    if let Some(y) = &args.opencv_yaml {
-        sunlit_io::image_io::write_atomic(y, model.to_hog_model()?.to_opencv_yaml().as_bytes())?;
+    out.write(o_model, model.to_json()?.as_bytes())?;
+    if let Some(id) = o_yaml {
+        out.write(id, model.to_hog_model()?.to_opencv_yaml().as_bytes())?;
     }
+    out.commit()?;
     let pct = |v: Option<f64>| {
         v.map(|v| format!("{:.1}%", v * 100.0))
             .unwrap_or_else(|| "n/a".into())
