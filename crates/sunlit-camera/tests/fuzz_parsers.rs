@@ -386,3 +386,22 @@ fn fuzz_sunlit_toml() {
     ];
     fuzz("sunlit toml", &seeds, toml_body);
 }
+
+/// The seeds of the cargo-fuzz targets that ../shared does not provide.
+#[test]
+fn fuzz_seeds_are_current() {
+    let r = rig();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    sunlit_testdata::check_fuzz_seeds(
+        &dir,
+        &[
+            ("sunlit_toml", "rig.toml", sunlit::write_rgbd_toml(&r).into_bytes()),
+            ("sunlit_toml", "camera.toml", sunlit::write_camera_toml(&r.color).into_bytes()),
+            ("ros_camera_info", "color.yaml", ros::write_camera_info(&r.color, "rgb").into_bytes()),
+            ("ros_camera_info", "depth.yaml", ros::write_camera_info(&r.depth, "ir").into_bytes()),
+            ("iai_kinect2", "calib_pose.yaml", iai::write_calib_pose_full(&r).into_bytes()),
+            ("iai_kinect2", "calib_depth.yaml", iai::write_calib_depth(r.depth_shift_mm).into_bytes()),
+            ("opencv_xml", "small.xml", b"<?xml version=\"1.0\"?>\n<opencv_storage>\n<K type_id=\"opencv-matrix\"><rows>1</rows><cols>2</cols><dt>d</dt><data>1. 2.</data></K>\n<l><_>1</_><_><a>\"x y\"</a></_></l><w>64 128</w></opencv_storage>\n".to_vec()),
+        ],
+    );
+}

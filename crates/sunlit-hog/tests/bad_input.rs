@@ -194,3 +194,30 @@ fn fuzz_model_plain() {
         Model::from_plain(t, (48, 96))
     });
 }
+
+/// The seeds of the cargo-fuzz model targets: a small (16x32 window) model in each OpenCV format and plain.
+#[test]
+fn fuzz_seeds_are_current() {
+    let params = HogParams {
+        window: (16, 32),
+        ..HogParams::default()
+    };
+    let n = params.validate().unwrap().descriptor_len();
+    let m = Model::new(
+        params,
+        (0..n)
+            .map(|i| ((i * 37 % 17) as f32 - 8.0) / 64.0)
+            .collect(),
+        -0.5,
+    )
+    .unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    sunlit_testdata::check_fuzz_seeds(
+        &dir,
+        &[
+            ("model_yaml", "small.yml", m.to_opencv_yaml().into_bytes()),
+            ("model_xml", "small.xml", m.to_opencv_xml().into_bytes()),
+            ("model_plain", "small.txt", m.to_plain().into_bytes()),
+        ],
+    );
+}

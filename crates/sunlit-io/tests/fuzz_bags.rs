@@ -221,9 +221,8 @@ fn mutated_bags_never_panic() {
     }
 }
 
-#[test]
-fn mutated_messages_never_panic() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+/// An image, a CameraInfo, a CompressedImage and a TF message, in CDR then ROS 1.
+fn message_seeds() -> Vec<Vec<u8>> {
     let cam = sunlit_camera::CameraModel::new(
         sunlit_camera::Intrinsics::new(512, 424, 365.0, 365.0, 256.0, 212.0).unwrap(),
         Default::default(),
@@ -233,8 +232,9 @@ fn mutated_messages_never_panic() {
     image::DynamicImage::new_rgb8(4, 4)
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .unwrap();
+    let mut out = Vec::new();
     for wire in [Wire::Cdr, Wire::Ros1] {
-        let seeds = [
+        out.extend([
             image_from_u16(&d, header(5)).encode(wire),
             camera_info_msg(&cam, header(5)).encode(wire),
             CompressedImageMsg {
@@ -252,7 +252,17 @@ fn mutated_messages_never_panic() {
                 }],
             }
             .encode(wire),
-        ];
+        ]);
+    }
+    out
+}
+
+#[test]
+fn mutated_messages_never_panic() {
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let all = message_seeds();
+    for (k, wire) in [Wire::Cdr, Wire::Ros1].into_iter().enumerate() {
+        let seeds = &all[4 * k..4 * k + 4];
         // each seed decodes as what it is, so the mutants start from a message that reaches the converters
         depth_from_image(&ImageMsg::decode(&seeds[0], wire).unwrap()).unwrap();
         camera_info_from_msg(&CameraInfoMsg::decode(&seeds[1], wire).unwrap()).unwrap();
@@ -262,10 +272,52 @@ fn mutated_messages_never_panic() {
             1
         );
         for seed in seeds {
-            exercise_message(&seed);
+            exercise_message(seed);
             for _ in 0..iters() * 5 {
-                exercise_message(&mutate(&mut rng, &seed));
+                exercise_message(&mutate(&mut rng, seed));
             }
         }
     }
+}
+
+/// The seeds of the cargo-fuzz targets: the four bags and the messages above, and small images of every kind the
+/// decoder reads.
+#[test]
+fn fuzz_seeds_are_current() {
+    let dir = TempDir::new("fuzz-seeds");
+    let mut seeds: Vec<(&str, &str, Vec<u8>)> = Vec::new();
+    for (name, bytes) in ["a.mcap", "z.mcap", "l.mcap", "r.bag"]
+        .into_iter()
+        .zip(seed_bags(dir.path()))
+    {
+        seeds.push(("bag_file", name, bytes));
+    }
+    for (k, m) in message_seeds().into_iter().enumerate() {
+        seeds.push((
+            "ros_messages",
+            [
+                "image",
+                "camera_info",
+                "compressed",
+                "tf",
+                "image-ros1",
+                "camera_info-ros1",
+                "compressed-ros1",
+                "tf-ros1",
+            ][k],
+            m,
+        ));
+    }
+    use sunlit_io::image_io::PngImage;
+    let g = Image::<sunlit_core::Gray8>::from_fn(12, 10, |x, y| (x * 20 + y) as u8);
+    let d = Image::<DepthMm>::from_fn(12, 10, |x, y| (x * 700 + y) as u16);
+    let c = Image::<Rgb8>::from_fn(12, 10, |x, y| (x * 9 + y * 3) as u8);
+    seeds.push(("image_decode", "gray8.png", g.to_png().unwrap()));
+    seeds.push(("image_decode", "depth16.png", d.to_png().unwrap()));
+    seeds.push(("image_decode", "rgb8.png", c.to_png().unwrap()));
+    let jpg = dir.path().join("c.jpg");
+    sunlit_io::image_io::write_jpeg(&jpg, &c, 90).unwrap();
+    seeds.push(("image_decode", "rgb8.jpg", std::fs::read(&jpg).unwrap()));
+    let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    sunlit_testdata::check_fuzz_seeds(&fuzz, &seeds);
 }

@@ -151,3 +151,29 @@ pub fn run_peer(python: &Path, script: &Path, args: &[&dyn AsRef<std::ffi::OsStr
     );
     out.stdout
 }
+
+/// Checks the seed files the cargo-fuzz targets start from (`FUZZ_DIR/seeds/<target>/<name>`, read by
+/// `scripts/fuzz.sh`) against what the writers produce now: stale seeds would fuzz an old format. With
+/// `SUNLIT_UPDATE_FUZZ_SEEDS=1` the files are (re)written instead.
+pub fn check_fuzz_seeds(fuzz_dir: &Path, seeds: &[(&str, &str, Vec<u8>)]) {
+    let update = std::env::var("SUNLIT_UPDATE_FUZZ_SEEDS").is_ok_and(|v| v == "1");
+    for (target, name, bytes) in seeds {
+        let p = fuzz_dir.join("seeds").join(target).join(name);
+        if update {
+            std::fs::create_dir_all(p.parent().expect("seed folder")).expect("create seed folder");
+            std::fs::write(&p, bytes).expect("write seed");
+            continue;
+        }
+        let have = std::fs::read(&p).unwrap_or_else(|e| {
+            panic!(
+                "fuzz seed {} missing ({e}); SUNLIT_UPDATE_FUZZ_SEEDS=1 writes it",
+                p.display()
+            )
+        });
+        assert!(
+            have == *bytes,
+            "fuzz seed {} is stale; SUNLIT_UPDATE_FUZZ_SEEDS=1 rewrites it",
+            p.display()
+        );
+    }
+}

@@ -10,6 +10,8 @@ mod cmd;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    limits: cmd::limits::LimitArgs,
 }
 
 #[derive(Subcommand)]
@@ -41,6 +43,16 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    match cli.limits.resolve() {
+        Ok(l) => sunlit_io::set_limits(l),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return std::process::ExitCode::FAILURE;
+        }
+    }
+    if let Err(e) = sunlit_hog::simd_level() {
+        eprintln!("warning: {e}; the HOG kernels use the portable path");
+    }
     let result = match &cli.command {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Register(a) => cmd::register::run(a),

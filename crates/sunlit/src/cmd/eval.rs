@@ -154,7 +154,8 @@ fn render_outputs(r: &EvalReport) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let on: MatchOn = args.match_on.parse()?;
-    let spec = EvalSpec::new(MatchSpec::new(args.iou, on)?, args.min_score)?;
+    let spec = EvalSpec::new(MatchSpec::new(args.iou, on)?, args.min_score)?
+        .with_limits(sunlit_io::limits());
     let mut gt = sunlit_io::annotations::read_ground_truth(&args.gt)?;
     if let Some(c) = &args.conditions {
         gt.apply_conditions(&sunlit_io::annotations::read_conditions(c)?);

@@ -5,6 +5,7 @@ pub mod detect;
 pub mod eval;
 pub mod eval_light;
 pub mod evaluate_model;
+pub mod limits;
 pub mod live;
 #[cfg(feature = "ros2")]
 pub mod node;

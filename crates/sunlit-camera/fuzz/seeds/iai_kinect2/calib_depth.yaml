@@ -1,0 +1,3 @@
+%YAML:1.0
+---
+depthShift: -23.75
