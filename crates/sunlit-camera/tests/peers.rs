@@ -16,10 +16,11 @@ fn f32s(bytes: &[u8]) -> Vec<f32> {
 
 #[test]
 fn opencv_filestorage_and_undistort_map_agree() {
-    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+    // shared data first: without the peers its check would never run
+    let Some(dir) = sunlit_testdata::shared("data/kinect2-calib/004429261047") else {
         return;
     };
-    let Some(dir) = sunlit_testdata::shared("data/kinect2-calib/004429261047") else {
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
         return;
     };
     let ir_text = fs::read_to_string(dir.join("calib_ir.yaml")).unwrap();
@@ -165,10 +166,11 @@ fn opencv_filestorage_and_undistort_map_agree() {
 /// real frame better than the plausible wrong ones.
 #[test]
 fn azure_kinect_calibration_aligns_depth_edges_with_colour_edges() {
-    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
+    // shared data first: without the peers its check would never run
+    let Some(dir) = sunlit_testdata::shared("data/azure-kinect") else {
         return;
     };
-    let Some(dir) = sunlit_testdata::shared("data/azure-kinect") else {
+    let Some(py) = sunlit_testdata::peer_python(&["cv2", "numpy"]) else {
         return;
     };
     let json = fs::read_to_string(dir.join("calibration.json")).unwrap();

@@ -206,6 +206,33 @@ fn a_bad_output_fails_before_training() {
 }
 
 #[test]
+fn evaluate_model_without_one_decodable_crop_is_an_error_naming_one() {
+    let dir = Dir::new("no-crops");
+    let (_, neg) = write_set(&dir);
+    let pos = dir.sub("broken");
+    for k in 0..10 {
+        std::fs::write(pos.join(format!("crop{k:04}a.png")), b"not a png").unwrap();
+    }
+    let (ok, stdout, err) = sunlit(&[
+        "evaluate-model",
+        "--pos",
+        pos.to_str().unwrap(),
+        "--neg",
+        neg.to_str().unwrap(),
+        "--model",
+        "opencv-default",
+        "--people-per-image",
+        "0",
+        "--quiet",
+    ]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        err.contains("broken") && err.contains("positive crops") && err.contains("crop0"),
+        "{err}"
+    );
+}
+
+#[test]
 fn training_is_deterministic_counts_skips_and_evaluates() {
     let dir = Dir::new("run");
     let (pos, neg) = write_set(&dir);
