@@ -2,7 +2,7 @@
 //!
 //! Every other crate speaks these types. This crate does no IO, prints nothing and
 //! depends on nothing heavier than `serde` and `thiserror`. It also holds what every crate shares: the seeded
-//! generator ([`rng`]) and the SIMD dispatch ([`simd`]).
+//! generator ([`rng`]), the SIMD dispatch ([`simd`]) and [`Limits`] (the caps on what one input may cost).
 //!
 //! ```
 //! use sunlit_core::{Image, DepthMm};
@@ -16,15 +16,17 @@ mod error;
 mod frame;
 mod geometry;
 mod image;
+pub mod limits;
 pub mod rng;
 pub mod simd;
 mod view;
 
-pub use assignment::assign;
+pub use assignment::{assign, assign_sparse};
 pub use error::CoreError;
 pub use frame::{Frame, Modality};
 pub use geometry::{BBox, Detection};
 pub use image::{DepthM, DepthMm, Gray8, GrayF32, Image, Ir16, Pixel, Rgb8};
+pub use limits::{Limit, LimitExceeded, Limits};
 pub use view::ImageView;
 
 /// Result alias for this crate.

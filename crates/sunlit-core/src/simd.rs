@@ -28,9 +28,13 @@ impl SimdLevel {
 
 /// The cap `SUNLIT_SIMD` sets: `Ok(None)` when unset, `Err` naming the value when it is not a level.
 pub fn env_cap() -> Result<Option<SimdLevel>, String> {
-    match std::env::var("SUNLIT_SIMD") {
-        Err(_) => Ok(None),
-        Ok(v) => match v.as_str() {
+    parse_cap(std::env::var("SUNLIT_SIMD").ok().as_deref())
+}
+
+fn parse_cap(value: Option<&str>) -> Result<Option<SimdLevel>, String> {
+    match value {
+        None => Ok(None),
+        Some(v) => match v {
             "scalar" => Ok(Some(SimdLevel::Scalar)),
             "avx2" => Ok(Some(SimdLevel::Avx2)),
             "avx512" => Ok(Some(SimdLevel::Avx512)),
@@ -61,12 +65,14 @@ pub fn detected() -> SimdLevel {
     SimdLevel::Scalar
 }
 
-/// The level the kernels use: [`detected`], capped by `SUNLIT_SIMD` (decided once per process).
+/// The level the kernels use: [`detected`], capped by `SUNLIT_SIMD` (decided once per process). A value that
+/// is not a level means the portable path: never wider than asked (the CLI refuses it through [`env_cap`]).
 pub fn level() -> SimdLevel {
     static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(|| match env_cap() {
         Ok(Some(cap)) => cap.min(detected()),
-        _ => detected(),
+        Ok(None) => detected(),
+        Err(_) => SimdLevel::Scalar,
     })
 }
 
@@ -112,5 +118,18 @@ mod tests {
         assert!(!has_avx512() || has_avx2());
         assert!(!has_avx512_vbmi() || has_avx512());
         assert!(SimdLevel::Scalar < SimdLevel::Avx2 && SimdLevel::Avx2 < SimdLevel::Avx512);
+        // an unknown value runs the portable path, never the widest
+        if env_cap().is_err() {
+            assert_eq!(level(), SimdLevel::Scalar);
+        }
+    }
+
+    #[test]
+    fn the_cap_names_a_level_or_is_refused() {
+        assert_eq!(parse_cap(None), Ok(None));
+        assert_eq!(parse_cap(Some("avx2")), Ok(Some(SimdLevel::Avx2)));
+        assert_eq!(parse_cap(Some("scalar")), Ok(Some(SimdLevel::Scalar)));
+        let e = parse_cap(Some("avx-2")).unwrap_err();
+        assert!(e.contains("avx-2"), "{e}");
     }
 }

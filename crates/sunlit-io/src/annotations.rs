@@ -15,33 +15,23 @@ use sunlit_eval::annotations::{self, ConditionRange, GroundTruth, Predictions};
 use sunlit_eval::evaluate::{check_frames, evaluate, EvalReport, EvalSpec, PredictionSet};
 use sunlit_eval::EvalError;
 
-fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::fs(path, e))?;
-    String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|b| **b == b'\n')
-            .count();
-        IoError::Invalid {
-            path: path.to_path_buf(),
-            reason: format!("line {line}: not UTF-8 text"),
-        }
-    })
-}
-
 fn parse<T>(path: &Path, f: impl FnOnce(&str) -> std::result::Result<T, EvalError>) -> Result<T> {
-    let text = read_text(path)?;
+    let text = crate::files::read_text(path)?;
     f(&text).map_err(|e| invalid(path, e))
 }
 
 /// Ground truth in any supported format: MOTChallenge `gt.txt`, CVML XML, Sunlit GT JSON lines.
 pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
-    parse(path, annotations::parse_ground_truth)
+    parse(path, |t| {
+        annotations::parse_ground_truth_with(t, &crate::limits())
+    })
 }
 
 /// Predictions in any supported format: `sunlit detect` / `sunlit run` JSON lines, MOT results, `tracks.txt`.
 pub fn read_predictions(path: &Path) -> Result<Predictions> {
-    parse(path, annotations::parse_predictions)
+    parse(path, |t| {
+        annotations::parse_predictions_with(t, &crate::limits())
+    })
 }
 
 /// A conditions file: `first[-last] condition [illuminance_lux]` per line.
@@ -134,6 +124,16 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("none.txt"));
+        // an empty ground-truth file is its own error, not the prediction file's
+        std::fs::write(&p, "").unwrap();
+        let e = read_ground_truth(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("gt.txt") && e.contains("no ground-truth frames"),
+            "{e}"
+        );
+        assert!(read_predictions(&p).unwrap().warnings[0]
+            .message
+            .contains("no predictions"));
         std::fs::write(&p, "1-10 dark 2.5\n").unwrap();
         assert_eq!(read_conditions(&p).unwrap()[0].last, 10);
         std::fs::remove_dir_all(&dir).unwrap();

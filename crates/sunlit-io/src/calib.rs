@@ -6,6 +6,7 @@
 //! | a folder with `calibration.toml` | Sunlit TOML |
 //! | a folder with `calibration.json`, or a `.json` file | Azure Kinect factory calibration (needs the image sizes) |
 //! | a `.toml` file | Sunlit TOML |
+//! | a folder with none of these but a `calib/` folder (a recording's) | whatever `calib/` holds |
 //!
 //! Image sizes: iai_kinect2 files carry none (Kinect v2 sizes are assumed unless [`SizeHint`] says otherwise);
 //! Azure Kinect files hold every sensor mode and need both sizes to pick one. Files that state their sizes (Sunlit
@@ -25,7 +26,7 @@ pub struct SizeHint {
 }
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| IoError::fs(path, e))
+    crate::files::read_text(path)
 }
 
 fn camera_err(path: &Path) -> impl FnOnce(sunlit_camera::CameraError) -> IoError + '_ {
@@ -49,9 +50,14 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
                 return load_calibration(&p, hint);
             }
         }
+        // a recording keeps its calibration in `calib/` (any of the above inside it)
+        let sub = path.join("calib");
+        if sub.is_dir() {
+            return load_calibration(&sub, hint);
+        }
         return Err(IoError::Invalid {
             path: path.to_path_buf(),
-            reason: "no calibration here: expected calib_color.yaml + calib_ir.yaml + calib_pose.yaml (iai_kinect2), calibration.toml (Sunlit) or calibration.json (Azure Kinect)".into(),
+            reason: "no calibration here: expected calib_color.yaml + calib_ir.yaml + calib_pose.yaml (iai_kinect2), calibration.toml (Sunlit), calibration.json (Azure Kinect), or a calib/ folder holding one".into(),
         });
     }
     match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
@@ -70,6 +76,42 @@ pub fn load_calibration(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> 
             reason: "unknown calibration file type: use an iai_kinect2 folder, a Sunlit .toml or an Azure Kinect .json".into(),
         }),
     }
+}
+
+/// [`load_calibration`] for images that are a resized copy of the calibrated ones: the calibration is read at
+/// its own size (iai_kinect2 files: the Kinect v2 sizes) and each camera scaled to the size in `hint` — asked for
+/// explicitly, because applying a calibration to images of another size is otherwise an error. The aspect ratio
+/// must agree within 1 % (scaling cannot turn 16:9 into 4:3).
+pub fn load_calibration_scaled(path: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
+    let iai = path.is_dir() && path.join("calib_color.yaml").exists();
+    let mut c = if iai {
+        load_calibration(path, SizeHint::default())?
+    } else {
+        load_calibration(path, hint)?
+    };
+    for (cam, size, what) in [
+        (&mut c.color, hint.color, "colour"),
+        (&mut c.depth, hint.depth, "depth"),
+    ] {
+        let Some((w, h)) = size else { continue };
+        let k = cam.intrinsics;
+        if (w, h) == (k.width, k.height) {
+            continue;
+        }
+        let (a0, a1) = (k.width as f64 / k.height as f64, w as f64 / h as f64);
+        if (a0 / a1 - 1.0).abs() > 0.01 {
+            return Err(IoError::Invalid {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "the {what} calibration is for {}x{} and cannot be scaled to {w}x{h} images (another aspect ratio)",
+                    k.width, k.height
+                ),
+            });
+        }
+        cam.intrinsics = k.scaled_to(w, h).map_err(camera_err(path))?;
+    }
+    c.validate().map_err(camera_err(path))?;
+    Ok(c)
 }
 
 fn load_iai(dir: &Path, hint: SizeHint) -> Result<RgbdCalibration> {
@@ -162,6 +204,46 @@ mod tests {
     }
 
     #[test]
+    fn a_calibration_for_other_sizes_is_refused_unless_scaled_explicitly() {
+        let Some(root) = shared("data/kinect2-calib") else {
+            return;
+        };
+        let first = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|d| d.join("calib_color.yaml").exists())
+            .unwrap();
+        let small = SizeHint {
+            color: Some((320, 180)),
+            depth: Some((512, 424)),
+        };
+        let e = load_calibration(&first, small).unwrap_err().to_string();
+        assert!(
+            e.contains("calib_color.yaml") && e.contains("320x180") && e.contains("scale"),
+            "{e}"
+        );
+        let full = load_calibration(&first, SizeHint::default()).unwrap();
+        let c = load_calibration_scaled(&first, small).unwrap();
+        assert_eq!((c.color.width(), c.color.height()), (320, 180));
+        let s = 320.0 / 1920.0;
+        assert!((c.color.intrinsics.fx - full.color.intrinsics.fx * s).abs() < 1e-9);
+        assert_eq!(c.depth, full.depth);
+        let four_three = SizeHint {
+            color: Some((640, 480)),
+            depth: None,
+        };
+        let e = load_calibration_scaled(&first, four_three)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("aspect ratio"), "{e}");
+        // a file that states its size is scaled from it
+        let dir = TempDir::new("calib-scale");
+        let t = dir.path().join("rig.toml");
+        write_calibration_toml(&t, &full).unwrap();
+        assert_eq!(load_calibration_scaled(&t, small).unwrap().color, c.color);
+    }
+
+    #[test]
     fn toml_and_iai_round_trip_and_errors_name_the_file() {
         let Some(root) = shared("data/kinect2-calib") else {
             return;
@@ -204,6 +286,11 @@ mod tests {
             "{e}"
         );
         assert!(load_calibration(&dir.path().join("nothing"), SizeHint::default()).is_err());
+        // a recording's calib/ folder is found from the recording
+        let rec = dir.path().join("rec");
+        write_calibration_iai(&rec.join("calib"), &c).unwrap();
+        let found = load_calibration(&rec, SizeHint::default()).unwrap();
+        assert_eq!(found.depth.intrinsics, back.depth.intrinsics);
         std::fs::create_dir_all(dir.path().join("empty")).unwrap();
         assert!(
             load_calibration(&dir.path().join("empty"), SizeHint::default())

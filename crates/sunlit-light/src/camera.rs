@@ -29,9 +29,9 @@ use crate::color::srgb_to_linear_lut;
 use crate::error::{check_range, nonempty, LightError};
 use crate::jpeg;
 use crate::rng::rng;
-use sunlit_core::rng::SplitMix64;
 use crate::simulate::{simulate_with_subjects, SimCondition};
 use serde::Serialize;
+use sunlit_core::rng::SplitMix64;
 use sunlit_core::{BBox, Image, Rgb8};
 
 /// The camera's colour matrix (camera RGB → linear sRGB; rows sum to 1, white stays white): a typical small
@@ -1087,4 +1087,3 @@ mod tests {
         }
     }
 }
-

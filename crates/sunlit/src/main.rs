@@ -14,6 +14,8 @@ mod cmd;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    limits: cmd::limits::LimitArgs,
 }
 
 #[derive(Subcommand)]
@@ -45,6 +47,13 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    match cli.limits.resolve() {
+        Ok(l) => sunlit_io::set_limits(l),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return std::process::ExitCode::FAILURE;
+        }
+    }
     if let Err(e) = sunlit_core::simd::env_cap() {
         eprintln!("error: {e}");
         return std::process::ExitCode::FAILURE;

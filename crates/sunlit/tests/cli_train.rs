@@ -174,6 +174,65 @@ fn bad_folders_are_clear_errors() {
 }
 
 #[test]
+fn a_bad_output_fails_before_training() {
+    let dir = Dir::new("bad-out");
+    let (pos, neg) = write_set(&dir);
+    for (out, want) in [
+        (dir.sub("a-folder"), "is a folder"),
+        (dir.0.clone(), "holds the input"),
+        (dir.0.join("no-such-dir").join("m.json"), "m.json"),
+        (pos.join("m.json"), "inside the input"),
+    ] {
+        let (ok, stdout, err) = sunlit(&[
+            "train",
+            "--pos",
+            pos.to_str().unwrap(),
+            "--neg",
+            neg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(!ok && err.contains(want), "{}: {err}", out.display());
+        assert!(!stdout.contains("trained"), "{stdout}");
+    }
+    // nothing was left beside the outputs
+    let stray: Vec<_> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(stray.is_empty(), "{stray:?}");
+}
+
+#[test]
+fn evaluate_model_without_one_decodable_crop_is_an_error_naming_one() {
+    let dir = Dir::new("no-crops");
+    let (_, neg) = write_set(&dir);
+    let pos = dir.sub("broken");
+    for k in 0..10 {
+        std::fs::write(pos.join(format!("crop{k:04}a.png")), b"not a png").unwrap();
+    }
+    let (ok, stdout, err) = sunlit(&[
+        "evaluate-model",
+        "--pos",
+        pos.to_str().unwrap(),
+        "--neg",
+        neg.to_str().unwrap(),
+        "--model",
+        "opencv-default",
+        "--people-per-image",
+        "0",
+        "--quiet",
+    ]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        err.contains("broken") && err.contains("positive crops") && err.contains("crop0"),
+        "{err}"
+    );
+}
+
+#[test]
 fn training_is_deterministic_counts_skips_and_evaluates() {
     let dir = Dir::new("run");
     let (pos, neg) = write_set(&dir);

@@ -33,6 +33,9 @@ fn rows<'m>(m: &'m ImageMsg, bpp: usize) -> Result<impl Iterator<Item = &'m [u8]
     if w == 0 || h == 0 {
         return Err(img_err("width", format!("empty image {w}x{h}")));
     }
+    crate::limits()
+        .check(sunlit_core::Limit::Pixels, w as u64 * h as u64)
+        .map_err(|e| img_err("width", e.to_string()))?;
     let row = w
         .checked_mul(bpp)
         .ok_or_else(|| img_err("width", format!("{w} overflows")))?;
@@ -275,11 +278,22 @@ fn decode_compressed(m: &CompressedImageMsg) -> Result<image::DynamicImage, IoEr
             format!("`{}` is neither JPEG nor PNG", m.format),
         ));
     }
-    image::load_from_memory(payload(m)).map_err(|e| {
+    // the same decoder as image files: pixel limit from the header, truncated JPEG refused
+    crate::image_io::decode_image_with(
+        std::path::Path::new(&m.format),
+        payload(m),
+        &crate::limits(),
+    )
+    .map_err(|e| {
+        let reason = match e {
+            IoError::Decode { reason, .. } => reason,
+            IoError::Limit { source, .. } => source.to_string(),
+            other => other.to_string(),
+        };
         msg_err(
             CompressedImageMsg::TYPE,
             "data",
-            format!("cannot decode `{}`: {e}", m.format),
+            format!("cannot decode `{}`: {reason}", m.format),
         )
     })
 }
@@ -357,12 +371,21 @@ pub fn camera_info_from_msg(m: &CameraInfoMsg) -> Result<CameraInfo, IoError> {
             ))
         }
     };
+    let model = CameraModel::new(intrinsics, distortion);
+    model.check_plausible().map_err(|x| match &x {
+        sunlit_camera::CameraError::InvalidParameter { field, .. }
+            if field.starts_with('k') || field.starts_with('p') =>
+        {
+            e("d", x.to_string())
+        }
+        _ => e("k", x.to_string()),
+    })?;
     let r = &m.r;
     let p = &m.p;
     let all_zero = |v: &[f64]| v.iter().all(|x| *x == 0.0);
     Ok(CameraInfo {
         camera_name: m.header.frame_id.clone(),
-        model: CameraModel::new(intrinsics, distortion),
+        model,
         // an uncalibrated publisher leaves R and P zero
         rectification: if all_zero(r) {
             [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
@@ -616,8 +639,9 @@ mod tests {
         }
         want.extend([0, 0, 0, 0]);
         assert_eq!(&m.data[..], &want[..]);
-        let rgb = f32::from_le_bytes([1, 128, 255, 0]);
-        assert!(rgb.is_finite());
+        // readers that take `rgb` as a float (PCL) must not see a NaN: the written field, read back as one
+        let rgb = f32::from_le_bytes([m.data[12], m.data[13], m.data[14], m.data[15]]);
+        assert!(rgb.is_finite() && rgb.to_bits() == 0x00FF_8001, "{rgb}");
         // without colours: x y z only
         let m = point_cloud2_msg(
             &PointCloud {

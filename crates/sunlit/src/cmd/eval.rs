@@ -128,9 +128,16 @@ fn load_sets(args: &Args, gt: &GroundTruth, spec: &EvalSpec) -> anyhow::Result<V
     if files.is_empty() {
         bail!("no predictions: give --pred FILE (or --pred-color / --pred-ir)");
     }
-    Ok(sunlit_io::annotations::read_prediction_sets(
-        &files, gt, spec,
-    )?)
+    let sets = sunlit_io::annotations::read_prediction_sets(&files, gt, spec)?;
+    for ((path, _), set) in files.iter().zip(&sets) {
+        if set.predictions.frames.is_empty() {
+            eprintln!(
+                "warning: {}: no predictions in the file (empty?): every frame is scored as nothing detected",
+                path.display()
+            );
+        }
+    }
+    Ok(sets)
 }
 
 /// Everything `--out` receives, rendered before anything is written.
@@ -153,7 +160,8 @@ fn render_outputs(r: &EvalReport) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let spec = EvalSpec::new(MatchSpec::new(args.iou, args.match_on)?, args.min_score)?
-        .with_frame_offset(args.frame_offset);
+        .with_frame_offset(args.frame_offset)
+        .with_limits(sunlit_io::limits());
     let mut gt = sunlit_io::annotations::read_ground_truth(&args.gt)?;
     if let Some(c) = &args.conditions {
         gt.apply_conditions(&sunlit_io::annotations::read_conditions(c)?);

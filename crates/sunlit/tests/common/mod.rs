@@ -11,6 +11,7 @@ pub fn sunlit(args: &[&str]) -> std::process::Output {
         .expect("run sunlit")
 }
 
+#[allow(dead_code)] // not every test binary generates a recording
 /// Generates the demo recording at `fps` with a small colour image under `dir`; returns the recording folder.
 pub fn generate(dir: &Path, fps: &str) -> PathBuf {
     let out = dir.join("demo");
