@@ -7,9 +7,14 @@
 //! `ros2 topic list` and rviz with no bridge; Zenoh needs `rmw_zenoh` and a router on the ROS side. ros2-client
 //! also publishes the ROS graph information (`ros_discovery_info`), so the node is listed by `ros2 node list`.
 //!
-//! QoS (see [`camera_qos`], [`output_qos`]): cameras in reliable, keep-last 5 (a reliable subscriber matches reliable
-//! publishers only: image publishers on `sensor_data` best-effort QoS need `--best-effort`); outputs reliable,
-//! keep-last 10, volatile.
+//! QoS (see [`camera_qos`], [`output_qos`]): cameras in best effort, keep-last 5 (a best-effort subscriber matches
+//! reliable and best-effort publishers alike; most ROS 2 camera drivers publish on the best-effort `sensor_data`
+//! profile, which a reliable subscriber never matches); outputs reliable, keep-last 10, volatile. DDS refuses an
+//! incompatible match silently, so [`Ros2Node::check_matching`] compares every discovered remote endpoint on our
+//! topics with what we offer or request and names the topic and the policy.
+//!
+//! Interfaces ([`NetworkInterfaces`]): by default DDS announces itself on every interface (as ROS 2 does);
+//! `--interface lo` keeps discovery, multicast and the advertised locators on the named ones.
 
 use crate::ros::{
     CameraInfoMsg, CompressedImageMsg, Header as RosHeader, ImageMsg, PointCloud2Msg, Roi,
@@ -21,6 +26,8 @@ use ros2_client::{
 };
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
+use std::collections::BTreeSet;
+use std::net::IpAddr;
 
 pub use ros2_client::{Publisher, Subscription};
 
@@ -525,16 +532,27 @@ pub fn latched_qos() -> QosProfile {
         .history(ros2_client::qos::History::KeepLast { depth: 1 })
 }
 
-/// QoS of camera topics: reliable, keep last 5 (or best effort, for `sensor_data` publishers).
-pub fn camera_qos(best_effort: bool) -> QosProfile {
+/// QoS of subscribed camera topics (images, `camera_info`): best effort, keep last 5, volatile, which matches both
+/// `sensor_data` (best-effort) and reliable publishers; `reliable` insists on reliable delivery (and then matches
+/// reliable publishers only).
+pub fn camera_qos(reliable: bool) -> QosProfile {
     let q = QosProfile::subscription_default()
         .durability(ros2_client::qos::Durability::Volatile)
         .history(ros2_client::qos::History::KeepLast { depth: 5 });
-    if best_effort {
-        q.reliability_best_effort()
-    } else {
+    if reliable {
         q.reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
+    } else {
+        q.reliability_best_effort()
     }
+}
+
+/// QoS of published camera images (`sunlit node play`): reliable, keep last 5, volatile — a reliable writer serves
+/// best-effort and reliable readers alike.
+pub fn camera_publisher_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
+        .durability(ros2_client::qos::Durability::Volatile)
+        .history(ros2_client::qos::History::KeepLast { depth: 5 })
 }
 
 /// QoS of Sunlit's outputs: reliable, keep last 10, volatile.
@@ -545,9 +563,128 @@ pub fn output_qos() -> QosProfile {
         .history(ros2_client::qos::History::KeepLast { depth: 10 })
 }
 
+/// The network interfaces DDS may use: all (the default, as ROS 2), or the named ones (`lo`, `eth0`) or addresses.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum NetworkInterfaces {
+    #[default]
+    All,
+    Only(Vec<String>),
+}
+
+impl NetworkInterfaces {
+    /// From `--interface` values (empty: all).
+    pub fn from_args(names: &[String]) -> Self {
+        if names.is_empty() {
+            Self::All
+        } else {
+            Self::Only(names.to_vec())
+        }
+    }
+
+    /// The IPv4 and IPv6 addresses of the named interfaces (`None`: all). A name that is neither a local interface
+    /// nor an address is an error listing the interfaces there are.
+    pub fn addresses(&self) -> Result<Option<Vec<IpAddr>>> {
+        let Self::Only(names) = self else {
+            return Ok(None);
+        };
+        let ifaces = netdev::get_interfaces();
+        let mut out = Vec::new();
+        for n in names {
+            if let Ok(ip) = n.parse::<IpAddr>() {
+                out.push(ip);
+                continue;
+            }
+            let Some(i) = ifaces.iter().find(|i| &i.name == n) else {
+                let have: Vec<&str> = ifaces.iter().map(|i| i.name.as_str()).collect();
+                return Err(IoError::Middleware {
+                    what: format!("--interface {n}"),
+                    reason: format!("no such network interface (there are: {})", have.join(", ")),
+                });
+            };
+            let before = out.len();
+            out.extend(i.ipv4.iter().map(|a| IpAddr::V4(a.addr())));
+            out.extend(i.ipv6.iter().map(|a| IpAddr::V6(a.addr())));
+            if out.len() == before {
+                return Err(IoError::Middleware {
+                    what: format!("--interface {n}"),
+                    reason: "the interface has no IP address".into(),
+                });
+            }
+        }
+        Ok(Some(out))
+    }
+}
+
+/// A remote endpoint on one of our topics that DDS will not match with ours.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatchProblem {
+    /// The ROS topic name (`/kinect2/sd/image_depth`).
+    pub topic: String,
+    /// `"reliability"`, `"durability"`, … or `"type"` (same topic, another message type).
+    pub policy: String,
+    /// What the remote endpoint offers (a writer) or requests (a reader), and what ours does.
+    pub remote: String,
+    pub local: String,
+    /// True when ours is a subscription (the remote is a publisher).
+    pub local_is_reader: bool,
+}
+
+impl std::fmt::Display for MatchProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (remote, local) = if self.local_is_reader {
+            ("a publisher offers", "this subscription requests")
+        } else {
+            ("a subscriber requests", "this publisher offers")
+        };
+        write!(
+            f,
+            "incompatible {} on {}: {remote} {}, {local} {} — DDS will not deliver between them",
+            self.policy, self.topic, self.remote, self.local
+        )
+    }
+}
+
+struct Endpoint {
+    ros_topic: String,
+    dds_topic: String,
+    type_name: String,
+    qos: ros2_client::dds::rustdds::QosPolicies,
+    reader: bool,
+}
+
 /// A ROS 2 node.
 pub struct Ros2Node {
     node: Node,
+    participant: ros2_client::dds::rustdds::DomainParticipant,
+    endpoints: Vec<Endpoint>,
+    /// (remote endpoint, our endpoint index) pairs already reported.
+    reported: BTreeSet<(ros2_client::dds::rustdds::GUID, usize)>,
+}
+
+fn policy_name(p: ros2_client::dds::rustdds::qos::QosPolicyId) -> String {
+    format!("{p:?}").to_lowercase()
+}
+
+/// One QoS policy's value as a ROS user names it.
+fn policy_value(q: &ros2_client::dds::rustdds::QosPolicies, policy: &str) -> String {
+    use ros2_client::dds::rustdds::policy;
+    match policy {
+        "reliability" => match q.reliability() {
+            Some(policy::Reliability::Reliable { .. }) => "reliable".into(),
+            Some(policy::Reliability::BestEffort) | None => "best effort".into(),
+        },
+        "durability" => match q.durability() {
+            Some(policy::Durability::Volatile) | None => "volatile".into(),
+            Some(policy::Durability::TransientLocal) => "transient local".into(),
+            Some(d) => format!("{d:?}").to_lowercase(),
+        },
+        "deadline" => format!("{:?}", q.deadline()),
+        "liveliness" => format!("{:?}", q.liveliness()),
+        "ownership" => format!("{:?}", q.ownership()),
+        "destinationorder" => format!("{:?}", q.destination_order()),
+        "presentation" => format!("{:?}", q.presentation()),
+        _ => "(see the DDS log)".into(),
+    }
 }
 
 fn split(topic: &str) -> (String, String) {
@@ -559,10 +696,31 @@ fn split(topic: &str) -> (String, String) {
 }
 
 impl Ros2Node {
-    /// Joins DDS domain `domain_id` as node `name` in `namespace`.
+    /// Joins DDS domain `domain_id` as node `name` in `namespace`, on every network interface.
     pub fn new(namespace: &str, name: &str, domain_id: u16) -> Result<Self> {
-        let ctx = Context::with_options(ContextOptions::new().domain_id(domain_id))
-            .map_err(|e| mw("DDS participant", e))?;
+        Self::on(namespace, name, domain_id, &NetworkInterfaces::All)
+    }
+
+    /// Joins DDS domain `domain_id` as node `name` in `namespace`, announcing itself and joining multicast only on
+    /// `interfaces`.
+    pub fn on(
+        namespace: &str,
+        name: &str,
+        domain_id: u16,
+        interfaces: &NetworkInterfaces,
+    ) -> Result<Self> {
+        let ctx = match interfaces.addresses()? {
+            None => Context::with_options(ContextOptions::new().domain_id(domain_id)),
+            Some(addrs) => {
+                let dp = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain_id)
+                    .with_only_networks(addrs)
+                    .build()
+                    .map_err(|e| mw("DDS participant", e))?;
+                Context::from_domain_participant(dp)
+            }
+        }
+        .map_err(|e| mw("DDS participant", e))?;
+        let participant = ctx.domain_participant();
         let mut node = ctx
             .new_node(
                 NodeName::new(namespace, name).map_err(|e| mw("node name", e))?,
@@ -577,7 +735,85 @@ impl Ros2Node {
                 let _ = futures::executor::block_on(spinner.spin());
             })
             .map_err(|e| mw("spinner thread", e))?;
-        Ok(Self { node })
+        Ok(Self {
+            node,
+            participant,
+            endpoints: Vec::new(),
+            reported: BTreeSet::new(),
+        })
+    }
+
+    fn remember(
+        &mut self,
+        topic: &str,
+        t: &ros2_client::dds::rustdds::Topic,
+        qos: &QosProfile,
+        reader: bool,
+    ) {
+        use ros2_client::dds::rustdds::TopicDescription;
+        self.endpoints.push(Endpoint {
+            ros_topic: topic.into(),
+            dds_topic: t.name(),
+            type_name: t.get_type().name().to_string(),
+            qos: qos.into(),
+            reader,
+        });
+    }
+
+    /// Remote endpoints discovered on our topics that DDS refuses to match with ours (an incompatible QoS policy, or
+    /// another message type), each reported once. Cheap enough to call about once a second.
+    pub fn check_matching(&mut self) -> Vec<MatchProblem> {
+        use ros2_client::dds::rustdds::RTPSEntity;
+        let own = self.participant.guid().prefix;
+        let mut out = Vec::new();
+        let writers = self.participant.discovered_writers();
+        let readers = self.participant.discovered_readers();
+        let remote = writers
+            .iter()
+            .map(|w| {
+                let d = &w.publication_topic_data;
+                (d.key, &d.topic_name, &d.type_name, d.qos(), true)
+            })
+            .chain(readers.iter().map(|r| {
+                let d = &r.subscription_topic_data;
+                (d.key(), d.topic_name(), d.type_name(), d.qos(), false)
+            }));
+        for (guid, topic, ty, qos, is_writer) in remote {
+            if guid.prefix == own {
+                continue;
+            }
+            for (i, e) in self.endpoints.iter().enumerate() {
+                // a remote writer matters to our readers, a remote reader to our writers
+                if e.reader != is_writer || &e.dds_topic != topic {
+                    continue;
+                }
+                let problem = if ty != &e.type_name {
+                    Some(("type".to_string(), ty.clone(), e.type_name.clone()))
+                } else {
+                    let (offered, requested) = if e.reader {
+                        (&qos, &e.qos)
+                    } else {
+                        (&e.qos, &qos)
+                    };
+                    offered.compliance_failure_wrt(requested).map(|p| {
+                        let p = policy_name(p);
+                        (p.clone(), policy_value(&qos, &p), policy_value(&e.qos, &p))
+                    })
+                };
+                if let Some((policy, remote, local)) = problem {
+                    if self.reported.insert((guid, i)) {
+                        out.push(MatchProblem {
+                            topic: e.ros_topic.clone(),
+                            policy,
+                            remote,
+                            local,
+                            local_is_reader: e.reader,
+                        });
+                    }
+                }
+            }
+        }
+        out
     }
 
     fn topic(
@@ -608,6 +844,7 @@ impl Ros2Node {
         qos: QosProfile,
     ) -> Result<Publisher<M>> {
         let t = self.topic(topic, pkg, ty, &qos)?;
+        self.remember(topic, &t, &qos, false);
         self.node
             .create_publisher(&t, Some(qos))
             .map_err(|e| mw(format!("publisher {topic}"), e))
@@ -622,6 +859,7 @@ impl Ros2Node {
         qos: QosProfile,
     ) -> Result<Subscription<M>> {
         let t = self.topic(topic, pkg, ty, &qos)?;
+        self.remember(topic, &t, &qos, true);
         self.node
             .create_subscription(&t, Some(qos))
             .map_err(|e| mw(format!("subscription {topic}"), e))

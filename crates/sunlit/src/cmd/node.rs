@@ -42,7 +42,8 @@ use sunlit_io::recording::{Recording, Stream, StreamImage};
 use sunlit_io::ros;
 use sunlit_io::ros2::msg::{self, Marker};
 use sunlit_io::ros2::{
-    camera_qos, latched_qos, output_qos, take_all, Publisher, Ros2Node, Subscription,
+    camera_publisher_qos, camera_qos, latched_qos, output_qos, take_all, NetworkInterfaces,
+    Publisher, Ros2Node, Subscription,
 };
 use sunlit_register::{ColorOnDepth, RegisterSpec, Registration, Upsample};
 
@@ -70,6 +71,10 @@ pub struct Common {
     /// Namespace of Sunlit's outputs.
     #[arg(long, default_value = "/sunlit")]
     pub namespace: String,
+    /// Network interfaces (names such as `lo`, or addresses) DDS announces itself and joins multicast on;
+    /// repeat or separate with commas. Default: all, as ROS 2.
+    #[arg(long, value_delimiter = ',')]
+    pub interface: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -88,8 +93,12 @@ pub struct RunArgs {
     pub ir_topic: String,
     #[arg(long, default_value = "/kinect2/hd/image_color")]
     pub color_topic: String,
-    /// Subscribe best-effort (for cameras publishing with the `sensor_data` QoS).
+    /// Subscribe the camera topics reliably (default: best effort, which matches `sensor_data` and reliable
+    /// publishers alike; a reliable subscription never matches a best-effort camera).
     #[arg(long)]
+    pub reliable: bool,
+    /// Best effort is the default now; accepted for old command lines.
+    #[arg(long, hide = true, conflicts_with = "reliable")]
     pub best_effort: bool,
     /// Subscribe `sensor_msgs/CompressedImage` on `<topic>/compressed` for every image topic.
     #[arg(long)]
@@ -212,6 +221,9 @@ struct NodeStats {
     camera_info_rejected: usize,
     /// Frames whose registered depth / cloud were not published: the previous ones were still being sent.
     extras_skipped_busy: usize,
+    /// Remote endpoints DDS refused to match with ours, per topic (an incompatible QoS policy or message type;
+    /// each is warned about once).
+    qos_incompatible: BTreeMap<String, usize>,
     /// `--calib FILE`, or the topics the calibration was built from.
     calibration: String,
     mean_process_ms: f64,
@@ -549,11 +561,11 @@ impl CalibInbox {
         node: &mut Ros2Node,
         depth_topic: &str,
         color_topic: Option<&str>,
-        best_effort: bool,
+        reliable: bool,
     ) -> anyhow::Result<Self> {
         // volatile camera_info (matches per-frame publishers, latched ones too); /tf_static transient-local as
         // tf2's static listener asks, since it is published once
-        let q = camera_qos(best_effort);
+        let q = camera_qos(reliable);
         let depth_topic = ros_info_topic(depth_topic);
         let depth_info = node.subscription(&depth_topic, "sensor_msgs", "CameraInfo", q.clone())?;
         let color = if let Some(ct) = color_topic {
@@ -949,8 +961,13 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         None => None,
     };
 
-    let mut node = Ros2Node::new(&a.common.namespace, "sunlit_node", a.common.domain_id)?;
-    let q = camera_qos(a.best_effort);
+    let mut node = Ros2Node::on(
+        &a.common.namespace,
+        "sunlit_node",
+        a.common.domain_id,
+        &NetworkInterfaces::from_args(&a.common.interface),
+    )?;
+    let q = camera_qos(a.reliable);
     let want_ir = a.modality != ModalityChoice::Color;
     let want_color = a.modality != ModalityChoice::Ir;
     let depth_topic = with_compressed(&a.depth_topic, a.compressed);
@@ -973,7 +990,7 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             &mut node,
             &depth_topic,
             with_color.then_some(color_topic.as_str()),
-            a.best_effort,
+            a.reliable,
         )?)
     } else {
         None
@@ -1134,6 +1151,10 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             continue;
         }
         if last_stats.elapsed() > Duration::from_secs(1) {
+            for p in node.check_matching() {
+                eprintln!("warning: {p}");
+                *stats.qos_incompatible.entry(p.topic).or_default() += 1;
+            }
             write_stats(a, &mut stats, &times, t0, cpu0)?;
             last_stats = Instant::now();
         }
@@ -1190,8 +1211,13 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
             }
         },
     };
-    let mut node = Ros2Node::new("/", "sunlit_player", a.common.domain_id)?;
-    let q = camera_qos(false);
+    let mut node = Ros2Node::on(
+        "/",
+        "sunlit_player",
+        a.common.domain_id,
+        &NetworkInterfaces::from_args(&a.common.interface),
+    )?;
+    let q = camera_publisher_qos();
     type Pubs<'a> = Vec<(
         Stream,
         &'a str,
@@ -1363,6 +1389,9 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
         subscribers(),
         start_wait.elapsed().as_secs_f64()
     );
+    for p in node.check_matching() {
+        eprintln!("warning: {p}");
+    }
     let mut log = match &a.log {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
@@ -1415,6 +1444,9 @@ fn play(a: &PlayArgs) -> anyhow::Result<()> {
         l.flush()?;
     }
     eprintln!("published {published} images");
+    for p in node.check_matching() {
+        eprintln!("warning: {p}");
+    }
     // let reliable delivery finish before the participant goes away
     std::thread::sleep(Duration::from_millis(500));
     Ok(())
@@ -1443,7 +1475,12 @@ struct EchoLine<'a> {
 }
 
 fn echo(a: &EchoArgs) -> anyhow::Result<()> {
-    let mut node = Ros2Node::new("/", "sunlit_echo", a.common.domain_id)?;
+    let mut node = Ros2Node::on(
+        "/",
+        "sunlit_echo",
+        a.common.domain_id,
+        &NetworkInterfaces::from_args(&a.common.interface),
+    )?;
     let ns = &a.common.namespace;
     let q = output_qos();
     let det = node.subscription::<msg::Detection2DArray>(
@@ -1483,6 +1520,7 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
         None => Box::new(std::io::stdout()),
     };
     let t0 = Instant::now();
+    let mut last_check = t0;
     let mut errors = 0usize;
     let det_topic = topic(ns, "detections");
     let people_topic = topic(ns, "people");
@@ -1573,6 +1611,12 @@ fn echo(a: &EchoArgs) -> anyhow::Result<()> {
             got = true;
             let line = sized(&cloud_topic, &m.header, [m.width, m.height]);
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
+        }
+        if last_check.elapsed() > Duration::from_secs(1) {
+            for p in node.check_matching() {
+                eprintln!("warning: {p}");
+            }
+            last_check = Instant::now();
         }
         if got {
             out.flush()?;
