@@ -25,10 +25,10 @@ mod source;
 mod writer;
 
 pub use source::{
-    info_topic, quaternion, write_bag, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME,
+    info_topic, quaternion, write_bag, write_rosbag2, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME,
     DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
 };
-pub use writer::{BagWriter, McapCompression};
+pub use writer::{rosbag2_metadata, BagSummary, BagWriter, McapCompression, TopicCount};
 
 use crate::ros::{MsgKind, Wire};
 use crate::{IoError, Result};

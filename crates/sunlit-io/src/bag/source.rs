@@ -377,9 +377,56 @@ pub fn write_bag(
     out: &Path,
     format: BagFormat,
     compression: McapCompression,
-    mut progress: impl FnMut(usize),
+    progress: impl FnMut(usize),
 ) -> Result<WriteStats> {
     let mut w = BagWriter::create(out, format, compression)?;
+    let stats = fill_bag(&mut w, rec, calib, progress)?;
+    w.finish()?;
+    Ok(stats)
+}
+
+/// Writes a recording as a rosbag2 bag folder, as `ros2 bag record -s mcap` leaves one: `dir/<name>_0.mcap` (what
+/// [`write_bag`] writes) and `dir/metadata.yaml` (topics, types, counts, times), which `ros2 bag info` and `ros2 bag
+/// play` read. `dir` must not exist; on an error it is removed again.
+pub fn write_rosbag2(
+    rec: &Recording,
+    calib: Option<&RgbdCalibration>,
+    dir: &Path,
+    compression: McapCompression,
+    progress: impl FnMut(usize),
+) -> Result<WriteStats> {
+    if dir.exists() {
+        return Err(IoError::Invalid {
+            path: dir.to_path_buf(),
+            reason: "exists; not overwritten".into(),
+        });
+    }
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "bag".into());
+    std::fs::create_dir_all(dir).map_err(|e| IoError::fs(dir, e))?;
+    let file = format!("{name}_0.mcap");
+    let r = (|| {
+        let mut w = BagWriter::create(&dir.join(&file), BagFormat::Mcap, compression)?;
+        let stats = fill_bag(&mut w, rec, calib, progress)?;
+        let yaml = super::writer::rosbag2_metadata(&w.summary(), &file);
+        w.finish()?;
+        crate::image_io::write_atomic(&dir.join("metadata.yaml"), yaml.as_bytes())?;
+        Ok(stats)
+    })();
+    if r.is_err() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    r
+}
+
+fn fill_bag(
+    w: &mut BagWriter,
+    rec: &Recording,
+    calib: Option<&RgbdCalibration>,
+    mut progress: impl FnMut(usize),
+) -> Result<WriteStats> {
     let wire = w.wire();
     let mut all: Vec<(u64, Stream, usize)> = Vec::new();
     for (s, _) in rec.streams() {
@@ -460,6 +507,5 @@ pub fn write_bag(
         }
         progress(stats.images);
     }
-    w.finish()?;
     Ok(stats)
 }

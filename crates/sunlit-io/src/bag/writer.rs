@@ -35,6 +35,64 @@ pub struct BagWriter {
     inner: Option<Inner>,
     path: PathBuf,
     tmp: PathBuf,
+    counts: HashMap<(String, MsgKind), u64>,
+    first_ns: Option<u64>,
+    last_ns: u64,
+}
+
+/// One topic of a bag: its ROS 2 type (`sensor_msgs/msg/Image`) and how many messages it has.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicCount {
+    pub topic: String,
+    pub kind: MsgKind,
+    pub count: u64,
+}
+
+/// What a bag holds so far: topics (sorted by name) and the log times of the first and last message.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct BagSummary {
+    pub topics: Vec<TopicCount>,
+    pub first_ns: u64,
+    pub last_ns: u64,
+}
+
+/// rosbag2's QoS of a recorded topic as `ros2 bag record` writes it into `metadata.yaml` (Humble's integer
+/// encoding): reliable, and transient local for `/tf_static` so `ros2 bag play` republishes it latched.
+fn offered_qos(topic: &str) -> &'static str {
+    if topic == "/tf_static" {
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false"
+    } else {
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false"
+    }
+}
+
+/// The `metadata.yaml` of a rosbag2 bag folder holding the one MCAP file `file` (relative to the folder). Version 5
+/// (Humble's) of the format, which Humble and later read.
+pub fn rosbag2_metadata(s: &BagSummary, file: &str) -> String {
+    let total: u64 = s.topics.iter().map(|t| t.count).sum();
+    let duration = s.last_ns.saturating_sub(s.first_ns);
+    let mut y = format!(
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  duration:\n    nanoseconds: {duration}\n  \
+         starting_time:\n    nanoseconds_since_epoch: {}\n  message_count: {total}\n  topics_with_message_count:\n",
+        s.first_ns
+    );
+    for t in &s.topics {
+        y.push_str(&format!(
+            "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        \
+             offered_qos_profiles: \"{}\"\n      message_count: {}\n",
+            t.topic,
+            t.kind.ros2_name(),
+            offered_qos(&t.topic),
+            t.count
+        ));
+    }
+    y.push_str(&format!(
+        "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - {file}\n  files:\n    \
+         - path: {file}\n      starting_time:\n        nanoseconds_since_epoch: {}\n      duration:\n        \
+         nanoseconds: {duration}\n      message_count: {total}\n",
+        s.first_ns
+    ));
+    y
 }
 
 impl BagWriter {
@@ -79,7 +137,29 @@ impl BagWriter {
             inner: Some(inner),
             path: path.to_path_buf(),
             tmp,
+            counts: HashMap::new(),
+            first_ns: None,
+            last_ns: 0,
         })
+    }
+
+    /// The topics and times written so far.
+    pub fn summary(&self) -> BagSummary {
+        let mut topics: Vec<TopicCount> = self
+            .counts
+            .iter()
+            .map(|((topic, kind), &count)| TopicCount {
+                topic: topic.clone(),
+                kind: *kind,
+                count,
+            })
+            .collect();
+        topics.sort_by(|a, b| a.topic.cmp(&b.topic));
+        BagSummary {
+            topics,
+            first_ns: self.first_ns.unwrap_or(0),
+            last_ns: self.last_ns,
+        }
     }
 
     /// The serialisation messages must be in.
@@ -92,6 +172,9 @@ impl BagWriter {
 
     /// Appends one serialised message of `kind` on `topic`, logged at `time_ns`.
     pub fn write(&mut self, topic: &str, kind: MsgKind, time_ns: u64, data: &[u8]) -> Result<()> {
+        *self.counts.entry((topic.to_string(), kind)).or_default() += 1;
+        self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
+        self.last_ns = self.last_ns.max(time_ns);
         let tmp = self.tmp.clone();
         let mcap_err = |e: mcap::McapError| IoError::Invalid {
             path: tmp.clone(),

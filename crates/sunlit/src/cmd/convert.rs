@@ -3,11 +3,12 @@
 //! The direction follows the paths: an output ending in `.mcap` or `.bag` is written as that bag, anything else as a
 //! recording folder. Depth and IR stay 16-bit end to end (`16UC1` messages, 16-bit PNG files), so a round trip is
 //! bit-exact; the calibration travels as `CameraInfo` + `/tf_static` in bags and `calibration.toml` in folders.
+//! `--rosbag2` writes a rosbag2 bag folder instead (`OUT/OUT_0.mcap` + `metadata.yaml`, for `ros2 bag play OUT`).
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-use sunlit_io::bag::{write_bag, BagFormat, McapCompression};
+use sunlit_io::bag::{write_bag, write_rosbag2, BagFormat, McapCompression};
 use sunlit_io::calib::{load_calibration, write_calibration_toml, SizeHint};
 use sunlit_io::recording::{Recording, RecordingWriter, Stream, StreamImage};
 
@@ -34,6 +35,10 @@ pub struct Args {
     /// Chunk compression of a written MCAP (ROS 1 bags are written uncompressed).
     #[arg(long, value_enum, default_value_t = CompressionArg::None)]
     pub compression: CompressionArg,
+    /// Write OUTPUT as a rosbag2 bag folder (`OUTPUT/<name>_0.mcap` and `metadata.yaml`, as `ros2 bag record -s
+    /// mcap` leaves one) instead of a recording folder.
+    #[arg(long)]
+    pub rosbag2: bool,
     /// Do not show a progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -89,20 +94,30 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let total: usize = rec.streams().map(|(_, n)| n).sum();
     let pb = bar(args, total);
-    if let Some(format) = BagFormat::from_path(&args.output) {
+    // Some(None): a rosbag2 folder; Some(Some(format)): one bag file
+    let bag = if args.rosbag2 {
+        Some(None)
+    } else {
+        BagFormat::from_path(&args.output).map(Some)
+    };
+    if let Some(bag_format) = bag {
         let compression = match args.compression {
             CompressionArg::None => McapCompression::None,
             CompressionArg::Zstd => McapCompression::Zstd,
             CompressionArg::Lz4 => McapCompression::Lz4,
         };
-        let stats = write_bag(
-            &rec,
-            calib.as_ref(),
-            &args.output,
-            format,
-            compression,
-            |n| pb.set_position(n as u64),
-        )
+        let progress = |n| pb.set_position(n as u64);
+        let stats = match bag_format {
+            None => write_rosbag2(&rec, calib.as_ref(), &args.output, compression, progress),
+            Some(format) => write_bag(
+                &rec,
+                calib.as_ref(),
+                &args.output,
+                format,
+                compression,
+                progress,
+            ),
+        }
         .with_context(|| format!("writing {}", args.output.display()))?;
         pb.finish_and_clear();
         for s in &stats.skipped {
