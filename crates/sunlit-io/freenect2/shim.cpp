@@ -1,9 +1,12 @@
 // A plain C API over libfreenect2 (C++), for sunlit-io's `kinect2` module (feature `freenect2`).
 //
-// Written against libfreenect2 0.2's public headers (Freenect2, Freenect2Device, SyncMultiFrameListener,
-// PacketPipeline). No C++ exception or object crosses this boundary: every call returns a status code and, on
-// failure, a message in the caller's buffer. Frames are not copied here: sl_fn2_wait hands out views of
+// Written against libfreenect2's public headers (master / 0.2.x: Freenect2, Freenect2Device, SyncMultiFrameListener,
+// PacketPipeline, Logger). No C++ exception or object crosses this boundary: every call returns a status code and,
+// on failure, a message in the caller's buffer. Frames are not copied here: sl_fn2_wait hands out views of
 // libfreenect2's buffers, valid until sl_fn2_release, and the Rust side converts them.
+// Ownership as libfreenect2 documents it: openDevice takes the pipeline (freed also when opening fails), the
+// Freenect2 context deletes the devices it opened when it is destroyed, setGlobalLogger takes the logger, and the
+// frames of waitForNewFrame belong to the caller until release().
 
 #include <libfreenect2/config.h>
 #include <libfreenect2/frame_listener_impl.h>
@@ -76,8 +79,9 @@ extern "C" {
 struct sl_fn2_image {
   size_t width, height, bytes_per_pixel;
   const unsigned char *data;
-  uint32_t timestamp;  // device clock, units of 0.125 ms
+  uint32_t timestamp;  // device clock; 0.125 ms a tick as measured (libfreenect2 issue #849), "roughly 0.1 ms" in its header
   uint32_t sequence;
+  uint32_t status;  // libfreenect2::Frame::status: 0 if ok (its GPU pipelines mark a failed decode 1 and still deliver)
   int format;  // libfreenect2::Frame::Format
 };
 
@@ -202,8 +206,8 @@ static sl_fn2_image view(const libfreenect2::FrameMap &m, libfreenect2::Frame::T
   libfreenect2::FrameMap::const_iterator it = m.find(t);
   if (it != m.end() && it->second) {
     const libfreenect2::Frame *f = it->second;
-    v = sl_fn2_image{f->width, f->height, f->bytes_per_pixel, f->data, f->timestamp, f->sequence,
-                     static_cast<int>(f->format)};
+    v = sl_fn2_image{f->width,     f->height,   f->bytes_per_pixel, f->data, f->timestamp,
+                     f->sequence, f->status, static_cast<int>(f->format)};
   }
   return v;
 }

@@ -6,9 +6,12 @@
 //! - IR float 512x424 → [`Ir16`], rounded and clamped to 0..=65535 (NaN → 0);
 //! - depth float millimetres 512x424 → [`DepthMm`], rounded; NaN, infinite, ≤ 0 or > 65535 → 0 (no measurement);
 //! - timestamps: the device clock (32-bit, wraps every 6.2 days) unwrapped and anchored to the host's wall clock
-//!   at the first frame, so they are nanoseconds since the UNIX epoch and never go back. A tick is taken as
-//!   0.125 ms (8 kHz; libfreenect2's header says only "roughly or exactly 0.1 millisecond" — not checked on a
-//!   device here). All three images of a set carry the ToF frame's time (colour is exposed a few ms apart).
+//!   at the first frame, so they are nanoseconds since the UNIX epoch and never go back. A tick is 0.125 ms
+//!   (libfreenect2's header says "roughly or exactly 0.1 millisecond"; measured against a stopwatch in its issue
+//!   #849: 266/267 ticks between frames at 30 Hz). All three images of a set carry the ToF frame's time (colour is
+//!   exposed a few ms apart).
+//! - a frame libfreenect2 delivers marked failed (`Frame::status` ≠ 0: its OpenCL / CUDA pipelines do that when a
+//!   packet does not decode) is an error for that frame set only; the stream goes on.
 //!
 //! Images are kept as libfreenect2 delivers them, mirrored left-right like its Protonect viewer (iai_kinect2's
 //! bridge flips them), with factory parameters that match that orientation.
@@ -66,6 +69,7 @@ mod ffi {
         pub data: *const u8,
         pub timestamp: u32,
         pub sequence: u32,
+        pub status: u32,
         pub format: c_int,
     }
 
@@ -465,6 +469,15 @@ impl Kinect2 {
             if v.data.is_null() {
                 return Err(bad(what, "no frame".into()));
             }
+            if v.status != 0 {
+                return Err(bad(
+                    what,
+                    format!(
+                        "a frame libfreenect2 marked failed (status {}: its pipeline could not decode the packet)",
+                        v.status
+                    ),
+                ));
+            }
             let len = v
                 .width
                 .checked_mul(v.height)
@@ -582,6 +595,7 @@ fn empty_image() -> ffi::Image {
         data: std::ptr::null(),
         timestamp: 0,
         sequence: 0,
+        status: 0,
         format: 0,
     }
 }
@@ -774,6 +788,32 @@ mod tests {
             assert!(e.ends_stream());
             let m = e.to_string();
             assert!(m.contains("STANDIN00002") && m.contains("300 ms"), "{m}");
+        }
+
+        /// libfreenect2 delivers frames it failed to decode with `status` set: those sets are errors that name the
+        /// frame, the others of the same device stream on.
+        #[test]
+        fn a_frame_marked_failed_is_an_error_for_that_set_only() {
+            let mut k = open(Some("STANDIN00003")).unwrap();
+            let (mut ok, mut failed) = (0, 0);
+            for _ in 0..6 {
+                match k.next_frame() {
+                    Ok(Some(f)) => {
+                        // the stand-in fails odd sequences: the good ones are even
+                        let seq = f.depth_mm.unwrap().get(10, 0).unwrap() as u32 - 510;
+                        assert_eq!(seq % 2, 0, "{seq}");
+                        ok += 1;
+                    }
+                    Ok(None) => panic!("a device stream does not end"),
+                    Err(e) => {
+                        assert!(!e.ends_stream(), "{e}");
+                        let m = e.to_string();
+                        assert!(m.contains("STANDIN00003") && m.contains("status 1"), "{m}");
+                        failed += 1;
+                    }
+                }
+            }
+            assert!(ok >= 1 && failed >= 1, "{ok} good, {failed} failed");
         }
 
         #[test]

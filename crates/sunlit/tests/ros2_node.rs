@@ -18,8 +18,10 @@ use std::time::{Duration, Instant};
 use sunlit_testdata::TempDir;
 
 fn spawn(args: &[&str], log: &Path) -> Child {
+    // discovery stays on loopback (CI also runs this file in a namespace with only `lo`)
     Command::new(env!("CARGO_BIN_EXE_sunlit"))
         .args(args)
+        .args(["--interface", "lo"])
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(log).unwrap())
         .spawn()

@@ -5,8 +5,13 @@
 // from a device thread (a listener returning true owns the frame), waitForNewFrame with a timeout, release,
 // factory parameters, stop / close, and the context deleting the devices it opened.
 //
-// Devices: SUNLIT_FREENECT2_STANDIN_DEVICES of them (default 2), serials STANDIN00001, STANDIN00002, ...; the second
-// stops delivering after 3 frame sets (to test timeouts). Frames every 33 ms, deterministic in (x, y, sequence);
+// The headers in include/ declare the names, types and signatures of libfreenect2's public headers (checked
+// against its master branch); what the shim does not use is implemented only as far as a caller could observe
+// (settings are stored and read back, the replay context opens nothing).
+//
+// Devices: SUNLIT_FREENECT2_STANDIN_DEVICES of them (default 3), serials STANDIN00001, STANDIN00002, ...; the second
+// stops delivering after 3 frame sets (to test timeouts); the third marks the IR and depth frames of every odd
+// sequence failed (status 1), as libfreenect2's OpenCL / CUDA pipelines do when decoding a packet fails. Frames every 33 ms, deterministic in (x, y, sequence);
 // the formulas are repeated in sunlit-io's `kinect2` tests:
 //   depth (float mm, 512x424): 500.25 + x + 2y + seq; column 0 NaN, 1 +inf, 2 -5, 3 70000
 //   IR (float, 512x424):       128x + y + 0.6;        column 0 -3, 1 NaN, 2 1e6, 3 65535.4
@@ -25,7 +30,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <cctype>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -98,7 +105,7 @@ bool SyncMultiFrameListener::onNewFrame(Frame::Type type, Frame *frame) {
   return true;
 }
 
-PacketPipeline::PacketPipeline() {}
+PacketPipeline::PacketPipeline() : comp_(NULL) {}
 PacketPipeline::~PacketPipeline() {}
 CpuPacketPipeline::CpuPacketPipeline() {}
 CpuPacketPipeline::~CpuPacketPipeline() {}
@@ -122,9 +129,9 @@ const int kIrW = 512, kIrH = 424, kColorW = 1920, kColorH = 1080;
 
 class StandinDevice : public Freenect2Device {
  public:
-  StandinDevice(const std::string &serial, int stall_after, const PacketPipeline *pipeline)
-      : serial_(serial), stall_after_(stall_after), pipeline_(pipeline), color_(NULL), ir_depth_(NULL),
-        running_(false) {}
+  StandinDevice(const std::string &serial, int stall_after, bool fail_odd, const PacketPipeline *pipeline)
+      : serial_(serial), stall_after_(stall_after), fail_odd_(fail_odd), pipeline_(pipeline), color_(NULL),
+        ir_depth_(NULL), has_color_params_(false), has_ir_params_(false), running_(false) {}
   ~StandinDevice() {
     close();
     delete pipeline_;
@@ -132,6 +139,7 @@ class StandinDevice : public Freenect2Device {
   std::string getSerialNumber() { return serial_; }
   std::string getFirmwareVersion() { return "2.3.3913.0.7;standin"; }
   ColorCameraParams getColorCameraParams() {
+    if (has_color_params_) return color_params_;
     ColorCameraParams c = {1081.37f, 1081.37f, 959.5f, 539.5f, 863.0f, 52.0f,
                            // mx
                            0.000449f, 0.000507f, 0.000312f, 0.000409f, 0.000643f, 0.000195f, 0.000224f, 0.633f,
@@ -142,9 +150,37 @@ class StandinDevice : public Freenect2Device {
     return c;
   }
   IrCameraParams getIrCameraParams() {
+    if (has_ir_params_) return ir_params_;
     IrCameraParams p = {365.456f, 365.456f, 254.878f, 205.395f, 0.0905474f, -0.26819f, 0.0950862f, 0.0f, 0.0f};
     return p;
   }
+  void setColorCameraParams(const ColorCameraParams &p) {
+    color_params_ = p;
+    has_color_params_ = true;
+  }
+  void setIrCameraParams(const IrCameraParams &p) {
+    ir_params_ = p;
+    has_ir_params_ = true;
+  }
+  void setConfiguration(const Config &c) { config_ = c; }
+  void setColorAutoExposure(float exposure_compensation) {
+    settings_[COLOR_SETTING_SET_EXPOSURE_COMPENSATION] = exposure_compensation;
+  }
+  void setColorSemiAutoExposure(float pseudo_exposure_time_ms) {
+    settings_[COLOR_SETTING_SET_EXPOSURE_TIME_MS] = pseudo_exposure_time_ms;
+  }
+  void setColorManualExposure(float integration_time_ms, float analog_gain) {
+    settings_[COLOR_SETTING_SET_INTEGRATION_TIME] = integration_time_ms;
+    settings_[COLOR_SETTING_SET_ANALOG_GAIN] = analog_gain;
+  }
+  void setColorSetting(ColorSettingCommandType cmd, uint32_t value) { settings_[cmd] = static_cast<float>(value); }
+  void setColorSetting(ColorSettingCommandType cmd, float value) { settings_[cmd] = value; }
+  uint32_t getColorSetting(ColorSettingCommandType cmd) { return static_cast<uint32_t>(getColorSettingFloat(cmd)); }
+  float getColorSettingFloat(ColorSettingCommandType cmd) {
+    std::map<int, float>::const_iterator it = settings_.find(cmd);
+    return it == settings_.end() ? 0.0f : it->second;
+  }
+  void setLedStatus(LedSettings led) { leds_[led.LedId % 2] = led; }
   void setColorFrameListener(FrameListener *l) { color_ = l; }
   void setIrAndDepthFrameListener(FrameListener *l) { ir_depth_ = l; }
   bool start() { return startStreams(true, true); }
@@ -191,6 +227,7 @@ class StandinDevice : public Freenect2Device {
             }
           }
           d->format = ir->format = Frame::Float;
+          if (fail_odd_ && seq % 2 == 1) d->status = ir->status = 1;
           d->timestamp = ir->timestamp = ts;
           d->sequence = ir->sequence = seq;
           deliver(ir_depth_, Frame::Ir, ir);
@@ -221,16 +258,47 @@ class StandinDevice : public Freenect2Device {
 
   std::string serial_;
   int stall_after_;
+  bool fail_odd_;
   const PacketPipeline *pipeline_;
   FrameListener *color_;
   FrameListener *ir_depth_;
+  bool has_color_params_, has_ir_params_;
+  ColorCameraParams color_params_;
+  IrCameraParams ir_params_;
+  Config config_;
+  std::map<int, float> settings_;
+  LedSettings leds_[2];
   std::atomic<bool> running_;
   std::thread thread_;
 };
 
 }  // namespace
 
+Logger::Level Logger::getDefaultLevel() {
+  const char *env = std::getenv("LIBFREENECT2_LOGGER_LEVEL");
+  if (!env) return Info;
+  std::string v(env);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = static_cast<char>(std::tolower(static_cast<unsigned char>(v[i])));
+  const Level all[] = {None, Error, Warning, Info, Debug};
+  for (size_t i = 0; i < 5; ++i) {
+    std::string n = level2str(all[i]);
+    for (size_t k = 0; k < n.size(); ++k) n[k] = static_cast<char>(std::tolower(static_cast<unsigned char>(n[k])));
+    if (n == v) return all[i];
+  }
+  return Info;
+}
+std::string Logger::level2str(Level level) {
+  switch (level) {
+    case None: return "None";
+    case Error: return "Error";
+    case Warning: return "Warning";
+    case Info: return "Info";
+    case Debug: return "Debug";
+  }
+  return "";
+}
 Logger *createConsoleLogger(Logger::Level level) { return new ConsoleLogger(level); }
+Logger *createConsoleLoggerWithDefaultLevel() { return new ConsoleLogger(Logger::getDefaultLevel()); }
 Logger *getGlobalLogger() { return global_logger; }
 void setGlobalLogger(Logger *logger) {
   if (global_logger != logger) delete global_logger;
@@ -238,6 +306,43 @@ void setGlobalLogger(Logger *logger) {
 }
 
 Freenect2Device::~Freenect2Device() {}
+Freenect2Device::Config::Config()
+    : MinDepth(0.5f), MaxDepth(4.5f), EnableBilateralFilter(true), EnableEdgeAwareFilter(true) {}
+
+PacketPipeline::PacketParser *PacketPipeline::getRgbPacketParser() const { return NULL; }
+PacketPipeline::PacketParser *PacketPipeline::getIrPacketParser() const { return NULL; }
+RgbPacketProcessor *PacketPipeline::getRgbPacketProcessor() const { return NULL; }
+DepthPacketProcessor *PacketPipeline::getDepthPacketProcessor() const { return NULL; }
+DumpPacketPipeline::DumpPacketPipeline() {}
+DumpPacketPipeline::~DumpPacketPipeline() {}
+// the stand-in decodes nothing, so it has no decoding tables
+const unsigned char *DumpPacketPipeline::getDepthP0Tables(size_t *length) {
+  if (length) *length = 0;
+  return NULL;
+}
+const float *DumpPacketPipeline::getDepthXTable(size_t *length) {
+  if (length) *length = 0;
+  return NULL;
+}
+const float *DumpPacketPipeline::getDepthZTable(size_t *length) {
+  if (length) *length = 0;
+  return NULL;
+}
+const short *DumpPacketPipeline::getDepthLookupTable(size_t *length) {
+  if (length) *length = 0;
+  return NULL;
+}
+
+class Freenect2ReplayImpl {};
+Freenect2Replay::Freenect2Replay() : impl_(new Freenect2ReplayImpl) {}
+Freenect2Replay::~Freenect2Replay() { delete impl_; }
+Freenect2Device *Freenect2Replay::openDevice(const std::vector<std::string> &frame_filenames) {
+  return openDevice(frame_filenames, new CpuPacketPipeline());
+}
+Freenect2Device *Freenect2Replay::openDevice(const std::vector<std::string> &, const PacketPipeline *factory) {
+  delete factory;  // as libfreenect2: the pipeline is freed when opening fails
+  return NULL;
+}
 
 class Freenect2Impl {
  public:
@@ -253,7 +358,7 @@ Freenect2::~Freenect2() {
 int Freenect2::enumerateDevices() {
   impl_->serials.clear();
   const char *env = std::getenv("SUNLIT_FREENECT2_STANDIN_DEVICES");
-  int n = env ? std::atoi(env) : 2;
+  int n = env ? std::atoi(env) : 3;
   for (int i = 0; i < n; ++i) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "STANDIN%05d", i + 1);
@@ -275,7 +380,7 @@ Freenect2Device *Freenect2::openDevice(const std::string &serial) {
 Freenect2Device *Freenect2::openDevice(const std::string &serial, const PacketPipeline *factory) {
   for (size_t i = 0; i < impl_->serials.size(); ++i) {
     if (impl_->serials[i] == serial) {
-      Freenect2Device *d = new StandinDevice(serial, i == 1 ? 3 : -1, factory);
+      Freenect2Device *d = new StandinDevice(serial, i == 1 ? 3 : -1, i == 2, factory);
       impl_->devices.push_back(d);
       return d;
     }

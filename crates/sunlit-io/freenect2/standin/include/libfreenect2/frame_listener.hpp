@@ -1,27 +1,30 @@
-// Sunlit's libfreenect2 stand-in: the public Frame / FrameListener declarations, as documented for libfreenect2 0.2.
-#ifndef SUNLIT_STANDIN_LIBFREENECT2_FRAME_LISTENER_HPP
-#define SUNLIT_STANDIN_LIBFREENECT2_FRAME_LISTENER_HPP
+// Sunlit's libfreenect2 stand-in: Frame and FrameListener with the names, types and values of libfreenect2's
+// frame_listener.hpp.
+#ifndef FRAME_LISTENER_HPP_
+#define FRAME_LISTENER_HPP_
 #include <libfreenect2/config.h>
 #include <cstddef>
-#include <cstdint>
+#include <stdint.h>
 
 namespace libfreenect2 {
 
 class LIBFREENECT2_API Frame {
  public:
+  // Color 1920x1080 BGRX or RGBX; Ir 512x424 float 0..65535; Depth 512x424 float millimetres (<= 0, NaN, inf:
+  // no measurement)
   enum Type { Color = 1, Ir = 2, Depth = 4 };
   enum Format { Invalid = 0, Raw = 1, Float = 2, BGRX = 4, RGBX = 5, Gray = 6 };
 
   size_t width;
   size_t height;
-  size_t bytes_per_pixel;
+  size_t bytes_per_pixel;  // for Raw frames (undecoded JPEG): the buffer's size
   unsigned char *data;
-  uint32_t timestamp;  // units of 0.125 ms
+  uint32_t timestamp;  // device clock; the header says "roughly or exactly 0.1 ms", measured 0.125 ms (issue #849)
   uint32_t sequence;
   float exposure;
   float gain;
   float gamma;
-  uint32_t status;
+  uint32_t status;  // 0 if ok
   Format format;
 
   // With data_ == NULL the frame allocates (and frees) its own buffer.

@@ -1,6 +1,6 @@
-// Sunlit's libfreenect2 stand-in: SyncMultiFrameListener, as documented for libfreenect2 0.2.
-#ifndef SUNLIT_STANDIN_LIBFREENECT2_FRAME_LISTENER_IMPL_H
-#define SUNLIT_STANDIN_LIBFREENECT2_FRAME_LISTENER_IMPL_H
+// Sunlit's libfreenect2 stand-in: SyncMultiFrameListener as libfreenect2's frame_listener_impl.h declares it.
+#ifndef FRAME_LISTENER_IMPL_H_
+#define FRAME_LISTENER_IMPL_H_
 #include <libfreenect2/config.h>
 #include <libfreenect2/frame_listener.hpp>
 #include <map>
