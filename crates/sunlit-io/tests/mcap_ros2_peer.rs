@@ -25,7 +25,15 @@ fn crc(b: &[u8]) -> u32 {
 fn calib() -> RgbdCalibration {
     let cam = |w, h, f, d: &[f64]| {
         CameraModel::new(
-            Intrinsics::new(w, h, f, f * 1.01, w as f64 / 2.0 - 0.5, h as f64 / 2.0 + 0.25).unwrap(),
+            Intrinsics::new(
+                w,
+                h,
+                f,
+                f * 1.01,
+                w as f64 / 2.0 - 0.5,
+                h as f64 / 2.0 + 0.25,
+            )
+            .unwrap(),
             Distortion::from_coeffs(d, "d").unwrap(),
         )
     };
@@ -62,9 +70,13 @@ fn recording(dir: &Path) -> (PathBuf, BTreeMap<(String, u64), (usize, u32)>) {
         want.insert(("/kinect2/sd/image_ir".into(), t), (b.len(), crc(&b)));
         if k % 2 == 0 {
             let c = Image::<Rgb8>::from_fn(10, 6, |x, y| [x as u8 * 20, y as u8 * 30, k as u8]);
-            w.write_stream(Stream::Color, t + 1_000_000, Some(&c)).unwrap();
+            w.write_stream(Stream::Color, t + 1_000_000, Some(&c))
+                .unwrap();
             let b: Vec<u8> = c.as_slice().iter().flatten().copied().collect();
-            want.insert(("/kinect2/hd/image_color".into(), t + 1_000_000), (b.len(), crc(&b)));
+            want.insert(
+                ("/kinect2/hd/image_color".into(), t + 1_000_000),
+                (b.len(), crc(&b)),
+            );
         }
     }
     sunlit_io::calib::write_calibration_toml(&root.join("calibration.toml"), &calib()).unwrap();
@@ -83,8 +95,16 @@ fn lines(out: &[u8]) -> Vec<Value> {
 fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize, u32)>) {
     let c = calib();
     let infos = [
-        ("/kinect2/sd/camera_info", c.depth, "kinect2_ir_optical_frame"),
-        ("/kinect2/hd/camera_info", c.color, "kinect2_rgb_optical_frame"),
+        (
+            "/kinect2/sd/camera_info",
+            c.depth,
+            "kinect2_ir_optical_frame",
+        ),
+        (
+            "/kinect2/hd/camera_info",
+            c.color,
+            "kinect2_rgb_optical_frame",
+        ),
     ];
     let mut seen_images = 0;
     let mut seen = BTreeMap::<String, usize>::new();
@@ -94,7 +114,8 @@ fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize,
         let msg = &m["msg"];
         *seen.entry(topic.into()).or_default() += 1;
         let stamp = |h: &Value| {
-            h["stamp"]["sec"].as_u64().unwrap() * 1_000_000_000 + h["stamp"]["nanosec"].as_u64().unwrap()
+            h["stamp"]["sec"].as_u64().unwrap() * 1_000_000_000
+                + h["stamp"]["nanosec"].as_u64().unwrap()
         };
         match m["type"].as_str().unwrap() {
             "sensor_msgs/msg/Image" => {
@@ -103,10 +124,22 @@ fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize,
                 let color = topic.contains("color");
                 assert_eq!(
                     msg["header"]["frame_id"],
-                    if color { "kinect2_rgb_optical_frame" } else { "kinect2_ir_optical_frame" }
+                    if color {
+                        "kinect2_rgb_optical_frame"
+                    } else {
+                        "kinect2_ir_optical_frame"
+                    }
                 );
-                let (w, h, enc, bpp) = if color { (10, 6, "rgb8", 3) } else { (8, 6, "16UC1", 2) };
-                assert_eq!((msg["width"].as_u64(), msg["height"].as_u64()), (Some(w), Some(h)), "{topic}");
+                let (w, h, enc, bpp) = if color {
+                    (10, 6, "rgb8", 3)
+                } else {
+                    (8, 6, "16UC1", 2)
+                };
+                assert_eq!(
+                    (msg["width"].as_u64(), msg["height"].as_u64()),
+                    (Some(w), Some(h)),
+                    "{topic}"
+                );
                 assert_eq!(msg["encoding"], enc);
                 assert_eq!(msg["is_bigendian"], 0);
                 assert_eq!(msg["step"], w * bpp);
@@ -128,8 +161,18 @@ fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize,
                 assert_eq!(msg["width"], w.width);
                 assert_eq!(msg["height"], w.height);
                 assert_eq!(msg["distortion_model"], w.distortion_model.as_str());
-                for (k, v) in [("d", &w.d[..]), ("k", &w.k[..]), ("r", &w.r[..]), ("p", &w.p[..])] {
-                    let got: Vec<f64> = msg[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                for (k, v) in [
+                    ("d", &w.d[..]),
+                    ("k", &w.k[..]),
+                    ("r", &w.r[..]),
+                    ("p", &w.p[..]),
+                ] {
+                    let got: Vec<f64> = msg[k]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|x| x.as_f64().unwrap())
+                        .collect();
                     assert_eq!(got, v, "{topic}.{k}");
                 }
                 assert_eq!(msg["binning_x"], 0);
@@ -149,9 +192,17 @@ fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize,
                 let q = sunlit_io::bag::quaternion(c.color_from_depth.rotation());
                 let tt = &tr["transform"]["translation"];
                 let rr = &tr["transform"]["rotation"];
-                assert_eq!([tt["x"].as_f64(), tt["y"].as_f64(), tt["z"].as_f64()], t.map(Some));
                 assert_eq!(
-                    [rr["x"].as_f64(), rr["y"].as_f64(), rr["z"].as_f64(), rr["w"].as_f64()],
+                    [tt["x"].as_f64(), tt["y"].as_f64(), tt["z"].as_f64()],
+                    t.map(Some)
+                );
+                assert_eq!(
+                    [
+                        rr["x"].as_f64(),
+                        rr["y"].as_f64(),
+                        rr["z"].as_f64(),
+                        rr["w"].as_f64()
+                    ],
                     q.map(Some)
                 );
             }
@@ -237,12 +288,22 @@ fn a_rosbag2_folder_opens_through_its_metadata() {
         assert_eq!(t[topic]["count"], n, "{topic}: {meta}");
     }
     assert!(
-        t["/tf_static"]["qos"].as_str().unwrap().contains("durability: 1"),
+        t["/tf_static"]["qos"]
+            .as_str()
+            .unwrap()
+            .contains("durability: 1"),
         "/tf_static recorded as transient local: {meta}"
     );
     let msgs: Vec<&Value> = out[1..].iter().collect();
     check_messages(&msgs, &want);
     // and the file inside is a valid MCAP on its own
-    let out = lines(&run_peer(&py, &script(), &[&"mcap", &bag.join("walk_0.mcap")]));
-    assert_eq!(out.last().unwrap()["summary"]["messages"], meta["message_count"]);
+    let out = lines(&run_peer(
+        &py,
+        &script(),
+        &[&"mcap", &bag.join("walk_0.mcap")],
+    ));
+    assert_eq!(
+        out.last().unwrap()["summary"]["messages"],
+        meta["message_count"]
+    );
 }

@@ -150,9 +150,10 @@ struct Fixture {
     offline: Vec<Value>,
     feed: PathBuf,
     calib: sunlit_camera::RgbdCalibration,
-    /// Depth and IR of each frame as the wire carries them (little-endian u16).
+    /// Depth and IR of each frame as the wire carries them (little-endian u16), and their PNG files.
     depth: Vec<Vec<u8>>,
     ir: Vec<Vec<u8>>,
+    pngs: Vec<(PathBuf, PathBuf)>,
 }
 
 fn fixture(tag: &str) -> Fixture {
@@ -203,6 +204,7 @@ fn fixture(tag: &str) -> Fixture {
     let feed = dir.join("feed");
     std::fs::create_dir_all(&feed).unwrap();
     let info = sunlit_io::ros::camera_info_msg(&calib.depth, Default::default());
+    let cinfo = sunlit_io::ros::camera_info_msg(&calib.color, Default::default());
     let j = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:e}"))
@@ -215,6 +217,7 @@ fn fixture(tag: &str) -> Fixture {
         feed.join("feed.txt"),
         format!(
             "size {} {}\ndepth_frame {}\ncolor_frame {}\ndistortion_model {}\nd {} {}\nk {}\nr {}\np {}\n\
+             color_size {} {}\ncolor_distortion_model {}\ncolor_d {} {}\ncolor_k {}\ncolor_r {}\ncolor_p {}\n\
              translation {}\nrotation {}\nframes {}\n",
             info.width,
             info.height,
@@ -226,6 +229,14 @@ fn fixture(tag: &str) -> Fixture {
             j(&info.k),
             j(&info.r),
             j(&info.p),
+            cinfo.width,
+            cinfo.height,
+            cinfo.distortion_model,
+            cinfo.d.len(),
+            j(&cinfo.d),
+            j(&cinfo.k),
+            j(&cinfo.r),
+            j(&cinfo.p),
             j(t),
             j(&q),
             depth.len()
@@ -236,6 +247,16 @@ fn fixture(tag: &str) -> Fixture {
         std::fs::write(feed.join(format!("depth_{i:04}.raw")), d).unwrap();
         std::fs::write(feed.join(format!("ir_{i:04}.raw")), r).unwrap();
     }
+    let sorted = |s: &str| {
+        let mut v: Vec<(u64, PathBuf)> = std::fs::read_dir(rec.join(s))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .map(|p| (p.file_stem().unwrap().to_str().unwrap().parse().unwrap(), p))
+            .collect();
+        v.sort();
+        v.into_iter().map(|(_, p)| p).collect::<Vec<_>>()
+    };
+    let pngs = sorted("depth").into_iter().zip(sorted("ir")).collect();
     Fixture {
         _tmp: tmp,
         dir,
@@ -245,7 +266,45 @@ fn fixture(tag: &str) -> Fixture {
         calib,
         depth,
         ir,
+        pngs,
     }
+}
+
+/// `sunlit run` offline on exactly the frames the node processed, stamped as the node saw them (a recording of
+/// those frames named by the camera's stamps): its results by stamp. The tracker, torso points and follow target
+/// then see what the node saw, so every output must match, dropped frames or not.
+fn offline_on(fx: &Fixture, frames: &[(u64, usize)], dir: &Path) -> BTreeMap<u64, Value> {
+    let rec = dir.join("replay");
+    for s in ["depth", "ir"] {
+        std::fs::create_dir_all(rec.join(s)).unwrap();
+    }
+    for (stamp, f) in frames {
+        let (d, i) = &fx.pngs[*f];
+        std::fs::copy(d, rec.join("depth").join(format!("{stamp}.png"))).unwrap();
+        std::fs::copy(i, rec.join("ir").join(format!("{stamp}.png"))).unwrap();
+    }
+    std::fs::copy(
+        fx.rec.join("calibration.toml"),
+        rec.join("calibration.toml"),
+    )
+    .unwrap();
+    let out = dir.join("replay-out");
+    let o = sunlit(&[
+        "run",
+        s(&rec),
+        "--modality",
+        "ir",
+        "--out",
+        s(&out),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    lines(&out.join("detections.jsonl"))
+        .into_iter()
+        .map(|v| (v["timestamp_ns"].as_u64().unwrap(), v))
+        .collect()
 }
 
 /// `frame,stamp_ns` lines → stamp to 0-based frame.
@@ -295,9 +354,9 @@ impl Row {
             pct(&self.latency_ms, 0.5),
             pct(&self.latency_ms, 0.95),
             if self.full_check {
-                "every output checked against the offline run"
+                "every output field checked against the offline run on the frames processed"
             } else {
-                "frames dropped: detections checked per frame, tracking outputs for consistency"
+                "latency only (node echo decodes boxes)"
             }
         );
     }
@@ -344,11 +403,9 @@ fn check_detections(m: &Value, want: &Value, stamp: u64, tracking: bool) {
                 .all(|c| c == 0.0),
             "{ctx}"
         );
-        assert_eq!(
-            pose["orientation"],
-            serde_json::json!({"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}),
-            "{ctx}"
-        );
+        for (axis, v) in [("x", 0.0), ("y", 0.0), ("z", 0.0), ("w", 1.0)] {
+            close(&pose["orientation"][axis], v, &ctx);
+        }
         let bb = &g["bbox"];
         close(&bb["center"]["position"]["x"], b[0] + b[2] / 2.0, &ctx);
         close(&bb["center"]["position"]["y"], b[1] + b[3] / 2.0, &ctx);
@@ -383,9 +440,7 @@ fn check_tracking(by_topic: &BTreeMap<&str, &Value>, want: &Value, stamp: u64) {
             .map(|t| {
                 (
                     t["id"].as_u64().unwrap(),
-                    (0..3)
-                        .map(|i| t["camera_m"][i].as_f64().unwrap())
-                        .collect(),
+                    (0..3).map(|i| t["camera_m"][i].as_f64().unwrap()).collect(),
                 )
             })
             .collect();
@@ -464,22 +519,25 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
     let dir = fx.dir.join(&tag);
     std::fs::create_dir_all(&dir).unwrap();
     let stats = dir.join("stats.json");
-    let node = spawn(
-        sunlit_bin(),
-        &[
-            "node",
-            "run",
-            "--domain-id",
-            d,
-            "--interface",
-            "lo",
-            "--modality",
-            "ir",
-            "--stats",
-            s(&stats),
-        ],
-        &dir.join("node.err"),
-    );
+    // reliable runs also publish the registered depth: the calibration then needs the colour camera_info and the
+    // transform on /tf_static, written once (transient local) before the node's reader matched
+    let registered = reliability == "reliable";
+    let mut args = vec![
+        "node",
+        "run",
+        "--domain-id",
+        d,
+        "--interface",
+        "lo",
+        "--modality",
+        "ir",
+        "--stats",
+        s(&stats),
+    ];
+    if registered {
+        args.push("--publish-registered-depth");
+    }
+    let node = spawn(sunlit_bin(), &args, &dir.join("node.err"));
     let (out, log, perr) = (
         dir.join("peer.jsonl"),
         dir.join("peer.csv"),
@@ -517,16 +575,12 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
     assert_eq!(st["decode_errors"], 0, "{st}");
     assert_eq!(st["camera_info_rejected"], 0, "{st}");
     assert_eq!(st["qos_incompatible"], serde_json::json!({}), "{st}");
-    assert!(
-        st["calibration"]
-            .as_str()
-            .unwrap()
-            .contains("/kinect2/sd/camera_info"),
-        "{st}"
-    );
+    let cal = st["calibration"].as_str().unwrap();
+    assert!(cal.contains("/kinect2/sd/camera_info"), "{st}");
+    if registered {
+        assert!(cal.contains("/kinect2/hd/camera_info + /tf_static"), "{st}");
+    }
     let processed = st["frames_processed"].as_u64().unwrap();
-    // the whole stream processed in order: the tracking outputs must equal the offline run's too
-    let full = processed as usize == frames.len();
     let msgs = lines(&out);
     let mut by_stamp: BTreeMap<u64, BTreeMap<&str, &Value>> = BTreeMap::new();
     let mut latency = Vec::new();
@@ -545,29 +599,72 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
         if topic == "/sunlit/detections" {
             latency.push((l["recv_ns"].as_u64().unwrap() - stamp) as f64 / 1e6);
         }
-        let prev = by_stamp
-            .entry(stamp)
-            .or_default()
-            .insert(topic, &l["msg"]);
+        let prev = by_stamp.entry(stamp).or_default().insert(topic, &l["msg"]);
         assert!(prev.is_none(), "{topic} twice for stamp {stamp}");
     }
+    let seen: Vec<(u64, usize)> = by_stamp
+        .keys()
+        .map(|stamp| {
+            let f = *frames.get(stamp).unwrap_or_else(|| {
+                panic!("{tag}: an output stamped {stamp}, not a published frame")
+            });
+            (*stamp, f)
+        })
+        .collect();
+    let replay = offline_on(fx, &seen, &dir);
     let mut det_received = 0;
-    for (stamp, by_topic) in &by_stamp {
-        let frame = *frames
-            .get(stamp)
-            .unwrap_or_else(|| panic!("{tag}: an output stamped {stamp}, not a published frame"));
-        let want = &fx.offline[frame];
+    let mut registered_seen = 0;
+    for (stamp, frame) in &seen {
+        let by_topic = &by_stamp[stamp];
         let det = by_topic
             .get("/sunlit/detections")
             .unwrap_or_else(|| panic!("{tag}: frame {frame}: outputs without detections"));
         det_received += 1;
-        check_detections(det, want, *stamp, full);
-        for t in ["/sunlit/people", "/sunlit/tracks/markers", "/sunlit/follow/state"] {
+        // the boxes are those of the offline run on the whole recording (per frame: the images arrived intact) ...
+        check_detections(det, &fx.offline[*frame], *stamp, false);
+        for t in [
+            "/sunlit/people",
+            "/sunlit/tracks/markers",
+            "/sunlit/follow/state",
+        ] {
             assert!(by_topic.contains_key(t), "{tag}: frame {frame}: no {t}");
         }
-        if full {
-            check_tracking(by_topic, want, *stamp);
+        // ... and every field of every output is the offline run's on the frames the node processed
+        let want = &replay[stamp];
+        check_detections(det, want, *stamp, true);
+        check_tracking(by_topic, want, *stamp);
+        if let Some(r) = by_topic.get("/sunlit/registered/image_depth") {
+            registered_seen += 1;
+            let (w, h) = (
+                fx.calib.color.width() as u64,
+                fx.calib.color.height() as u64,
+            );
+            assert_eq!(r["header"]["frame_id"], "kinect2_rgb_optical_frame");
+            assert_eq!(
+                (r["width"].as_u64(), r["height"].as_u64()),
+                (Some(w), Some(h))
+            );
+            assert_eq!(r["encoding"], "16UC1");
+            assert_eq!(r["step"], w * 2);
+            assert_eq!(r["data"]["len"], w * h * 2);
+            let i = by_topic["/sunlit/registered/camera_info"];
+            assert_eq!(i["header"]["frame_id"], "kinect2_rgb_optical_frame");
+            assert_eq!(
+                (i["width"].as_u64(), i["height"].as_u64()),
+                (Some(w), Some(h))
+            );
+            let k = &fx.calib.color.intrinsics;
+            for (idx, v) in [(0, k.fx), (2, k.cx), (4, k.fy), (5, k.cy)] {
+                close(&i["k"][idx], v, "registered/camera_info.k");
+            }
         }
+    }
+    let skipped = st["extras_skipped_busy"].as_u64().unwrap_or(0);
+    if registered {
+        assert!(
+            registered_seen > 0 && registered_seen as u64 + skipped >= processed,
+            "{tag}: {registered_seen} registered depth images, {processed} processed, {skipped} skipped busy"
+        );
     }
     // reliable outputs: every processed frame's outputs arrived (the stats may lag the last frame by one write)
     assert!(
@@ -583,7 +680,7 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
         dropped_behind: st["frames_dropped_behind"].as_u64().unwrap(),
         outputs_received: det_received,
         latency_ms: latency,
-        full_check: full,
+        full_check: true,
     }
 }
 
@@ -658,17 +755,25 @@ fn rustdds_baseline(fx: &Fixture, d: &str) -> Row {
     }
 }
 
+/// One fixture for the three parts (the offline run is the expensive step).
 #[test]
-fn fast_dds_and_cyclone_cameras_feed_the_node() {
+fn sunlit_node_with_fast_dds_and_cyclone_dds() {
     let Some(peers) = peers() else { return };
     check_loopback();
-    let fx = fixture("dds-interop-camera");
+    let fx = fixture("dds-interop");
+    cameras_feed_the_node(&fx, &peers);
+    the_node_plays_into_the_peers(&fx, &peers);
+    a_reliable_node_names_the_best_effort_camera(&fx, &peers);
+}
+
+/// A Fast DDS and a Cyclone DDS camera, best effort and reliable, feed `sunlit node run`; RustDDS beside them.
+fn cameras_feed_the_node(fx: &Fixture, peers: &Path) {
     let mut rows = Vec::new();
     let mut k = 0;
     for (name, bin) in [("fastdds", "peer_fastdds"), ("cyclone", "peer_cyclone")] {
         for rel in ["best_effort", "reliable"] {
             rows.push(camera_into_node(
-                &fx,
+                fx,
                 &peers.join(bin),
                 rel,
                 &domain(k),
@@ -677,9 +782,13 @@ fn fast_dds_and_cyclone_cameras_feed_the_node() {
             k += 1;
         }
     }
-    rows.push(rustdds_baseline(&fx, &domain(k)));
-    eprintln!("camera at {HZ} Hz, Kinect v2 512x424 depth + IR (434 kB each), IR modality, load {:?}:",
-        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    rows.push(rustdds_baseline(fx, &domain(k)));
+    eprintln!(
+        "camera at {HZ} Hz, Kinect v2 512x424 depth + IR (434 kB each), IR modality, load {:?}:",
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
     for r in &rows {
         r.print();
     }
@@ -690,11 +799,7 @@ fn fast_dds_and_cyclone_cameras_feed_the_node() {
 }
 
 /// `sunlit node play` into each peer: every image, camera_info and transform arrives as published.
-#[test]
-fn the_node_plays_into_fast_dds_and_cyclone() {
-    let Some(peers) = peers() else { return };
-    check_loopback();
-    let fx = fixture("dds-interop-play");
+fn the_node_plays_into_the_peers(fx: &Fixture, peers: &Path) {
     let info = |cam: &sunlit_camera::CameraModel, frame: &str| {
         sunlit_io::ros::camera_info_msg(
             cam,
@@ -774,7 +879,10 @@ fn the_node_plays_into_fast_dds_and_cyclone() {
         let mut frame_of: BTreeMap<(String, u64), usize> = BTreeMap::new();
         for l in std::fs::read_to_string(&play_log).unwrap().lines().skip(1) {
             let f: Vec<&str> = l.split(',').collect();
-            frame_of.insert((f[1].to_string(), f[2].parse().unwrap()), f[0].parse().unwrap());
+            frame_of.insert(
+                (f[1].to_string(), f[2].parse().unwrap()),
+                f[0].parse().unwrap(),
+            );
         }
         let (mut got, mut latency, mut infos_seen, mut tf_seen) = (
             BTreeMap::<&str, usize>::new(),
@@ -796,7 +904,10 @@ fn the_node_plays_into_fast_dds_and_cyclone() {
                         &fx.ir[f]
                     };
                     assert_eq!(m["header"]["frame_id"], sunlit_io::bag::DEPTH_FRAME);
-                    assert_eq!((m["width"].as_u64(), m["height"].as_u64()), (Some(512), Some(424)));
+                    assert_eq!(
+                        (m["width"].as_u64(), m["height"].as_u64()),
+                        (Some(512), Some(424))
+                    );
                     assert_eq!(m["encoding"], "16UC1");
                     assert_eq!(m["is_bigendian"], 0);
                     assert_eq!(m["step"], 1024);
@@ -810,9 +921,17 @@ fn the_node_plays_into_fast_dds_and_cyclone() {
                 t @ ("/kinect2/sd/camera_info" | "/kinect2/hd/camera_info") => {
                     let (_, w) = infos.iter().find(|(n, _)| *n == t).unwrap();
                     assert_eq!(m["header"]["frame_id"], w.header.frame_id.as_str());
-                    assert_eq!((m["width"].as_u64(), m["height"].as_u64()), (Some(w.width as u64), Some(w.height as u64)));
+                    assert_eq!(
+                        (m["width"].as_u64(), m["height"].as_u64()),
+                        (Some(w.width as u64), Some(w.height as u64))
+                    );
                     assert_eq!(m["distortion_model"], w.distortion_model.as_str());
-                    for (key, v) in [("d", &w.d[..]), ("k", &w.k[..]), ("r", &w.r[..]), ("p", &w.p[..])] {
+                    for (key, v) in [
+                        ("d", &w.d[..]),
+                        ("k", &w.k[..]),
+                        ("r", &w.r[..]),
+                        ("p", &w.p[..]),
+                    ] {
                         let a = m[key].as_array().unwrap();
                         assert_eq!(a.len(), v.len(), "{t}.{key}");
                         for (x, y) in a.iter().zip(v) {
@@ -854,7 +973,10 @@ fn the_node_plays_into_fast_dds_and_cyclone() {
             pct(&latency, 0.5),
             pct(&latency, 0.95)
         );
-        assert!(got.get("depth").copied().unwrap_or(0) > published / 2, "{name}: {got:?} of {published}");
+        assert!(
+            got.get("depth").copied().unwrap_or(0) > published / 2,
+            "{name}: {got:?} of {published}"
+        );
         assert_eq!(tf_seen, 1, "{name}: /tf_static (transient local) once");
         assert!(infos_seen.len() == 2, "{name}: {infos_seen:?}");
     }
@@ -862,12 +984,9 @@ fn the_node_plays_into_fast_dds_and_cyclone() {
 
 /// A node that insists on reliable camera topics never matches a best-effort camera: it says so, naming the topic
 /// and the policy, and counts it.
-#[test]
-fn a_reliable_node_names_the_best_effort_camera() {
-    let Some(peers) = peers() else { return };
-    check_loopback();
-    let fx = fixture("dds-interop-qos");
-    let fx_dir = fx.dir.as_path();
+fn a_reliable_node_names_the_best_effort_camera(fx: &Fixture, peers: &Path) {
+    let fx_dir = fx.dir.join("qos");
+    std::fs::create_dir_all(&fx_dir).unwrap();
     let d = domain(20);
     let (stats, err) = (fx_dir.join("stats.json"), fx_dir.join("node.err"));
     let node = spawn(
@@ -921,8 +1040,16 @@ fn a_reliable_node_names_the_best_effort_camera() {
         ),
         "{log}"
     );
-    for t in ["/kinect2/sd/image_depth", "/kinect2/sd/image_ir", "/kinect2/sd/camera_info"] {
+    for t in [
+        "/kinect2/sd/image_depth",
+        "/kinect2/sd/image_ir",
+        "/kinect2/sd/camera_info",
+    ] {
         assert_eq!(st["qos_incompatible"][t], 1, "{t}: {st}");
-        assert_eq!(log.matches(&format!("reliability on {t}:")).count(), 1, "{log}");
+        assert_eq!(
+            log.matches(&format!("reliability on {t}:")).count(),
+            1,
+            "{log}"
+        );
     }
 }

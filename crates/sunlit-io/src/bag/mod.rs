@@ -25,8 +25,8 @@ mod source;
 mod writer;
 
 pub use source::{
-    info_topic, quaternion, write_bag, write_rosbag2, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME,
-    DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
+    info_topic, quaternion, write_bag, write_rosbag2, BagSource, BagStream, BagTopics, WriteStats,
+    COLOR_FRAME, DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
 };
 pub use writer::{rosbag2_metadata, BagSummary, BagWriter, McapCompression, TopicCount};
 

@@ -85,12 +85,20 @@ inline Args parse_args(int argc, char** argv) {
   return a;
 }
 
-// The camera the test wrote: CameraInfo fields, the depth camera's pose, raw 16-bit depth and IR frames.
-struct Feed {
+// One camera's CameraInfo fields.
+struct Intrinsics {
   uint32_t width = 0, height = 0;
-  std::string depth_frame, color_frame, distortion_model;
+  std::string distortion_model;
   std::vector<double> d;
   double k[9], r[9], p[12];
+};
+
+// The camera the test wrote: both cameras' CameraInfo fields, the depth camera's pose in the colour camera, raw
+// 16-bit depth and IR frames.
+struct Feed {
+  uint32_t width = 0, height = 0;
+  std::string depth_frame, color_frame;
+  Intrinsics depth_cam, color_cam;
   double t[3], q[4];  // color_from_depth: translation, rotation x y z w
   std::vector<std::vector<uint8_t>> depth, ir;
 };
@@ -108,22 +116,28 @@ inline Feed load_feed(const std::string& dir) {
   size_t nd = 0, frames = 0;
   std::string key;
   while (f >> key) {
-    if (key == "size") f >> fd.width >> fd.height;
+    // depth camera keys bare, colour camera keys prefixed `color_`
+    bool color = key.rfind("color_", 0) == 0 && key != "color_frame";
+    Intrinsics& c = color ? fd.color_cam : fd.depth_cam;
+    if (color) key = key.substr(6);
+    if (key == "size") f >> c.width >> c.height;
     else if (key == "depth_frame") f >> fd.depth_frame;
     else if (key == "color_frame") f >> fd.color_frame;
-    else if (key == "distortion_model") f >> fd.distortion_model;
+    else if (key == "distortion_model") f >> c.distortion_model;
     else if (key == "d") {
       f >> nd;
-      fd.d.resize(nd);
-      for (auto& v : fd.d) f >> v;
-    } else if (key == "k") for (double& v : fd.k) f >> v;
-    else if (key == "r") for (double& v : fd.r) f >> v;
-    else if (key == "p") for (double& v : fd.p) f >> v;
+      c.d.resize(nd);
+      for (auto& v : c.d) f >> v;
+    } else if (key == "k") for (double& v : c.k) f >> v;
+    else if (key == "r") for (double& v : c.r) f >> v;
+    else if (key == "p") for (double& v : c.p) f >> v;
     else if (key == "translation") for (double& v : fd.t) f >> v;
     else if (key == "rotation") for (double& v : fd.q) f >> v;
     else if (key == "frames") f >> frames;
     else throw std::runtime_error(dir + "/feed.txt: unknown key " + key);
   }
+  fd.width = fd.depth_cam.width;
+  fd.height = fd.depth_cam.height;
   size_t bytes = size_t(fd.width) * fd.height * 2;
   for (size_t i = 0; i < frames; i++) {
     char name[64];

@@ -141,10 +141,16 @@ static int camera(const peer::Args& a) {
                                       dump_string<std_msgs_msg_dds__String_>, qos(true, false, 10));
   n.listen<sensor_msgs_msg_dds__PointCloud2_>(&sensor_msgs_msg_dds__PointCloud2__desc, a.ns + "/cloud",
                                               dump_cloud<sensor_msgs_msg_dds__PointCloud2_>, qos(true, false, 10));
+  n.listen<sensor_msgs_msg_dds__Image_>(&sensor_msgs_msg_dds__Image__desc, a.ns + "/registered/image_depth",
+                                        dump_image<sensor_msgs_msg_dds__Image_>, qos(true, false, 10));
+  n.listen<sensor_msgs_msg_dds__CameraInfo_>(&sensor_msgs_msg_dds__CameraInfo__desc, a.ns + "/registered/camera_info",
+                                             dump_camera_info<sensor_msgs_msg_dds__CameraInfo_>, qos(true, false, 10));
 
   dds_entity_t depth = n.writer(&sensor_msgs_msg_dds__Image__desc, "/kinect2/sd/image_depth", qos(rel, false, 5));
   dds_entity_t ir = n.writer(&sensor_msgs_msg_dds__Image__desc, "/kinect2/sd/image_ir", qos(rel, false, 5));
   dds_entity_t info = n.writer(&sensor_msgs_msg_dds__CameraInfo__desc, "/kinect2/sd/camera_info", qos(rel, false, 5));
+  dds_entity_t color_info =
+      n.writer(&sensor_msgs_msg_dds__CameraInfo__desc, "/kinect2/hd/camera_info", qos(rel, false, 5));
   dds_entity_t tf = n.writer(&tf2_msgs_msg_dds__TFMessage__desc, "/tf_static", qos(true, true, 1));
 
   geometry_msgs_msg_dds__TransformStamped_ ts{};
@@ -169,14 +175,18 @@ static int camera(const peer::Args& a) {
                (peer::now_ns() - t0) / 1e9);
   peer::sleep_s(0.5);
 
-  sensor_msgs_msg_dds__CameraInfo_ ci{};
-  ci.height = fd.height;
-  ci.width = fd.width;
-  ci.distortion_model = const_cast<char*>(fd.distortion_model.c_str());
-  borrow(ci.d, fd.d.data(), fd.d.size());
-  for (int i = 0; i < 9; i++) ci.k[i] = fd.k[i], ci.r[i] = fd.r[i];
-  for (int i = 0; i < 12; i++) ci.p[i] = fd.p[i];
-  ci.roi.do_rectify = false;
+  auto camera_info = [](peer::Intrinsics& c) {
+    sensor_msgs_msg_dds__CameraInfo_ ci{};
+    ci.height = c.height;
+    ci.width = c.width;
+    ci.distortion_model = const_cast<char*>(c.distortion_model.c_str());
+    borrow(ci.d, c.d.data(), c.d.size());
+    for (int i = 0; i < 9; i++) ci.k[i] = c.k[i], ci.r[i] = c.r[i];
+    for (int i = 0; i < 12; i++) ci.p[i] = c.p[i];
+    ci.roi.do_rectify = false;
+    return ci;
+  };
+  sensor_msgs_msg_dds__CameraInfo_ ci = camera_info(fd.depth_cam), cci = camera_info(fd.color_cam);
   sensor_msgs_msg_dds__Image_ img{};
   img.height = fd.height;
   img.width = fd.width;
@@ -196,6 +206,8 @@ static int camera(const peer::Args& a) {
       uint64_t stamp = now - now % 1000;
       set_header(ci.header, stamp, fd.depth_frame);
       check(dds_write(info, &ci), "write camera_info");
+      set_header(cci.header, stamp, fd.color_frame);
+      check(dds_write(color_info, &cci), "write colour camera_info");
       set_header(img.header, stamp, fd.depth_frame);
       borrow(img.data, fd.depth[f].data(), fd.depth[f].size());
       check(dds_write(depth, &img), "write depth");

@@ -158,15 +158,20 @@ static int camera(const peer::Args& a) {
   n.listen<std_msgs::msg::dds_::String_, std_msgs::msg::dds_::String_PubSubType>(
       out, a.ns + "/follow/state", dump_string<std_msgs::msg::dds_::String_>, oq);
   n.listen<sm::PointCloud2_, sm::PointCloud2_PubSubType>(out, a.ns + "/cloud", dump_cloud<sm::PointCloud2_>, oq);
+  n.listen<sm::Image_, sm::Image_PubSubType>(out, a.ns + "/registered/image_depth", dump_image<sm::Image_>, oq);
+  n.listen<sm::CameraInfo_, sm::CameraInfo_PubSubType>(out, a.ns + "/registered/camera_info",
+                                                       dump_camera_info<sm::CameraInfo_>, oq);
 
   auto iq = writer_qos(rel, false, 5);
   DataWriter* depth = n.pub->create_datawriter(topic(n.dp, "/kinect2/sd/image_depth", new sm::Image_PubSubType()), iq);
   DataWriter* ir = n.pub->create_datawriter(topic(n.dp, "/kinect2/sd/image_ir", new sm::Image_PubSubType()), iq);
   DataWriter* info =
       n.pub->create_datawriter(topic(n.dp, "/kinect2/sd/camera_info", new sm::CameraInfo_PubSubType()), iq);
+  DataWriter* color_info =
+      n.pub->create_datawriter(topic(n.dp, "/kinect2/hd/camera_info", new sm::CameraInfo_PubSubType()), iq);
   DataWriter* tf = n.pub->create_datawriter(
       topic(n.dp, "/tf_static", new tf2_msgs::msg::dds_::TFMessage_PubSubType()), writer_qos(true, true, 1));
-  if (!depth || !ir || !info || !tf) throw std::runtime_error("Fast DDS: writers");
+  if (!depth || !ir || !info || !color_info || !tf) throw std::runtime_error("Fast DDS: writers");
 
   tf2_msgs::msg::dds_::TFMessage_ tfm;
   gm::TransformStamped_ ts;
@@ -195,13 +200,17 @@ static int camera(const peer::Args& a) {
                (peer::now_ns() - t0) / 1e9);
   peer::sleep_s(0.5);  // the node's other subscriptions come with the same participant
 
-  sm::CameraInfo_ ci;
-  ci.height(fd.height);
-  ci.width(fd.width);
-  ci.distortion_model(fd.distortion_model);
-  ci.d(fd.d);
-  for (int i = 0; i < 9; i++) ci.k()[i] = fd.k[i], ci.r()[i] = fd.r[i];
-  for (int i = 0; i < 12; i++) ci.p()[i] = fd.p[i];
+  auto camera_info = [](const peer::Intrinsics& c) {
+    sm::CameraInfo_ ci;
+    ci.height(c.height);
+    ci.width(c.width);
+    ci.distortion_model(c.distortion_model);
+    ci.d(c.d);
+    for (int i = 0; i < 9; i++) ci.k()[i] = c.k[i], ci.r()[i] = c.r[i];
+    for (int i = 0; i < 12; i++) ci.p()[i] = c.p[i];
+    return ci;
+  };
+  sm::CameraInfo_ ci = camera_info(fd.depth_cam), cci = camera_info(fd.color_cam);
   sm::Image_ img;
   img.height(fd.height);
   img.width(fd.width);
@@ -221,6 +230,8 @@ static int camera(const peer::Args& a) {
       uint64_t stamp = n - n % 1000;
       set_header(ci.header(), stamp, fd.depth_frame);
       info->write(&ci);
+      set_header(cci.header(), stamp, fd.color_frame);
+      color_info->write(&cci);
       set_header(img.header(), stamp, fd.depth_frame);
       img.data(fd.depth[f]);
       depth->write(&img);
