@@ -69,10 +69,13 @@ fn recording(dir: &Path) -> (PathBuf, BTreeMap<(String, u64), (usize, u32)>) {
         let b = le(ir.as_slice());
         want.insert(("/kinect2/sd/image_ir".into(), t), (b.len(), crc(&b)));
         if k % 2 == 0 {
-            let c = Image::<Rgb8>::from_fn(10, 6, |x, y| [x as u8 * 20, y as u8 * 30, k as u8]);
+            let rgb: Vec<u8> = (0..60)
+                .flat_map(|i| [(i % 10) as u8 * 20, (i / 10) as u8 * 30, k as u8])
+                .collect();
+            let c = Image::<Rgb8>::from_vec(10, 6, rgb).unwrap();
             w.write_stream(Stream::Color, t + 1_000_000, Some(&c))
                 .unwrap();
-            let b: Vec<u8> = c.as_slice().iter().flatten().copied().collect();
+            let b = c.as_slice().to_vec();
             want.insert(
                 ("/kinect2/hd/image_color".into(), t + 1_000_000),
                 (b.len(), crc(&b)),
@@ -271,6 +274,8 @@ fn a_rosbag2_folder_opens_through_its_metadata() {
     let first = 1_700_000_000_000_000_000u64;
     let last = first + 3 * 33_333_333;
     assert_eq!(meta["storage"], "mcap");
+    assert_eq!(meta["version"], 5);
+    assert_eq!(meta["files"], serde_json::json!(["walk_0.mcap"]));
     assert_eq!(meta["message_count"], out.len() - 1);
     assert_eq!(meta["start_time"], first);
     // rosbags reports the end as the last message's time + 1
@@ -287,13 +292,17 @@ fn a_rosbag2_folder_opens_through_its_metadata() {
         assert_eq!(t[topic]["type"], ty, "{meta}");
         assert_eq!(t[topic]["count"], n, "{topic}: {meta}");
     }
-    assert!(
-        t["/tf_static"]["qos"]
-            .as_str()
-            .unwrap()
-            .contains("durability: 1"),
-        "/tf_static recorded as transient local: {meta}"
-    );
+    // rosbags parsed the recorded QoS: reliable everywhere, /tf_static transient local (latched on replay)
+    for (topic, durability) in [
+        ("/tf_static", "TRANSIENT_LOCAL"),
+        ("/kinect2/sd/image_depth", "VOLATILE"),
+    ] {
+        let q = t[topic]["qos"].as_str().unwrap();
+        assert!(
+            q.contains("RELIABLE") && q.contains(durability),
+            "{topic}: {q}"
+        );
+    }
     let msgs: Vec<&Value> = out[1..].iter().collect();
     check_messages(&msgs, &want);
     // and the file inside is a valid MCAP on its own

@@ -35,7 +35,8 @@ pub struct BagWriter {
     inner: Option<Inner>,
     path: PathBuf,
     tmp: PathBuf,
-    counts: HashMap<(String, MsgKind), u64>,
+    /// Messages per (topic, type), in the order the topics first appeared.
+    counts: Vec<((String, MsgKind), u64)>,
     first_ns: Option<u64>,
     last_ns: u64,
 }
@@ -48,7 +49,8 @@ pub struct TopicCount {
     pub count: u64,
 }
 
-/// What a bag holds so far: topics (sorted by name) and the log times of the first and last message.
+/// What a bag holds so far: topics (in the order they first appeared: MCAP channel ids 1, 2, ...) and the log
+/// times of the first and last message.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct BagSummary {
     pub topics: Vec<TopicCount>,
@@ -56,14 +58,33 @@ pub struct BagSummary {
     pub last_ns: u64,
 }
 
-/// rosbag2's QoS of a recorded topic as `ros2 bag record` writes it into `metadata.yaml` (Humble's integer
-/// encoding): reliable, and transient local for `/tf_static` so `ros2 bag play` republishes it latched.
-fn offered_qos(topic: &str) -> &'static str {
-    if topic == "/tf_static" {
-        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false"
-    } else {
-        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false"
+/// rosbag2's QoS of a recorded topic (a YAML list of profiles, Humble's integer encoding), as `ros2 bag record`
+/// stores it in `metadata.yaml` and in each MCAP channel's `offered_qos_profiles`: reliable, and transient local
+/// for `/tf_static` so `ros2 bag play` republishes it latched. Readers pair a folder's topics with the file's
+/// channels by topic, type and this profile.
+fn offered_qos(topic: &str) -> String {
+    let durability = if topic == "/tf_static" { 1 } else { 2 };
+    let never = "\n    sec: 9223372036\n    nsec: 854775807";
+    format!(
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n  deadline:{never}\n  \
+         lifespan:{never}\n  liveliness: 1\n  liveliness_lease_duration:{never}\n  \
+         avoid_ros_namespace_conventions: false"
+    )
+}
+
+/// `s` as a double-quoted YAML scalar.
+fn yaml_quoted(s: &str) -> String {
+    let mut q = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            c => q.push(c),
+        }
     }
+    q.push('"');
+    q
 }
 
 /// The `metadata.yaml` of a rosbag2 bag folder holding the one MCAP file `file` (relative to the folder). Version 5
@@ -79,10 +100,10 @@ pub fn rosbag2_metadata(s: &BagSummary, file: &str) -> String {
     for t in &s.topics {
         y.push_str(&format!(
             "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        \
-             offered_qos_profiles: \"{}\"\n      message_count: {}\n",
+             offered_qos_profiles: {}\n      message_count: {}\n",
             t.topic,
             t.kind.ros2_name(),
-            offered_qos(&t.topic),
+            yaml_quoted(&offered_qos(&t.topic)),
             t.count
         ));
     }
@@ -137,7 +158,7 @@ impl BagWriter {
             inner: Some(inner),
             path: path.to_path_buf(),
             tmp,
-            counts: HashMap::new(),
+            counts: Vec::new(),
             first_ns: None,
             last_ns: 0,
         })
@@ -145,16 +166,15 @@ impl BagWriter {
 
     /// The topics and times written so far.
     pub fn summary(&self) -> BagSummary {
-        let mut topics: Vec<TopicCount> = self
+        let topics = self
             .counts
             .iter()
-            .map(|((topic, kind), &count)| TopicCount {
+            .map(|((topic, kind), count)| TopicCount {
                 topic: topic.clone(),
                 kind: *kind,
-                count,
+                count: *count,
             })
             .collect();
-        topics.sort_by(|a, b| a.topic.cmp(&b.topic));
         BagSummary {
             topics,
             first_ns: self.first_ns.unwrap_or(0),
@@ -172,7 +192,14 @@ impl BagWriter {
 
     /// Appends one serialised message of `kind` on `topic`, logged at `time_ns`.
     pub fn write(&mut self, topic: &str, kind: MsgKind, time_ns: u64, data: &[u8]) -> Result<()> {
-        *self.counts.entry((topic.to_string(), kind)).or_default() += 1;
+        match self
+            .counts
+            .iter_mut()
+            .find(|((t, k), _)| t == topic && *k == kind)
+        {
+            Some((_, n)) => *n += 1,
+            None => self.counts.push(((topic.to_string(), kind), 1)),
+        }
         self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
         self.last_ns = self.last_ns.max(time_ns);
         let tmp = self.tmp.clone();
@@ -192,8 +219,18 @@ impl BagWriter {
                                 kind.definition(Wire::Cdr).as_bytes(),
                             )
                             .map_err(mcap_err)?;
+                        // channel ids 1, 2, ... in order of creation, as rosbag2 numbers them
                         let id = w
-                            .add_channel(schema, topic, "cdr", &BTreeMap::new())
+                            .add_channel_with_id(
+                                channels.len() as u16 + 1,
+                                schema,
+                                topic,
+                                "cdr",
+                                &BTreeMap::from([(
+                                    "offered_qos_profiles".to_string(),
+                                    offered_qos(topic),
+                                )]),
+                            )
                             .map_err(mcap_err)?;
                         channels.insert((topic.to_string(), kind), id);
                         id

@@ -71,10 +71,14 @@ def check_rosbag2(folder):
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
+    from ruamel.yaml import YAML
+
     ts = get_typestore(Stores.ROS2_HUMBLE)
+    info = YAML(typ="safe").load((Path(folder) / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     with Reader(Path(folder)) as r:
         meta = {"message_count": r.message_count, "duration": r.duration, "start_time": r.start_time,
-                "end_time": r.end_time, "storage": r.metadata["storage_identifier"],
+                "end_time": r.end_time, "storage": info["storage_identifier"], "version": info["version"],
+                "files": info["relative_file_paths"],
                 "topics": {c.topic: {"type": c.msgtype, "count": c.msgcount,
                                      "qos": str(c.ext.offered_qos_profiles)} for c in r.connections}}
         print(json.dumps({"metadata": meta}))
