@@ -51,9 +51,12 @@ fn calib() -> RgbdCalibration {
     }
 }
 
+/// Image bytes by (topic, log time): length and CRC-32.
+type Expected = BTreeMap<(String, u64), (usize, u32)>;
+
 /// A recording of 4 frames (depth + IR 8x6, colour 10x6 at half rate) and its calibration; what a bag of it must
 /// hold, by (topic, log time): the image bytes' length and CRC-32.
-fn recording(dir: &Path) -> (PathBuf, BTreeMap<(String, u64), (usize, u32)>) {
+fn recording(dir: &Path) -> (PathBuf, Expected) {
     let root = dir.join("rec");
     let mut w = RecordingWriter::create(&root).unwrap();
     let mut want = BTreeMap::new();
@@ -95,7 +98,7 @@ fn lines(out: &[u8]) -> Vec<Value> {
 
 /// Every decoded message against what was written: images (header, size, encoding, step, bytes), CameraInfo of
 /// both cameras (every field), the transform on `/tf_static`.
-fn check_messages(msgs: &[&Value], want_images: &BTreeMap<(String, u64), (usize, u32)>) {
+fn check_messages(msgs: &[&Value], want_images: &Expected) {
     let c = calib();
     let infos = [
         (
