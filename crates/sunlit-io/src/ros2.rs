@@ -971,6 +971,55 @@ mod tests {
         assert_eq!(PointCloud2Msg::decode(&bytes, Wire::Cdr).unwrap(), m);
     }
 
+    /// `--interface` values: a name resolves to that interface's addresses, an address stands for itself, anything
+    /// else is an error that lists the interfaces there are; no value means all.
+    #[test]
+    fn interfaces_resolve_by_name_or_address() {
+        assert_eq!(NetworkInterfaces::from_args(&[]).addresses().unwrap(), None);
+        let lo = NetworkInterfaces::from_args(&["lo".into()])
+            .addresses()
+            .unwrap()
+            .unwrap();
+        assert!(lo.contains(&"127.0.0.1".parse().unwrap()), "{lo:?}");
+        let ip = NetworkInterfaces::from_args(&["10.1.2.3".into()])
+            .addresses()
+            .unwrap();
+        assert_eq!(ip, Some(vec!["10.1.2.3".parse().unwrap()]));
+        let e = NetworkInterfaces::from_args(&["nosuch9".into()])
+            .addresses()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--interface nosuch9") && e.contains("lo"), "{e}");
+    }
+
+    #[test]
+    fn a_refused_match_names_topic_policy_and_both_sides() {
+        let p = MatchProblem {
+            topic: "/kinect2/sd/image_depth".into(),
+            policy: "reliability".into(),
+            remote: "best effort".into(),
+            local: "reliable".into(),
+            local_is_reader: true,
+        };
+        assert_eq!(
+            p.to_string(),
+            "incompatible reliability on /kinect2/sd/image_depth: a publisher offers best effort, this subscription \
+             requests reliable — DDS will not deliver between them"
+        );
+        // the policy values as a ROS user names them
+        let be: ros2_client::dds::rustdds::QosPolicies = (&camera_qos(false)).into();
+        let rel: ros2_client::dds::rustdds::QosPolicies = (&camera_qos(true)).into();
+        assert_eq!(policy_value(&be, "reliability"), "best effort");
+        assert_eq!(policy_value(&rel, "reliability"), "reliable");
+        let latched: ros2_client::dds::rustdds::QosPolicies = (&latched_qos()).into();
+        assert_eq!(policy_value(&latched, "durability"), "transient local");
+        // a best-effort writer does not satisfy a reliable reader; a reliable writer satisfies both
+        let out: ros2_client::dds::rustdds::QosPolicies = (&camera_publisher_qos()).into();
+        assert!(be.compliance_failure_wrt(&rel).is_some());
+        assert!(out.compliance_failure_wrt(&rel).is_none());
+        assert!(out.compliance_failure_wrt(&be).is_none());
+    }
+
     /// A CompressedImage as the node receives it decodes through the bag readers' decoders (PNG 16-bit depth,
     /// image_transport's compressedDepth with its 12-byte header, JPEG colour); garbage is an error, not a panic.
     #[test]

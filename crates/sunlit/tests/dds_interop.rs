@@ -156,24 +156,28 @@ struct Fixture {
     pngs: Vec<(PathBuf, PathBuf)>,
 }
 
-fn fixture(tag: &str) -> Fixture {
-    let tmp = TempDir::new(tag);
-    let dir = tmp.path().to_path_buf();
-    let rec = generate(&dir, HZ);
-    let out = dir.join("offline");
+/// `sunlit run REC --modality ir` into `out`: its `FrameResult`s.
+fn run_offline(rec: &Path, out: &Path) -> Vec<Value> {
     let o = sunlit(&[
         "run",
-        s(&rec),
+        s(rec),
         "--modality",
         "ir",
         "--out",
-        s(&out),
+        s(out),
         "--quiet",
         "--draw-every",
         "0",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let offline = lines(&out.join("detections.jsonl"));
+    lines(&out.join("detections.jsonl"))
+}
+
+fn fixture(tag: &str) -> Fixture {
+    let tmp = TempDir::new(tag);
+    let dir = tmp.path().to_path_buf();
+    let rec = generate(&dir, HZ);
+    let offline = run_offline(&rec, &dir.join("offline"));
     let recording = Recording::open(&rec).unwrap();
     let le = |img: StreamImage| -> Vec<u8> {
         match img {
@@ -288,20 +292,7 @@ fn offline_on(fx: &Fixture, frames: &[(u64, usize)], dir: &Path) -> BTreeMap<u64
         rec.join("calibration.toml"),
     )
     .unwrap();
-    let out = dir.join("replay-out");
-    let o = sunlit(&[
-        "run",
-        s(&rec),
-        "--modality",
-        "ir",
-        "--out",
-        s(&out),
-        "--quiet",
-        "--draw-every",
-        "0",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    lines(&out.join("detections.jsonl"))
+    run_offline(&rec, &dir.join("replay-out"))
         .into_iter()
         .map(|v| (v["timestamp_ns"].as_u64().unwrap(), v))
         .collect()

@@ -280,6 +280,19 @@ class Out {
   std::map<std::string, size_t> count_;
 };
 
+// The peers' main: `camera` or `listen`; a failure is a message and exit status 2.
+inline int run_main(int argc, char** argv, const char* name, int (*camera)(const Args&), int (*listen)(const Args&)) {
+  try {
+    Args a = parse_args(argc, argv);
+    if (a.mode == "camera") return camera(a);
+    if (a.mode == "listen") return listen(a);
+    throw std::runtime_error("mode: camera or listen");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", name, e.what());
+    return 2;
+  }
+}
+
 }  // namespace peer
 
 // ---- field-by-field dumps, shared by both backends through the access macros ----

@@ -247,14 +247,4 @@ static int listen(const peer::Args& a) {
   return 0;
 }
 
-int main(int argc, char** argv) {
-  try {
-    peer::Args a = peer::parse_args(argc, argv);
-    if (a.mode == "camera") return camera(a);
-    if (a.mode == "listen") return listen(a);
-    throw std::runtime_error("mode: camera or listen");
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "peer_cyclone: %s\n", e.what());
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return peer::run_main(argc, argv, "peer_cyclone", camera, listen); }

@@ -64,8 +64,9 @@ static Topic* topic(DomainParticipant* dp, const std::string& ros_name, TopicDat
   return topic;
 }
 
-static DataWriterQos writer_qos(bool reliable, bool transient_local, int depth) {
-  DataWriterQos q = DATAWRITER_QOS_DEFAULT;
+// ROS 2 style QoS of a writer (DataWriterQos) or reader (DataReaderQos); no data sharing, so samples cross UDP.
+template <class Q>
+static Q qos(Q q, bool reliable, bool transient_local, int depth) {
   q.reliability().kind = reliable ? RELIABLE_RELIABILITY_QOS : BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = transient_local ? TRANSIENT_LOCAL_DURABILITY_QOS : VOLATILE_DURABILITY_QOS;
   q.history().kind = KEEP_LAST_HISTORY_QOS;
@@ -74,16 +75,11 @@ static DataWriterQos writer_qos(bool reliable, bool transient_local, int depth) 
   q.data_sharing().off();
   return q;
 }
-
+static DataWriterQos writer_qos(bool reliable, bool transient_local, int depth) {
+  return qos(DATAWRITER_QOS_DEFAULT, reliable, transient_local, depth);
+}
 static DataReaderQos reader_qos(bool reliable, bool transient_local, int depth) {
-  DataReaderQos q = DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = reliable ? RELIABLE_RELIABILITY_QOS : BEST_EFFORT_RELIABILITY_QOS;
-  q.durability().kind = transient_local ? TRANSIENT_LOCAL_DURABILITY_QOS : VOLATILE_DURABILITY_QOS;
-  q.history().kind = KEEP_LAST_HISTORY_QOS;
-  q.history().depth = depth;
-  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-  q.data_sharing().off();
-  return q;
+  return qos(DATAREADER_QOS_DEFAULT, reliable, transient_local, depth);
 }
 
 // Takes every sample of type M as it arrives and writes its dump.
@@ -268,14 +264,4 @@ static int listen(const peer::Args& a) {
   return 0;
 }
 
-int main(int argc, char** argv) {
-  try {
-    peer::Args a = peer::parse_args(argc, argv);
-    if (a.mode == "camera") return camera(a);
-    if (a.mode == "listen") return listen(a);
-    throw std::runtime_error("mode: camera or listen");
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "peer_fastdds: %s\n", e.what());
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return peer::run_main(argc, argv, "peer_fastdds", camera, listen); }
