@@ -871,11 +871,27 @@ pub fn take_all<M: 'static + for<'de> Deserialize<'de>>(
     sub: &Subscription<M>,
     errors: &mut usize,
 ) -> Vec<M> {
+    take_all_received(sub, errors)
+        .into_iter()
+        .map(|(m, _)| m)
+        .collect()
+}
+
+/// [`take_all`], each message with the time RustDDS received it (ns since the UNIX epoch; the last fragment's
+/// arrival for a fragmented sample), which a late take does not change.
+pub fn take_all_received<M: 'static + for<'de> Deserialize<'de>>(
+    sub: &Subscription<M>,
+    errors: &mut usize,
+) -> Vec<(M, Option<u64>)> {
     let mut out = Vec::new();
     // a bounded number of failed takes per call, so a stream of bad samples cannot stall the caller
     for _ in 0..1000 {
         match sub.take() {
-            Ok(Some((m, _))) => out.push(m),
+            Ok(Some((m, info))) => out.push((
+                m,
+                info.received_timestamp()
+                    .and_then(|t| u64::try_from(t.to_nanos()).ok()),
+            )),
             Ok(None) => return out,
             Err(e) => {
                 if *errors == 0 {

@@ -327,17 +327,22 @@ struct Row {
     dropped_behind: u64,
     outputs_received: usize,
     latency_ms: Vec<f64>,
+    /// Camera stamp → received by the node's DDS reader (median, p95), from its stats.
+    receive_ms: (f64, f64),
     full_check: bool,
 }
 
 impl Row {
     fn print(&self) {
         eprintln!(
-            "{:<28} published {:>3}, node received {:>3}, processed {:>3} (dropped behind {}), detections received {:>3} \
-             ({} lost after the node); latency median {:.1} ms p95 {:.1} ms; {}",
+            "{:<28} published {:>3}, node received {:>3} (stamp -> node's reader median {:.1} ms p95 {:.1} ms), \
+             processed {:>3} (dropped behind {}), detections received {:>3} ({} lost after the node); \
+             stamp -> detections received median {:.1} ms p95 {:.1} ms; {}",
             self.name,
             self.published,
             self.received_by_node,
+            self.receive_ms.0,
+            self.receive_ms.1,
             self.processed,
             self.dropped_behind,
             self.outputs_received,
@@ -671,8 +676,19 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
         dropped_behind: st["frames_dropped_behind"].as_u64().unwrap(),
         outputs_received: det_received,
         latency_ms: latency,
+        receive_ms: receive_ms(&st),
         full_check: true,
     }
+}
+
+fn receive_ms(st: &Value) -> (f64, f64) {
+    let (m, p) = (
+        st["median_receive_ms"].as_f64().unwrap(),
+        st["p95_receive_ms"].as_f64().unwrap(),
+    );
+    // one clock on one machine: a sample is received after it was stamped, and within a second here
+    assert!(m > 0.0 && p >= m && p < 1000.0, "{st}");
+    (m, p)
 }
 
 /// RustDDS to RustDDS on the same frames: `node play` → `node run` → `node echo`.
@@ -742,6 +758,7 @@ fn rustdds_baseline(fx: &Fixture, d: &str) -> Row {
         dropped_behind: st["frames_dropped_behind"].as_u64().unwrap(),
         outputs_received: latency.len(),
         latency_ms: latency,
+        receive_ms: receive_ms(&st),
         full_check: false,
     }
 }

@@ -42,8 +42,8 @@ use sunlit_io::recording::{Recording, Stream, StreamImage};
 use sunlit_io::ros;
 use sunlit_io::ros2::msg::{self, Marker};
 use sunlit_io::ros2::{
-    camera_publisher_qos, camera_qos, latched_qos, output_qos, take_all, NetworkInterfaces,
-    Publisher, Ros2Node, Subscription,
+    camera_publisher_qos, camera_qos, latched_qos, output_qos, take_all, take_all_received,
+    NetworkInterfaces, Publisher, Ros2Node, Subscription,
 };
 use sunlit_register::{ColorOnDepth, RegisterSpec, Registration, Upsample};
 
@@ -228,6 +228,9 @@ struct NodeStats {
     calibration: String,
     mean_process_ms: f64,
     median_process_ms: f64,
+    /// Depth image stamp → received by this node's DDS reader (the transport, before any queueing in the node).
+    median_receive_ms: f64,
+    p95_receive_ms: f64,
     cpu_percent: f64,
     wall_s: f64,
 }
@@ -533,11 +536,21 @@ impl ImageSub {
         })
     }
     fn take(&self, errors: &mut usize) -> Vec<CamMsg> {
+        self.take_received(errors)
+            .into_iter()
+            .map(|(m, _)| m)
+            .collect()
+    }
+    /// With the time DDS received each image (ns since the epoch).
+    fn take_received(&self, errors: &mut usize) -> Vec<(CamMsg, Option<u64>)> {
         match self {
-            ImageSub::Raw(s) => take_all(s, errors).into_iter().map(CamMsg::Raw).collect(),
-            ImageSub::Compressed(s) => take_all(s, errors)
+            ImageSub::Raw(s) => take_all_received(s, errors)
                 .into_iter()
-                .map(CamMsg::Compressed)
+                .map(|(m, t)| (CamMsg::Raw(m), t))
+                .collect(),
+            ImageSub::Compressed(s) => take_all_received(s, errors)
+                .into_iter()
+                .map(|(m, t)| (CamMsg::Compressed(m), t))
                 .collect(),
         }
     }
@@ -1021,6 +1034,7 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let mut times: Vec<f64> = Vec::new();
+    let mut receive_ms: Vec<f64> = Vec::new();
     let (t0, cpu0) = (Instant::now(), cpu_seconds());
     let mut index = 0usize;
     let mut last_stats = Instant::now();
@@ -1029,8 +1043,11 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         if let Some(i) = inbox.as_mut() {
             i.poll(&mut stats.take_errors);
         }
-        for m in depth_sub.take(&mut stats.take_errors) {
+        for (m, received) in depth_sub.take_received(&mut stats.take_errors) {
             got = true;
+            if let Some(r) = received {
+                receive_ms.push(r.saturating_sub(m.stamp()) as f64 / 1e6);
+            }
             *stats.images_received.entry("depth".into()).or_default() += 1;
             let e = pending.entry(m.stamp()).or_default();
             e.first_seen.get_or_insert_with(Instant::now);
@@ -1155,7 +1172,7 @@ fn run_node(a: &RunArgs) -> anyhow::Result<()> {
                 eprintln!("warning: {p}");
                 *stats.qos_incompatible.entry(p.topic).or_default() += 1;
             }
-            write_stats(a, &mut stats, &times, t0, cpu0)?;
+            write_stats(a, &mut stats, &times, &receive_ms, t0, cpu0)?;
             last_stats = Instant::now();
         }
         if !got {
@@ -1168,14 +1185,22 @@ fn write_stats(
     a: &RunArgs,
     s: &mut NodeStats,
     times: &[f64],
+    receive_ms: &[f64],
     t0: Instant,
     cpu0: f64,
 ) -> anyhow::Result<()> {
     let Some(p) = &a.stats else { return Ok(()) };
-    let mut t = times.to_vec();
-    t.sort_by(|a, b| a.total_cmp(b));
+    let sorted = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v
+    };
+    let t = sorted(times);
     s.mean_process_ms = t.iter().sum::<f64>() / t.len().max(1) as f64;
     s.median_process_ms = t.get(t.len() / 2).copied().unwrap_or(0.0);
+    let r = sorted(receive_ms);
+    s.median_receive_ms = r.get(r.len() / 2).copied().unwrap_or(0.0);
+    s.p95_receive_ms = r.get(r.len() * 95 / 100).copied().unwrap_or(0.0);
     s.wall_s = t0.elapsed().as_secs_f64();
     s.cpu_percent = 100.0 * (cpu_seconds() - cpu0) / s.wall_s.max(1e-9);
     sunlit_io::image_io::write_atomic(p, serde_json::to_string_pretty(s)?.as_bytes())?;
