@@ -9,7 +9,8 @@
 //! a message lies in the file, which random access (pairing streams by stamp, then loading frames out of order)
 //! needs. The scanner here walks MCAP's record layout (opcode, length, body) and parses each record with
 //! `mcap::read::parse_record`; the `mcap` crate's `Writer` writes. ROS 1 bags are read and written here (the format
-//! is small: records of `name=value` header fields and data).
+//! is small: records of `name=value` header fields and data). [`write_rosbag2`] writes a rosbag2 bag folder (the
+//! MCAP file and its `metadata.yaml`), with rosbag2's channel numbering and recorded QoS.
 //!
 //! ```no_run
 //! use sunlit_io::bag::Bag;
