@@ -29,7 +29,72 @@ use std::borrow::Cow;
 use std::collections::BTreeSet;
 use std::net::IpAddr;
 
-pub use ros2_client::{Publisher, Subscription};
+pub use ros2_client::Subscription;
+
+/// A sample serialized with trailing zero bytes up to a multiple of 4 bytes. RustDDS 0.15 pads a DATA submessage to
+/// 4 bytes but not the last DATA_FRAG of a fragmented sample, and Cyclone DDS drops such a submessage as malformed
+/// (RTPS submessages are 4-byte aligned), so a large sample of odd size (a `PointCloud2` ends with a bool) never
+/// arrives there. Padding the sample itself keeps every fragment aligned; DDS readers ignore the trailing zeros (the
+/// same bytes RustDDS appends to unfragmented samples).
+struct Padded<M>(M);
+
+impl<M> std::fmt::Debug for Padded<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("sample")
+    }
+}
+
+/// Counts the bytes written to it.
+struct Count(usize);
+
+impl std::io::Write for Count {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.0 += b.len();
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The CDR body size of `m` (alignment from the body's start, after the 4-byte encapsulation header).
+fn cdr_len<M: Serialize>(m: &M) -> std::result::Result<usize, String> {
+    let mut c = Count(0);
+    ros2_client::dds::rustdds::cdr_encoding::to_writer::<_, byteorder::LittleEndian, _>(&mut c, m)
+        .map_err(|e| e.to_string())?;
+    Ok(c.0)
+}
+
+impl<M: Serialize> Serialize for Padded<M> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::{Error, SerializeTuple};
+        let pad = (4 - cdr_len(&self.0).map_err(S::Error::custom)? % 4) % 4;
+        let mut t = s.serialize_tuple(1 + pad)?;
+        t.serialize_element(&self.0)?;
+        for _ in 0..pad {
+            t.serialize_element(&0u8)?;
+        }
+        t.end()
+    }
+}
+
+/// A publisher of `M` (samples padded to 4 bytes, see [`Padded`]).
+pub struct Publisher<M: Serialize> {
+    inner: ros2_client::Publisher<Padded<M>>,
+}
+
+impl<M: Serialize> Publisher<M> {
+    pub fn publish(&self, m: M) -> Result<()> {
+        self.inner
+            .publish(Padded(m))
+            .map_err(|e| mw("publish", format!("{e:?}")))
+    }
+
+    /// Matched subscriptions; `node` must be the one that created this publisher.
+    pub fn get_subscription_count(&self, node: &Node) -> usize {
+        self.inner.get_subscription_count(node)
+    }
+}
 
 fn mw(what: impl Into<String>, e: impl std::fmt::Display) -> IoError {
     IoError::Middleware {
@@ -847,6 +912,7 @@ impl Ros2Node {
         self.remember(topic, &t, &qos, false);
         self.node
             .create_publisher(&t, Some(qos))
+            .map(|inner| Publisher { inner })
             .map_err(|e| mw(format!("publisher {topic}"), e))
     }
 
@@ -985,6 +1051,35 @@ mod tests {
         let s = msg::PointCloud2::from_msg(m.clone());
         assert_eq!(serde_cdr(&s), bytes);
         assert_eq!(PointCloud2Msg::decode(&bytes, Wire::Cdr).unwrap(), m);
+    }
+
+    /// A published sample is the CDR codec's bytes plus zeros up to a multiple of 4 (odd-sized clouds included).
+    #[test]
+    fn samples_are_padded_to_four_bytes() {
+        let cloud = msg::PointCloud2 {
+            header: msg::Header {
+                stamp: msg::Time::default(),
+                frame_id: "kinect2_ir_optical_frame".into(),
+            },
+            height: 1,
+            width: 1,
+            data: vec![7; 16],
+            is_dense: true,
+            ..Default::default()
+        };
+        let plain = cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&cloud).unwrap();
+        assert_ne!(plain.len() % 4, 0, "the test needs an odd-sized sample");
+        let padded =
+            cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&Padded(cloud.clone())).unwrap();
+        assert_eq!(padded.len() % 4, 0);
+        assert_eq!(&padded[..plain.len()], &plain[..]);
+        assert!(padded[plain.len()..].iter().all(|&b| b == 0));
+        // and it still decodes as the message
+        let back: msg::PointCloud2 =
+            cdr_encoding::from_bytes::<_, byteorder::LittleEndian>(&padded)
+                .unwrap()
+                .0;
+        assert_eq!(back, cloud);
     }
 
     /// `--interface` values: a name resolves to that interface's addresses, an address stands for itself, anything

@@ -515,8 +515,8 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
     let dir = fx.dir.join(&tag);
     std::fs::create_dir_all(&dir).unwrap();
     let stats = dir.join("stats.json");
-    // reliable runs also publish the registered depth: the calibration then needs the colour camera_info and the
-    // transform on /tf_static, written once (transient local) before the node's reader matched
+    // reliable runs also publish the registered depth (the calibration then needs the colour camera_info and the
+    // transform on /tf_static, written once, transient local, before the node's reader matched) and the cloud
     let registered = reliability == "reliable";
     let mut args = vec![
         "node",
@@ -531,7 +531,12 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
         s(&stats),
     ];
     if registered {
-        args.push("--publish-registered-depth");
+        args.extend([
+            "--publish-registered-depth",
+            "--publish-cloud",
+            "--cloud-stride",
+            "4",
+        ]);
     }
     let node = spawn(sunlit_bin(), &args, &dir.join("node.err"));
     let (out, log, perr) = (
@@ -609,7 +614,7 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
         .collect();
     let replay = offline_on(fx, &seen, &dir);
     let mut det_received = 0;
-    let mut registered_seen = 0;
+    let (mut registered_seen, mut clouds_seen) = (0, 0);
     for (stamp, frame) in &seen {
         let by_topic = &by_stamp[stamp];
         let det = by_topic
@@ -654,12 +659,51 @@ fn camera_into_node(fx: &Fixture, peer: &Path, reliability: &str, d: &str, name:
                 close(&i["k"][idx], v, "registered/camera_info.k");
             }
         }
+        if let Some(c) = by_topic.get("/sunlit/cloud") {
+            clouds_seen += 1;
+            assert_eq!(c["header"]["frame_id"], "kinect2_ir_optical_frame");
+            let n = c["width"].as_u64().unwrap();
+            assert!(n > 1000, "{tag}: a cloud of {n} points");
+            assert_eq!(c["height"], 1);
+            assert_eq!(c["point_step"], 16);
+            assert_eq!(c["row_step"], 16 * n);
+            assert_eq!(c["data"]["len"], 16 * n);
+            assert_eq!(
+                (c["is_bigendian"].clone(), c["is_dense"].clone()),
+                (false.into(), true.into())
+            );
+            let fields: Vec<(String, u64, u64, u64)> = c["fields"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|f| {
+                    let u = |k: &str| f[k].as_u64().unwrap();
+                    (
+                        f["name"].as_str().unwrap().to_string(),
+                        u("offset"),
+                        u("datatype"),
+                        u("count"),
+                    )
+                })
+                .collect();
+            // x y z rgb, FLOAT32 (7) each, as PCL and rviz read them
+            let want: Vec<(String, u64, u64, u64)> = ["x", "y", "z", "rgb"]
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.to_string(), 4 * i as u64, 7, 1))
+                .collect();
+            assert_eq!(fields, want, "{tag}");
+        }
     }
     let skipped = st["extras_skipped_busy"].as_u64().unwrap_or(0);
     if registered {
         assert!(
             registered_seen > 0 && registered_seen as u64 + skipped >= processed,
             "{tag}: {registered_seen} registered depth images, {processed} processed, {skipped} skipped busy"
+        );
+        assert!(
+            clouds_seen > 0 && clouds_seen as u64 + skipped >= processed,
+            "{tag}: {clouds_seen} clouds, {processed} processed, {skipped} skipped busy"
         );
     }
     // reliable outputs: every processed frame's outputs arrived (the stats may lag the last frame by one write)
