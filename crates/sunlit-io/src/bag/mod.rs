@@ -9,7 +9,8 @@
 //! a message lies in the file, which random access (pairing streams by stamp, then loading frames out of order)
 //! needs. The scanner here walks MCAP's record layout (opcode, length, body) and parses each record with
 //! `mcap::read::parse_record`; the `mcap` crate's `Writer` writes. ROS 1 bags are read and written here (the format
-//! is small: records of `name=value` header fields and data).
+//! is small: records of `name=value` header fields and data). [`write_rosbag2`] writes a rosbag2 bag folder (the
+//! MCAP file and its `metadata.yaml`), with rosbag2's channel numbering and recorded QoS.
 //!
 //! ```no_run
 //! use sunlit_io::bag::Bag;
@@ -25,10 +26,10 @@ mod source;
 mod writer;
 
 pub use source::{
-    info_topic, quaternion, write_bag, BagSource, BagStream, BagTopics, WriteStats, COLOR_FRAME,
-    DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
+    info_topic, quaternion, write_bag, write_rosbag2, BagSource, BagStream, BagTopics, WriteStats,
+    COLOR_FRAME, DEPTH_FRAME, WRITE_COLOR, WRITE_DEPTH, WRITE_IR,
 };
-pub use writer::{BagWriter, McapCompression};
+pub use writer::{rosbag2_metadata, BagSummary, BagWriter, McapCompression, TopicCount};
 
 use crate::ros::{MsgKind, Wire};
 use crate::{IoError, Result};

@@ -12,7 +12,7 @@
 //! part has arrived; a `CameraInfo` that disagrees with the images is rejected (counted, warned once per reason).
 
 use super::wait::Waiter;
-use super::{camera_qos, latched_qos, msg, take_all, Ros2Node, Subscription};
+use super::{camera_qos, latched_qos, msg, take_all, take_all_received, Ros2Node, Subscription};
 use crate::calib::SizeHint;
 use crate::recording::nearest_within;
 use crate::stream::FrameStream;
@@ -111,6 +111,19 @@ impl ImageSub {
                 .collect(),
         }
     }
+    /// With the time DDS received each image (ns since the epoch).
+    fn take_received(&self, errors: &mut usize) -> Vec<(CamMsg, Option<u64>)> {
+        match self {
+            ImageSub::Raw(s) => take_all_received(s, errors)
+                .into_iter()
+                .map(|(m, t)| (CamMsg::Raw(m), t))
+                .collect(),
+            ImageSub::Compressed(s) => take_all_received(s, errors)
+                .into_iter()
+                .map(|(m, t)| (CamMsg::Compressed(m), t))
+                .collect(),
+        }
+    }
     fn wake(&mut self, waiter: &mut Waiter) -> Result<()> {
         match self {
             ImageSub::Raw(s) => waiter.add(s),
@@ -135,8 +148,9 @@ pub struct CameraTopics {
 pub struct CameraStreamOptions {
     /// The topics.
     pub topics: CameraTopics,
-    /// Best-effort subscriptions (cameras publishing on the `sensor_data` QoS).
-    pub best_effort: bool,
+    /// Reliable subscriptions. `false` (the default of `sunlit node run`): best effort, which matches
+    /// `sensor_data` (best-effort) and reliable cameras alike; a reliable one never matches a best-effort camera.
+    pub reliable: bool,
     /// Pairing tolerance of IR and colour to the depth frames (ns).
     pub tolerance_ns: u64,
     /// The rig calibration; `None`: assembled from `camera_info` and `/tf_static`.
@@ -160,7 +174,14 @@ pub struct CameraCounters {
     pub camera_info_rejected: usize,
     /// Where the calibration comes from: the topics it is built from (empty when it was given).
     pub calibration_topics: String,
+    /// Depth image stamp → received by DDS (ms) of the latest depth images (at most [`RECEIVE_SAMPLES`]):
+    /// the transport's latency, before any queueing here.
+    #[serde(skip)]
+    pub receive_ms: VecDeque<f64>,
 }
+
+/// How many depth images [`CameraCounters::receive_ms`] remembers (memory stays flat on a long run).
+pub const RECEIVE_SAMPLES: usize = 4096;
 
 /// The optical frame ids of the last delivered frame (for outputs stamped in them).
 #[derive(Debug, Clone, Default)]
@@ -196,11 +217,11 @@ impl CalibInbox {
         node: &mut Ros2Node,
         depth_topic: &str,
         color_topic: Option<&str>,
-        best_effort: bool,
+        reliable: bool,
     ) -> Result<Self> {
         // volatile camera_info (matches per-frame publishers, latched ones too); /tf_static transient-local as
         // tf2's static listener asks, since it is published once
-        let q = camera_qos(best_effort);
+        let q = camera_qos(reliable);
         let depth_topic = info_topic(depth_topic);
         let depth_info = node.subscription(&depth_topic, "sensor_msgs", "CameraInfo", q.clone())?;
         let color = match color_topic {
@@ -351,7 +372,7 @@ pub struct CameraStream {
 impl CameraStream {
     /// Subscribes to the camera topics (and, without a calibration, to `camera_info` and `/tf_static`).
     pub fn new(node: &mut Ros2Node, o: &CameraStreamOptions) -> Result<Self> {
-        let q = camera_qos(o.best_effort);
+        let q = camera_qos(o.reliable);
         let mut waiter = Waiter::new()?;
         let mut depth_sub = ImageSub::new(node, &o.topics.depth, &q)?;
         let mut ir_sub = match &o.topics.ir {
@@ -374,7 +395,7 @@ impl CameraStream {
                 node,
                 &o.topics.depth,
                 o.color_info_topic.as_deref(),
-                o.best_effort,
+                o.reliable,
             )?),
         };
         let counters = CameraCounters {
@@ -423,7 +444,12 @@ impl CameraStream {
     fn drain(&mut self) {
         let mut errors = 0;
         let now = Instant::now();
-        let depth = self.depth_sub.take(&mut errors);
+        let depth = self.depth_sub.take_received(&mut errors);
+        let received: Vec<f64> = depth
+            .iter()
+            .filter_map(|(m, r)| r.map(|r| r.saturating_sub(m.stamp()) as f64 / 1e6))
+            .collect();
+        let depth: Vec<CamMsg> = depth.into_iter().map(|(m, _)| m).collect();
         let ir = self
             .ir_sub
             .as_ref()
@@ -440,6 +466,10 @@ impl CameraStream {
         let (nd, ni, nc) = (depth.len(), ir.len(), color.len());
         self.count(|c| {
             c.take_errors += errors;
+            c.receive_ms.extend(received);
+            while c.receive_ms.len() > RECEIVE_SAMPLES {
+                c.receive_ms.pop_front();
+            }
             for (k, n) in [("depth", nd), ("ir", ni), ("color", nc)] {
                 if n > 0 {
                     *c.images_received.entry(k.into()).or_default() += n;

@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use sunlit_io::ros2::msg;
-use sunlit_io::ros2::{output_qos, take_all, Ros2Node};
+use sunlit_io::ros2::{output_qos, take_all};
 
 #[derive(clap::Args, Debug)]
 pub struct EchoArgs {
@@ -41,7 +41,7 @@ struct EchoLine<'a> {
 }
 
 pub fn echo(a: &EchoArgs) -> anyhow::Result<()> {
-    let mut node = Ros2Node::new("/", "sunlit_echo", a.common.domain_id)?;
+    let mut node = a.common.node("/", "sunlit_echo")?;
     let mut waiter = sunlit_io::ros2::Waiter::new()?;
     let ns = &a.common.namespace;
     let q = output_qos();
@@ -88,6 +88,7 @@ pub fn echo(a: &EchoArgs) -> anyhow::Result<()> {
         None => Box::new(std::io::stdout()),
     };
     let t0 = Instant::now();
+    let mut last_check = t0;
     let mut errors = 0usize;
     let det_topic = topic(ns, "detections");
     let people_topic = topic(ns, "people");
@@ -178,6 +179,10 @@ pub fn echo(a: &EchoArgs) -> anyhow::Result<()> {
             got = true;
             let line = sized(&cloud_topic, &m.header, [m.width, m.height]);
             writeln!(out, "{}", serde_json::to_string(&line)?)?;
+        }
+        if last_check.elapsed() > Duration::from_secs(1) {
+            super::warn_matching(&mut node);
+            last_check = Instant::now();
         }
         if got {
             out.flush()?;

@@ -60,6 +60,31 @@ pub struct Common {
     /// Namespace of Sunlit's outputs.
     #[arg(long, default_value = "/sunlit")]
     pub namespace: String,
+    /// Network interfaces (names such as `lo`, or addresses) DDS announces itself and joins multicast on;
+    /// repeat or separate with commas. Default: all, as ROS 2.
+    #[arg(long, value_delimiter = ',')]
+    pub interface: Vec<String>,
+}
+
+impl Common {
+    /// The DDS participant of this program, on the chosen interfaces.
+    fn node(&self, namespace: &str, name: &str) -> anyhow::Result<sunlit_io::ros2::Ros2Node> {
+        Ok(sunlit_io::ros2::Ros2Node::on(
+            namespace,
+            name,
+            self.domain_id,
+            &sunlit_io::ros2::NetworkInterfaces::from_args(&self.interface),
+        )?)
+    }
+}
+
+/// Prints each refused match once (the transport reports each only once).
+fn warn_matching(node: &mut sunlit_io::ros2::Ros2Node) -> Vec<sunlit_io::ros2::MatchProblem> {
+    let problems = node.check_matching();
+    for p in &problems {
+        eprintln!("warning: {p}");
+    }
+    problems
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {

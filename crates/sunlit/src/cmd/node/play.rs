@@ -10,7 +10,7 @@ use sunlit_io::calib::load_calibration;
 use sunlit_io::recording::{Recording, Stream, StreamImage};
 use sunlit_io::ros;
 use sunlit_io::ros2::msg;
-use sunlit_io::ros2::{camera_qos, latched_qos, Publisher, Ros2Node};
+use sunlit_io::ros2::{camera_publisher_qos, latched_qos, Publisher, Ros2Node};
 
 #[derive(clap::Args, Debug)]
 pub struct PlayArgs {
@@ -71,8 +71,9 @@ pub fn play(a: &PlayArgs) -> anyhow::Result<()> {
             }
         },
     };
-    let mut node = Ros2Node::new("/", "sunlit_player", a.common.domain_id)?;
-    let q = camera_qos(false);
+    let mut node = a.common.node("/", "sunlit_player")?;
+    // reliable, as ROS 2 camera drivers publish by default: matches reliable and best-effort readers
+    let q = camera_publisher_qos();
     type Pubs<'a> = Vec<(
         Stream,
         &'a str,
@@ -232,6 +233,7 @@ pub fn play(a: &PlayArgs) -> anyhow::Result<()> {
         subscribers(),
         start_wait.elapsed().as_secs_f64()
     );
+    super::warn_matching(&mut node);
     let mut log = match &a.log {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
@@ -284,6 +286,7 @@ pub fn play(a: &PlayArgs) -> anyhow::Result<()> {
         l.flush()?;
     }
     eprintln!("published {published} images");
+    super::warn_matching(&mut node);
     // let reliable delivery finish before the participant goes away
     std::thread::sleep(Duration::from_millis(500));
     Ok(())

@@ -8,7 +8,6 @@ use anyhow::Context as _;
 use std::path::PathBuf;
 use sunlit_io::calib::{load_calibration, SizeHint};
 use sunlit_io::ros2::camera::{with_compressed, CameraStream, CameraStreamOptions, CameraTopics};
-use sunlit_io::ros2::Ros2Node;
 use sunlit_pipeline::{ModalityChoice, RunOptions, Source};
 
 #[derive(clap::Args, Debug)]
@@ -28,8 +27,12 @@ pub struct RunArgs {
     pub ir_topic: String,
     #[arg(long, default_value = "/kinect2/hd/image_color")]
     pub color_topic: String,
-    /// Subscribe best-effort (for cameras publishing with the `sensor_data` QoS).
+    /// Subscribe the camera topics reliably (default: best effort, which matches `sensor_data` and reliable
+    /// publishers alike; a reliable subscription never matches a best-effort camera).
     #[arg(long)]
+    pub reliable: bool,
+    /// Best effort is the default; accepted for old command lines.
+    #[arg(long, hide = true, conflicts_with = "reliable")]
     pub best_effort: bool,
     /// Subscribe `sensor_msgs/CompressedImage` on `<topic>/compressed` for every image topic.
     #[arg(long)]
@@ -60,7 +63,7 @@ pub fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         ),
         None => None,
     };
-    let mut node = Ros2Node::new(&a.common.namespace, "sunlit_node", a.common.domain_id)?;
+    let mut node = a.common.node(&a.common.namespace, "sunlit_node")?;
     let (want_ir, want_color) = (a.modality.uses_ir(), a.modality.uses_color());
     let color_topic = with_compressed(&a.color_topic, a.compressed);
     let topics = CameraTopics {
@@ -72,7 +75,7 @@ pub fn run_node(a: &RunArgs) -> anyhow::Result<()> {
         &mut node,
         &CameraStreamOptions {
             topics: topics.clone(),
-            best_effort: a.best_effort,
+            reliable: a.reliable,
             tolerance_ns: spec.tolerance_ns,
             calibration: calib,
             color_info_topic: (want_color || a.publish_registered_depth).then_some(color_topic),
@@ -86,12 +89,16 @@ pub fn run_node(a: &RunArgs) -> anyhow::Result<()> {
             .map(|c| c.calibration_topics.clone())
             .unwrap_or_default(),
     };
+    let extras_skipped = std::sync::Arc::<std::sync::atomic::AtomicUsize>::default();
+    let mut publish = Publish::new(&mut node, a, stream.frames_handle(), extras_skipped.clone())?;
+    // the participant goes to the stats thread, which asks it about refused matches every second, frames or not
     let mut stats = Stats::start(
         a.stats.clone(),
         calibration.clone(),
         stream.counters_handle(),
+        extras_skipped,
+        Box::new(move || super::warn_matching(&mut node)),
     );
-    let mut publish = Publish::new(&mut node, a, stream.frames_handle(), stats.extras_skipped())?;
     eprintln!(
         "sunlit node: domain {}, {} -> {}/{{detections,people,tracks/markers,follow/target,follow/state}}; calibration: {calibration}",
         a.common.domain_id, topics.depth, a.common.namespace,

@@ -1,5 +1,6 @@
 //! `sunlit node run --stats FILE`: the node's counters as JSON, rewritten every second by a thread of its own
-//! (so the file stays current while no frame arrives).
+//! (so the file stays current while no frame arrives). The same thread asks DDS about refused matches (an
+//! incompatible QoS): a node that never receives a frame is exactly the one that must say why.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -9,6 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use sunlit_core::Frame;
 use sunlit_io::ros2::camera::CameraCounters;
+use sunlit_io::ros2::MatchProblem;
 use sunlit_pipeline::{FrameResult, Pipeline, RunError, Sink, Skip};
 
 /// User + system CPU seconds of this process (Linux `/proc/self/stat`; 0 elsewhere).
@@ -48,10 +50,17 @@ struct NodeStats<'a> {
     camera_info_rejected: usize,
     /// Frames whose registered depth / cloud were not published: the previous ones were still being sent.
     extras_skipped_busy: usize,
+    /// Remote endpoints DDS refused to match with ours, per topic (an incompatible QoS policy or message type;
+    /// each is warned about once).
+    qos_incompatible: &'a BTreeMap<String, usize>,
     /// `--calib FILE`, or the topics the calibration was built from.
     calibration: &'a str,
     mean_process_ms: f64,
     median_process_ms: f64,
+    /// Depth image stamp → received by this node's DDS reader (the transport, before any queueing in the node),
+    /// over the latest depth images.
+    median_receive_ms: f64,
+    p95_receive_ms: f64,
     cpu_percent: f64,
     wall_s: f64,
 }
@@ -59,43 +68,44 @@ struct NodeStats<'a> {
 /// The stats sink: counts what the run loop reports; its thread writes the file.
 pub struct Stats {
     run: Arc<Mutex<RunCounts>>,
-    extras_skipped: Arc<AtomicUsize>,
     /// Dropped when the sink is: the writer thread then ends.
-    _stop: Option<Sender<()>>,
+    _stop: Sender<()>,
 }
 
 impl Stats {
-    /// Starts writing `path` (nothing without one) every second.
+    /// Every second: `check_matching` (which warns), then `path` rewritten (when given).
     pub fn start(
         path: Option<PathBuf>,
         calibration: String,
         camera: Arc<Mutex<CameraCounters>>,
+        extras_skipped: Arc<AtomicUsize>,
+        mut check_matching: Box<dyn FnMut() -> Vec<MatchProblem> + Send>,
     ) -> Self {
         let run = Arc::new(Mutex::new(RunCounts::default()));
-        let extras_skipped = Arc::new(AtomicUsize::new(0));
-        let Some(path) = path else {
-            return Self {
-                run,
-                extras_skipped,
-                _stop: None,
-            };
-        };
         let (tx, rx) = channel::<()>();
         let (r, e) = (run.clone(), extras_skipped.clone());
         let (t0, cpu0) = (Instant::now(), cpu_seconds());
         std::thread::spawn(move || {
             let mut warned = false;
+            let mut incompatible: BTreeMap<String, usize> = BTreeMap::new();
             loop {
                 match rx.recv_timeout(Duration::from_secs(1)) {
                     Err(RecvTimeoutError::Timeout) => {}
                     _ => return,
                 }
+                for p in check_matching() {
+                    *incompatible.entry(p.topic).or_default() += 1;
+                }
+                let Some(path) = &path else { continue };
                 let json = {
                     let (Ok(run), Ok(cam)) = (r.lock(), camera.lock()) else {
                         return;
                     };
+                    let sorted = |v: &mut Vec<f64>| v.sort_by(|a, b| a.total_cmp(b));
                     let mut t = run.times_ms.clone();
-                    t.sort_by(|a, b| a.total_cmp(b));
+                    sorted(&mut t);
+                    let mut rx_ms: Vec<f64> = cam.receive_ms.iter().copied().collect();
+                    sorted(&mut rx_ms);
                     let wall_s = t0.elapsed().as_secs_f64();
                     serde_json::to_string_pretty(&NodeStats {
                         images_received: &cam.images_received,
@@ -106,16 +116,18 @@ impl Stats {
                         frames_without_calibration: run.frames_without_calibration,
                         camera_info_rejected: cam.camera_info_rejected,
                         extras_skipped_busy: e.load(Ordering::Relaxed),
+                        qos_incompatible: &incompatible,
                         calibration: &calibration,
                         mean_process_ms: t.iter().sum::<f64>() / t.len().max(1) as f64,
                         median_process_ms: t.get(t.len() / 2).copied().unwrap_or(0.0),
+                        median_receive_ms: rx_ms.get(rx_ms.len() / 2).copied().unwrap_or(0.0),
+                        p95_receive_ms: rx_ms.get(rx_ms.len() * 95 / 100).copied().unwrap_or(0.0),
                         cpu_percent: 100.0 * (cpu_seconds() - cpu0) / wall_s.max(1e-9),
                         wall_s,
                     })
                 };
                 let written = json.map_err(|e| e.to_string()).and_then(|j| {
-                    sunlit_io::image_io::write_atomic(&path, j.as_bytes())
-                        .map_err(|e| e.to_string())
+                    sunlit_io::image_io::write_atomic(path, j.as_bytes()).map_err(|e| e.to_string())
                 });
                 if let Err(e) = written {
                     if !warned {
@@ -125,16 +137,7 @@ impl Stats {
                 }
             }
         });
-        Self {
-            run,
-            extras_skipped,
-            _stop: Some(tx),
-        }
-    }
-
-    /// The counter of frames the optional outputs skipped, for the publisher to count into.
-    pub fn extras_skipped(&self) -> Arc<AtomicUsize> {
-        self.extras_skipped.clone()
+        Self { run, _stop: tx }
     }
 
     fn count(&self, f: impl FnOnce(&mut RunCounts)) {
