@@ -96,11 +96,54 @@ fn staging_name(path: &Path, tag: &str) -> PathBuf {
     path.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// What an output folder written by a command holds: its files, and its folders with the one extension their
+/// files have. A folder at the target holding nothing else is an earlier output of the same command, which
+/// [`OutputDir::create_replacing`] may replace; anything else there is the user's and is never deleted.
+#[derive(Debug, Clone, Copy)]
+pub struct OutputLayout<'a> {
+    /// File names directly in the folder.
+    pub files: &'a [&'a str],
+    /// Sub-folders and the extension (without the dot) of every file in them.
+    pub folders: &'a [(&'a str, &'a str)],
+}
+
+impl OutputLayout<'_> {
+    /// The first entry of `dir` this layout does not hold (`None`: `dir` holds only what the layout names).
+    fn foreign_entry(&self, dir: &Path) -> Result<Option<PathBuf>> {
+        for e in std::fs::read_dir(dir).map_err(|e| IoError::fs(dir, e))? {
+            let e = e.map_err(|e| IoError::fs(dir, e))?;
+            let (name, path) = (e.file_name(), e.path());
+            let kind = e.file_type().map_err(|e| IoError::fs(&path, e))?;
+            let name = name.to_string_lossy();
+            if kind.is_file() && self.files.contains(&name.as_ref()) {
+                continue;
+            }
+            let Some((_, ext)) = self.folders.iter().find(|(f, _)| *f == name) else {
+                return Ok(Some(path));
+            };
+            if !kind.is_dir() {
+                return Ok(Some(path));
+            }
+            for f in std::fs::read_dir(&path).map_err(|e| IoError::fs(&path, e))? {
+                let f = f.map_err(|e| IoError::fs(&path, e))?;
+                let fp = f.path();
+                let is_file = f.file_type().map_err(|e| IoError::fs(&fp, e))?.is_file();
+                if !is_file || fp.extension().and_then(|x| x.to_str()) != Some(ext) {
+                    return Ok(Some(fp));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
 /// A fresh output folder written as one transaction (see the module docs).
 #[derive(Debug)]
 pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
+    /// The target holds an earlier output of the same layout, replaced at the commit.
+    replaces: bool,
     committed: bool,
 }
 
@@ -108,15 +151,43 @@ impl OutputDir {
     /// Checks `target` (absent or an empty folder, not inside or holding any of `inputs`, its parent a folder)
     /// and creates the staging folder beside it.
     pub fn create(target: &Path, inputs: &[&Path]) -> Result<Self> {
+        Self::open(target, inputs, None)
+    }
+
+    /// [`OutputDir::create`], except that a target holding only what `layout` names (an earlier run of the same
+    /// command) is accepted and replaced as a whole at the commit. A target holding anything else is refused,
+    /// naming the first such entry.
+    pub fn create_replacing(
+        target: &Path,
+        inputs: &[&Path],
+        layout: &OutputLayout<'_>,
+    ) -> Result<Self> {
+        Self::open(target, inputs, Some(layout))
+    }
+
+    fn open(target: &Path, inputs: &[&Path], layout: Option<&OutputLayout<'_>>) -> Result<Self> {
         check_outside(target, inputs)?;
+        let mut replaces = false;
         match std::fs::symlink_metadata(target) {
             Ok(m) if m.is_dir() => {
                 let mut entries = std::fs::read_dir(target).map_err(|e| IoError::fs(target, e))?;
                 if entries.next().is_some() {
-                    return Err(invalid(
-                        target,
-                        "exists and is not empty (an older run?): choose a new output folder or remove it",
-                    ));
+                    let Some(layout) = layout else {
+                        return Err(invalid(
+                            target,
+                            "exists and is not empty (an older run?): choose a new output folder or remove it",
+                        ));
+                    };
+                    if let Some(foreign) = layout.foreign_entry(target)? {
+                        return Err(invalid(
+                            target,
+                            format!(
+                                "exists and holds {}, which this command did not write: choose a new output folder",
+                                foreign.display()
+                            ),
+                        ));
+                    }
+                    replaces = true;
                 }
             }
             Ok(_) => return Err(invalid(target, "exists and is not a folder")),
@@ -142,6 +213,7 @@ impl OutputDir {
         Ok(Self {
             target: target.to_path_buf(),
             staging,
+            replaces,
             committed: false,
         })
     }
@@ -149,6 +221,13 @@ impl OutputDir {
     /// The folder to write into (the staging folder until [`OutputDir::commit`]).
     pub fn path(&self) -> &Path {
         &self.staging
+    }
+
+    /// Creates the sub-folder `name` of the staging folder; returns its path.
+    pub fn create_folder(&self, name: &str) -> Result<PathBuf> {
+        let p = self.staging.join(name);
+        std::fs::create_dir(&p).map_err(|e| IoError::fs(&p, e))?;
+        Ok(p)
     }
 
     /// Where the folder will be once committed.
@@ -159,6 +238,16 @@ impl OutputDir {
     /// Moves the finished folder into place (an empty folder at the target is replaced; anything else there,
     /// appeared meanwhile, is an error and the staging folder is kept for the user).
     pub fn commit(mut self) -> Result<PathBuf> {
+        if self.replaces && self.target.is_dir() {
+            // the earlier output moves aside first, so the target is never missing a whole output
+            let old = staging_name(&self.target, "old");
+            std::fs::rename(&self.target, &old).map_err(|e| IoError::fs(&self.target, e))?;
+            std::fs::rename(&self.staging, &self.target)
+                .map_err(|e| IoError::fs(&self.target, e))?;
+            self.committed = true;
+            std::fs::remove_dir_all(&old).map_err(|e| IoError::fs(&old, e))?;
+            return Ok(self.target.clone());
+        }
         if self.target.is_dir() {
             // only an empty folder: remove_dir refuses anything else
             std::fs::remove_dir(&self.target).map_err(|e| IoError::fs(&self.target, e))?;
@@ -291,6 +380,44 @@ impl LineWriter {
 mod tests {
     use super::*;
     use sunlit_testdata::TempDir;
+
+    #[test]
+    fn an_earlier_output_is_replaced_and_a_foreign_file_is_never_deleted() {
+        let dir = TempDir::new("out-replace");
+        let target = dir.path().join("run");
+        let layout = OutputLayout {
+            files: &["a.txt"],
+            folders: &[("frames", "png")],
+        };
+        std::fs::create_dir_all(target.join("frames")).unwrap();
+        std::fs::write(target.join("a.txt"), "old").unwrap();
+        std::fs::write(target.join("frames/000007.png"), "old").unwrap();
+        let o = OutputDir::create_replacing(&target, &[], &layout).unwrap();
+        std::fs::write(o.path().join("a.txt"), "new").unwrap();
+        o.commit().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(target.join("a.txt")).unwrap(),
+            "new"
+        );
+        // the old run's frame is gone with it, not left beside the new ones
+        assert!(!target.join("frames").exists());
+        // a user file makes the folder someone else's
+        std::fs::write(target.join("notes.md"), "mine").unwrap();
+        let e = OutputDir::create_replacing(&target, &[], &layout)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("notes.md"), "{e}");
+        std::fs::remove_file(target.join("notes.md")).unwrap();
+        std::fs::create_dir_all(target.join("frames")).unwrap();
+        std::fs::write(target.join("frames/keep.jpg"), "mine").unwrap();
+        let e = OutputDir::create_replacing(&target, &[], &layout)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("keep.jpg"), "{e}");
+        assert!(target.join("frames/keep.jpg").exists() && target.join("a.txt").exists());
+        // without a layout, any non-empty folder is refused
+        assert!(OutputDir::create(&target, &[]).is_err());
+    }
 
     #[test]
     fn an_output_inside_an_input_or_holding_one_is_refused() {

@@ -553,9 +553,11 @@ mod tests {
                 score,
             }
         };
+        // A person more than half clipped is not visible to anyone looking at the frame (the evaluation's rule,
+        // `INVISIBLE_CLIPPED` in `sunlit eval --simulate`); one partly inside the bloom still is.
         let found = vec![
             d(230.0, 90.0, 0.4),  // beside it: nothing clipped
-            d(280.0, 90.0, 0.6),  // half inside it: 54 % clipped
+            d(260.0, 90.0, 0.6),  // partly inside it: about a quarter clipped
             d(320.0, 100.0, 0.5), // in it: 78 % clipped
         ];
         let r = det.finish(
@@ -568,7 +570,7 @@ mod tests {
             Vec::new(),
         );
         let xs: Vec<f64> = r.detections.iter().map(|d| d.window.x).collect();
-        assert_eq!(xs, vec![230.0, 280.0], "{r:?}");
+        assert_eq!(xs, vec![230.0, 260.0], "{r:?}");
         assert_eq!(r.masked, 1);
         assert_eq!(r.detections[0].score, 0.4);
         // Normal frames are not penalised.

@@ -45,7 +45,7 @@ fn main() -> Result<(), RunError> {
     }
     .validate()?;
     let source = Source::recording(&recording, &Default::default(), None, &spec)?;
-    let mut files = RunOutputs::new(&out.join("run"), 0);
+    let mut files = RunOutputs::create(&out.join("run"), &[&recording], 0)?;
     let summary = sunlit_pipeline::run(source, &spec, &mut [&mut files, &mut FollowPrinter])?;
     println!(
         "{} frames at {:.1} frames/s, {} tracks; outputs in {}",

@@ -12,7 +12,7 @@
 //! # fn main() -> Result<(), sunlit_pipeline::RunError> {
 //! let spec = RunOptions::default().validate()?;
 //! let source = Source::recording("out/demo/recording".as_ref(), &Default::default(), None, &spec)?;
-//! let mut outputs = RunOutputs::new("out/run".as_ref(), 1);
+//! let mut outputs = RunOutputs::create("out/run".as_ref(), &["out/demo/recording".as_ref()], 1)?;
 //! let summary = run(source, &spec, &mut [&mut outputs])?;
 //! println!("{} frames, {} tracks", summary.frames_processed, summary.tracks);
 //! # Ok(()) }

@@ -14,94 +14,114 @@ use crate::pipeline::{FrameResult, Pipeline};
 use crate::runner::{RunStart, Sink, Summary};
 use crate::RunError;
 use serde::Serialize;
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use sunlit_core::Frame;
-
-fn create_dir(dir: &Path) -> Result<(), RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| RunError::output(dir, e))
-}
-
-fn create_file(path: &Path) -> Result<BufWriter<File>, RunError> {
-    File::create(path)
-        .map(BufWriter::new)
-        .map_err(|e| RunError::output(path, e))
-}
+use sunlit_io::output::{LineWriter, OutputDir, OutputLayout};
 
 const FOLLOW_HEADER: &str =
     "frame,timestamp_ns,status,track_id,x_m,z_m,vx_mps,vz_mps,people_in_view";
 const LIGHTING_HEADER: &str = "frame,timestamp_ns,mean_luminance,exposure_ev,clipped_share,crushed_share,noise_sigma,noise_floor,glare_share,condition,weight_color,weight_ir";
 
-/// The writers of a run's output folder. Nothing is created before the run starts (its pipeline is built), so a
-/// run that cannot start leaves no files.
+/// Everything [`RunOutputs`] writes: a folder holding nothing else is an earlier run's, which a new run replaces.
+pub const RUN_LAYOUT: OutputLayout<'static> = OutputLayout {
+    files: &[
+        "detections.jsonl",
+        "tracks.txt",
+        "follow.csv",
+        "lighting.csv",
+        "summary.json",
+    ],
+    folders: &[("frames", "png")],
+};
+
+/// The writers of a run's output folder, as one transaction: the folder is checked when the writers are created
+/// (before any work), the files are written into a staging folder beside it, and [`Sink::finish`] moves the
+/// finished folder into place — also after a stop (Ctrl-C, a frame limit), whose `summary.json` says
+/// `"interrupted": true`. A run that fails leaves nothing; an earlier run's folder is replaced only when it holds
+/// nothing but [`RUN_LAYOUT`]'s files (a user's file there makes the target refused). Every line is written whole.
 pub struct RunOutputs {
-    dir: PathBuf,
+    target: PathBuf,
     draw_every: usize,
+    dir: Option<OutputDir>,
     files: Option<Files>,
 }
 
 struct Files {
-    detections: BufWriter<File>,
-    tracks: BufWriter<File>,
-    follow: BufWriter<File>,
-    lighting: BufWriter<File>,
+    detections: LineWriter,
+    tracks: LineWriter,
+    follow: LineWriter,
+    lighting: LineWriter,
 }
 
 impl RunOutputs {
-    /// Writers into `dir`, with an annotated picture every `draw_every` frames (0: none).
-    pub fn new(dir: &Path, draw_every: usize) -> Self {
-        Self {
-            dir: dir.to_path_buf(),
+    /// Writers into the folder `target`, with an annotated picture every `draw_every` frames (0: none). Fails
+    /// now when `target` lies inside (or holds) one of `inputs`, its parent folder is missing, or it holds files
+    /// another program wrote.
+    pub fn create(target: &Path, inputs: &[&Path], draw_every: usize) -> Result<Self, RunError> {
+        let dir = OutputDir::create_replacing(target, inputs, &RUN_LAYOUT)?;
+        Ok(Self {
+            target: target.to_path_buf(),
             draw_every,
+            dir: Some(dir),
             files: None,
-        }
+        })
     }
 
-    /// The output folder.
+    /// The output folder (where it is once the run has finished).
     pub fn dir(&self) -> &Path {
-        &self.dir
+        &self.target
+    }
+
+    fn out(&self) -> Result<&OutputDir, RunError> {
+        self.dir.as_ref().ok_or_else(|| RunError::Sink {
+            sink: "outputs",
+            reason: format!("{} was already committed", self.target.display()),
+        })
+    }
+
+    fn staging(&self) -> Result<&Path, RunError> {
+        self.out().map(OutputDir::path)
     }
 }
 
 impl Files {
-    /// Creates `dir` (and `dir/frames` when `draw_every > 0`) and the files, with their headers.
-    fn create(dir: &Path, draw_every: usize) -> Result<Self, RunError> {
-        create_dir(dir)?;
+    /// Creates the files in `dir` (and `dir/frames` when `draw_every > 0`), with their headers.
+    fn create(out: &OutputDir, draw_every: usize) -> Result<Self, RunError> {
         if draw_every > 0 {
-            create_dir(&dir.join("frames"))?;
+            out.create_folder("frames")?;
         }
+        let dir = out.path();
         let mut o = Self {
-            detections: create_file(&dir.join("detections.jsonl"))?,
-            tracks: create_file(&dir.join("tracks.txt"))?,
-            follow: create_file(&dir.join("follow.csv"))?,
-            lighting: create_file(&dir.join("lighting.csv"))?,
+            detections: LineWriter::create(&dir.join("detections.jsonl"))?,
+            tracks: LineWriter::create(&dir.join("tracks.txt"))?,
+            follow: LineWriter::create(&dir.join("follow.csv"))?,
+            lighting: LineWriter::create(&dir.join("lighting.csv"))?,
         };
-        let (f, l) = (dir.join("follow.csv"), dir.join("lighting.csv"));
-        writeln!(o.follow, "{FOLLOW_HEADER}").map_err(|e| RunError::output(&f, e))?;
-        writeln!(o.lighting, "{LIGHTING_HEADER}").map_err(|e| RunError::output(&l, e))?;
+        o.follow.line(FOLLOW_HEADER)?;
+        o.lighting.line(LIGHTING_HEADER)?;
         Ok(o)
     }
 
-    fn write(&mut self, r: &FrameResult) -> std::io::Result<()> {
-        serde_json::to_writer(&mut self.detections, r)?;
-        writeln!(self.detections)?;
+    fn write(&mut self, r: &FrameResult) -> Result<(), RunError> {
+        let json = serde_json::to_string(r).map_err(|e| RunError::Sink {
+            sink: "detections.jsonl",
+            reason: e.to_string(),
+        })?;
+        self.detections.line(&json)?;
         for t in &r.tracks {
             let [x, y, w, h] = t.bbox;
             let (cx, cy, cz) = t
                 .camera_m
                 .map(|p| (p[0], p[1], p[2]))
                 .unwrap_or((-1.0, -1.0, -1.0));
-            writeln!(
-                self.tracks,
+            self.tracks.line(&format!(
                 "{},{},{x:.2},{y:.2},{w:.2},{h:.2},{:.4},{cx:.3},{cy:.3},{cz:.3}",
                 r.frame, t.id, t.score
-            )?;
+            ))?;
         }
         let f = &r.follow;
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.3}")).unwrap_or_default();
-        writeln!(
-            self.follow,
+        self.follow.line(&format!(
             "{},{},{},{},{},{},{},{},{}",
             r.frame,
             r.timestamp_ns,
@@ -112,11 +132,10 @@ impl Files {
             opt(f.velocity_mps.map(|v| v[0])),
             opt(f.velocity_mps.map(|v| v[1])),
             f.people_in_view
-        )?;
+        ))?;
         if let Some(l) = &r.lighting {
             let s = &l.stats;
-            writeln!(
-                self.lighting,
+            self.lighting.line(&format!(
                 "{},{},{:.2},{:.3},{:.4},{:.4},{:.3},{:.3},{:.4},{},{:.2},{:.2}",
                 r.frame,
                 r.timestamp_ns,
@@ -130,7 +149,14 @@ impl Files {
                 l.condition.name(),
                 l.weights.color,
                 l.weights.ir
-            )?;
+            ))?;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<(), RunError> {
+        for w in [self.detections, self.tracks, self.follow, self.lighting] {
+            w.finish()?;
         }
         Ok(())
     }
@@ -146,7 +172,7 @@ struct SummaryFile<'a> {
 
 impl Sink for RunOutputs {
     fn start(&mut self, _run: &RunStart<'_>) -> Result<(), RunError> {
-        self.files = Some(Files::create(&self.dir, self.draw_every)?);
+        self.files = Some(Files::create(self.out()?, self.draw_every)?);
         Ok(())
     }
 
@@ -157,37 +183,33 @@ impl Sink for RunOutputs {
         pipeline: &mut Pipeline,
     ) -> Result<(), RunError> {
         if let Some(f) = self.files.as_mut() {
-            f.write(r).map_err(|e| RunError::output(&self.dir, e))?;
+            f.write(r)?;
         }
         if self.draw_every > 0 && (r.frame - 1).is_multiple_of(self.draw_every) {
             if let Some(img) = draw::annotate(frame, r, pipeline) {
-                sunlit_io::image_io::write_png(
-                    &self.dir.join("frames").join(format!("{:06}.png", r.frame)),
-                    &img,
-                )?;
+                let path = self
+                    .staging()?
+                    .join("frames")
+                    .join(format!("{:06}.png", r.frame));
+                sunlit_io::image_io::write_png(&path, &img)?;
             }
         }
         Ok(())
     }
 
     fn finish(&mut self, summary: &Summary) -> Result<(), RunError> {
-        if let Some(f) = self.files.as_mut() {
-            for (w, name) in [
-                (&mut f.detections, "detections.jsonl"),
-                (&mut f.tracks, "tracks.txt"),
-                (&mut f.follow, "follow.csv"),
-                (&mut f.lighting, "lighting.csv"),
-            ] {
-                w.flush()
-                    .map_err(|e| RunError::output(self.dir.join(name), e))?;
-            }
+        if let Some(f) = self.files.take() {
+            f.finish()?;
         }
         let json = serde_json::to_string_pretty(&SummaryFile {
             summary,
-            out: &self.dir,
+            out: &self.target,
         })
-        .map_err(|e| RunError::output(self.dir.join("summary.json"), e.into()))?;
-        sunlit_io::image_io::write_atomic(&self.dir.join("summary.json"), json.as_bytes())?;
+        .map_err(|e| RunError::output(self.target.join("summary.json"), e.into()))?;
+        sunlit_io::image_io::write_atomic(&self.staging()?.join("summary.json"), json.as_bytes())?;
+        if let Some(dir) = self.dir.take() {
+            dir.commit()?;
+        }
         Ok(())
     }
 }

@@ -102,3 +102,132 @@ fn recording_without_calibration_names_what_is_missing() {
     assert!(err.contains("no calibration here"), "{err}");
     assert!(!tmp.path().join("r").join("summary.json").exists());
 }
+
+/// `--out` is one transaction: an older run's folder is replaced whole (no stale frames beside new ones), a folder
+/// holding a file Sunlit did not write is refused before any work and left as it was, and an output inside the
+/// input recording is refused.
+#[test]
+fn outputs_replace_an_older_run_whole_and_never_a_users_files() {
+    let tmp = TempDir::new("cli-run-out");
+    let rec = generate(tmp.path(), "5");
+    let out = tmp.path().join("out");
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run".to_owned(),
+            s(&rec),
+            "--out".into(),
+            s(&out),
+            "--quiet".into(),
+        ];
+        args.extend(extra.iter().map(|a| a.to_string()));
+        sunlit(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let o = run(&["--draw-every", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let frames = std::fs::read_dir(out.join("frames")).unwrap().count();
+    assert!(frames > 1, "{frames}");
+    // a second run without pictures: the older run's pictures go with it
+    let o = run(&["--draw-every", "0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("frames").exists());
+    assert!(summary(&out)["frames_processed"].as_u64().unwrap() > 0);
+    // a user's file in the folder: refused, naming it, and nothing there changes
+    std::fs::write(out.join("notes.md"), "mine").unwrap();
+    let before = std::fs::read(out.join("detections.jsonl")).unwrap();
+    let o = run(&[]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("notes.md"), "{e}");
+    assert_eq!(std::fs::read(out.join("detections.jsonl")).unwrap(), before);
+    assert!(out.join("notes.md").exists());
+    // inside the input
+    let inside = rec.join("out");
+    let o = sunlit(&["run", &s(&rec), "--out", &s(&inside), "--quiet"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("inside the input"), "{e}");
+    assert!(!inside.exists());
+    // nothing staged is left beside the outputs
+    let left: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial") || n.contains(".old"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+/// Ctrl-C ends `sunlit run` at a frame boundary: exit 0, every output line whole, and a `summary.json` that says
+/// the run was interrupted.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_ends_a_run_with_whole_lines_and_an_interrupted_summary() {
+    let tmp = TempDir::new("cli-run-int");
+    let rec = generate(tmp.path(), "5");
+    // a long recording: the demo's frames (named by their timestamps) listed 40 times over in a frames.csv
+    let mut rows: Vec<(String, u64, String)> = Vec::new();
+    for stream in ["depth", "ir", "color"] {
+        for e in std::fs::read_dir(rec.join(stream)).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            let t: u64 = name.split('.').next().unwrap().parse().unwrap();
+            rows.push((stream.into(), t, format!("{stream}/{name}")));
+        }
+    }
+    let span = rows.iter().map(|r| r.1).max().unwrap() + 200_000_000;
+    let mut long = String::from("stream,timestamp_ns,file\n");
+    for k in 0..40u64 {
+        for (stream, t, file) in &rows {
+            long.push_str(&format!("{stream},{},{file}\n", t + k * span));
+        }
+    }
+    std::fs::write(rec.join("frames.csv"), long).unwrap();
+    let out = tmp.path().join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_sunlit"))
+        .args([
+            "run",
+            rec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // interrupt once it is writing (the staging folder holds lines)
+    let started = std::time::Instant::now();
+    let staged_lines = || {
+        std::fs::read_dir(tmp.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+            .any(|e| std::fs::metadata(e.path().join("follow.csv")).is_ok_and(|m| m.len() > 200))
+    };
+    while !staged_lines() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the run never started writing"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    // SAFETY: kill() with a child's pid and SIGINT has no memory effects here.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["interrupted"], true, "{s}");
+    let done = s["frames_processed"].as_u64().unwrap();
+    assert!(
+        done > 0 && done < s["frames_planned"].as_u64().unwrap(),
+        "{s}"
+    );
+    let jsonl = std::fs::read_to_string(out.join("detections.jsonl")).unwrap();
+    assert!(jsonl.ends_with('\n'));
+    for line in jsonl.lines() {
+        serde_json::from_str::<serde_json::Value>(line).unwrap();
+    }
+    assert_eq!(jsonl.lines().count() as u64, done);
+    let follow = std::fs::read_to_string(out.join("follow.csv")).unwrap();
+    assert!(follow.ends_with('\n'));
+    assert_eq!(follow.lines().count() as u64, done + 1);
+}

@@ -106,7 +106,14 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         };
         let mut scorer = DemoScorer::new(recording, modality)?;
         let source = recording_source(recording, &Default::default(), None, &spec)?;
-        let summary = run_to(source, &spec, &output, &mut [&mut scorer])?;
+        let summary = run_to(source, &spec, &output, &[recording], &mut [&mut scorer])?;
+        if summary.interrupted {
+            println!(
+                "interrupted: {} holds the frames done",
+                output.out.display()
+            );
+            return Ok(());
+        }
         results.push((modality, output.out, summary, scorer));
     }
     for (m, dir, s, _) in &results {

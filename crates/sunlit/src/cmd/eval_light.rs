@@ -557,8 +557,16 @@ mod tests {
             clipped_share(&img, &sunlit_core::BBox::new(500.0, 0.0, 10.0, 10.0)),
             0.0
         );
-        let (m, sd) = luma_mean_sd(&Image::filled(10, 10, 40), &person);
-        assert_eq!((m, sd), (40.0, 0.0));
+        let (m, sd) = luma_mean_sd(
+            &Image::filled(10, 10, 40),
+            &sunlit_core::BBox::new(2.0, 2.0, 6.0, 6.0),
+        );
+        assert!((m - 40.0).abs() < 1e-9 && sd < 1e-6, "{m} {sd}");
+        // a box outside the image has no pixels to measure
+        assert_eq!(
+            luma_mean_sd(&Image::filled(10, 10, 40), &person),
+            (0.0, 0.0)
+        );
     }
 
     #[test]

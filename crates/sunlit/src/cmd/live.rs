@@ -116,6 +116,12 @@ extern "C" fn on_sigint(_: libc::c_int) {
     }
 }
 
+/// `inner`, ended cleanly at a frame boundary by the first Ctrl-C (which this installs).
+pub fn stoppable(inner: Box<dyn FrameStream>) -> anyhow::Result<Limited> {
+    stop_on_ctrl_c();
+    Ok(Limited::new(inner, None, None, stop_flag())?)
+}
+
 /// Makes the first Ctrl-C stop [`Limited`] streams cleanly (at a frame boundary) instead of killing the process.
 pub fn stop_on_ctrl_c() {
     stop_flag();

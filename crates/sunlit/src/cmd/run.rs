@@ -106,33 +106,41 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         }
         None => recording_source(&a.recording, &a.topics, a.calib.as_deref(), &spec)?,
     };
-    let summary = run_to(source, &spec, &a.output, &mut [])?;
+    let inputs: Vec<&Path> = match cli.device.device {
+        Some(_) => Vec::new(),
+        None => vec![a.recording.as_path()],
+    };
+    let summary = run_to(source, &spec, &a.output, &inputs, &mut [])?;
     print_summary(&summary, &a.output.out);
     Ok(())
 }
 
-/// A recording as a run's source, its listing warnings printed.
+/// A recording as a run's source, its listing warnings printed; the first Ctrl-C ends it at a frame boundary
+/// (the outputs then hold whole frames and say the run was interrupted).
 pub fn recording_source(
     path: &Path,
     topics: &TopicArgs,
     calib: Option<&Path>,
     spec: &RunSpec,
 ) -> anyhow::Result<Source> {
-    let source = Source::recording(path, &topics.bag_topics(), calib, spec)?;
+    let mut source = Source::recording(path, &topics.bag_topics(), calib, spec)?;
     for w in &source.listing_warnings {
         eprintln!("warning: {w}");
     }
+    source.stream = Box::new(super::live::stoppable(source.stream)?);
     Ok(source)
 }
 
-/// Runs `source` into the outputs `o` asks for (files, progress bar, viewer), and `extra` sinks.
+/// Runs `source` into the outputs `o` asks for (files, progress bar, viewer), and `extra` sinks. The output
+/// folder must lie outside `inputs`.
 pub fn run_to(
     source: Source,
     spec: &RunSpec,
     o: &OutputArgs,
+    inputs: &[&Path],
     extra: &mut [&mut dyn Sink],
 ) -> anyhow::Result<Summary> {
-    let mut outputs = RunOutputs::new(&o.out, o.draw_every);
+    let mut outputs = RunOutputs::create(&o.out, inputs, o.draw_every)?;
     let mut progress = Progress::new(o.quiet, source.frames, spec.pipeline.modality.as_str());
     let mut sinks: Vec<&mut dyn Sink> = vec![&mut outputs, &mut progress];
     #[cfg(feature = "rerun")]
