@@ -12,6 +12,7 @@ pub enum Modality {
 }
 
 impl Modality {
+    /// The lowercase name used in files and on the command line (`"color"`, `"ir"`), as serde writes it.
     pub fn as_str(&self) -> &'static str {
         match self {
             Modality::Color => "color",
@@ -29,7 +30,10 @@ pub struct Frame {
     pub index: usize,
     /// Capture time in nanoseconds (of the reference stream).
     pub timestamp_ns: u64,
+    /// The colour image, on the colour camera's grid; `None` when the recording has no colour stream.
     pub color: Option<Image<Rgb8>>,
+    /// The depth image in millimetres on the ToF grid (0 = no measurement); `None` without a depth stream.
     pub depth_mm: Option<Image<DepthMm>>,
+    /// The ToF infrared amplitude image on the depth grid; `None` without an IR stream.
     pub ir: Option<Image<Ir16>>,
 }

@@ -10,13 +10,18 @@ use serde::{Deserialize, Serialize};
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct BBox {
+    /// Left edge, pixels.
     pub x: f64,
+    /// Top edge, pixels.
     pub y: f64,
+    /// Width, pixels.
     pub w: f64,
+    /// Height, pixels.
     pub h: f64,
 }
 
 impl BBox {
+    /// Box from its top-left corner and size (pixels). Not checked: see [`BBox::is_valid`].
     pub const fn new(x: f64, y: f64, w: f64, h: f64) -> Self {
         Self { x, y, w, h }
     }
@@ -24,12 +29,15 @@ impl BBox {
     pub fn from_center(cx: f64, cy: f64, w: f64, h: f64) -> Self {
         Self::new(cx - w / 2.0, cy - h / 2.0, w, h)
     }
+    /// Right edge (`x + w`), exclusive.
     pub fn right(&self) -> f64 {
         self.x + self.w
     }
+    /// Bottom edge (`y + h`), exclusive.
     pub fn bottom(&self) -> f64 {
         self.y + self.h
     }
+    /// Centre `(x, y)`.
     pub fn center(&self) -> (f64, f64) {
         (self.x + self.w / 2.0, self.y + self.h / 2.0)
     }
@@ -108,9 +116,12 @@ impl BBox {
 /// (for INRIA-style 64x128 models, the central 96 px of height).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
+    /// The detector window that fired, in the image's pixels.
     pub window: BBox,
+    /// The tight box of the person inside `window` (`"box"` in JSON).
     #[serde(rename = "box")]
     pub person: BBox,
+    /// Detector score (the SVM margin for HOG: higher is surer, 0 is the decision boundary).
     pub score: f64,
 }
 

@@ -127,9 +127,11 @@ impl<P: Pixel> Image<P> {
         }
     }
 
+    /// Width in pixels.
     pub fn width(&self) -> usize {
         self.width
     }
+    /// Height in pixels.
     pub fn height(&self) -> usize {
         self.height
     }
@@ -141,6 +143,7 @@ impl<P: Pixel> Image<P> {
     pub fn len(&self) -> usize {
         self.width * self.height
     }
+    /// True when the image has no pixels.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -152,9 +155,11 @@ impl<P: Pixel> Image<P> {
     pub fn view(&self) -> crate::ImageView<'_, P> {
         crate::ImageView::from(self)
     }
+    /// All channel values, row-major, interleaved, for writing in place.
     pub fn as_mut_slice(&mut self) -> &mut [P::Channel] {
         &mut self.data
     }
+    /// The channel values (row-major, interleaved), without copying.
     pub fn into_vec(self) -> Vec<P::Channel> {
         self.data
     }

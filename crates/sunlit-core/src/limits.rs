@@ -136,11 +136,17 @@ impl Default for Limits {
 /// One of the [`Limits`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Limit {
+    /// [`Limits::max_file_bytes`].
     FileBytes,
+    /// [`Limits::max_pixels`].
     Pixels,
+    /// [`Limits::max_decompressed_bytes`].
     DecompressedBytes,
+    /// [`Limits::max_boxes_per_frame`].
     BoxesPerFrame,
+    /// [`Limits::max_assignment_steps`].
     AssignmentSteps,
+    /// [`Limits::max_elements`].
     Elements,
 }
 
@@ -193,8 +199,11 @@ impl Limit {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("{amount} {} exceeds the limit of {max} (raise it with {} or {})", limit.what(), limit.flag().0, limit.flag().1)]
 pub struct LimitExceeded {
+    /// Which limit.
     pub limit: Limit,
+    /// The amount the input needed (or had reached when the check stopped it).
     pub amount: u64,
+    /// The limit's value in force.
     pub max: u64,
 }
 

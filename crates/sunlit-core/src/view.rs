@@ -40,9 +40,11 @@ impl<'a, P: Pixel> ImageView<'a, P> {
             data,
         })
     }
+    /// Width in pixels.
     pub fn width(&self) -> usize {
         self.width
     }
+    /// Height in pixels.
     pub fn height(&self) -> usize {
         self.height
     }
@@ -54,6 +56,7 @@ impl<'a, P: Pixel> ImageView<'a, P> {
     pub fn len(&self) -> usize {
         self.width * self.height
     }
+    /// True when the image has no pixels.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
