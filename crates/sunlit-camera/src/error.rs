@@ -5,24 +5,40 @@ use thiserror::Error;
 pub enum CameraError {
     /// A parameter has a value no camera can have (zero focal length, NaN, non-orthonormal rotation, ...).
     #[error("invalid calibration field `{field}`: {reason}")]
-    InvalidParameter { field: String, reason: String },
+    InvalidParameter {
+        /// The offending key (prefixed with the file's role by [`CameraError::in_role`]).
+        field: String,
+        /// Why the value is refused.
+        reason: String,
+    },
     /// A required key is absent.
     #[error("missing calibration field `{field}`")]
-    MissingField { field: String },
+    MissingField {
+        /// The absent key (prefixed with the file's role by [`CameraError::in_role`]).
+        field: String,
+    },
     /// The text could not be parsed.
     #[error("cannot parse {format} at line {line}: {reason}")]
     Parse {
+        /// The format or file role being read (`YAML`, `XML`, `CameraInfo`, `calib_color.yaml`, ...).
         format: &'static str,
+        /// 1-based line of the error (0 when no line applies).
         line: usize,
+        /// The parser's message.
         reason: String,
     },
     /// An image disagrees with the size the calibration was made for.
     #[error("{what}: image is {actual_width}x{actual_height} but the calibration is for {expected_width}x{expected_height}")]
     ImageSize {
+        /// Which image.
         what: String,
+        /// Width the calibration is for, pixels.
         expected_width: usize,
+        /// Height the calibration is for, pixels.
         expected_height: usize,
+        /// Width of the image, pixels.
         actual_width: usize,
+        /// Height of the image, pixels.
         actual_height: usize,
     },
 }

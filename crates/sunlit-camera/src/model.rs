@@ -6,11 +6,17 @@ use crate::{CameraError, Result, RigidTransform, Vec3};
 /// Convention (OpenCV's): pixel centres at integer coordinates, `u = fx * x/z + cx`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Intrinsics {
+    /// Image width, pixels.
     pub width: usize,
+    /// Image height, pixels.
     pub height: usize,
+    /// Focal length along x, pixels.
     pub fx: f64,
+    /// Focal length along y, pixels.
     pub fy: f64,
+    /// Principal point x, pixels (pixel-centre origin).
     pub cx: f64,
+    /// Principal point y, pixels (pixel-centre origin).
     pub cy: f64,
 }
 
@@ -82,10 +88,15 @@ impl Intrinsics {
 /// Brown–Conrady distortion in OpenCV's order `(k1, k2, p1, p2, k3)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Distortion {
+    /// Radial coefficient of `r²`.
     pub k1: f64,
+    /// Radial coefficient of `r⁴`.
     pub k2: f64,
+    /// First tangential coefficient.
     pub p1: f64,
+    /// Second tangential coefficient.
     pub p2: f64,
+    /// Radial coefficient of `r⁶`.
     pub k3: f64,
 }
 
@@ -108,9 +119,11 @@ impl Distortion {
     pub fn nearest_to_rational(k: &Intrinsics, radial: &[f64; 6], p1: f64, p2: f64) -> (Self, f64) {
         crate::formats::azure::fit_polynomial(k, radial, p1, p2)
     }
+    /// `[k1, k2, p1, p2, k3]`, OpenCV's order.
     pub fn coeffs(&self) -> [f64; 5] {
         [self.k1, self.k2, self.p1, self.p2, self.k3]
     }
+    /// True when every coefficient is exactly 0 (an ideal pinhole lens).
     pub fn is_zero(&self) -> bool {
         self.coeffs().iter().all(|&v| v == 0.0)
     }
@@ -165,11 +178,14 @@ impl Distortion {
 /// A camera: intrinsics plus lens distortion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraModel {
+    /// Pinhole intrinsics and image size.
     pub intrinsics: Intrinsics,
+    /// Lens distortion.
     pub distortion: Distortion,
 }
 
 impl CameraModel {
+    /// The camera of these intrinsics and distortion (each already validated by its own constructor).
     pub fn new(intrinsics: Intrinsics, distortion: Distortion) -> Self {
         Self {
             intrinsics,
@@ -177,9 +193,11 @@ impl CameraModel {
         }
     }
 
+    /// Image width, pixels.
     pub fn width(&self) -> usize {
         self.intrinsics.width
     }
+    /// Image height, pixels.
     pub fn height(&self) -> usize {
         self.intrinsics.height
     }
@@ -226,6 +244,7 @@ impl CameraModel {
 /// A ToF + RGB rig: both cameras, the pose of the depth camera in the colour camera, and the depth shift.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RgbdCalibration {
+    /// The colour camera.
     pub color: CameraModel,
     /// The ToF camera (depth and IR share its grid).
     pub depth: CameraModel,

@@ -23,6 +23,7 @@ impl Default for RigidTransform {
 }
 
 impl RigidTransform {
+    /// The transform that leaves every point where it is.
     pub const fn identity() -> Self {
         Self {
             rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -81,9 +82,11 @@ impl RigidTransform {
         }
     }
 
+    /// `R`, row-major, orthonormal with determinant +1.
     pub fn rotation(&self) -> &Mat3 {
         &self.rotation
     }
+    /// `t`, in metres in every Sunlit rig.
     pub fn translation(&self) -> &Vec3 {
         &self.translation
     }

@@ -37,34 +37,43 @@ const ROLE: &str = "calibration.json";
 /// One camera of the file, as stored (normalised intrinsics, rational distortion).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AzureCamera {
-    /// Normalised principal point and focal lengths (see the module docs).
+    /// Principal point x, normalised by the calibration resolution's width (pixel-corner origin; see the module docs).
     pub cx: f64,
+    /// Principal point y, normalised by the calibration resolution's height.
     pub cy: f64,
+    /// Focal length x, normalised by the calibration resolution's width.
     pub fx: f64,
+    /// Focal length y, normalised by the calibration resolution's height.
     pub fy: f64,
     /// Radial `k1..k6` of the rational model.
     pub k: [f64; 6],
-    /// Tangential coefficients in OpenCV's meaning (already swapped from the file's `p2, p1` order).
+    /// Tangential coefficient `p1` in OpenCV's meaning (already swapped from the file's `p2, p1` order).
     pub p1: f64,
+    /// Tangential coefficient `p2` in OpenCV's meaning.
     pub p2: f64,
     /// The radius (normalised image plane) up to which the model is valid; 0 = not given.
     pub metric_radius: f64,
     /// Maps depth-camera points into this camera (metres).
     pub this_from_depth: RigidTransform,
+    /// Full sensor width in pixels (`SensorWidth`: 4096 for the colour camera, 1024 for depth).
     pub sensor_width: usize,
+    /// Full sensor height in pixels (`SensorHeight`).
     pub sensor_height: usize,
 }
 
 /// Both cameras of an Azure Kinect, as stored.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AzureKinectCalibration {
+    /// The depth (ToF) camera, the reference of both `this_from_depth`.
     pub depth: AzureCamera,
+    /// The colour camera.
     pub color: AzureCamera,
 }
 
 /// A camera at one sensor mode: the Sunlit model (polynomial fit of the radial factor) and the fit's quality.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModeCamera {
+    /// Intrinsics in pixels at this mode's output size (pixel-centre origin), with the polynomial distortion fit.
     pub model: CameraModel,
     /// The exact rational radial coefficients `k1..k6` at this mode (intrinsics as in `model`).
     pub rational_k: [f64; 6],

@@ -25,22 +25,30 @@ const MAX_DEPTH: usize = 64;
 pub enum FsNode {
     /// An empty value (`key:` with nothing after it, `<key/>`).
     None,
+    /// An integer.
     Int(i64),
+    /// A floating-point number.
     Real(f64),
+    /// A string (quoted or bare).
     Str(String),
+    /// A sequence (`[...]`, `- ` items, `<_>` elements), in file order.
     Seq(Vec<FsNode>),
     /// Keys in file order.
     Map(Vec<(String, FsNode)>),
+    /// An `opencv-matrix`.
     Mat(FsMat),
 }
 
 /// An `opencv-matrix`: `rows x cols` elements of `channels` values each, row-major, as f64 whatever `dt` says.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FsMat {
+    /// Number of rows.
     pub rows: usize,
+    /// Number of columns.
     pub cols: usize,
     /// OpenCV's element type code: `d`, `f`, `i`, `u`, `3d`, ...
     pub dt: String,
+    /// `rows * cols * channels` values, row-major, channels interleaved.
     pub data: Vec<f64>,
 }
 
@@ -204,6 +212,7 @@ impl FsNode {
             .collect()
     }
 
+    /// The node's value as a number (an `Int` or a `Real`); `None` for any other node.
     pub fn as_f64(&self) -> Option<f64> {
         match self {
             FsNode::Int(v) => Some(*v as f64),

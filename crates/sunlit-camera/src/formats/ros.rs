@@ -25,7 +25,9 @@ const ROLE: &str = "CameraInfo";
 /// Everything a CameraInfo file says.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraInfo {
+    /// `camera_name` of the file (may be empty).
     pub camera_name: String,
+    /// Intrinsics (`K`, `image_width`, `image_height`) and `plumb_bob` distortion (`D`).
     pub model: CameraModel,
     /// Stereo rectification rotation (identity for a monocular camera).
     pub rectification: Mat3,
