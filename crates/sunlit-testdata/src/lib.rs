@@ -112,6 +112,8 @@ pub fn peer_python(modules: &[&str]) -> Option<PathBuf> {
 pub struct TempDir(PathBuf);
 
 impl TempDir {
+    /// Creates `sunlit-test-{tag}-{pid}-{n}` in the system's temporary folder (emptied first if it exists);
+    /// panics if it cannot be created.
     pub fn new(tag: &str) -> Self {
         use std::sync::atomic::{AtomicUsize, Ordering};
         static N: AtomicUsize = AtomicUsize::new(0);
@@ -124,6 +126,7 @@ impl TempDir {
         std::fs::create_dir_all(&p).expect("create temp dir");
         Self(p)
     }
+    /// The folder's path.
     pub fn path(&self) -> &Path {
         &self.0
     }
