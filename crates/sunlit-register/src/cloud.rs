@@ -10,6 +10,7 @@ use crate::{RegisterError, Result};
 /// An unorganised point cloud in the depth camera's frame (metres, OpenCV axes: x right, y down, z forward).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PointCloud {
+    /// Point positions `[x, y, z]`, metres.
     pub points: Vec<[f32; 3]>,
     /// One colour per point when the cloud is XYZRGB.
     pub colors: Option<Vec<[u8; 3]>>,
@@ -18,9 +19,13 @@ pub struct PointCloud {
 /// A point-cloud file encoding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CloudFormat {
+    /// PLY, one text line per point.
     PlyAscii,
+    /// PLY, little-endian binary.
     PlyBinary,
+    /// PCL's PCD, one text line per point.
     PcdAscii,
+    /// PCL's PCD, binary (uncompressed).
     PcdBinary,
 }
 
@@ -77,9 +82,11 @@ impl Registration {
 }
 
 impl PointCloud {
+    /// Number of points.
     pub fn len(&self) -> usize {
         self.points.len()
     }
+    /// True when the cloud has no points.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

@@ -57,6 +57,8 @@ pub struct DenoiseSpec {
 }
 
 impl DenoiseSpec {
+    /// Validates `opts`: `min_mm < max_mm`, `flying_tolerance` finite in (0, 1), `flying_min_neighbours` at most 8,
+    /// `ir_min_amplitude` below `ir_saturated`; otherwise [`crate::RegisterError::InvalidOption`] naming the field.
     pub fn new(opts: DenoiseOptions) -> Result<Self> {
         if opts.min_mm >= opts.max_mm {
             return Err(option(
@@ -89,6 +91,7 @@ impl DenoiseSpec {
         }
         Ok(Self { opts })
     }
+    /// The validated options.
     pub fn options(&self) -> &DenoiseOptions {
         &self.opts
     }
@@ -97,9 +100,13 @@ impl DenoiseSpec {
 /// How many pixels each rule removed (a pixel counts once, for the first rule that removed it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DenoiseStats {
+    /// Depths outside `min_mm..=max_mm`.
     pub out_of_range: usize,
+    /// Pixels whose IR is at or above `ir_saturated`.
     pub saturated: usize,
+    /// Pixels whose IR is below `ir_min_amplitude`.
     pub low_amplitude: usize,
+    /// Flying pixels (too few depth-consistent neighbours).
     pub flying: usize,
 }
 

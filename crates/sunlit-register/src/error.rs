@@ -13,12 +13,20 @@ pub enum RegisterError {
     Image(#[from] CoreError),
     /// An option outside its allowed range.
     #[error("invalid option `{field}`: {reason}")]
-    InvalidOption { field: &'static str, reason: String },
+    InvalidOption {
+        /// The option's name.
+        field: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// A scene object with impossible geometry.
     #[error("invalid scene object {index} (`{field}`): {reason}")]
     InvalidScene {
+        /// Index of the object in the scene.
         index: usize,
+        /// The offending parameter of the object.
         field: &'static str,
+        /// Why it is refused.
         reason: String,
     },
     /// Joint-bilateral upsampling was asked for without the colour image that guides it.
@@ -27,7 +35,9 @@ pub enum RegisterError {
     /// The writer given to a point-cloud encoder failed.
     #[error("writing {format}: {message}")]
     Write {
+        /// The encoding being written (`PLY`, `PCD`).
         format: &'static str,
+        /// The writer's error message.
         message: String,
     },
 }

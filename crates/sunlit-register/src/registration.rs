@@ -294,9 +294,11 @@ impl Registration {
         })
     }
 
+    /// The rig this registration was built for.
     pub fn calibration(&self) -> &RgbdCalibration {
         &self.calib
     }
+    /// The options it registers with.
     pub fn spec(&self) -> &RegisterSpec {
         &self.spec
     }

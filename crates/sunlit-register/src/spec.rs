@@ -62,6 +62,7 @@ impl std::str::FromStr for Occlusion {
 /// Registration options as a user gives them; validate with [`RegisterSpec::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RegisterOptions {
+    /// How registered depth fills the colour grid.
     pub upsample: Upsample,
     /// Only used with [`Upsample::None`].
     pub occlusion: Occlusion,
@@ -105,6 +106,8 @@ pub struct RegisterSpec {
 }
 
 impl RegisterSpec {
+    /// Validates `opts`: the fractions finite in (0, 1), the joint-bilateral radius 1..=8, its sigmas finite and > 0;
+    /// otherwise [`crate::RegisterError::InvalidOption`] naming the field.
     pub fn new(opts: RegisterOptions) -> Result<Self> {
         let frac = |field: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 && v < 1.0 {
@@ -153,9 +156,11 @@ impl RegisterSpec {
         }
     }
 
+    /// The upsampling mode.
     pub fn upsample(&self) -> Upsample {
         self.opts.upsample
     }
+    /// The validated options.
     pub fn options(&self) -> &RegisterOptions {
         &self.opts
     }

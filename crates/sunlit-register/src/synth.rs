@@ -31,18 +31,29 @@ use crate::{RegisterError, Result};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
     /// An infinite plane through `point` with normal `normal` (any length > 0).
-    Plane { point: Vec3, normal: Vec3 },
+    Plane {
+        /// Any point of the plane.
+        point: Vec3,
+        /// Its normal (any length > 0; the side it points to does not matter).
+        normal: Vec3,
+    },
     /// A box centred at `center` with half side lengths `half_size` (x, y, z before rotation), turned by `yaw`
     /// radians about the vertical axis.
     Box {
+        /// Centre of the box.
         center: Vec3,
+        /// Half side lengths along the box's own x, y, z.
         half_size: Vec3,
+        /// Turn about the vertical axis, radians.
         yaw: f64,
     },
     /// An upright capsule standing on `foot` (the lowest point), `height` tall including both caps.
     Capsule {
+        /// The lowest point.
         foot: Vec3,
+        /// Total height, metres, caps included.
         height: f64,
+        /// Radius of the cylinder and of its caps, metres.
         radius: f64,
     },
 }
@@ -50,9 +61,11 @@ pub enum Shape {
 /// Surface pattern.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Texture {
+    /// One colour and albedo over the whole surface.
     Flat,
     /// A 3D checkerboard of `square_m` cubes; the dark squares have 70 % brightness.
     Checker {
+        /// Side of a checker cube, metres.
         square_m: f64,
     },
 }
@@ -60,12 +73,16 @@ pub enum Texture {
 /// How a surface looks: colour (before shading), IR albedo (0..=1) and pattern.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
+    /// RGB colour before shading.
     pub color: [u8; 3],
+    /// IR albedo, 0..=1.
     pub albedo: f64,
+    /// Surface pattern.
     pub texture: Texture,
 }
 
 impl Material {
+    /// A material of one colour and albedo.
     pub fn flat(color: [u8; 3], albedo: f64) -> Self {
         Self {
             color,
@@ -73,6 +90,7 @@ impl Material {
             texture: Texture::Flat,
         }
     }
+    /// A checkerboard of `square_m` cubes of `color` and its 70 % darker squares.
     pub fn checker(color: [u8; 3], albedo: f64, square_m: f64) -> Self {
         Self {
             color,
@@ -85,6 +103,7 @@ impl Material {
 /// A set of objects. Object `i` has id `i + 1` in rendered id maps (0 = nothing hit).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
+    /// The objects, in id order.
     pub objects: Vec<(Shape, Material)>,
 }
 
@@ -254,6 +273,7 @@ pub(crate) fn hit_segment_capsule(
 }
 
 impl Scene {
+    /// An empty scene.
     pub fn new() -> Self {
         Self::default()
     }

@@ -12,9 +12,13 @@ use crate::synth::{add, scale};
 /// Albedo and colour of a person's head hair, skin, top and bottom clothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outfit {
+    /// Head hair.
     pub hair: TofMaterial,
+    /// Face, neck and hands.
     pub skin: TofMaterial,
+    /// Torso and arms (and the coat).
     pub top: TofMaterial,
+    /// Pelvis and legs.
     pub bottom: TofMaterial,
 }
 
@@ -61,6 +65,7 @@ pub struct PersonSpec {
     pub carrying: bool,
     /// A long loose coat (a skirt of cloth over the thighs, a wider torso).
     pub coat: bool,
+    /// Materials of hair, skin and clothes.
     pub outfit: Outfit,
 }
 
@@ -455,10 +460,15 @@ pub fn clutter(at: [f64; 2], size: Vec3, yaw: f64, material: TofMaterial) -> Ite
 /// A wall: its ground centre line, length, height and turn (0 = facing the camera, across the view).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallSpec {
+    /// World ground position `[x, z]` of the middle of the wall's base, metres.
     pub center: [f64; 2],
+    /// Length along the ground, metres.
     pub length_m: f64,
+    /// Height above the ground, metres.
     pub height_m: f64,
+    /// Turn about the vertical axis, radians (0 = across the view, facing the camera).
     pub yaw: f64,
+    /// The wall's surface.
     pub material: TofMaterial,
 }
 

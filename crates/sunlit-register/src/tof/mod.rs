@@ -43,13 +43,16 @@ use prim::ray_meets_sphere;
 /// How a surface returns light: IR albedo (0..=1, what the ToF camera sees), colour, and loose-cloth wrinkles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TofMaterial {
+    /// IR albedo, 0..=1: the share of the ToF camera's light the surface returns.
     pub albedo: f64,
+    /// RGB colour (for the colour image and point-cloud colours).
     pub color: [u8; 3],
     /// Amplitude (metres) of the folds added to the surface along the ray (0 = smooth).
     pub wrinkle_m: f64,
 }
 
 impl TofMaterial {
+    /// A smooth surface.
     pub const fn new(albedo: f64, color: [u8; 3]) -> Self {
         Self {
             albedo,
@@ -57,6 +60,7 @@ impl TofMaterial {
             wrinkle_m: 0.0,
         }
     }
+    /// Loose cloth with folds of amplitude `wrinkle_m` metres.
     pub const fn cloth(albedo: f64, color: [u8; 3], wrinkle_m: f64) -> Self {
         Self {
             albedo,
@@ -73,8 +77,11 @@ pub enum ItemKind {
     Person(usize),
     /// A flat person-shaped cut-out or a poster on a wall.
     Poster,
+    /// A plant of a plant row.
     Plant,
+    /// A wall.
     Wall,
+    /// A pole or post.
     Pole,
     /// Boxes, crates, bins on the ground.
     Clutter,
@@ -85,12 +92,15 @@ pub enum ItemKind {
 /// A group of primitives with one kind and one bounding sphere.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Item {
+    /// What the item is (the ground truth of its pixels).
     pub kind: ItemKind,
+    /// Its solids, each with its surface.
     pub parts: Vec<(Prim, TofMaterial)>,
     bound: (Vec3, f64),
 }
 
 impl Item {
+    /// An item of these parts; computes the bounding sphere the renderer tests rays against first.
     pub fn new(kind: ItemKind, parts: Vec<(Prim, TofMaterial)>) -> Self {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -130,7 +140,9 @@ pub struct PersonPlacement {
     pub lowest: Vec3,
     /// Torso centre (world), the point a detector should report.
     pub torso: Vec3,
+    /// Built with a child's proportions.
     pub child: bool,
+    /// Carries a crate in front with both hands.
     pub carrying: bool,
     /// Touches another person, a plant row or a wall (set by the scene generator).
     pub touching: bool,
@@ -148,6 +160,7 @@ pub enum Visibility {
 }
 
 impl Visibility {
+    /// Lowercase name for reports (`"whole"`, `"legs out"`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Visibility::Whole => "whole",
@@ -160,9 +173,11 @@ impl Visibility {
 /// One person as the rendered frame shows them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PersonTruth {
+    /// The person as built.
     pub placement: PersonPlacement,
     /// Horizontal distance from the camera to the person (metres, on the ground).
     pub distance_m: f64,
+    /// Which parts of the body are inside the image.
     pub visibility: Visibility,
     /// Torso centre in the camera frame (metres).
     pub torso_camera_m: Vec3,
@@ -188,7 +203,9 @@ impl PersonTruth {
 /// A scene: items over a ground plane.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TofScene {
+    /// Everything in the scene, people's bodies included.
     pub items: Vec<Item>,
+    /// The people's ground truth; [`ItemKind::Person`] indexes it.
     pub people: Vec<PersonPlacement>,
     /// The ground's material; `None` = no ground (floating view, e.g. a camera looking at a wall).
     pub ground: Option<TofMaterial>,
@@ -212,6 +229,7 @@ impl TofScene {
             reflectors: Vec::new(),
         }
     }
+    /// Adds an item that is not a person (use [`TofScene::add_person`] for people, so their truth is kept).
     pub fn add(&mut self, item: Item) {
         self.items.push(item);
     }
@@ -290,6 +308,7 @@ impl TofScene {
 /// A ToF camera on a robot: lens, mounting height above the ground, downward pitch and roll (π = upside down).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TofRig {
+    /// The ToF camera's lens and image size.
     pub camera: CameraModel,
     height_m: f64,
     world_from_camera: RigidTransform,
@@ -327,9 +346,11 @@ impl TofRig {
             world_from_camera,
         })
     }
+    /// Height of the optical centre above the ground, metres.
     pub fn height_m(&self) -> f64 {
         self.height_m
     }
+    /// The camera's pose: maps camera-frame points (metres) into the world.
     pub fn world_from_camera(&self) -> &RigidTransform {
         &self.world_from_camera
     }
@@ -353,7 +374,9 @@ pub struct TofEffects {
     /// Range noise σ = `noise_a_m + noise_b_per_m · z²` for a return of [`TofEffects::reference_amplitude`];
     /// weaker returns are noisier (σ grows as 1/√amplitude, capped at 4×).
     pub noise_a_m: f64,
+    /// Range-dependent noise coefficient (σ in metres per square metre of range).
     pub noise_b_per_m: f64,
+    /// The return amplitude (albedo · cos / range²) at which the noise is exactly `noise_a_m + noise_b_per_m · z²`.
     pub reference_amplitude: f64,
     /// Returns weaker than this (albedo · cos / range²) give no depth.
     pub min_amplitude: f64,
@@ -444,9 +467,11 @@ pub struct TofFrame {
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator whose stream is fixed by `seed`.
     pub fn new(seed: u64) -> Self {
         Self(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;

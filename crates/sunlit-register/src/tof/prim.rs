@@ -8,32 +8,47 @@ use crate::synth::{add, dot, hit_box, hit_segment_capsule, norm, scale, sub, T_M
 /// One solid of a scene item.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Prim {
+    /// A ball.
     Sphere {
+        /// Centre, world metres.
         center: Vec3,
+        /// Radius, metres.
         radius: f64,
     },
     /// Semi-axes `radii` along x, y, z of the item after turning by `yaw` radians about the vertical.
     Ellipsoid {
+        /// Centre, world metres.
         center: Vec3,
+        /// Semi-axes along the ellipsoid's own x, y, z, metres.
         radii: Vec3,
+        /// Turn about the vertical axis, radians.
         yaw: f64,
     },
     /// All points within `radius` of the segment `a`–`b`.
     Capsule {
+        /// One end of the axis, world metres.
         a: Vec3,
+        /// The other end of the axis, world metres.
         b: Vec3,
+        /// Radius, metres.
         radius: f64,
     },
     /// Half side lengths `half` before turning by `yaw` about the vertical.
     Box {
+        /// Centre, world metres.
         center: Vec3,
+        /// Half side lengths along the box's own x, y, z, metres.
         half: Vec3,
+        /// Turn about the vertical axis, radians.
         yaw: f64,
     },
     /// An upright cylinder standing on `base`, `height` tall, with flat caps.
     Cylinder {
+        /// Centre of the bottom cap, world metres.
         base: Vec3,
+        /// Height, metres (upwards, −y).
         height: f64,
+        /// Radius, metres.
         radius: f64,
     },
 }

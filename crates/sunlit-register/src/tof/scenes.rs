@@ -30,6 +30,7 @@ pub enum Situation {
 }
 
 impl Situation {
+    /// Every situation; frame `i` of a set shows `ALL[i % 7]` ([`generate`]).
     pub const ALL: [Situation; 7] = [
         Situation::Open,
         Situation::Follow,
@@ -39,6 +40,7 @@ impl Situation {
         Situation::Empty,
         Situation::Close,
     ];
+    /// Lowercase name for reports (`"open"`, `"plant rows"`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Situation::Open => "open",
@@ -55,9 +57,13 @@ impl Situation {
 /// One generated frame's scene, camera and sensor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Generated {
+    /// The situation drawn for this frame.
     pub situation: Situation,
+    /// Items, people and ground.
     pub scene: TofScene,
+    /// The camera's height, tilt and roll drawn for this frame.
     pub rig: TofRig,
+    /// The sensor's faults drawn for this frame.
     pub effects: TofEffects,
     /// Seed for [`super::render_tof`].
     pub noise_seed: u64,
