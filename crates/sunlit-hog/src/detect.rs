@@ -14,11 +14,22 @@ use crate::simd::{dot, dot4};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Grouping {
     /// OpenCV's `groupRectangles` (HOG variant): clusters of more than `threshold` similar boxes (`eps`).
-    OpenCv { threshold: usize, eps: f64 },
+    OpenCv {
+        /// A cluster needs more than this many hits to be kept (0 = no grouping: every hit kept).
+        threshold: usize,
+        /// Relative size and position difference under which two boxes are similar (> 0).
+        eps: f64,
+    },
     /// OpenCV's mean-shift grouping; modes with density above `threshold` are kept.
-    MeanShift { threshold: f64 },
+    MeanShift {
+        /// A mode is kept when its density (the hits' scores, each weighted by a Gaussian of its distance) exceeds this.
+        threshold: f64,
+    },
     /// Greedy non-maximum suppression at IoU `iou`.
-    Nms { iou: f64 },
+    Nms {
+        /// A hit overlapping a kept (higher-scoring) hit by an IoU above this (0..=1) is dropped.
+        iou: f64,
+    },
     /// Raw hits, clipped to the image.
     None,
 }
@@ -82,9 +93,13 @@ impl Grouping {
 /// A search region in input-image pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Roi {
+    /// Left edge.
     pub x: usize,
+    /// Top edge.
     pub y: usize,
+    /// Width (> 0).
     pub w: usize,
+    /// Height (> 0).
     pub h: usize,
 }
 
@@ -139,6 +154,7 @@ impl DetectorSpecBuilder {
         self.0.max_levels = n;
         self
     }
+    /// Window step in level pixels (OpenCV `winStride`, 1..=512 each way).
     pub fn win_stride(mut self, x: usize, y: usize) -> Self {
         self.0.win_stride = (x, y);
         self
@@ -148,6 +164,7 @@ impl DetectorSpecBuilder {
         self.0.padding = (x, y);
         self
     }
+    /// Minimum window score (SVM margin) of a raw hit (OpenCV `hitThreshold`; finite).
     pub fn hit_threshold(mut self, t: f64) -> Self {
         self.0.hit_threshold = t;
         self
@@ -162,10 +179,14 @@ impl DetectorSpecBuilder {
         self.0.roi = roi;
         self
     }
+    /// How raw hits are grouped into detections.
     pub fn grouping(mut self, g: Grouping) -> Self {
         self.0.grouping = g;
         self
     }
+    /// Checks every value (scale in [1, 4], levels 1..=1024, stride 1..=512, padding at most 1024, a finite
+    /// threshold, upscale in [0.1, 8], a non-empty ROI, grouping parameters) or fails with
+    /// [`HogError::InvalidParam`] naming the first bad one.
     pub fn build(self) -> Result<DetectorSpec> {
         let s = self.0;
         let bad =
@@ -223,30 +244,39 @@ impl DetectorSpecBuilder {
 }
 
 impl DetectorSpec {
+    /// A builder starting from the defaults.
     pub fn builder() -> DetectorSpecBuilder {
         DetectorSpecBuilder::default()
     }
+    /// Pyramid scale step.
     pub fn scale(&self) -> f64 {
         self.scale
     }
+    /// Most pyramid levels searched.
     pub fn max_levels(&self) -> usize {
         self.max_levels
     }
+    /// Window step `(x, y)`, level pixels.
     pub fn win_stride(&self) -> (usize, usize) {
         self.win_stride
     }
+    /// Padding `(x, y)` around each level, pixels (before rounding to the grid step).
     pub fn padding(&self) -> (usize, usize) {
         self.padding
     }
+    /// Minimum raw-hit score.
     pub fn hit_threshold(&self) -> f64 {
         self.hit_threshold
     }
+    /// Factor the input is enlarged by before the pyramid (1 = none).
     pub fn upscale(&self) -> f64 {
         self.upscale
     }
+    /// The search region in input-image pixels; `None` = the whole image.
     pub fn roi(&self) -> Option<Roi> {
         self.roi
     }
+    /// How raw hits are grouped.
     pub fn grouping(&self) -> Grouping {
         self.grouping
     }
@@ -255,8 +285,11 @@ impl DetectorSpec {
 /// One pyramid level: its scale and size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Level {
+    /// Input size divided by the level size (1 = level 0).
     pub scale: f64,
+    /// Level width, pixels.
     pub width: usize,
+    /// Level height, pixels.
     pub height: usize,
 }
 
@@ -308,18 +341,24 @@ pub fn pyramid_levels(
 /// Scores of every window of one level (row-major `ny x nx`), as OpenCV's `compute` + dot on that level.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoreMap {
+    /// Windows per row.
     pub nx: usize,
+    /// Rows of windows.
     pub ny: usize,
     /// Image coordinate of window (0, 0)'s top-left in the level (negative inside the padding).
     pub origin: (isize, isize),
+    /// `nx * ny` window scores (SVM margins), row-major; window `(i, j)` sits at `origin + (i, j) * win_stride`.
     pub scores: Vec<f32>,
 }
 
 /// A raw hit before grouping: window in input-image pixels (OpenCV's integer rectangle, then undone upscale).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RawHit {
+    /// The window, input-image pixels.
     pub window: BBox,
+    /// Its score (SVM margin).
     pub score: f64,
+    /// Scale of the pyramid level it was found at (1 = level 0, the input after upscale).
     pub scale: f64,
 }
 
@@ -358,9 +397,11 @@ impl AroundSpec {
         }
         Ok(Self { margin, levels })
     }
+    /// How far windows may sit from the box's position, as a share of the window size.
     pub fn margin(&self) -> f64 {
         self.margin
     }
+    /// Pyramid levels scored: 1 or 2.
     pub fn levels(&self) -> usize {
         self.levels
     }
@@ -371,9 +412,13 @@ impl AroundSpec {
 /// ([`Detector::level_scores_rgb`]), with the same score.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AroundLevel {
+    /// Index of the pyramid level.
     pub level: usize,
+    /// Its scale (as [`Level::scale`]).
     pub scale: f64,
+    /// Grid position `(column, row)` in the whole level of the map's window (0, 0).
     pub first: (usize, usize),
+    /// The scores of the windows around the box.
     pub map: ScoreMap,
 }
 
@@ -381,7 +426,9 @@ pub struct AroundLevel {
 /// every window scored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AroundScores {
+    /// The highest-scoring window (input-image pixels); `None` when no window fits around the box.
     pub best: Option<RawHit>,
+    /// The windows scored, one entry per level looked at.
     pub levels: Vec<AroundLevel>,
 }
 
@@ -439,6 +486,7 @@ fn src(data: &[u8], ch: usize) -> Src<'_> {
 }
 
 impl Detector {
+    /// A detector of `model` searching as `spec` says (the padding rounded up to the feature grid step).
     pub fn new(model: Model, spec: DetectorSpec) -> Result<Self> {
         let hs = model.spec();
         let bs = hs.params().block_stride;
@@ -465,9 +513,11 @@ impl Detector {
         })
     }
 
+    /// The SVM model.
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// The search options.
     pub fn spec(&self) -> &DetectorSpec {
         &self.spec
     }
@@ -492,6 +542,7 @@ impl Detector {
     pub fn raw_hits_gray(&self, img: &Image<Gray8>) -> Result<Vec<RawHit>> {
         self.raw(Input::Gray(img))
     }
+    /// [`Detector::raw_hits_gray`] on a colour image.
     pub fn raw_hits_rgb(&self, img: &Image<Rgb8>) -> Result<Vec<RawHit>> {
         self.raw(Input::Rgb(img))
     }
@@ -499,6 +550,7 @@ impl Detector {
     pub fn level_scores_gray(&self, img: &Image<Gray8>, level: usize) -> Result<ScoreMap> {
         self.level_scores(Input::Gray(img), level)
     }
+    /// [`Detector::level_scores_gray`] on a colour image.
     pub fn level_scores_rgb(&self, img: &Image<Rgb8>, level: usize) -> Result<ScoreMap> {
         self.level_scores(Input::Rgb(img), level)
     }
@@ -527,6 +579,7 @@ impl Detector {
     ) -> Result<AroundScores> {
         self.score_around(Input::Rgb(img), person, around)
     }
+    /// [`Detector::score_around_rgb`] on a grey image.
     pub fn score_around_gray(
         &self,
         img: &Image<Gray8>,

@@ -13,9 +13,19 @@ use crate::error::{HogError, Result};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IrRange {
     /// Percentiles (0..=100) of the frame's non-ignored pixels.
-    Percentile { low: f64, high: f64 },
+    Percentile {
+        /// Percentile mapped to 0.
+        low: f64,
+        /// Percentile mapped to 255 (> `low`).
+        high: f64,
+    },
     /// Fixed raw values.
-    Fixed { low: u16, high: u16 },
+    Fixed {
+        /// Raw IR value mapped to 0.
+        low: u16,
+        /// Raw IR value mapped to 255 (> `low`).
+        high: u16,
+    },
 }
 
 /// A validated IR → 8-bit mapping. `Default`: percentiles 1 .. 99.5, gamma 0.5, zeros ignored.
@@ -50,7 +60,7 @@ impl Default for IrMapping {
 }
 
 impl IrMapping {
-    /// Checks the range (percentiles in 0..=100 with low < high; fixed low < high) and gamma (finite, > 0).
+    /// Checks the range (percentiles in 0..=100 with low < high; fixed low < high) and gamma (in (0, 10]).
     pub fn new(range: IrRange, gamma: f64, ignore_zero: bool) -> Result<Self> {
         let bad =
             |field: &'static str, reason: String| Err(HogError::InvalidParam { field, reason });
@@ -81,12 +91,15 @@ impl IrMapping {
             ignore_zero,
         })
     }
+    /// Where the 8-bit range comes from.
     pub fn range(&self) -> IrRange {
         self.range
     }
+    /// Exponent applied to the normalised value (0..=1) before scaling to 0..=255; < 1 brightens dark pixels.
     pub fn gamma(&self) -> f64 {
         self.gamma
     }
+    /// True when pixels of 0 (no return) are left out of the percentiles.
     pub fn ignore_zero(&self) -> bool {
         self.ignore_zero
     }

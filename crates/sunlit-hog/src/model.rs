@@ -357,9 +357,11 @@ impl Model {
         Ok(self)
     }
 
+    /// The descriptor geometry the weights belong to.
     pub fn spec(&self) -> &HogSpec {
         &self.spec
     }
+    /// The HOG parameters (window, block, cell, bins, ...).
     pub fn params(&self) -> &HogParams {
         self.spec.params()
     }
@@ -371,6 +373,7 @@ impl Model {
     pub fn weights(&self) -> &[f32] {
         &self.weights
     }
+    /// The bias added to every window's dot product.
     pub fn bias(&self) -> f32 {
         self.bias
     }
