@@ -16,6 +16,7 @@ use sunlit_core::{BBox, Gray8, Image, ImageView, Rgb8};
 pub enum LightingCondition {
     /// Too little light: gradients drown in shot and read noise.
     Dark,
+    /// None of the others: what the detector was trained on.
     Normal,
     /// A bright source in or near the view (sun, lamp, sky behind the subject): clipped blobs, lifted blacks.
     Glare,
@@ -24,12 +25,14 @@ pub enum LightingCondition {
 }
 
 impl LightingCondition {
+    /// Every condition, in the order of per-condition arrays (e.g. `AdaptiveOptions::hit_offset`).
     pub const ALL: [LightingCondition; 4] = [
         LightingCondition::Dark,
         LightingCondition::Normal,
         LightingCondition::Glare,
         LightingCondition::Overexposed,
     ];
+    /// The snake_case name serde writes (`"dark"`, `"normal"`, `"glare"`, `"overexposed"`).
     pub fn name(self) -> &'static str {
         match self {
             LightingCondition::Dark => "dark",
@@ -47,6 +50,7 @@ impl LightingCondition {
 /// A connected bright, clipped area (coarse: cells of a few pixels), in image pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GlareRegion {
+    /// Bounding box of the region's cells, image pixels.
     pub bbox: BBox,
     /// Share of the image's cells that belong to the region.
     pub share: f64,
@@ -55,12 +59,15 @@ pub struct GlareRegion {
 /// Lighting statistics of one frame. Luma is BT.601 (0..=255). Every value is finite, for any input.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LightingStats {
+    /// Mean luma of the sampled pixels (0..=255).
     pub mean_luminance: f64,
     /// Exposure in stops relative to a mid-grey (18 %) mean in linear light: −3 is three stops under.
     pub exposure_ev: f64,
-    /// 1st, 50th and 99th luma percentiles.
+    /// 1st luma percentile.
     pub p01: f64,
+    /// Median luma.
     pub p50: f64,
+    /// 99th luma percentile.
     pub p99: f64,
     /// Noise σ of the luma in grey levels (Immerkær's estimate over the whole frame; texture adds to it).
     pub noise_sigma: f64,
@@ -80,7 +87,9 @@ pub struct LightingStats {
     pub glare_share: f64,
     /// The largest glare regions (at most 16), largest first.
     pub glare_regions: Vec<GlareRegion>,
+    /// Width of the analysed image, pixels.
     pub width: usize,
+    /// Height of the analysed image, pixels.
     pub height: usize,
     /// Pixels sampled.
     pub samples: usize,
@@ -419,7 +428,9 @@ pub struct LightingOptions {
     /// fine one. The gain brings a starved frame up to mid grey at most, so it is no brighter than
     /// `dark_noise_ev` stops.
     pub dark_noise: f64,
+    /// See `dark_noise`: the least ratio of coarse noise to fine-scale activity of a photon-starved frame.
     pub dark_smear: f64,
+    /// See `dark_noise`: the most exposure (stops relative to mid-grey) of a photon-starved frame.
     pub dark_noise_ev: f64,
     /// Glare when blacks are lifted by veiling glare (1st percentile above this) ...
     pub veil_p01: f64,
@@ -427,8 +438,11 @@ pub struct LightingOptions {
     pub glare_share: f64,
     /// ... or the 99th percentile at least this. (Flat overcast light lifts blacks too, but has no highlights.)
     pub glare_p99: f64,
+    /// Colour's weight (0..=1) in a dark frame; 0 skips colour detection there.
     pub color_weight_dark: f64,
+    /// Colour's weight (0..=1) in a glare frame.
     pub color_weight_glare: f64,
+    /// Colour's weight (0..=1) in an overexposed frame.
     pub color_weight_overexposed: f64,
 }
 
@@ -453,7 +467,7 @@ impl Default for LightingOptions {
             glare_p99: 240.0,
             // Tuned on the training-split scenes with the adaptive colour detector (`sunlit eval --simulate all
             // --ir`): it beats or nearly matches IR in every simulated condition, and the pair is best with
-            // colour at full weight throughout (was 0 / 0.5 / 0 when colour failed in the dark; RESULTS.md).
+            // colour at full weight throughout (RESULTS.md).
             // Set the dark weight to 0 to skip colour detection in the dark when CPU is short.
             color_weight_dark: 1.0,
             color_weight_glare: 1.0,
@@ -471,7 +485,9 @@ pub struct LightingSpec {
 /// How much each modality counts in a frame (0 = ignore, and no need to run its detector).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ModalityWeights {
+    /// Weight of the colour camera's detections, 0..=1.
     pub color: f64,
+    /// Weight of the IR detections, 0..=1 (always 1: the ToF camera lights its own scene).
     pub ir: f64,
 }
 
@@ -504,6 +520,7 @@ impl LightingSpec {
         Ok(Self { o })
     }
 
+    /// The validated thresholds and weights.
     pub fn options(&self) -> &LightingOptions {
         &self.o
     }

@@ -55,6 +55,7 @@ pub struct Ghost {
     pub magnification: f64,
     /// Circumradius of the hexagonal aperture image (pixels).
     pub radius_px: f64,
+    /// Turn of the hexagon, radians.
     pub rotation: f64,
     /// Share of the source's flux the ghost carries (spread over its area).
     pub reflectance: f64,
@@ -67,23 +68,28 @@ pub struct Ghost {
 pub struct LightSource {
     /// Centre in pixels (may lie outside the frame: its light still enters the lens).
     pub x: f64,
+    /// Centre y in pixels (may lie outside the frame).
     pub y: f64,
+    /// Radius of the source's disc, pixels.
     pub radius_px: f64,
     /// Radiance relative to a white surface in the reference light.
     pub radiance: f64,
     /// Share of its flux the lens scatters into the PSF (veiling glare).
     pub scatter: f64,
-    /// Moffat PSF: core radius (pixels) and slope β (> 1; near 1 is a long tail).
+    /// Core radius of the Moffat scatter PSF, pixels.
     pub psf_core_px: f64,
+    /// Slope β of the Moffat PSF (> 1; near 1 is a long tail).
     pub psf_slope: f64,
+    /// Lens-flare ghosts of the source.
     pub ghosts: Vec<Ghost>,
 }
 
 /// A bright sky behind the people (backlight).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sky {
-    /// Horizon height at the left edge (share of the image height from the top) and its slope (pixels per pixel).
+    /// Horizon height at the left edge, as a share of the image height from the top.
     pub horizon: f64,
+    /// Slope of the horizon, pixels down per pixel right.
     pub tilt: f64,
     /// Radiance relative to a white surface in the reference light.
     pub radiance: f64,
@@ -96,6 +102,7 @@ pub struct Sky {
 /// Every parameter of one exposure; [`CameraShot::sample`] draws them for a condition from a seed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CameraShot {
+    /// The condition drawn for.
     pub condition: SimCondition,
     /// Scene illuminance in stops relative to the reference light.
     pub light_stops: f64,
@@ -107,7 +114,9 @@ pub struct CameraShot {
     pub relief: f64,
     /// Airlight added, as a share of the mean radiance.
     pub haze: f64,
+    /// A bright sky behind the people (backlit frames).
     pub sky: Option<Sky>,
+    /// A bright source in or near the view (direct light).
     pub source: Option<LightSource>,
     /// Uniform veil: this share of the mean light entering the lens.
     pub lens_flare: f64,
@@ -117,10 +126,13 @@ pub struct CameraShot {
     pub shading_left: f64,
     /// Exposure error of the auto-exposure (stops; positive: over).
     pub ae_bias_stops: f64,
-    /// How far the shutter may lengthen beyond the reference exposure (stops), and the highest gain.
+    /// How far the shutter may lengthen beyond the reference exposure, stops.
     pub max_shutter_stops: f64,
+    /// The highest analogue gain the auto-exposure may use (a factor, ≥ 1).
     pub max_gain: f64,
+    /// Photosite capacity, electrons (sets the shot noise).
     pub full_well_e: f64,
+    /// Read noise, electrons RMS (before the gain).
     pub read_noise_e: f64,
     /// Per-row offset noise (electrons, before the gain).
     pub row_noise_e: f64,
@@ -130,13 +142,17 @@ pub struct CameraShot {
     pub hot_pixels: f64,
     /// A CCD blooms along columns and smears (`smear`: share of the column's mean light added to every pixel).
     pub ccd: bool,
+    /// CCD smear: share of the column's mean light added to every pixel of it (0 for CMOS).
     pub smear: f64,
     /// Soft knee of the tone curve (linear value where the shoulder starts).
     pub knee: f64,
+    /// Unsharp-mask amount on the luma (0 = none).
     pub sharpen: f64,
     /// Noise-reduction strength at base gain (it grows with the gain).
     pub noise_reduction: f64,
+    /// Quality (1..=100) of the JPEG the ISP writes.
     pub jpeg_quality: u8,
+    /// Seed of the sensor noise.
     pub seed: u64,
 }
 
@@ -834,8 +850,10 @@ pub enum SimModel {
 }
 
 impl SimModel {
+    /// Both models, A first.
     pub const ALL: [SimModel; 2] = [SimModel::Scene, SimModel::Camera];
 
+    /// The short name used in reports and on the command line: `"a"` or `"b"`.
     pub fn name(self) -> &'static str {
         match self {
             SimModel::Scene => "a",

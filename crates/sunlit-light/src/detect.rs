@@ -18,10 +18,12 @@ pub struct AdaptiveOptions {
     /// Dark frames (too little light: dim, or brightened by the camera's gain and as noisy as dim): detect on
     /// luma smoothed by a binomial filter of radius `dark_radius` (0: 1 or 2 by the measured noise).
     pub denoise: bool,
+    /// Radius of the dark path's binomial filter, 0..=2 (0: chosen from the measured noise).
     pub dark_radius: usize,
     /// Normal and glare frames whose sensor noise ([`LightingStats::noise_floor`]) exceeds `smooth_noise` grey
     /// levels: every channel smoothed by [1 2 1]/4 before the detector ([`crate::adapt::smooth_rgb`]).
     pub smooth: bool,
+    /// Sensor noise (grey levels, 0..=255) above which `smooth` filters a frame.
     pub smooth_noise: f64,
     /// Tone mapping per condition: dim dark frames ([`LightingSpec::dim`]) stretched with a shadow-lifting gamma;
     /// overexposed frames get their compressed highlights expanded when `over_gamma` ≠ 1.
@@ -32,12 +34,14 @@ pub struct AdaptiveOptions {
     /// white area are normalised to full strength); a person beside or partly inside a bloom keeps most of
     /// their score.
     pub glare_mask: bool,
+    /// Score lowered per unit share of clipped pixels in the person box (0..=100).
     pub clip_penalty: f64,
     /// Per-condition hit thresholds: `hit_offset[c]` is added to the detector's threshold for condition `c`
     /// (order: dark, normal, glare, overexposed) where noise was measured and filtered (smoothing, the dark
     /// path) or the frame is overexposed; elsewhere OpenCV's threshold stands. Lowering it without removing the
     /// noise that cost people their score only adds false detections.
     pub thresholds: bool,
+    /// Threshold offset per condition, in [`LightingCondition::ALL`] order (each in −5..=5).
     pub hit_offset: [f64; 4],
     /// Frames the analysis is less sure of ([`LightingSpec::confidence`]) go to the plain detector unchanged.
     pub min_confidence: f64,
@@ -97,8 +101,11 @@ impl AdaptiveOptions {
 /// What the adaptive detector found in a frame and why.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdaptiveResult {
+    /// The people found, in the input image's pixels.
     pub detections: Vec<Detection>,
+    /// The frame's lighting analysis.
     pub stats: LightingStats,
+    /// The condition the analysis chose.
     pub condition: LightingCondition,
     /// [`LightingSpec::confidence`] of the condition; below `min_confidence` nothing was changed.
     pub confidence: f64,
@@ -188,6 +195,8 @@ impl ClipMap {
 const CLIP: u8 = 250;
 
 impl AdaptiveDetector {
+    /// One detector per condition (the threshold moved by its `hit_offset`) plus the plain one; fails with
+    /// [`LightError::InvalidSpec`] for an option out of range, or the detector's error.
     pub fn new(
         model: Model,
         spec: DetectorSpec,
@@ -226,9 +235,11 @@ impl AdaptiveDetector {
         })
     }
 
+    /// The adaptive measures and their settings.
     pub fn options(&self) -> &AdaptiveOptions {
         &self.o
     }
+    /// The lighting analysis's thresholds.
     pub fn lighting(&self) -> &LightingSpec {
         &self.lighting
     }

@@ -5,13 +5,28 @@ use thiserror::Error;
 pub enum LightError {
     /// An option outside its allowed range.
     #[error("invalid {field}: {reason}")]
-    InvalidSpec { field: &'static str, reason: String },
+    InvalidSpec {
+        /// The option's name.
+        field: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// An image that cannot be used (no pixels, sizes that disagree).
     #[error("{what}: {reason}")]
-    InvalidImage { what: &'static str, reason: String },
+    InvalidImage {
+        /// Which image.
+        what: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// An unknown condition name.
     #[error("unknown lighting condition `{name}` (known: {known})")]
-    UnknownCondition { name: String, known: String },
+    UnknownCondition {
+        /// The name given.
+        name: String,
+        /// The names known, comma-separated.
+        known: String,
+    },
     /// The detector refused the image or its options.
     #[cfg(feature = "detector")]
     #[error(transparent)]

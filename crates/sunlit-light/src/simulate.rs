@@ -39,6 +39,7 @@ pub enum SimCondition {
 }
 
 impl SimCondition {
+    /// Every condition, `Clean` first.
     pub const ALL: [SimCondition; 7] = [
         SimCondition::Clean,
         SimCondition::Dark,
@@ -49,6 +50,7 @@ impl SimCondition {
         SimCondition::Backlit,
     ];
 
+    /// The snake_case name serde writes and [`SimCondition::parse`] reads.
     pub fn name(self) -> &'static str {
         match self {
             SimCondition::Clean => "clean",
@@ -88,25 +90,30 @@ impl SimCondition {
 /// A light source in or near the view (pixel coordinates; may lie outside the image).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sun {
+    /// Centre x, pixels.
     pub x: f64,
+    /// Centre y, pixels.
     pub y: f64,
     /// Peak of the bloom core in units of full scale (> 1 clips).
     pub strength: f64,
     /// Core radius (pixels) of the `r0² / (r0² + r²)` point-spread tail.
     pub core_px: f64,
-    /// Wide halo: amplitude (linear) and Gaussian σ (pixels).
+    /// Amplitude of the wide halo (linear).
     pub halo: f64,
+    /// Gaussian σ of the halo, pixels.
     pub halo_px: f64,
     /// Lens-flare ghosts: centre, radius (pixels), amplitude, RGB tint.
     pub ghosts: Vec<([f64; 2], f64, f64, [f64; 3])>,
-    /// Streak directions (radians) and amplitude.
+    /// Streak directions, radians.
     pub streaks: Vec<f64>,
+    /// Amplitude of the streaks (linear).
     pub streak_amp: f64,
 }
 
 /// Every parameter of one degradation; [`Degradation::sample`] draws them for a condition from a seed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Degradation {
+    /// The condition drawn for.
     pub condition: SimCondition,
     /// Exposure change in stops (negative: darker).
     pub exposure_stops: f64,
@@ -116,13 +123,17 @@ pub struct Degradation {
     pub contrast: f64,
     /// Uniform veiling glare (linear, added).
     pub veil: f64,
+    /// A light source in or near the view (direct light).
     pub sun: Option<Sun>,
     /// Backlight: linear brightness added at the top row, falling to 0 at `sky_extent · height`.
     pub sky: f64,
+    /// How far down the backlight reaches, as a share of the image height.
     pub sky_extent: f64,
-    /// Electrons at full scale and read noise (electrons, RMS); no noise when `full_well_e` is 0.
+    /// Electrons at full scale (sets the shot noise); no noise at all when 0.
     pub full_well_e: f64,
+    /// Read noise, electrons RMS.
     pub read_noise_e: f64,
+    /// Seed of the noise.
     pub seed: u64,
 }
 
