@@ -120,6 +120,7 @@ impl ColorHistogram {
         Self::from_iter(it)
     }
 
+    /// The normalised bin weights (they sum to 1).
     pub fn bins(&self) -> &[f64; HISTOGRAM_BINS] {
         &self.bins
     }

@@ -31,6 +31,7 @@ pub enum RejectReason {
 }
 
 impl RejectReason {
+    /// The snake_case name written in outputs (`"too_small"`, `"no_depth"`, ...).
     pub fn as_str(&self) -> &'static str {
         match self {
             RejectReason::TooSmall => "too_small",
@@ -47,15 +48,21 @@ impl RejectReason {
 pub enum DepthRule {
     /// The paper's rule: mean of the valid torso pixels, accept `|H − target| ≤ tolerance · target`.
     Paper {
+        /// The set height, metres.
         target_height_m: f64,
+        /// Accepted relative deviation from it.
         tolerance: f64,
     },
     /// Sunlit's rule: median of the valid torso pixels, accept `min ≤ H ≤ max`, require a share of valid pixels and
     /// a torso depth no further than `max_range_m`.
     Band {
+        /// Smallest accepted height, metres.
         min_height_m: f64,
+        /// Tallest accepted height, metres.
         max_height_m: f64,
+        /// Share of the torso patch's pixels that must carry depth.
         min_valid_share: f64,
+        /// Furthest accepted torso depth, metres.
         max_range_m: f64,
     },
     /// No size judgement: the torso depth and height are measured (median, as the band rule) and every detection
@@ -89,8 +96,10 @@ pub struct DepthFilterOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum RuleName {
+    /// [`DepthRule::Band`].
     #[default]
     Band,
+    /// [`DepthRule::Paper`].
     Paper,
 }
 
@@ -205,6 +214,7 @@ impl DepthFilterSpec {
 /// The verdict on one detection.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FilterOutcome {
+    /// True when the detection passes the rule.
     pub kept: bool,
     /// Set exactly when `kept` is false.
     pub reason: Option<RejectReason>,
@@ -245,10 +255,12 @@ pub struct DepthFilter {
 }
 
 impl DepthFilter {
+    /// A filter applying `spec`'s rule.
     pub fn new(spec: DepthFilterSpec) -> Self {
         Self { spec }
     }
 
+    /// The rule it applies.
     pub fn spec(&self) -> &DepthFilterSpec {
         &self.spec
     }

@@ -5,25 +5,48 @@ use thiserror::Error;
 pub enum PeopleError {
     /// An option outside its allowed range (field name and why), caught when a spec is built.
     #[error("invalid {field}: {reason}")]
-    InvalidSpec { field: &'static str, reason: String },
+    InvalidSpec {
+        /// The option's name.
+        field: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// An image disagrees with the camera it is used with.
     #[error("{what}: image is {actual_width}x{actual_height} but the camera is {expected_width}x{expected_height}")]
     ImageSize {
+        /// Which image.
         what: &'static str,
+        /// The camera's width, pixels.
         expected_width: usize,
+        /// The camera's height, pixels.
         expected_height: usize,
+        /// The image's width, pixels.
         actual_width: usize,
+        /// The image's height, pixels.
         actual_height: usize,
     },
     /// An input value that no caller should pass (NaN position, non-positive covariance, ...).
     #[error("invalid input {field}: {reason}")]
-    InvalidInput { field: &'static str, reason: String },
+    InvalidInput {
+        /// The offending input.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// Frames must arrive in time order.
     #[error("timestamp {timestamp_ns} ns is before the previous update at {previous_ns} ns")]
-    TimestampBackwards { previous_ns: u64, timestamp_ns: u64 },
+    TimestampBackwards {
+        /// Time of the previous update, nanoseconds.
+        previous_ns: u64,
+        /// Time of this one, nanoseconds (earlier).
+        timestamp_ns: u64,
+    },
     /// Not enough usable depth to estimate the ground plane.
     #[error("ground plane: {reason}")]
-    NoGroundPlane { reason: String },
+    NoGroundPlane {
+        /// Why no plane qualified (too few points, too few inliers, ...).
+        reason: String,
+    },
 }
 
 impl From<sunlit_core::CoreError> for PeopleError {

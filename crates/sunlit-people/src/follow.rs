@@ -37,6 +37,7 @@ pub enum FollowMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FollowOptions {
+    /// Whom to lock on.
     pub mode: FollowMode,
     /// Unseen for up to this long: `Occluded` (seconds).
     pub max_occluded_s: f64,
@@ -46,6 +47,7 @@ pub struct FollowOptions {
     pub gate_m: f64,
     /// ... growing by this much per second unseen (metres/second), capped at `max_gate_m`.
     pub gate_growth_mps: f64,
+    /// Largest re-acquisition gate radius, metres.
     pub max_gate_m: f64,
     /// Largest Bhattacharyya distance at which a track still looks like the target.
     pub appearance_threshold: f64,
@@ -82,6 +84,8 @@ pub struct FollowSpec {
 }
 
 impl FollowSpec {
+    /// Checks every option's range (`max_lost_s` at least `max_occluded_s`, shares and distances in 0..=1) or
+    /// fails with [`PeopleError::InvalidSpec`].
     pub fn new(o: FollowOptions) -> Result<Self, PeopleError> {
         check_range("max_occluded_s", o.max_occluded_s, 0.0, 3600.0)?;
         check_range("max_lost_s", o.max_lost_s, o.max_occluded_s, 36000.0)?;
@@ -94,6 +98,7 @@ impl FollowSpec {
         check_range("swap_radius_m", o.swap_radius_m, 0.0, 100.0)?;
         Ok(Self { o })
     }
+    /// The validated options.
     pub fn options(&self) -> &FollowOptions {
         &self.o
     }
@@ -103,13 +108,18 @@ impl FollowSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FollowStatus {
+    /// The target was seen this frame.
     Following,
+    /// Unseen for at most `max_occluded_s`; the position is predicted.
     Occluded,
+    /// Unseen for longer, at most `max_lost_s`; the last known position stands.
     Lost,
+    /// No target.
     Searching,
 }
 
 impl FollowStatus {
+    /// The snake_case name written in outputs (`"following"`, ...).
     pub fn as_str(&self) -> &'static str {
         match self {
             FollowStatus::Following => "following",
@@ -123,7 +133,9 @@ impl FollowStatus {
 /// What a controller gets every frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FollowState {
+    /// Time of the frame, nanoseconds.
     pub timestamp_ns: u64,
+    /// The state machine's state.
     pub status: FollowStatus,
     /// Track id of the target (the latest one it was seen under).
     pub track_id: Option<u64>,
@@ -179,6 +191,7 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 impl FollowTarget {
+    /// A follower with no target yet (`Searching`).
     pub fn new(spec: FollowSpec) -> Self {
         Self { spec, target: None }
     }

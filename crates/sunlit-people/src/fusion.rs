@@ -68,7 +68,9 @@ pub fn depth_box_from_color(
 /// A detection the depth filter kept, located in its own camera's frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Located {
+    /// The detection, on its camera's grid.
     pub detection: Detection,
+    /// Where it is, in that camera's frame.
     pub person: Person3d,
 }
 
@@ -92,6 +94,7 @@ impl FusionSpec {
         check_range("fusion max_distance_m", max_distance_m, 0.0, 10.0)?;
         Ok(Self { max_distance_m })
     }
+    /// Largest 3D distance, metres, at which a colour and an IR detection are one person.
     pub fn max_distance_m(&self) -> f64 {
         self.max_distance_m
     }

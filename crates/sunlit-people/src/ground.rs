@@ -50,6 +50,7 @@ impl DepthNoise {
     pub fn sigma_z(&self, z: f64) -> f64 {
         self.a_m + self.b_per_m * z * z
     }
+    /// σ of a torso point's image position, pixels.
     pub fn pixel_sigma(&self) -> f64 {
         self.pixel_sigma
     }
@@ -217,8 +218,11 @@ impl Default for GroundFitSpec {
 /// A fitted ground plane and how well the depth supports it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GroundFit {
+    /// The plane, in the ToF camera's frame.
     pub plane: GroundPlane,
+    /// Points within the inlier distance of it.
     pub inliers: usize,
+    /// Points used (sampled at `stride`, nearer than `max_range_m`).
     pub points: usize,
     /// RMS distance of the inliers to the plane (metres).
     pub rms_m: f64,

@@ -21,7 +21,9 @@ pub enum GroundSource {
     /// Fitted to the depth on the first frame and again every `every_frames` frames (the last good fit is kept
     /// when a fit fails).
     Estimate {
+        /// How the plane is fitted.
         spec: GroundFitSpec,
+        /// Frames between fits (≥ 1).
         every_frames: usize,
     },
 }
@@ -29,12 +31,19 @@ pub enum GroundSource {
 /// Everything the people stage needs, each part already validated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeopleSpec {
+    /// The depth filter's rule, applied to IR and colour detections alike.
     pub filter: DepthFilterSpec,
+    /// ToF noise model (sets the measurement covariances).
     pub noise: DepthNoise,
+    /// Where the ground plane comes from.
     pub ground: GroundSource,
+    /// Lighting thresholds and colour weights.
     pub lighting: LightingSpec,
+    /// Colour + IR fusion distance.
     pub fusion: FusionSpec,
+    /// The tracker's filter and gates.
     pub tracker: TrackerSpec,
+    /// The follow target's rules.
     pub follow: FollowSpec,
     /// The grid of the boxes tracks carry (MOT output): the IR/depth grid or the colour detection grid.
     pub box_grid: Modality,
@@ -76,17 +85,20 @@ pub struct ColorInput<'a> {
 /// One frame for [`People::process`].
 #[derive(Debug, Clone, Copy)]
 pub struct PeopleFrame<'a> {
+    /// Capture time, nanoseconds; must not go backwards from frame to frame.
     pub timestamp_ns: u64,
     /// ToF depth (millimetres, depth shift applied) on the calibration's depth grid.
     pub depth: &'a Image<DepthMm>,
     /// IR detections (on the depth grid); empty when IR detection did not run.
     pub ir_detections: &'a [Detection],
+    /// The colour side of the frame; `None` without a colour image.
     pub color: Option<ColorInput<'a>>,
 }
 
 /// A fused person with everything the outputs need.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PersonOut {
+    /// The fused person (sources, torso point, confidence).
     pub fused: FusedPerson,
     /// Box on the IR/depth grid (detected, or mapped from colour through depth).
     pub ir_box: Option<BBox>,
@@ -99,19 +111,25 @@ pub struct PersonOut {
 /// What one frame produced.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PeopleResult {
+    /// The frame's capture time, nanoseconds.
     pub timestamp_ns: u64,
     /// Per IR detection, in input order.
     pub ir_outcomes: Vec<FilterOutcome>,
     /// Per colour detection, in input order.
     pub color_outcomes: Vec<FilterOutcome>,
+    /// The colour image's lighting; `None` without a colour image (or one that cannot be measured).
     pub lighting: Option<LightingStats>,
+    /// The lighting condition it was classified as.
     pub condition: Option<LightingCondition>,
+    /// The weights fusion gave colour and IR (colour 0 without a measured colour image).
     pub weights: ModalityWeights,
+    /// The fused people of this frame.
     pub people: Vec<PersonOut>,
     /// The ground plane used this frame.
     pub ground: Option<GroundPlane>,
     /// Confirmed tracks (coasting ones have `updated == false`).
     pub tracks: Vec<Track>,
+    /// The follow target after this frame.
     pub follow: FollowState,
 }
 
@@ -130,6 +148,8 @@ pub struct People {
 }
 
 impl People {
+    /// A people stage for the rig `calib`; fails with [`PeopleError::InvalidSpec`] when the ground is estimated
+    /// every 0 frames.
     pub fn new(spec: PeopleSpec, calib: RgbdCalibration) -> Result<Self, PeopleError> {
         if let GroundSource::Estimate {
             every_frames: 0, ..

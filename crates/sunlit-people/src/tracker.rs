@@ -18,6 +18,7 @@ pub struct Observation {
     pub ground_cov: Option<[[f64; 2]; 2]>,
     /// Image box, carried to the track for MOT output and drawing.
     pub bbox: BBox,
+    /// Detector score (the IR detection's when IR saw the person), carried to the track.
     pub score: f64,
     /// Torso point in the camera frame, if known (carried to the track for MOT's X, Y, Z).
     pub camera_m: Option<Vec3>,
@@ -106,6 +107,7 @@ pub struct TrackerSpec {
 }
 
 impl TrackerSpec {
+    /// Checks every option's range (`min_hits` ≥ 1) or fails with [`PeopleError::InvalidSpec`].
     pub fn new(o: TrackerOptions) -> Result<Self, PeopleError> {
         check_range("accel_sigma", o.accel_sigma, 1e-6, 100.0)?;
         check_range("measurement_sigma_m", o.measurement_sigma_m, 1e-6, 100.0)?;
@@ -120,6 +122,7 @@ impl TrackerSpec {
         }
         Ok(Self { o })
     }
+    /// The validated options.
     pub fn options(&self) -> &TrackerOptions {
         &self.o
     }
@@ -129,7 +132,9 @@ impl TrackerSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TrackStatus {
+    /// Fewer than `min_hits` hits so far; id 0, not reported.
     Tentative,
+    /// Has an id and is reported.
     Confirmed,
 }
 
@@ -138,6 +143,7 @@ pub enum TrackStatus {
 pub struct Track {
     /// Unique, increasing from 1, given at confirmation (0 while tentative).
     pub id: u64,
+    /// Tentative or confirmed.
     pub status: TrackStatus,
     /// Ground position `[x, z]` (metres), filtered (predicted when not updated this frame).
     pub position_m: [f64; 2],
@@ -157,10 +163,13 @@ pub struct Track {
     pub updated: bool,
     /// Index of that observation in the latest update's slice.
     pub observation: Option<usize>,
+    /// Updates with an assigned observation, since birth.
     pub hits: u32,
     /// Consecutive updates without a hit.
     pub misses: u32,
+    /// Time of the first observation, nanoseconds.
     pub first_seen_ns: u64,
+    /// Time of the latest observation, nanoseconds.
     pub last_seen_ns: u64,
 }
 
@@ -191,6 +200,7 @@ pub struct Tracker {
 type M4 = [[f64; 4]; 4];
 
 impl Tracker {
+    /// A tracker with no tracks.
     pub fn new(spec: TrackerSpec) -> Self {
         Self {
             spec,
