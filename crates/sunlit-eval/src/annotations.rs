@@ -22,7 +22,9 @@ use sunlit_core::{BBox, Limit, Limits};
 /// A doubtful line that was skipped (reported with its line so users can fix their files).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Warning {
+    /// 1-based line of the skipped input.
     pub line: usize,
+    /// Why it was skipped.
     pub message: String,
 }
 
@@ -30,21 +32,30 @@ pub struct Warning {
 /// are neither true nor false positives.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GtBox {
+    /// The person's box, image pixels.
     pub bbox: BBox,
+    /// Identity across frames (MOT / CVML object id), when the format gives one.
     pub id: Option<u64>,
+    /// True when the box need not be found.
     pub ignore: bool,
 }
 
 /// One labelled frame. It is identified by `frame` (number) and/or `image` (file name, matched by file stem).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GtFrame {
+    /// Frame number, as the file gives it.
     pub frame: Option<u64>,
+    /// Image file name.
     pub image: Option<String>,
+    /// The labelled people.
     pub boxes: Vec<GtBox>,
+    /// Areas where detections count neither way (those whose area lies inside by at least the IoU threshold).
     pub ignore_regions: Vec<BBox>,
     /// Lighting (or other) condition label, e.g. `dark`, `diffuse`, `direct`.
     pub condition: Option<String>,
+    /// Measured illuminance, lux.
     pub illuminance_lux: Option<f64>,
+    /// Which camera the frame is from (`color`, `ir`), when the file says.
     pub modality: Option<String>,
     /// First line of the frame in its file (0 for frames implied by a gap in frame numbers).
     pub line: usize,
@@ -69,35 +80,50 @@ impl GtFrame {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GtFormat {
+    /// MOTChallenge `gt.txt`.
     Mot,
+    /// CVML XML (PETS).
     Cvml,
+    /// Sunlit GT JSON lines.
     Sunlit,
 }
 
 /// Parsed ground truth: frames in file order (numbered formats: sorted by frame, gaps filled with empty frames).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GroundTruth {
+    /// The format the text was read as.
     pub format: GtFormat,
+    /// The frames.
     pub frames: Vec<GtFrame>,
+    /// Doubtful lines that were skipped.
     pub warnings: Vec<Warning>,
 }
 
 /// One predicted box: the detector `window`, the person `bbox` inside it, a score, and a track id for trackers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PredBox {
+    /// The detector window, image pixels (equal to `bbox` for formats that give one box).
     pub window: BBox,
+    /// The person's box, image pixels.
     pub bbox: BBox,
+    /// Detector score or track confidence; higher is surer.
     pub score: f64,
+    /// Track id, for tracker output.
     pub track_id: Option<u64>,
 }
 
 /// Predictions of one frame, identified like [`GtFrame`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PredFrame {
+    /// Frame number.
     pub frame: Option<u64>,
+    /// Image file name.
     pub image: Option<String>,
+    /// Which camera's detections (`color`, `ir`), when the file says.
     pub modality: Option<String>,
+    /// The predicted people.
     pub boxes: Vec<PredBox>,
+    /// First line of the frame in its file.
     pub line: usize,
 }
 
@@ -116,8 +142,11 @@ pub enum PredFormat {
 /// Parsed predictions.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Predictions {
+    /// The format the text was read as.
     pub format: PredFormat,
+    /// The frames, in file order.
     pub frames: Vec<PredFrame>,
+    /// Doubtful lines that were skipped.
     pub warnings: Vec<Warning>,
 }
 
@@ -840,10 +869,15 @@ pub fn parse_predictions_with(text: &str, limits: &Limits) -> Result<Predictions
 /// lines `first[-last] condition [illuminance_lux]`, commas or whitespace, `#` comments. Later lines win.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConditionRange {
+    /// First frame of the range.
     pub first: u64,
+    /// Last frame of the range (inclusive; `first` for a single frame).
     pub last: u64,
+    /// The condition label.
     pub condition: String,
+    /// Illuminance of the range, lux.
     pub illuminance_lux: Option<f64>,
+    /// 1-based line in the conditions file.
     pub line: usize,
 }
 

@@ -38,12 +38,14 @@ pub fn replicate(gt: &GroundTruth, conditions: &[&str]) -> GroundTruth {
 /// Counts of (expected, predicted) labels.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Confusion {
+    /// The labels, in row and column order.
     pub labels: Vec<String>,
     /// `counts[expected][predicted]`.
     pub counts: Vec<Vec<usize>>,
 }
 
 impl Confusion {
+    /// An all-zero matrix over `labels`.
     pub fn new(labels: &[&str]) -> Self {
         Self {
             labels: labels.iter().map(|s| s.to_string()).collect(),
@@ -64,6 +66,7 @@ impl Confusion {
         }
     }
 
+    /// Pairs counted.
     pub fn total(&self) -> usize {
         self.counts.iter().flatten().sum()
     }

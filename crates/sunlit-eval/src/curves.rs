@@ -26,12 +26,19 @@ use serde::Serialize;
 /// One point of a curve, at detections with score ≥ `score`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CurvePoint {
+    /// The score threshold.
     pub score: f64,
+    /// True positives at it.
     pub tp: usize,
+    /// False positives at it.
     pub fp: usize,
+    /// TP / (TP + FP) (1 when nothing is accepted).
     pub precision: f64,
+    /// TP / ground-truth boxes.
     pub recall: f64,
+    /// 1 − recall.
     pub miss_rate: f64,
+    /// False positives per image.
     pub fppi: f64,
 }
 
@@ -44,7 +51,9 @@ pub struct Curves {
     pub ap: Option<f64>,
     /// Log-average miss rate over FPPI 1e-2..1e0; `None` without ground truth or images.
     pub lamr: Option<f64>,
+    /// Non-ignored ground-truth boxes.
     pub num_gt: usize,
+    /// Images evaluated.
     pub num_images: usize,
 }
 

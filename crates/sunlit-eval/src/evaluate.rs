@@ -28,6 +28,7 @@ use sunlit_core::Limits;
 /// Validated evaluation options.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct EvalSpec {
+    /// How predictions are matched to ground truth.
     pub matching: MatchSpec,
     /// Frame metrics count predictions with score ≥ this (curves use every prediction).
     min_score: Option<f64>,
@@ -44,6 +45,8 @@ fn is_zero(n: &i64) -> bool {
 }
 
 impl EvalSpec {
+    /// Options matching as `matching` says and counting frame metrics over predictions scoring at least
+    /// `min_score` (all when `None`); a non-finite `min_score` is [`EvalError::Spec`].
     pub fn new(matching: MatchSpec, min_score: Option<f64>) -> Result<Self, EvalError> {
         if min_score.is_some_and(|s| !s.is_finite()) {
             return Err(EvalError::Spec {
@@ -63,9 +66,11 @@ impl EvalSpec {
         self.limits = limits;
         self
     }
+    /// The resource limits checked while evaluating.
     pub fn limits(&self) -> &Limits {
         &self.limits
     }
+    /// The score threshold of the frame metrics.
     pub fn min_score(&self) -> Option<f64> {
         self.min_score
     }
@@ -86,11 +91,14 @@ impl EvalSpec {
 /// One labelled prediction file (e.g. `color` and `ir`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictionSet {
+    /// Name of the set in the report.
     pub label: String,
+    /// Its predictions.
     pub predictions: Predictions,
 }
 
 impl PredictionSet {
+    /// A set named `label`.
     pub fn new(label: impl Into<String>, predictions: Predictions) -> Self {
         PredictionSet {
             label: label.into(),
@@ -102,48 +110,68 @@ impl PredictionSet {
 /// One frame's result for one prediction set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrameResult {
+    /// The frame: its number and/or image name.
     pub frame: String,
+    /// Its condition row (`all` or `unlabelled` without a label).
     pub condition: String,
+    /// True positives.
     pub tp: usize,
+    /// False positives.
     pub fp: usize,
+    /// Missed ground-truth boxes (`fn` in JSON).
     #[serde(rename = "fn")]
     pub fn_: usize,
+    /// Predictions on ignored boxes or regions.
     pub ignored: usize,
 }
 
 /// Everything measured for one prediction set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SetReport {
+    /// The set's name.
     pub label: String,
+    /// The format its file was read as.
     pub format: PredFormat,
+    /// Totals over every frame.
     pub overall: Counts,
+    /// PR and MR–FPPI curves.
     pub curves: Curves,
     /// CLEAR-MOT / IDF1 when the ground truth has ids and the predictions track ids.
     pub tracking: Option<MotMetrics>,
+    /// Per ground-truth frame, in order.
     pub frames: Vec<FrameResult>,
+    /// Lines of the prediction file that were skipped.
     pub warnings: Vec<Warning>,
 }
 
 /// One row of the paper's table: a condition, its illuminance, and counts per prediction set (in set order).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConditionRow {
+    /// The condition label.
     pub condition: String,
     /// Mean illuminance of the condition's frames that give one.
     pub illuminance_lux: Option<f64>,
+    /// Totals over the condition's frames, one per prediction set.
     pub counts: Vec<Counts>,
 }
 
 /// The whole evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EvalReport {
+    /// The options evaluated with.
     pub spec: EvalSpec,
+    /// The ground truth's format.
     pub gt_format: GtFormat,
+    /// Ground-truth frames.
     pub num_frames: usize,
+    /// The prediction sets' labels, in order.
     pub labels: Vec<String>,
     /// Rows in order of first appearance; conditionless frames form the row `all` when no frame has a condition,
     /// else `unlabelled`.
     pub conditions: Vec<ConditionRow>,
+    /// One report per prediction set, in order.
     pub sets: Vec<SetReport>,
+    /// Lines of the ground truth that were skipped.
     pub gt_warnings: Vec<Warning>,
 }
 

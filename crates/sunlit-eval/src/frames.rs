@@ -19,10 +19,15 @@ use serde::{Serialize, Serializer};
 /// Totals over a set of frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Counts {
+    /// Frames counted.
     pub frames: usize,
+    /// Frames with no false positive and no miss (the paper's "properly labelled").
     pub properly_labelled: usize,
+    /// True positives.
     pub tp: usize,
+    /// False positives.
     pub fp: usize,
+    /// Misses (false negatives; `fn` in JSON).
     pub fn_: usize,
 }
 

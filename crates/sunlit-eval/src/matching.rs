@@ -65,9 +65,11 @@ impl MatchSpec {
         }
         Ok(MatchSpec { iou, on })
     }
+    /// The IoU a match needs.
     pub fn iou(&self) -> f64 {
         self.iou
     }
+    /// Which predicted box is compared.
     pub fn on(&self) -> MatchOn {
         self.on
     }
@@ -93,18 +95,24 @@ impl Default for MatchSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
+    /// Matched a ground-truth box.
     TruePositive,
+    /// Matched nothing.
     FalsePositive,
+    /// Matched an ignored box or lies in an ignore region: counts neither way.
     Ignored,
 }
 
 /// The matching of one frame.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FrameMatch {
+    /// True positives.
     pub tp: usize,
+    /// False positives.
     pub fp: usize,
     /// Non-ignored ground-truth boxes nobody found.
     pub fn_: usize,
+    /// Predictions that counted neither way.
     pub ignored: usize,
     /// Non-ignored ground-truth boxes.
     pub num_gt: usize,

@@ -35,40 +35,62 @@ use sunlit_core::{BBox, Limit, Limits};
 /// One box of a track (ground truth or hypothesis) in one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackBox {
+    /// Frame number.
     pub frame: u64,
+    /// Object or hypothesis id.
     pub id: u64,
+    /// The box, image pixels.
     pub bbox: BBox,
 }
 
 /// CLEAR-MOT and identity metrics (motmetrics names and definitions).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MotMetrics {
+    /// Multiple-object tracking accuracy (1 is perfect; may be negative).
     pub mota: f64,
     /// Mean `1 − IoU` over matched pairs (0 is perfect).
     pub motp: f64,
+    /// Identity F1: 2 IDTP / (2 IDTP + IDFP + IDFN).
     pub idf1: f64,
+    /// Identity precision: IDTP / (IDTP + IDFP).
     pub idp: f64,
+    /// Identity recall: IDTP / (IDTP + IDFN).
     pub idr: f64,
+    /// `SWITCH` events.
     pub id_switches: usize,
+    /// Tracked → missed transitions inside objects' tracked spans.
     pub fragmentations: usize,
+    /// Objects tracked in at least 80 % of their frames.
     pub mostly_tracked: usize,
+    /// Objects neither mostly tracked nor mostly lost.
     pub partially_tracked: usize,
+    /// Objects tracked in under 20 % of their frames.
     pub mostly_lost: usize,
     /// Ground-truth boxes.
     pub num_objects: usize,
     /// `MATCH` events only; `num_detections` = matches + switches.
     pub num_matches: usize,
+    /// Hypothesis boxes matched to no object.
     pub num_false_positives: usize,
+    /// Object boxes matched to no hypothesis.
     pub num_misses: usize,
+    /// Distinct ground-truth ids.
     pub num_unique_objects: usize,
+    /// Detections / (detections + false positives).
     pub precision: f64,
+    /// Detections / object boxes.
     pub recall: f64,
+    /// Matched pairs (`MATCH` + `SWITCH`).
     pub num_detections: usize,
     /// Hypothesis boxes.
     pub num_predictions: usize,
+    /// Frames with a ground-truth or hypothesis box.
     pub num_frames: usize,
+    /// Identity true positives (box pairs of the global identity assignment that overlap at the threshold).
     pub idtp: usize,
+    /// Identity false positives (hypothesis boxes not in an IDTP).
     pub idfp: usize,
+    /// Identity false negatives (object boxes not in an IDTP).
     pub idfn: usize,
 }
 

@@ -34,12 +34,16 @@ fn ensure_font() -> Result<(), EvalError> {
 /// Which plot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlotKind {
+    /// Bar chart of the frame metrics per condition and prediction set.
     Conditions,
+    /// Precision–recall curves.
     Pr,
+    /// Miss rate against false positives per image (log–log, Caltech style).
     MrFppi,
 }
 
 impl PlotKind {
+    /// Every plot, in the order the CLI writes them.
     pub const ALL: [PlotKind; 3] = [PlotKind::Conditions, PlotKind::Pr, PlotKind::MrFppi];
     /// File stem for the plot (`conditions`, `pr`, `mr_fppi`).
     pub fn name(&self) -> &'static str {
