@@ -46,6 +46,7 @@ impl<'a> Augmented<'a> {
         }
     }
 
+    /// Every name, originals first, then `name#tag` per tag.
     pub fn names(&self) -> Vec<String> {
         self.names.clone()
     }

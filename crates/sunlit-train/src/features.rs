@@ -10,6 +10,7 @@ use sunlit_core::{BBox, Image, Rgb8};
 pub struct Hit {
     /// The window in input-image pixels.
     pub window: BBox,
+    /// Its score (`w·x + bias`).
     pub score: f64,
     /// Its descriptor, when the scan was asked to keep it.
     pub descriptor: Option<Vec<f32>>,

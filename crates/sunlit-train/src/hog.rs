@@ -49,6 +49,7 @@ impl HogFeatures {
         })
     }
 
+    /// The descriptor geometry.
     pub fn spec(&self) -> &HogSpec {
         &self.spec
     }

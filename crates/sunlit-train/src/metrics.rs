@@ -26,7 +26,9 @@ pub struct DetPoint {
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DetCurve {
+    /// Positive windows scored.
     pub positives: usize,
+    /// Negative windows scanned (including those below the floor that were not kept).
     pub negative_windows: usize,
     /// Points from the strictest threshold to the loosest.
     pub points: Vec<DetPoint>,
@@ -124,11 +126,17 @@ impl DetCurve {
 /// Precision, recall and F1 of detections on whole images.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ImageScore {
+    /// Detections matched to a truth box.
     pub true_positives: usize,
+    /// Detections matched to none.
     pub false_positives: usize,
+    /// Truth boxes nobody found.
     pub false_negatives: usize,
+    /// TP / (TP + FP); 0 without detections.
     pub precision: f64,
+    /// TP / (TP + FN); 0 without truth.
     pub recall: f64,
+    /// 2 TP / (2 TP + FP + FN); 0 without a true positive.
     pub f1: f64,
 }
 

@@ -12,12 +12,17 @@ pub use sunlit_hog::model_file::{FORMAT, VERSION};
 /// Counts of the data a model was trained on.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct DataCounts {
+    /// Positive crops used.
     pub positive_crops: usize,
+    /// Distinct source images of those crops ([`crate::split::source_key`]).
     pub positive_sources: usize,
+    /// Positive windows trained on (crops and their mirrors).
     pub positive_windows: usize,
     /// Crops whose mirror was already in the set (not mirrored again).
     pub positive_mirrors_present: usize,
+    /// Negative images used.
     pub negative_images: usize,
+    /// Random negative windows drawn from them.
     pub random_negatives: usize,
     /// Hard negatives added by each mining round.
     pub hard_negatives: Vec<usize>,
@@ -28,10 +33,13 @@ pub struct DataCounts {
 /// Window-level validation figures.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ValidationFigures {
+    /// Held-out positive windows.
     pub positive_windows: usize,
+    /// Held-out negative windows scanned.
     pub negative_windows: usize,
     /// Miss rate at 1e-4 false positives per window (Dalal & Triggs' reference point).
     pub miss_rate_at_1e_4_fppw: Option<f64>,
+    /// Miss rate at 1e-3 false positives per window.
     pub miss_rate_at_1e_3_fppw: Option<f64>,
     /// Miss rate of `opencv-default` on the same windows, when computed.
     pub opencv_default_miss_rate_at_1e_4_fppw: Option<f64>,
@@ -42,14 +50,21 @@ pub struct ValidationFigures {
 pub struct TrainingMetadata {
     /// Free text naming the data (e.g. the folders).
     pub data: String,
+    /// Seed of the split, the sampling and the solver.
     pub seed: u64,
+    /// Hard-negative mining rounds.
     pub rounds: usize,
+    /// The solver's options.
     pub svm: SvmOptions,
+    /// Share of source images held out.
     pub validation_fraction: f64,
+    /// What was trained on.
     pub train: DataCounts,
+    /// What was held out.
     pub validation_data: DataCounts,
     /// Solver report of the initial training and of each mining round.
     pub solver: Vec<SvmReport>,
+    /// Window-level figures on the held-out data.
     pub validation: ValidationFigures,
     /// Added to the SVM's bias by calibration on training scenes (already included in `bias`).
     #[serde(default)]
@@ -57,6 +72,7 @@ pub struct TrainingMetadata {
     /// Source keys of the validation positives and names of the validation negative images, so evaluation can
     /// use exactly the held-out data.
     pub validation_positive_sources: Vec<String>,
+    /// See `validation_positive_sources`.
     pub validation_negative_images: Vec<String>,
 }
 

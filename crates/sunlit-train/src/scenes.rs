@@ -16,7 +16,9 @@ use sunlit_core::{BBox, Image, Rgb8};
 /// An image and the detector windows of the people in it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
+    /// The composed image.
     pub image: Image<Rgb8>,
+    /// Detector windows of the pasted people, image pixels.
     pub truth: Vec<BBox>,
     /// The pasted crops (each holds one labelled window and unlabelled context): ignore regions for scoring.
     pub context: Vec<BBox>,
@@ -27,10 +29,13 @@ pub struct Scene {
 pub struct SceneOptions {
     /// Backgrounds are shrunk so their longer side is at most this.
     pub max_side: usize,
+    /// Crops pasted into each background (fewer where they do not fit without overlap).
     pub people_per_image: usize,
     /// Paste scale range (1 = the crop's own size, window 64x128).
     pub min_scale: f64,
+    /// Largest paste scale.
     pub max_scale: f64,
+    /// Seed of the crop order, scales and positions.
     pub seed: u64,
     /// Share of the crop's margin (outside the labelled window) over which the paste fades into the background:
     /// a hard-edged rectangle is a pair of strong vertical edges that no real photo has, and HOG fires on them.

@@ -81,12 +81,15 @@ impl Samples {
         self.positive.extend_from_slice(&other.positive);
         Ok(())
     }
+    /// Length of every feature vector.
     pub fn dim(&self) -> usize {
         self.dim
     }
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.positive.len()
     }
+    /// True when there are no samples.
     pub fn is_empty(&self) -> bool {
         self.positive.is_empty()
     }
@@ -110,6 +113,7 @@ impl Samples {
 /// SVM options as given by a user; [`SvmOptions::validate`] turns them into an [`SvmSpec`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SvmOptions {
+    /// Hinge or squared hinge.
     pub loss: Loss,
     /// Cost of a margin violation (liblinear `-c`).
     pub c: f64,
@@ -147,6 +151,7 @@ impl Default for SvmOptions {
 pub struct SvmSpec(SvmOptions);
 
 impl SvmSpec {
+    /// The validated options.
     pub fn options(&self) -> &SvmOptions {
         &self.0
     }
@@ -187,7 +192,9 @@ impl SvmOptions {
 /// A trained linear classifier: `score(x) = w·x + bias`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LinearSvm {
+    /// `w`, one per feature.
     pub weights: Vec<f32>,
+    /// The bias.
     pub bias: f32,
 }
 
@@ -201,6 +208,7 @@ impl LinearSvm {
 /// What the solver did.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SvmReport {
+    /// Passes over the data made.
     pub epochs: usize,
     /// True when the tolerance was met before `max_epochs`.
     pub converged: bool,

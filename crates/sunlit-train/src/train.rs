@@ -20,7 +20,9 @@ pub type LoadFn<'a> = dyn Fn(usize) -> std::result::Result<Image<Rgb8>, String> 
 
 /// A list of named images loaded on demand (the caller does the IO; a load error becomes a counted skip).
 pub struct ImageSet<'a> {
+    /// Image names (file names; [`crate::split::source_key`] groups them by source).
     pub names: Vec<String>,
+    /// Loads image `i` of `names`.
     pub load: &'a LoadFn<'a>,
 }
 
@@ -28,7 +30,12 @@ pub struct ImageSet<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
     /// A stage begins with `total` steps.
-    Stage { name: String, total: usize },
+    Stage {
+        /// What the stage does.
+        name: String,
+        /// Steps it will take.
+        total: usize,
+    },
     /// One step of the current stage is done.
     Step,
     /// A stage's result in words.
@@ -38,6 +45,7 @@ pub enum Progress {
 /// Options of a training run; [`TrainOptions::validate`] checks them once.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrainOptions {
+    /// The solver's options (its seed is replaced by `seed`).
     pub svm: SvmOptions,
     /// Hard-negative mining rounds after the first training.
     pub rounds: usize,
@@ -45,6 +53,7 @@ pub struct TrainOptions {
     pub negatives_per_image: usize,
     /// Fraction of source images held out (positives and negatives alike).
     pub validation_fraction: f64,
+    /// Seed of the split, the random negatives and the solver.
     pub seed: u64,
     /// Negative windows scoring at least this are hard negatives (the hinge's margin starts at −1).
     pub mining_threshold: f64,
@@ -87,6 +96,8 @@ pub struct TrainSpec {
 }
 
 impl TrainOptions {
+    /// Checks the options (the SVM's, `validation_fraction` in [0, 1), finite thresholds, at least one negative
+    /// per image) or fails with [`TrainError::Invalid`].
     pub fn validate(self) -> Result<TrainSpec> {
         let svm = SvmOptions {
             seed: self.seed,
@@ -121,6 +132,7 @@ impl TrainOptions {
 }
 
 impl TrainSpec {
+    /// The validated options.
     pub fn options(&self) -> &TrainOptions {
         &self.options
     }
@@ -129,7 +141,9 @@ impl TrainSpec {
 /// What a training run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOutcome {
+    /// The trained classifier.
     pub svm: LinearSvm,
+    /// How it was trained, for the model file.
     pub metadata: TrainingMetadata,
 }
 
@@ -470,16 +484,20 @@ pub fn train(
 /// Window scores of a model on held-out data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindowScores {
+    /// Scores of the held-out positive windows.
     pub positive: Vec<f64>,
     /// Negative windows scoring at least the floor.
     pub negative: Vec<f64>,
+    /// Negative windows scanned, kept or not.
     pub negative_windows: usize,
 }
 
 impl WindowScores {
+    /// The DET curve of these scores.
     pub fn det(&self) -> DetCurve {
         DetCurve::from_scores(&self.positive, &self.negative, self.negative_windows)
     }
+    /// The validation figures recorded in the model file (no OpenCV comparison).
     pub fn figures(&self) -> ValidationFigures {
         let det = self.det();
         ValidationFigures {
