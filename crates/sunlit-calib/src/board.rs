@@ -5,18 +5,22 @@ use crate::Result;
 /// or the circle spacing, metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BoardSpec {
+    /// The printed pattern.
     pub kind: BoardKind,
     /// Points per row (OpenCV's `patternSize.width`).
     pub cols: usize,
     /// Rows of points (OpenCV's `patternSize.height`).
     pub rows: usize,
+    /// Square size (chessboard) or circle spacing (grids), metres.
     pub spacing_m: f64,
 }
 
 /// Which pattern is printed on the board.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum BoardKind {
+    /// A chessboard; its inner corners are the points.
     Chessboard,
+    /// Dark circles on a regular grid.
     SymmetricCircles,
     /// OpenCV's asymmetric grid: row `i` is shifted by half a period when `i` is odd.
     AsymmetricCircles,
@@ -63,9 +67,11 @@ impl BoardSpec {
         Self::new(BoardKind::Chessboard, cols, rows, square_m)
     }
 
+    /// Points on the board (`cols * rows`).
     pub fn len(&self) -> usize {
         self.cols * self.rows
     }
+    /// True when the board has no points (never, for a validated spec).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -38,6 +38,7 @@ impl ChessSpec {
             subpix_half_window,
         })
     }
+    /// The board looked for.
     pub fn board(&self) -> &BoardSpec {
         &self.board
     }

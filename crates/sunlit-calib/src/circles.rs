@@ -16,6 +16,7 @@ pub struct CircleSpec {
 }
 
 impl CircleSpec {
+    /// A detector for `board`; fails with [`crate::CalibError::Invalid`] for a chessboard spec.
     pub fn new(board: BoardSpec) -> Result<Self> {
         if board.kind == BoardKind::Chessboard {
             return Err(invalid(
@@ -25,6 +26,7 @@ impl CircleSpec {
         }
         Ok(Self { board })
     }
+    /// The board looked for.
     pub fn board(&self) -> &BoardSpec {
         &self.board
     }

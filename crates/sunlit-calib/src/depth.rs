@@ -9,11 +9,15 @@ use crate::{CalibError, Result};
 /// Depth error (expected − measured) of the board pixels at one distance range.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct DepthErrorBin {
+    /// Start of the range (expected depth), metres.
     pub from_m: f64,
+    /// End of the range (exclusive), metres.
     pub to_m: f64,
+    /// Board pixels in the range.
     pub count: usize,
     /// Mean of expected − measured, mm (before applying the shift).
     pub mean_error_mm: f64,
+    /// Standard deviation of expected − measured, mm.
     pub std_mm: f64,
 }
 
@@ -22,9 +26,11 @@ pub struct DepthErrorBin {
 pub struct DepthOffsetReport {
     /// Add to raw depth (iai_kinect2's `depthShift`), mm: the median of expected − measured over all board pixels.
     pub depth_shift_mm: f64,
+    /// Board pixels with a measurement, over all views.
     pub samples: usize,
     /// RMS of expected − measured before and after adding the shift, mm.
     pub rms_before_mm: f64,
+    /// See `rms_before_mm`.
     pub rms_after_mm: f64,
     /// Error against distance, in bins of the requested width.
     pub bins: Vec<DepthErrorBin>,

@@ -25,6 +25,7 @@ pub struct IntrinsicsOptions {
     pub fix_k: [bool; 6],
     /// A view whose RMS exceeds this multiple of the median view RMS is flagged as an outlier.
     pub outlier_factor: f64,
+    /// Most Levenberg–Marquardt iterations (1..=10000).
     pub max_iterations: usize,
 }
 
@@ -46,7 +47,9 @@ impl Default for IntrinsicsOptions {
 /// parameters keep the guess's values and a fixed aspect ratio is the guess's `fx / fy`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraGuess {
+    /// Starting intrinsics (pixels).
     pub intrinsics: Intrinsics,
+    /// Starting distortion.
     pub distortion: LensDistortion,
 }
 
@@ -58,6 +61,8 @@ pub struct IntrinsicsSpec {
 }
 
 impl IntrinsicsSpec {
+    /// Checks the options (outlier factor finite and > 1, iterations 1..=10000, no k4..k6 flag without the
+    /// rational model) or fails with [`crate::CalibError::Invalid`]. No guess.
     pub fn new(o: IntrinsicsOptions) -> Result<Self> {
         if !o.outlier_factor.is_finite() || o.outlier_factor <= 1.0 {
             return Err(invalid(
@@ -105,9 +110,11 @@ impl IntrinsicsSpec {
         Ok(self)
     }
 
+    /// The validated options.
     pub fn options(&self) -> &IntrinsicsOptions {
         &self.o
     }
+    /// The starting camera, when one was given.
     pub fn guess(&self) -> Option<&CameraGuess> {
         self.guess.as_ref()
     }
@@ -116,26 +123,40 @@ impl IntrinsicsSpec {
 /// One standard deviation of each camera parameter (0 for fixed ones), from the Jacobian at the optimum.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct ParamStdDev {
+    /// Of `fx`, pixels.
     pub fx: f64,
+    /// Of `fy`, pixels.
     pub fy: f64,
+    /// Of `cx`, pixels.
     pub cx: f64,
+    /// Of `cy`, pixels.
     pub cy: f64,
+    /// Of `k1`.
     pub k1: f64,
+    /// Of `k2`.
     pub k2: f64,
+    /// Of `p1`.
     pub p1: f64,
+    /// Of `p2`.
     pub p2: f64,
+    /// Of `k3`.
     pub k3: f64,
+    /// Of `k4` (rational model).
     pub k4: f64,
+    /// Of `k5` (rational model).
     pub k5: f64,
+    /// Of `k6` (rational model).
     pub k6: f64,
 }
 
 /// How one view fits the calibrated camera.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewFit {
+    /// The board's pose in the camera (metres).
     pub camera_from_board: RigidTransform,
     /// RMS of the 2D reprojection error over the view's points, pixels.
     pub rms_px: f64,
+    /// Largest reprojection error of the view, pixels.
     pub max_px: f64,
     /// RMS above `outlier_factor` x the median view's.
     pub outlier: bool,
@@ -153,11 +174,13 @@ pub struct IntrinsicsCalibration {
     pub distortion: LensDistortion,
     /// Worst pixel distance over the image between `camera` and the fitted lens (0 when exact).
     pub polynomial_fit_px: f64,
+    /// One standard deviation of each parameter.
     pub std_dev: ParamStdDev,
     /// Per view, in input order.
     pub views: Vec<ViewFit>,
     /// RMS 2D reprojection error over all points (OpenCV's returned `rms`), pixels.
     pub rms_px: f64,
+    /// Levenberg–Marquardt iterations run.
     pub iterations: usize,
 }
 

@@ -29,8 +29,11 @@ pub enum DistortionModel {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct LensDistortion {
+    /// Radial k1..k6.
     pub k: [f64; 6],
+    /// First tangential coefficient.
     pub p1: f64,
+    /// Second tangential coefficient.
     pub p2: f64,
 }
 

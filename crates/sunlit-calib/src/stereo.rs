@@ -16,6 +16,7 @@ pub struct StereoOptions {
     /// Camera a's model and flags, with its intrinsic guess if any (`CALIB_USE_INTRINSIC_GUESS`: a camera with a
     /// guess starts from it, one without is first calibrated on its own views).
     pub a: IntrinsicsSpec,
+    /// Camera b's model and flags, as for `a`.
     pub b: IntrinsicsSpec,
     /// Keep each camera's intrinsics (its guess, else its own calibration) and refine only the poses
     /// (`CALIB_FIX_INTRINSIC`).
@@ -51,6 +52,8 @@ pub struct StereoSpec {
 }
 
 impl StereoSpec {
+    /// Checks the options that concern both cameras (a shared focal length needs free intrinsics and the same
+    /// aspect-ratio flag on both) or fails with [`crate::CalibError::Invalid`].
     pub fn new(o: StereoOptions) -> Result<Self> {
         if o.same_focal_length && o.fix_intrinsics {
             return Err(invalid(
@@ -66,6 +69,7 @@ impl StereoSpec {
         }
         Ok(Self { o })
     }
+    /// The validated options.
     pub fn options(&self) -> &StereoOptions {
         &self.o
     }
@@ -76,6 +80,7 @@ impl StereoSpec {
 pub struct StereoCalibration {
     /// Camera a after the joint refinement (its `views` give the per-pair fit in a).
     pub a: IntrinsicsCalibration,
+    /// Camera b after the joint refinement.
     pub b: IntrinsicsCalibration,
     /// Maps points in camera a's frame into camera b's (`color_from_depth` when a = depth, b = colour).
     pub b_from_a: RigidTransform,
