@@ -21,7 +21,9 @@ use sunlit_camera::RgbdCalibration;
 /// Image sizes `(width, height)` the calibration must be for, when known (e.g. from the first frames of a recording).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SizeHint {
+    /// The colour images' size.
     pub color: Option<(usize, usize)>,
+    /// The depth (and IR) images' size.
     pub depth: Option<(usize, usize)>,
 }
 

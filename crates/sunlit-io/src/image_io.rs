@@ -163,7 +163,9 @@ pub fn read_gray8(path: &Path) -> Result<Image<Gray8>> {
 /// An 8-bit image as stored: grey files stay grey (cheaper for grey-only algorithms), colour becomes RGB.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Image8 {
+    /// A grey file.
     Gray(Image<Gray8>),
+    /// A colour file (RGB, or RGBA without its alpha).
     Rgb(Image<Rgb8>),
 }
 

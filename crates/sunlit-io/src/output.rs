@@ -189,6 +189,7 @@ pub struct OutputFiles {
 pub struct OutputId(usize);
 
 impl OutputFiles {
+    /// A transaction with no files yet.
     pub fn new() -> Self {
         Self::default()
     }

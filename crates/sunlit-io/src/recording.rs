@@ -34,12 +34,16 @@ use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
 /// One image stream of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Stream {
+    /// The colour camera's images.
     Color,
+    /// The ToF camera's depth images (mm).
     Depth,
+    /// The ToF camera's IR amplitude images.
     Ir,
 }
 
 impl Stream {
+    /// Every stream.
     pub const ALL: [Stream; 3] = [Stream::Color, Stream::Depth, Stream::Ir];
     /// Folder (and `frames.csv` stream) name.
     pub fn dir_name(&self) -> &'static str {
@@ -62,6 +66,7 @@ impl Stream {
 /// Where one frame of a stream lies: a file of a recording folder, or a message of a bag.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FrameSource {
+    /// An image file of a recording folder.
     File(PathBuf),
     /// Index of the message in the bag (`crate::bag::Bag::messages`).
     Message(usize),
@@ -80,15 +85,20 @@ impl FrameSource {
 /// One image of one stream, decoded.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StreamImage {
+    /// A colour image.
     Color(Image<Rgb8>),
+    /// A depth image (mm, 0 = no measurement).
     Depth(Image<DepthMm>),
+    /// An IR amplitude image.
     Ir(Image<Ir16>),
 }
 
 /// One frame of a stream.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StreamFrame {
+    /// Capture time, nanoseconds.
     pub timestamp_ns: u64,
+    /// Where its image lies.
     pub source: FrameSource,
 }
 
@@ -97,9 +107,13 @@ pub struct StreamFrame {
 pub struct FramePlan {
     /// 0-based index in the paired sequence.
     pub index: usize,
+    /// Capture time of the reference frame, nanoseconds.
     pub timestamp_ns: u64,
+    /// The colour image paired with it.
     pub color: Option<FrameSource>,
+    /// The depth image paired with it.
     pub depth: Option<FrameSource>,
+    /// The IR image paired with it.
     pub ir: Option<FrameSource>,
 }
 
@@ -117,6 +131,7 @@ pub struct PairingStats {
 /// An opened recording folder or bag (nothing decoded yet).
 #[derive(Debug, Clone)]
 pub struct Recording {
+    /// The recording folder, or the bag file.
     pub root: PathBuf,
     streams: BTreeMap<Stream, Vec<StreamFrame>>,
     /// Entries that were skipped while listing (bad names, unknown streams, damaged bag records), with the reason.
@@ -520,6 +535,7 @@ impl RecordingWriter {
         })
     }
 
+    /// The recording folder being written.
     pub fn root(&self) -> &Path {
         &self.root
     }

@@ -87,6 +87,7 @@ impl RecordingStream {
         }
     }
 
+    /// The recording streamed.
     pub fn recording(&self) -> &Recording {
         &self.rec
     }

@@ -66,11 +66,13 @@ impl BagFormat {
 /// One connection (ROS 1) or channel (MCAP): a topic with its message type.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Connection {
+    /// The topic.
     pub topic: String,
     /// As the file names it (`sensor_msgs/Image`, `sensor_msgs/msg/Image`).
     pub msg_type: String,
     /// `None` for message encodings other than CDR and ROS 1 (e.g. JSON, protobuf).
     pub wire: Option<Wire>,
+    /// The message type, when Sunlit knows it.
     pub kind: Option<MsgKind>,
 }
 
@@ -91,6 +93,7 @@ enum Loc {
 pub struct MessageEntry {
     /// Index into [`Bag::connections`].
     pub conn: usize,
+    /// When the recorder logged the message, nanoseconds since the epoch.
     pub log_time_ns: u64,
     /// `header.stamp` for message types that start with a header (images, camera info), when readable.
     pub stamp_ns: Option<u64>,
@@ -126,8 +129,11 @@ struct ChunkLoc {
 /// Message count of one topic.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TopicInfo {
+    /// The topic.
     pub topic: String,
+    /// Its message type, as the file names it.
     pub msg_type: String,
+    /// Messages on it.
     pub count: usize,
 }
 
@@ -148,9 +154,12 @@ impl std::ops::Deref for Data {
 
 /// An opened, indexed bag.
 pub struct Bag {
+    /// The bag file.
     pub path: PathBuf,
+    /// MCAP or ROS 1.
     pub format: BagFormat,
     data: Data,
+    /// Connections (ROS 1) or channels (MCAP), in file order.
     pub connections: Vec<Connection>,
     /// In file order.
     pub messages: Vec<MessageEntry>,

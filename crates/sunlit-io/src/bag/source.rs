@@ -24,8 +24,11 @@ use sunlit_camera::{RgbdCalibration, RigidTransform};
 /// Topic choice; `None` = the defaults above.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct BagTopics {
+    /// The depth image topic.
     pub depth: Option<String>,
+    /// The IR image topic.
     pub ir: Option<String>,
+    /// The colour image topic.
     pub color: Option<String>,
 }
 
@@ -50,11 +53,15 @@ const COLOR: &[&str] = &[
     "/rgb/image_raw",
 ];
 
-/// Topics Sunlit writes (iai_kinect2's names and frame ids).
+/// The depth topic Sunlit writes (iai_kinect2's names and frame ids, as the constants below).
 pub const WRITE_DEPTH: &str = "/kinect2/sd/image_depth";
+/// The IR topic Sunlit writes.
 pub const WRITE_IR: &str = "/kinect2/sd/image_ir";
+/// The colour topic Sunlit writes.
 pub const WRITE_COLOR: &str = "/kinect2/hd/image_color";
+/// Frame id of the depth and IR images Sunlit writes.
 pub const DEPTH_FRAME: &str = "kinect2_ir_optical_frame";
+/// Frame id of the colour images Sunlit writes.
 pub const COLOR_FRAME: &str = "kinect2_rgb_optical_frame";
 
 /// The `camera_info` topic beside an image topic.
@@ -71,6 +78,7 @@ pub fn info_topic(image_topic: &str) -> String {
 /// One stream of a bag.
 #[derive(Debug, Clone)]
 pub struct BagStream {
+    /// The image topic chosen.
     pub topic: String,
     /// Message indexes in the bag, in file order.
     pub messages: Vec<usize>,
@@ -79,9 +87,13 @@ pub struct BagStream {
 /// The streams chosen in a bag.
 #[derive(Debug)]
 pub struct BagSource {
+    /// The opened bag.
     pub bag: Bag,
+    /// The depth stream, when the bag has one.
     pub depth: Option<BagStream>,
+    /// The IR stream, when the bag has one.
     pub ir: Option<BagStream>,
+    /// The colour stream, when the bag has one.
     pub color: Option<BagStream>,
 }
 
@@ -94,6 +106,7 @@ fn topic_list(bag: &Bag) -> String {
 }
 
 impl BagSource {
+    /// Opens the bag at `path` and chooses its streams ([`BagSource::from_bag`]).
     pub fn open(path: &Path, topics: &BagTopics) -> Result<Self> {
         Self::from_bag(Bag::open(path)?, topics)
     }
@@ -170,6 +183,7 @@ impl BagSource {
         })
     }
 
+    /// The chosen stream of `s`.
     pub fn stream(&self, s: Stream) -> Option<&BagStream> {
         match s {
             Stream::Depth => self.depth.as_ref(),
@@ -360,10 +374,13 @@ pub fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
 /// What [`write_bag`] wrote.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct WriteStats {
+    /// Image messages written.
     pub images: usize,
     /// Frames that could not be decoded (skipped), with the reason.
     pub skipped: Vec<String>,
+    /// `CameraInfo` messages written.
     pub camera_infos: usize,
+    /// Transforms written on `/tf_static`.
     pub transforms: usize,
 }
 

@@ -17,7 +17,9 @@ pub enum McapCompression {
     /// Uncompressed chunks: messages are read in place (fastest to read).
     #[default]
     None,
+    /// Zstandard chunks (smallest files).
     Zstd,
+    /// LZ4 chunks (faster to compress and decompress than Zstandard, larger).
     Lz4,
 }
 
@@ -44,8 +46,11 @@ pub struct BagWriter {
 /// One topic of a bag: its ROS 2 type (`sensor_msgs/msg/Image`) and how many messages it has.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TopicCount {
+    /// The topic.
     pub topic: String,
+    /// Its message type.
     pub kind: MsgKind,
+    /// Messages written on it.
     pub count: u64,
 }
 
@@ -53,8 +58,11 @@ pub struct TopicCount {
 /// times of the first and last message.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct BagSummary {
+    /// The topics.
     pub topics: Vec<TopicCount>,
+    /// Log time of the first message, nanoseconds (0 before any).
     pub first_ns: u64,
+    /// Log time of the last message, nanoseconds.
     pub last_ns: u64,
 }
 

@@ -19,11 +19,14 @@ use std::borrow::Cow;
 /// `builtin_interfaces/Time` (ROS 2) / `time` (ROS 1).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Time {
+    /// Whole seconds since the epoch (`uint32` in ROS 1, `int32` in ROS 2; clamped to it when written).
     pub sec: i64,
+    /// Nanoseconds within the second (< 1e9).
     pub nanosec: u32,
 }
 
 impl Time {
+    /// From nanoseconds since the epoch.
     pub fn from_ns(ns: u64) -> Self {
         Self {
             sec: (ns / 1_000_000_000) as i64,
@@ -60,8 +63,11 @@ impl Time {
 /// `std_msgs/Header`. `seq` exists in ROS 1 only (written as given, read as found; 0 in ROS 2).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Header {
+    /// Capture time.
     pub stamp: Time,
+    /// TF frame of the data (e.g. `kinect2_ir_optical_frame`).
     pub frame_id: String,
+    /// ROS 1 sequence number.
     pub seq: u32,
 }
 
@@ -113,18 +119,26 @@ fn typed<T>(r: Result<T, IoError>, ty: &str) -> Result<T, IoError> {
 /// `sensor_msgs/Image`. `data` borrows from the serialised message where it can.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ImageMsg<'a> {
+    /// Stamp and frame id.
     pub header: Header,
+    /// Rows, pixels.
     pub height: u32,
+    /// Columns, pixels.
     pub width: u32,
+    /// Pixel encoding (`16UC1`, `rgb8`, `bgr8`, `mono8`, ...).
     pub encoding: String,
+    /// True when multi-byte values are big-endian.
     pub is_bigendian: bool,
     /// Bytes per row (at least `width * bytes per pixel`).
     pub step: u32,
+    /// `height * step` bytes of pixels.
     pub data: Cow<'a, [u8]>,
 }
 
 impl<'a> ImageMsg<'a> {
+    /// The type's name, ROS 1 spelling (errors name it).
     pub const TYPE: &'static str = "sensor_msgs/Image";
+    /// Decodes a serialised message (bounds-checked); errors name the type and field.
     pub fn decode(buf: &'a [u8], wire: Wire) -> Result<Self, IoError> {
         typed(Self::read(buf, wire), Self::TYPE)
     }
@@ -140,6 +154,7 @@ impl<'a> ImageMsg<'a> {
             data: Cow::Borrowed(r.bytes("data")?),
         })
     }
+    /// Serialises the message in `wire`'s format.
     pub fn encode(&self, wire: Wire) -> Vec<u8> {
         let mut w = Writer::new(wire, self.data.len());
         self.header.write(&mut w);
@@ -157,13 +172,18 @@ impl<'a> ImageMsg<'a> {
 /// `16UC1; compressedDepth png`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CompressedImageMsg<'a> {
+    /// Stamp and frame id.
     pub header: Header,
+    /// What `data` holds (`jpeg`, `png`, `16UC1; compressedDepth png`, ...).
     pub format: String,
+    /// The compressed image (for `compressedDepth`, a 12-byte header before the PNG).
     pub data: Cow<'a, [u8]>,
 }
 
 impl<'a> CompressedImageMsg<'a> {
+    /// The type's name, ROS 1 spelling (errors name it).
     pub const TYPE: &'static str = "sensor_msgs/CompressedImage";
+    /// Decodes a serialised message (bounds-checked); errors name the type and field.
     pub fn decode(buf: &'a [u8], wire: Wire) -> Result<Self, IoError> {
         typed(
             (|| {
@@ -177,6 +197,7 @@ impl<'a> CompressedImageMsg<'a> {
             Self::TYPE,
         )
     }
+    /// Serialises the message in `wire`'s format.
     pub fn encode(&self, wire: Wire) -> Vec<u8> {
         let mut w = Writer::new(wire, self.data.len());
         self.header.write(&mut w);
@@ -189,31 +210,49 @@ impl<'a> CompressedImageMsg<'a> {
 /// `sensor_msgs/RegionOfInterest`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Roi {
+    /// Left edge, pixels.
     pub x_offset: u32,
+    /// Top edge, pixels.
     pub y_offset: u32,
+    /// Height, pixels (0 = the full image).
     pub height: u32,
+    /// Width, pixels (0 = the full image).
     pub width: u32,
+    /// True when the region is to be rectified.
     pub do_rectify: bool,
 }
 
 /// `sensor_msgs/CameraInfo` (ROS 1 names its matrices `D K R P`, ROS 2 `d k r p`; same layout otherwise).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraInfoMsg {
+    /// Stamp and the camera's frame id.
     pub header: Header,
+    /// Image rows the calibration is for, pixels.
     pub height: u32,
+    /// Image columns the calibration is for, pixels.
     pub width: u32,
+    /// `plumb_bob`, `rational_polynomial`, ...
     pub distortion_model: String,
+    /// Distortion coefficients (`k1, k2, p1, p2, k3[, k4, k5, k6]`).
     pub d: Vec<f64>,
+    /// Intrinsic matrix, row-major 3x3, pixels.
     pub k: [f64; 9],
+    /// Rectification rotation, row-major 3x3.
     pub r: [f64; 9],
+    /// Projection matrix of the rectified image, row-major 3x4.
     pub p: [f64; 12],
+    /// Horizontal binning (0 or 1 = none).
     pub binning_x: u32,
+    /// Vertical binning (0 or 1 = none).
     pub binning_y: u32,
+    /// Region of interest (all zero = the full image).
     pub roi: Roi,
 }
 
 impl CameraInfoMsg {
+    /// The type's name, ROS 1 spelling (errors name it).
     pub const TYPE: &'static str = "sensor_msgs/CameraInfo";
+    /// Decodes a serialised message (bounds-checked); errors name the type and field.
     pub fn decode(buf: &[u8], wire: Wire) -> Result<Self, IoError> {
         typed(
             (|| {
@@ -241,6 +280,7 @@ impl CameraInfoMsg {
             Self::TYPE,
         )
     }
+    /// Serialises the message in `wire`'s format.
     pub fn encode(&self, wire: Wire) -> Vec<u8> {
         let mut w = Writer::new(wire, 400);
         self.header.write(&mut w);
@@ -266,8 +306,11 @@ impl CameraInfoMsg {
 /// (maps points in the child frame into the parent frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TransformStampedMsg {
+    /// Stamp and the parent frame.
     pub header: Header,
+    /// The child frame.
     pub child_frame_id: String,
+    /// `transform.translation`, metres.
     pub translation: [f64; 3],
     /// Quaternion `x, y, z, w`.
     pub rotation: [f64; 4],
@@ -276,11 +319,14 @@ pub struct TransformStampedMsg {
 /// `tf2_msgs/TFMessage` (ROS 1 also `tf/tfMessage`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TfMessage {
+    /// The transforms.
     pub transforms: Vec<TransformStampedMsg>,
 }
 
 impl TfMessage {
+    /// The type's name, ROS 1 spelling (errors name it).
     pub const TYPE: &'static str = "tf2_msgs/TFMessage";
+    /// Decodes a serialised message (bounds-checked); errors name the type and field.
     pub fn decode(buf: &[u8], wire: Wire) -> Result<Self, IoError> {
         typed(
             (|| {
@@ -301,6 +347,7 @@ impl TfMessage {
             Self::TYPE,
         )
     }
+    /// Serialises the message in `wire`'s format.
     pub fn encode(&self, wire: Wire) -> Vec<u8> {
         let mut w = Writer::new(wire, 128 * self.transforms.len());
         w.u32(self.transforms.len() as u32);
@@ -317,36 +364,54 @@ impl TfMessage {
 /// `sensor_msgs/PointField`: one field of a point (`datatype` one of the `PointField::*` constants).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PointField {
+    /// Field name (`x`, `y`, `z`, `rgb`, ...).
     pub name: String,
+    /// Byte offset within a point.
     pub offset: u32,
+    /// Element type (one of the constants below).
     pub datatype: u8,
+    /// Elements in the field.
     pub count: u32,
 }
 
 impl PointField {
+    /// `uint8`.
     pub const UINT8: u8 = 2;
+    /// `uint32`.
     pub const UINT32: u8 = 6;
+    /// `float32`.
     pub const FLOAT32: u8 = 7;
+    /// `float64`.
     pub const FLOAT64: u8 = 8;
 }
 
 /// `sensor_msgs/PointCloud2`: `height` rows of `width` points, `point_step` bytes each, laid out by `fields`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PointCloud2Msg<'a> {
+    /// Stamp and the points' frame.
     pub header: Header,
+    /// Rows (1 for an unorganised cloud).
     pub height: u32,
+    /// Points per row.
     pub width: u32,
+    /// Layout of one point.
     pub fields: Vec<PointField>,
+    /// True when multi-byte values are big-endian.
     pub is_bigendian: bool,
+    /// Bytes per point.
     pub point_step: u32,
+    /// Bytes per row.
     pub row_step: u32,
+    /// `height * row_step` bytes of points.
     pub data: Cow<'a, [u8]>,
     /// No invalid (NaN) points.
     pub is_dense: bool,
 }
 
 impl<'a> PointCloud2Msg<'a> {
+    /// The type's name, ROS 1 spelling (errors name it).
     pub const TYPE: &'static str = "sensor_msgs/PointCloud2";
+    /// Decodes a serialised message (bounds-checked); errors name the type and field.
     pub fn decode(buf: &'a [u8], wire: Wire) -> Result<Self, IoError> {
         typed(
             (|| {
@@ -380,6 +445,7 @@ impl<'a> PointCloud2Msg<'a> {
             Self::TYPE,
         )
     }
+    /// Serialises the message in `wire`'s format.
     pub fn encode(&self, wire: Wire) -> Vec<u8> {
         let mut w = Writer::new(wire, self.data.len() + 32 * self.fields.len());
         self.header.write(&mut w);
@@ -404,9 +470,13 @@ impl<'a> PointCloud2Msg<'a> {
 /// The message types Sunlit knows, with their names in both ROS versions, ROS 1 MD5 sums and definitions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum MsgKind {
+    /// `sensor_msgs/Image`.
     Image,
+    /// `sensor_msgs/CompressedImage`.
     CompressedImage,
+    /// `sensor_msgs/CameraInfo`.
     CameraInfo,
+    /// `tf2_msgs/TFMessage`.
     Tf,
 }
 
@@ -421,6 +491,7 @@ impl MsgKind {
             _ => None,
         }
     }
+    /// The ROS 1 spelling (`sensor_msgs/Image`).
     pub fn ros1_name(&self) -> &'static str {
         match self {
             Self::Image => "sensor_msgs/Image",
@@ -429,6 +500,7 @@ impl MsgKind {
             Self::Tf => "tf2_msgs/TFMessage",
         }
     }
+    /// The ROS 2 spelling (`sensor_msgs/msg/Image`).
     pub fn ros2_name(&self) -> &'static str {
         match self {
             Self::Image => "sensor_msgs/msg/Image",
@@ -437,6 +509,7 @@ impl MsgKind {
             Self::Tf => "tf2_msgs/msg/TFMessage",
         }
     }
+    /// The MD5 sum a ROS 1 bag's connection header carries for the type.
     pub fn ros1_md5(&self) -> &'static str {
         match self {
             Self::Image => "060021388200f6f0f447d0fcd9c64743",

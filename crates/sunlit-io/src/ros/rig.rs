@@ -11,6 +11,7 @@ use sunlit_camera::{RgbdCalibration, RigidTransform};
 /// One camera of the rig as ROS describes it.
 #[derive(Debug, Clone, Copy)]
 pub struct RigCamera<'a> {
+    /// The camera's `CameraInfo`.
     pub info: &'a CameraInfoMsg,
     /// Frame id of the camera's images (the TF frame its pose is looked up for).
     pub frame_id: &'a str,
