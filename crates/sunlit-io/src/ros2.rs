@@ -84,6 +84,7 @@ pub struct Publisher<M: Serialize> {
 }
 
 impl<M: Serialize> Publisher<M> {
+    /// Sends one sample to every matched subscription.
     pub fn publish(&self, m: M) -> Result<()> {
         self.inner
             .publish(Padded(m))
@@ -111,25 +112,33 @@ fn mw(what: impl Into<String>, e: impl std::fmt::Display) -> IoError {
 }
 
 /// The serde forms of the ROS 2 messages (field order = wire order).
+// Fields are undocumented on purpose: each struct mirrors the ROS 2 message definition it names (its `.msg` file in
+// builtin_interfaces, std_msgs, geometry_msgs, sensor_msgs, vision_msgs, visualization_msgs, tf2_msgs), field for
+// field, and the meaning of every field is that definition's.
+#[allow(missing_docs)]
 pub mod msg {
     use serde::{Deserialize, Serialize};
 
+    /// builtin_interfaces/msg/Time
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Time {
         pub sec: i32,
         pub nanosec: u32,
     }
     impl Time {
+        /// From nanoseconds since the epoch (seconds wrap past 2038, as `int32` does).
         pub fn from_ns(ns: u64) -> Self {
             Self {
                 sec: (ns / 1_000_000_000) as i32,
                 nanosec: (ns % 1_000_000_000) as u32,
             }
         }
+        /// Nanoseconds since the epoch (negative seconds count as 0).
         pub fn to_ns(&self) -> u64 {
             (self.sec.max(0) as u64) * 1_000_000_000 + self.nanosec as u64
         }
     }
+    /// std_msgs/msg/Header
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct Header {
         pub stamp: Time,
@@ -147,12 +156,14 @@ pub mod msg {
         #[serde(with = "serde_bytes")]
         pub data: Vec<u8>,
     }
+    /// geometry_msgs/msg/Point
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Point {
         pub x: f64,
         pub y: f64,
         pub z: f64,
     }
+    /// geometry_msgs/msg/Quaternion
     #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
     pub struct Quaternion {
         pub x: f64,
@@ -170,6 +181,7 @@ pub mod msg {
             }
         }
     }
+    /// geometry_msgs/msg/Pose
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Pose {
         pub position: Point,
@@ -234,21 +246,25 @@ pub mod msg {
             d.deserialize_tuple(36, V)
         }
     }
+    /// geometry_msgs/msg/PoseWithCovariance
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct PoseWithCovariance {
         pub pose: Pose,
         pub covariance: Covariance,
     }
+    /// vision_msgs/msg/ObjectHypothesis
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct ObjectHypothesis {
         pub class_id: String,
         pub score: f64,
     }
+    /// vision_msgs/msg/ObjectHypothesisWithPose
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct ObjectHypothesisWithPose {
         pub hypothesis: ObjectHypothesis,
         pub pose: PoseWithCovariance,
     }
+    /// vision_msgs/msg/Point2D
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Point2D {
         pub x: f64,
@@ -260,6 +276,7 @@ pub mod msg {
         pub position: Point2D,
         pub theta: f64,
     }
+    /// vision_msgs/msg/BoundingBox2D
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct BoundingBox2D {
         pub center: Pose2D,
@@ -280,6 +297,7 @@ pub mod msg {
         pub header: Header,
         pub detections: Vec<Detection2D>,
     }
+    /// std_msgs/msg/ColorRGBA
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct ColorRgba {
         pub r: f32,
@@ -287,11 +305,13 @@ pub mod msg {
         pub b: f32,
         pub a: f32,
     }
+    /// builtin_interfaces/msg/Duration
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Duration {
         pub sec: i32,
         pub nanosec: u32,
     }
+    /// sensor_msgs/msg/CompressedImage
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct CompressedImage {
         pub header: Header,
@@ -299,10 +319,12 @@ pub mod msg {
         #[serde(with = "serde_bytes")]
         pub data: Vec<u8>,
     }
+    /// visualization_msgs/msg/UVCoordinate
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct UvCoordinate {
         pub uv: [f32; 2],
     }
+    /// visualization_msgs/msg/MeshFile
     #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
     pub struct MeshFile {
         pub filename: String,
@@ -334,11 +356,16 @@ pub mod msg {
         pub mesh_use_embedded_materials: bool,
     }
     impl Marker {
+        /// `type`: a cylinder (`scale` x, y = diameters, z = height).
         pub const CYLINDER: i32 = 3;
+        /// `type`: text facing the viewer (`scale.z` = letter height).
         pub const TEXT_VIEW_FACING: i32 = 9;
+        /// `action`: add or modify the marker.
         pub const ADD: i32 = 0;
+        /// `action`: delete all markers (only those of `ns` when it is set).
         pub const DELETEALL: i32 = 3;
     }
+    /// sensor_msgs/msg/RegionOfInterest
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct RegionOfInterest {
         pub x_offset: u32,
@@ -362,6 +389,7 @@ pub mod msg {
         pub binning_y: u32,
         pub roi: RegionOfInterest,
     }
+    /// geometry_msgs/msg/Transform
     #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
     pub struct Transform {
         pub translation: Point,
@@ -428,6 +456,7 @@ impl msg::Image {
             data: Cow::Borrowed(&self.data),
         }
     }
+    /// From a decoded [`ImageMsg`] (its ROS 1 `seq` dropped).
     pub fn from_image_msg(m: ImageMsg) -> Self {
         Self {
             header: msg::Header {
@@ -480,6 +509,7 @@ impl msg::CompressedImage {
 }
 
 impl msg::CameraInfo {
+    /// From the codec's [`CameraInfoMsg`].
     pub fn from_msg(m: &CameraInfoMsg) -> Self {
         Self {
             header: header_from(&m.header),
@@ -501,6 +531,7 @@ impl msg::CameraInfo {
             },
         }
     }
+    /// As the codec's [`CameraInfoMsg`] (for `crate::ros::rig_calibration`).
     pub fn to_msg(&self) -> CameraInfoMsg {
         CameraInfoMsg {
             header: header_to(&self.header),
@@ -525,6 +556,7 @@ impl msg::CameraInfo {
 }
 
 impl msg::TfMessage {
+    /// From the codec's [`TfMessage`].
     pub fn from_msg(m: &TfMessage) -> Self {
         Self {
             transforms: m
@@ -550,6 +582,7 @@ impl msg::TfMessage {
                 .collect(),
         }
     }
+    /// As the codec's [`TfMessage`].
     pub fn to_msg(&self) -> TfMessage {
         TfMessage {
             transforms: self
@@ -570,6 +603,7 @@ impl msg::TfMessage {
 }
 
 impl msg::PointCloud2 {
+    /// From the codec's [`PointCloud2Msg`] (its data copied).
     pub fn from_msg(m: PointCloud2Msg) -> Self {
         Self {
             header: header_from(&m.header),
@@ -638,8 +672,10 @@ pub fn output_qos() -> QosProfile {
 /// The network interfaces DDS may use: all (the default, as ROS 2), or the named ones (`lo`, `eth0`) or addresses.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub enum NetworkInterfaces {
+    /// Every interface.
     #[default]
     All,
+    /// Only these interfaces (names or addresses).
     Only(Vec<String>),
 }
 
@@ -696,6 +732,7 @@ pub struct MatchProblem {
     pub policy: String,
     /// What the remote endpoint offers (a writer) or requests (a reader), and what ours does.
     pub remote: String,
+    /// See `remote`: what our endpoint offers or requests.
     pub local: String,
     /// True when ours is a subscription (the remote is a publisher).
     pub local_is_reader: bool,
