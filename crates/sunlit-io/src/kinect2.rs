@@ -108,14 +108,19 @@ mod ffi {
 /// libfreenect2's depth decoding pipeline (which exist depends on how libfreenect2 was built).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Pipeline {
+    /// `CpuPacketPipeline` (always built).
     #[default]
     Cpu,
+    /// `OpenGLPacketPipeline`.
     OpenGl,
+    /// `OpenCLPacketPipeline`.
     OpenCl,
+    /// `CudaPacketPipeline`.
     Cuda,
 }
 
 impl Pipeline {
+    /// Lowercase name, as the CLI takes it (`cpu`, `opengl`, `opencl`, `cuda`).
     pub fn name(&self) -> &'static str {
         match self {
             Pipeline::Cpu => "cpu",
@@ -131,6 +136,7 @@ impl Pipeline {
 pub struct Kinect2Options {
     /// Serial number; `None`: the first device found.
     pub serial: Option<String>,
+    /// The depth decoding pipeline.
     pub pipeline: Pipeline,
     /// A device that delivers no frame set for this long has stopped ([`IoError::Device`]).
     pub timeout: Duration,
@@ -150,14 +156,23 @@ impl Default for Kinect2Options {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct IrParams {
+    /// Focal length x, pixels (512x424 image).
     pub fx: f32,
+    /// Focal length y, pixels.
     pub fy: f32,
+    /// Principal point x, pixels.
     pub cx: f32,
+    /// Principal point y, pixels.
     pub cy: f32,
+    /// Radial distortion `k1`.
     pub k1: f32,
+    /// Radial distortion `k2`.
     pub k2: f32,
+    /// Radial distortion `k3`.
     pub k3: f32,
+    /// Tangential distortion `p1`.
     pub p1: f32,
+    /// Tangential distortion `p2`.
     pub p2: f32,
 }
 
@@ -167,13 +182,21 @@ pub struct IrParams {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ColorParams {
+    /// Focal length x, pixels (1920x1080 image).
     pub fx: f32,
+    /// Focal length y, pixels.
     pub fy: f32,
+    /// Principal point x, pixels.
     pub cx: f32,
+    /// Principal point y, pixels.
     pub cy: f32,
+    /// Reference depth of the mapping polynomial, mm.
     pub shift_d: f32,
+    /// Disparity numerator: colour x moves by `shift_m / z`; Sunlit reads it as the baseline, mm.
     pub shift_m: f32,
+    /// Mapping polynomial for colour x, in the order above.
     pub mx: [f32; 10],
+    /// Mapping polynomial for colour y, in the order above.
     pub my: [f32; 10],
 }
 
@@ -446,6 +469,7 @@ impl Kinect2 {
         })
     }
 
+    /// The device's serial number (empty when libfreenect2 could not read it).
     pub fn serial(&self) -> &str {
         &self.serial
     }
