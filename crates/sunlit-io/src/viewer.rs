@@ -23,7 +23,9 @@ use crate::{IoError, Result};
 /// A box to draw on one camera's image.
 #[derive(Debug, Clone)]
 pub struct BoxMark {
+    /// The person box, in that image's pixels.
     pub bbox: BBox,
+    /// Text drawn beside it (track id and score, or the reason it was rejected).
     pub label: String,
     /// Kept by the depth filter (drawn green) or rejected (red).
     pub kept: bool,
@@ -32,15 +34,20 @@ pub struct BoxMark {
 /// A person in 3D, in the ToF camera's frame (metres).
 #[derive(Debug, Clone)]
 pub struct PersonMark {
+    /// The confirmed track's id.
     pub track_id: u64,
+    /// Torso point `[x, y, z]`, metres.
     pub position_m: [f32; 3],
 }
 
 /// The follow target's state for the viewer.
 #[derive(Debug, Clone)]
 pub struct FollowMark {
+    /// `following`, `occluded`, `lost` or `searching`.
     pub status: String,
+    /// The followed track, when there is a target.
     pub track_id: Option<u64>,
+    /// The target's position in the ToF camera's frame, metres, when known.
     pub position_m: Option<[f32; 3]>,
 }
 
