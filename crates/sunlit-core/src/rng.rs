@@ -26,8 +26,8 @@ impl SplitMix64 {
         Self::derive_with(seed, tag, 0xA076_1D64_78BD_642F)
     }
 
-    /// [`Self::derive`] with the tag mixed in by `multiplier` (streams fixed before [`Self::derive`] existed keep
-    /// theirs).
+    /// [`Self::derive`] with the tag mixed in by `multiplier` instead of its default odd constant (a different
+    /// `multiplier` gives a different family of streams).
     pub fn derive_with(seed: u64, tag: u64, multiplier: u64) -> Self {
         let mut g = Self::new(seed ^ tag.wrapping_mul(multiplier));
         g.next_u64();

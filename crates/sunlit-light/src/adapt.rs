@@ -4,8 +4,11 @@
 //!   filter in integer arithmetic, then mapped to 8 bits through a [`Tone`] curve: denoising before gradients,
 //!   and the dark frame's few codes spread over the full range without a second rounding.
 //! - [`smooth_rgb`]: the same binomial filter on each colour channel, for noisy frames the colour detector reads.
-//! - [`Tone`] / [`tone_rgb`]: a contrast stretch with gamma, per channel through one table: lifts shadows in the
-//!   dark, removes the veiling-glare pedestal, expands the compressed highlights of an overexposed frame.
+//! - [`Tone`] / [`tone_rgb`]: a contrast stretch with gamma, per channel through one table: lifts the shadows of a
+//!   dim dark frame; can expand the compressed highlights of an overexposed frame (off by default:
+//!   `AdaptiveOptions::over_gamma` is 1).
+//! - [`remove_veil`]: veiling-glare removal in linear light, for glare frames (off by default:
+//!   `AdaptiveOptions::veil_removal` is 0).
 //!
 //! All integer, one pass over the frame each: about a millisecond at 640x480 on one core (see `benches/light.rs`).
 
