@@ -8,7 +8,11 @@ use crate::params::HogSpec;
 impl HogSpec {
     fn check_step(&self, step: (usize, usize)) -> Result<()> {
         let bs = self.params.block_stride;
-        if step.0 == 0 || step.1 == 0 || bs.0 % step.0 != 0 || bs.1 % step.1 != 0 {
+        if step.0 == 0
+            || step.1 == 0
+            || !bs.0.is_multiple_of(step.0)
+            || !bs.1.is_multiple_of(step.1)
+        {
             return Err(HogError::InvalidParam {
                 field: "grid step",
                 reason: format!("{step:?} must divide the block stride {bs:?}"),

@@ -91,8 +91,8 @@ impl BlockMap {
             step_x: self.step.0,
             step_y: self.step.1,
         };
-        if x % self.step.0 != 0
-            || y % self.step.1 != 0
+        if !x.is_multiple_of(self.step.0)
+            || !y.is_multiple_of(self.step.1)
             || x + win_w > self.region.0
             || y + win_h > self.region.1
         {
@@ -618,7 +618,7 @@ impl Phases {
         let nbins = spec.params.nbins;
         if !crate::simd::has_avx512()
             || step == 0
-            || bw % step != 0
+            || !bw.is_multiple_of(step)
             || bw / step > 2
             || ncx > 2
             || nbins + 1 > 16
@@ -692,7 +692,7 @@ unsafe fn hsum_row_avx512(
     // SAFETY: the caller upholds this function's contract (the CPU has the features it is compiled with;
     // the slice bounds below are its documented preconditions), which is all the operations below rely on.
     unsafe {
-        if ph.tent8 && g0.len() % 8 == 0 {
+        if ph.tent8 && g0.len().is_multiple_of(8) {
             return hsum_row_tent8(ph, nbx, nbins, g0, g1, q0, h);
         }
         match (ph.m, ph.ncx) {

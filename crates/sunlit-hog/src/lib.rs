@@ -31,9 +31,6 @@
 //! }
 //! ```
 
-// `x % n != 0` instead of `is_multiple_of` (kept from the 1.85 MSRV; reads the same).
-#![allow(clippy::manual_is_multiple_of)]
-
 mod descriptor;
 mod detect;
 mod error;

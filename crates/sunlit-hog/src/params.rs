@@ -72,7 +72,7 @@ impl HogParams {
                 return bad(field, format!("{v:?} must be positive and at most 4096"));
             }
         }
-        if self.block.0 % self.cell.0 != 0 || self.block.1 % self.cell.1 != 0 {
+        if !self.block.0.is_multiple_of(self.cell.0) || !self.block.1.is_multiple_of(self.cell.1) {
             return bad(
                 "block",
                 format!(
@@ -90,8 +90,8 @@ impl HogParams {
                 ),
             );
         }
-        if (self.window.0 - self.block.0) % self.block_stride.0 != 0
-            || (self.window.1 - self.block.1) % self.block_stride.1 != 0
+        if !(self.window.0 - self.block.0).is_multiple_of(self.block_stride.0)
+            || !(self.window.1 - self.block.1).is_multiple_of(self.block_stride.1)
         {
             return bad(
                 "block_stride",
