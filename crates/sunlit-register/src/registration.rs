@@ -152,7 +152,7 @@ pub struct ColorOnDepth {
 /// written as `(u16)(z·1000 + 0.5)`.
 ///
 /// ```
-/// use sunlit_camera::{CameraModel, RgbdCalibration};
+/// use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
 /// use sunlit_core::{DepthMm, Image};
 /// use sunlit_register::{Registration, RegisterSpec, Upsample};
 ///
