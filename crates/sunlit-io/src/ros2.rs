@@ -78,7 +78,7 @@ impl<M: Serialize> Serialize for Padded<M> {
     }
 }
 
-/// A publisher of `M` (samples padded to 4 bytes, see [`Padded`]).
+/// A publisher of `M` (samples padded to 4 bytes, see `Padded`).
 pub struct Publisher<M: Serialize> {
     inner: ros2_client::Publisher<Padded<M>>,
 }
