@@ -152,7 +152,7 @@ pub struct ColorOnDepth {
 /// written as `(u16)(z·1000 + 0.5)`.
 ///
 /// ```
-/// use sunlit_camera::{CameraModel, RgbdCalibration};
+/// use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
 /// use sunlit_core::{DepthMm, Image};
 /// use sunlit_register::{Registration, RegisterSpec, Upsample};
 ///
@@ -294,9 +294,11 @@ impl Registration {
         })
     }
 
+    /// The rig this registration was built for.
     pub fn calibration(&self) -> &RgbdCalibration {
         &self.calib
     }
+    /// The options it registers with.
     pub fn spec(&self) -> &RegisterSpec {
         &self.spec
     }
