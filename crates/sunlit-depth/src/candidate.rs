@@ -7,7 +7,7 @@ use sunlit_people::{DepthNoise, GroundPlane, Person3d};
 
 /// What the detector could (not) do with a frame. One value per frame, so a pipeline can count each kind and warn
 /// once. [`DepthStatus::ran`] says whether candidates were looked for at all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub enum DepthStatus {
     /// Ran on a ground plane the depth supports (given and checked, refitted, or estimated).
     Ok,

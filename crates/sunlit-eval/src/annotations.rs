@@ -728,6 +728,12 @@ fn pred_box(line: usize, d: &RawDet) -> Result<PredBox, EvalError> {
 /// `sunlit detect` / `sunlit run` JSON lines (one frame per line). Only `kept: true` (or unmarked) detections
 /// count; `sunlit run` frames are numbered from 1.
 pub fn parse_prediction_jsonl(text: &str) -> Result<Predictions, EvalError> {
+    prediction_jsonl(text, None)
+}
+
+/// JSON lines, keeping only the detections of modality `only` (a detection's own `modality`, else its line's)
+/// when given; the frames are then labelled with it.
+fn prediction_jsonl(text: &str, only: Option<&str>) -> Result<Predictions, EvalError> {
     let mut frames = Vec::new();
     let mut format = None;
     for (line, l) in lines(text) {
@@ -745,10 +751,18 @@ pub fn parse_prediction_jsonl(text: &str) -> Result<Predictions, EvalError> {
         };
         format.get_or_insert(this);
         let mut boxes = Vec::with_capacity(raw.detections.len());
-        let mut modality = raw.modality.clone();
+        let mut modality = match only {
+            Some(m) => Some(m.to_owned()),
+            None => raw.modality.clone(),
+        };
         for d in &raw.detections {
             if d.kept == Some(false) {
                 continue;
+            }
+            if let Some(m) = only {
+                if d.modality.as_deref().or(raw.modality.as_deref()) != Some(m) {
+                    continue;
+                }
             }
             if modality.is_none() {
                 modality.clone_from(&d.modality);
@@ -818,9 +832,42 @@ pub fn parse_predictions(text: &str) -> Result<Predictions, EvalError> {
 
 /// [`parse_predictions`] within `limits` (boxes per frame).
 pub fn parse_predictions_with(text: &str, limits: &Limits) -> Result<Predictions, EvalError> {
+    parse_predictions_of(text, limits, None)
+}
+
+/// [`parse_predictions_with`], keeping only the detections of `modality` when given: a `sunlit run`
+/// `detections.jsonl` holds every detector's (`ir`, `color`, `depth`), each on its own grid, and a `sunlit detect`
+/// line names its image's. MOT results name no modality: asking for one is an error.
+///
+/// ```
+/// use sunlit_core::Limits;
+/// use sunlit_eval::annotations::parse_predictions_of;
+/// let line = r#"{"frame":1,"modality":"both","detections":[
+///   {"modality":"ir","window":[0,0,10,20],"box":[1,2,8,16],"score":1.0,"kept":true},
+///   {"modality":"depth","window":[5,0,10,20],"box":[5,0,10,20],"score":0.7,"kept":true}]}"#.replace('\n', "");
+/// let depth = parse_predictions_of(&line, &Limits::DEFAULT, Some("depth")).unwrap();
+/// assert_eq!((depth.frames[0].boxes.len(), depth.modality()), (1, Some("depth")));
+/// assert_eq!(depth.frames[0].boxes[0].score, 0.7);
+/// assert!(parse_predictions_of("1,1,0,0,10,20,1", &Limits::DEFAULT, Some("ir")).is_err());
+/// ```
+pub fn parse_predictions_of(
+    text: &str,
+    limits: &Limits,
+    modality: Option<&str>,
+) -> Result<Predictions, EvalError> {
     let mut p = match text.trim_start().chars().next() {
-        Some('{') => parse_prediction_jsonl(text),
-        _ => parse_mot_results(text),
+        Some('{') => prediction_jsonl(text, modality),
+        _ => match modality {
+            Some(m) => {
+                return Err(EvalError::Spec {
+                    field: "modality",
+                    reason: format!(
+                        "`{m}` asked for, but MOT results / tracks.txt name no modality (give a JSON-lines file)"
+                    ),
+                })
+            }
+            None => parse_mot_results(text),
+        },
     }?;
     for f in &p.frames {
         check_boxes(f.line, f.boxes.len(), limits)?;

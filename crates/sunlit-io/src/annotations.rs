@@ -29,8 +29,14 @@ pub fn read_ground_truth(path: &Path) -> Result<GroundTruth> {
 
 /// Predictions in any supported format: `sunlit detect` / `sunlit run` JSON lines, MOT results, `tracks.txt`.
 pub fn read_predictions(path: &Path) -> Result<Predictions> {
+    read_predictions_of(path, None)
+}
+
+/// [`read_predictions`], only the detections of `modality` when given (`ir`, `color`, `depth`: see
+/// [`annotations::parse_predictions_of`]).
+pub fn read_predictions_of(path: &Path, modality: Option<&str>) -> Result<Predictions> {
     parse(path, |t| {
-        annotations::parse_predictions_with(t, &crate::limits())
+        annotations::parse_predictions_of(t, &crate::limits(), modality)
     })
 }
 
@@ -47,9 +53,20 @@ pub fn read_prediction_sets(
     gt: &GroundTruth,
     spec: &EvalSpec,
 ) -> Result<Vec<PredictionSet>> {
+    let files: Vec<_> = files.iter().map(|&(p, l)| (p, l, None)).collect();
+    read_prediction_sets_of(&files, gt, spec)
+}
+
+/// [`read_prediction_sets`] with a modality per file (`(path, label, modality)`): only that modality's
+/// detections are read from it ([`read_predictions_of`]), and it labels the set when no label is given.
+pub fn read_prediction_sets_of(
+    files: &[(&Path, Option<&str>, Option<&str>)],
+    gt: &GroundTruth,
+    spec: &EvalSpec,
+) -> Result<Vec<PredictionSet>> {
     let mut sets: Vec<PredictionSet> = Vec::with_capacity(files.len());
-    for &(path, label) in files {
-        let preds = read_predictions(path)?;
+    for &(path, label, modality) in files {
+        let preds = read_predictions_of(path, modality)?;
         let label = match label {
             Some(l) => l.to_owned(),
             None => preds

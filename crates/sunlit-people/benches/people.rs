@@ -203,6 +203,7 @@ fn people_process_ir_only_10_people(bencher: Bencher) {
                     timestamp_ns: ns,
                     depth: &depth,
                     ir_detections: &ir,
+                    depth_people: &[],
                     color: None,
                 })
                 .unwrap(),
@@ -240,6 +241,7 @@ fn people_process_both_10_people(bencher: Bencher) {
                     timestamp_ns: ns,
                     depth: &depth,
                     ir_detections: &ir,
+                    depth_people: &[],
                     color: Some(color),
                 })
                 .unwrap(),

@@ -1,10 +1,15 @@
-//! Colour + IR: moving boxes between the two grids through depth, and counting a person seen by both once.
+//! Colour + IR (+ depth): moving boxes between the two grids through depth, and counting a person seen several
+//! ways once.
 //!
 //! Common frame: the ToF (depth/IR) camera's, where the depth and the ground plane live. Colour positions come over
 //! with `depth_from_color = color_from_depth⁻¹`.
+//!
+//! Two steps: [`fuse`] pairs IR and colour detections in 3D; [`fuse_depth`] then pairs those people with the
+//! people a depth detector found ([`DepthPerson`]) by their position on the ground (a HOG torso point and a depth
+//! cluster's centre differ in height, not in where the person stands).
 
 use crate::error::check_range;
-use crate::{assign, ModalityWeights, PeopleError, Person3d};
+use crate::{assign, GroundPlane, ModalityWeights, PeopleError, Person3d};
 use serde::Serialize;
 use sunlit_camera::{CameraModel, RgbdCalibration, RigidTransform, Vec3};
 use sunlit_core::{BBox, Detection, Modality};
@@ -104,14 +109,17 @@ pub struct FusedPerson {
     pub ir: Option<usize>,
     /// Index into the colour list, if colour saw this person.
     pub color: Option<usize>,
+    /// Index into the depth list given to [`fuse_depth`], if depth saw this person.
+    pub depth: Option<usize>,
     /// Torso point in the ToF camera's frame: the weighted mean of the sources (metres).
     pub depth_frame_m: Vec3,
-    /// Confidence in 0..1: noisy-or of `weight · logistic(score)` over the sources.
+    /// Confidence in 0..1: noisy-or of `weight · logistic(score)` over the image sources, and of the depth
+    /// confidence ([`fuse_depth`]).
     pub confidence: f64,
 }
 
 impl FusedPerson {
-    /// The modality to take the image box from: IR when it saw the person (its grid is the depth grid).
+    /// The image modality to take the image box from: IR when it saw the person (its grid is the depth grid).
     pub fn primary(&self) -> Modality {
         if self.ir.is_some() {
             Modality::Ir
@@ -193,6 +201,7 @@ pub fn fuse(
                 out.push(FusedPerson {
                     ir: Some(*ia),
                     color: Some(*ic),
+                    depth: None,
                     depth_frame_m: m,
                     confidence: 1.0 - (1.0 - conf_ir) * (1.0 - conf_c),
                 });
@@ -200,6 +209,7 @@ pub fn fuse(
             None => out.push(FusedPerson {
                 ir: Some(*ia),
                 color: None,
+                depth: None,
                 depth_frame_m: l.person.camera_m,
                 confidence: conf_ir,
             }),
@@ -210,6 +220,7 @@ pub fn fuse(
             out.push(FusedPerson {
                 ir: None,
                 color: Some(*ic),
+                depth: None,
                 depth_frame_m: *pc,
                 confidence: weights.color * logistic(lc.detection.score),
             });
@@ -220,6 +231,129 @@ pub fn fuse(
 
 fn trace(c: &[[f64; 3]; 3]) -> f64 {
     c[0][0] + c[1][1] + c[2][2]
+}
+
+/// A person a depth detector found and located itself (e.g. `sunlit_depth::DepthCandidate`, after HOG had its
+/// say around it), as fusion takes it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DepthPerson {
+    /// Located in the ToF camera's frame (the centre of what is seen of the upper body).
+    pub person: Person3d,
+    /// The whole body (head top to feet) on the depth grid; may reach past the image.
+    pub depth_box: BBox,
+    /// The whole body on the colour detection grid; `None` when the colour camera cannot see it.
+    pub color_box: Option<BBox>,
+    /// In 0..=1, the images' confirmation included.
+    pub confidence: f64,
+    /// The colour image's HOG score around the person is already in `confidence`.
+    pub confirmed_by_color: bool,
+    /// The IR image's HOG score around the person is already in `confidence`.
+    pub confirmed_by_ir: bool,
+}
+
+/// Adds the people a depth detector found (`depth`) to the image people of [`fuse`] (`people`, with the `ir`
+/// and `color` lists given to it), so a person seen by an image and by depth counts once.
+///
+/// Rule: an image person and a depth person are the same when their ground positions (on `ground`; without a
+/// plane, their 3D points) are at most `max_distance_m` apart, paired by minimum total distance (Hungarian).
+/// A pair's point is the precision-weighted mean of both; its confidence is
+/// `1 − (1 − c_depth) · Π (1 − w_m · logistic(s_m))` over the image detections of modalities that did not already
+/// confirm the depth person (an image whose HOG score is inside `c_depth` is not counted twice). Output order:
+/// `people` in their order (with `depth` set where paired), then the unpaired depth people in `depth` order.
+///
+/// ```
+/// use sunlit_people::*;
+/// use sunlit_core::BBox;
+/// let p = |x: f64, y: f64| Person3d { camera_m: [x, y, 2.0], camera_cov: [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 1e-3]],
+///                              ground_m: None, ground_cov: None, sigma_z_m: 0.01 };
+/// let image = [FusedPerson { ir: Some(0), color: None, depth: None, depth_frame_m: [0.0, 0.2, 2.0], confidence: 0.7 }];
+/// let ir = [Located { detection: sunlit_core::Detection { window: BBox::default(), person: BBox::default(), score: 0.85 },
+///                     person: p(0.0, 0.2) }];
+/// let seen = |x: f64, by_ir: bool| DepthPerson { person: p(x, -0.3), depth_box: BBox::new(0.0, 0.0, 50.0, 200.0),
+///     color_box: None, confidence: 0.8, confirmed_by_color: false, confirmed_by_ir: by_ir };
+/// let ground = GroundPlane::from_height_tilt(1.0, 0.0).unwrap();
+/// let w = ModalityWeights { color: 1.0, ir: 1.0 };
+/// // The IR torso point and the depth cluster's centre differ by 0.5 m in height, not on the ground: one person.
+/// let out = fuse_depth(&image, &ir, &[], &[seen(0.05, true), seen(2.0, false)], Some(&ground), w, &FusionSpec::default());
+/// assert_eq!(out.len(), 2);
+/// assert_eq!((out[0].ir, out[0].depth), (Some(0), Some(0)));
+/// assert!((out[0].confidence - 0.8).abs() < 1e-12); // IR confirmed it already: counted once
+/// assert_eq!((out[1].ir, out[1].depth, out[1].confidence), (None, Some(1), 0.8));
+/// ```
+pub fn fuse_depth(
+    people: &[FusedPerson],
+    ir: &[Located],
+    color: &[Located],
+    depth: &[DepthPerson],
+    ground: Option<&GroundPlane>,
+    weights: ModalityWeights,
+    spec: &FusionSpec,
+) -> Vec<FusedPerson> {
+    let dist = |a: Vec3, b: Vec3| match ground {
+        Some(g) => {
+            let (ga, gb) = (g.to_ground(a), g.to_ground(b));
+            (ga[0] - gb[0]).hypot(ga[1] - gb[1])
+        }
+        None => crate::ground::norm(crate::ground::sub(a, b)),
+    };
+    let (n, m) = (people.len(), depth.len());
+    let mut costs = vec![f64::INFINITY; n * m];
+    for (a, p) in people.iter().enumerate() {
+        for (b, d) in depth.iter().enumerate() {
+            let dd = dist(p.depth_frame_m, d.person.camera_m);
+            if dd.is_finite() && dd <= spec.max_distance_m {
+                costs[a * m + b] = dd;
+            }
+        }
+    }
+    let pairs = assign(&costs, n, m).unwrap_or_else(|_| vec![None; n]);
+    let mut used = vec![false; m];
+    let mut out = Vec::with_capacity(n + m);
+    for (a, p) in people.iter().enumerate() {
+        let Some(b) = pairs.get(a).copied().flatten().filter(|&b| b < m) else {
+            out.push(*p);
+            continue;
+        };
+        used[b] = true;
+        let d = &depth[b];
+        let ir_l = p.ir.and_then(|i| ir.get(i));
+        let color_l = p.color.and_then(|i| color.get(i));
+        let mut miss = 1.0 - d.confidence.clamp(0.0, 1.0);
+        if let (Some(l), false) = (ir_l, d.confirmed_by_ir) {
+            miss *= 1.0 - weights.ir * logistic(l.detection.score);
+        }
+        if let (Some(l), false) = (color_l, d.confirmed_by_color) {
+            miss *= 1.0 - weights.color * logistic(l.detection.score);
+        }
+        // The image person's variance: its IR source's, else its colour source's.
+        let var_image = ir_l
+            .or(color_l)
+            .map_or(1.0, |l| trace(&l.person.camera_cov))
+            .max(1e-12);
+        let (wi, wd) = (
+            1.0 / var_image,
+            1.0 / trace(&d.person.camera_cov).max(1e-12),
+        );
+        let (pi, pd) = (p.depth_frame_m, d.person.camera_m);
+        out.push(FusedPerson {
+            depth: Some(b),
+            depth_frame_m: [0, 1, 2].map(|k| (wi * pi[k] + wd * pd[k]) / (wi + wd)),
+            confidence: 1.0 - miss,
+            ..*p
+        });
+    }
+    for (b, d) in depth.iter().enumerate() {
+        if !used[b] {
+            out.push(FusedPerson {
+                ir: None,
+                color: None,
+                depth: Some(b),
+                depth_frame_m: d.person.camera_m,
+                confidence: d.confidence.clamp(0.0, 1.0),
+            });
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -8,7 +8,8 @@
 //! - [`locate`] → [`Person3d`]: torso point in the camera frame, ground position on a [`GroundPlane`] (from camera
 //!   height and tilt, or [`estimate_ground`] by seeded RANSAC on the depth), covariance from [`DepthNoise`].
 //! - [`LightingStats::measure`] (from `sunlit-light`) → [`LightingCondition`] → [`ModalityWeights`]; [`map_box`] between the depth and
-//!   colour grids; [`fuse`] so a person seen in both modalities counts once.
+//!   colour grids; [`fuse`] so a person seen in both modalities counts once, [`fuse_depth`] to add the people a
+//!   depth detector found ([`DepthPerson`]).
 //! - [`Tracker`]: constant-velocity Kalman filters on the ground, gated Hungarian ([`assign`]) assignment.
 //! - [`FollowTarget`]: the person to follow, with a [`ColorHistogram`] appearance cue; a [`FollowState`] per frame.
 //! - [`People`]: all of the above per frame ([`People::process`] on a [`PeopleFrame`] → [`PeopleResult`]).
@@ -57,7 +58,8 @@ pub use depth_filter::{
 pub use error::PeopleError;
 pub use follow::{FollowMode, FollowOptions, FollowSpec, FollowState, FollowStatus, FollowTarget};
 pub use fusion::{
-    color_box_from_depth, depth_box_from_color, fuse, map_box, FusedPerson, FusionSpec, Located,
+    color_box_from_depth, depth_box_from_color, fuse, fuse_depth, map_box, DepthPerson,
+    FusedPerson, FusionSpec, Located,
 };
 pub use ground::{
     estimate_ground, locate, DepthNoise, GroundFit, GroundFitSpec, GroundPlane, Person3d,

@@ -1,13 +1,15 @@
 //! The whole people stage for one frame, in the order the pieces are meant to be used: depth filter on each
-//! modality's grid → 3D → lighting weights → fusion → ground positions, boxes and torso histograms → tracker →
-//! follow target. `sunlit run` can call [`People::process`] per frame instead of wiring the pieces itself.
+//! modality's grid → 3D → lighting weights → fusion (IR + colour, then the people found in depth) → ground
+//! positions, boxes and torso histograms → tracker → follow target. `sunlit run` can call [`People::process`] per
+//! frame instead of wiring the pieces itself.
 
 use crate::error::{check_image, spec};
 use crate::{
-    color_box_from_depth, depth_box_from_color, estimate_ground, fuse, locate, ColorHistogram,
-    DepthFilter, DepthFilterSpec, DepthNoise, FilterOutcome, FollowSpec, FollowState, FollowTarget,
-    FusedPerson, FusionSpec, GroundFitSpec, GroundPlane, LightingCondition, LightingSpec,
-    LightingStats, Located, ModalityWeights, Observation, PeopleError, Track, Tracker, TrackerSpec,
+    color_box_from_depth, depth_box_from_color, estimate_ground, fuse, fuse_depth, locate,
+    ColorHistogram, DepthFilter, DepthFilterSpec, DepthNoise, DepthPerson, FilterOutcome,
+    FollowSpec, FollowState, FollowTarget, FusedPerson, FusionSpec, GroundFitSpec, GroundPlane,
+    LightingCondition, LightingSpec, LightingStats, Located, ModalityWeights, Observation,
+    PeopleError, Track, Tracker, TrackerSpec,
 };
 use serde::Serialize;
 use sunlit_camera::{CameraModel, RgbdCalibration};
@@ -82,15 +84,17 @@ pub struct PeopleFrame<'a> {
     /// IR detections (on the depth grid); empty when IR detection did not run.
     pub ir_detections: &'a [Detection],
     pub color: Option<ColorInput<'a>>,
+    /// People a depth detector found and located (fused with the image detections); empty when none ran.
+    pub depth_people: &'a [DepthPerson],
 }
 
 /// A fused person with everything the outputs need.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PersonOut {
     pub fused: FusedPerson,
-    /// Box on the IR/depth grid (detected, or mapped from colour through depth).
+    /// Box on the IR/depth grid (detected by IR, else the depth person's body box, else mapped from colour).
     pub ir_box: Option<BBox>,
-    /// Box on the colour detection grid (detected, or mapped from IR through depth).
+    /// Box on the colour detection grid (detected by colour, else the depth person's body box, else mapped from IR).
     pub color_box: Option<BBox>,
     /// Ground position `[x, z]` when a ground plane is known.
     pub ground_m: Option<[f64; 2]>,
@@ -244,13 +248,26 @@ impl People {
                 }
             }
         }
-        let fused = fuse(
+        let image_people = fuse(
             &ir_located,
             &color_located,
             &c.color_from_depth,
             weights,
             &self.spec.fusion,
         );
+        let fused = if f.depth_people.is_empty() {
+            image_people
+        } else {
+            fuse_depth(
+                &image_people,
+                &ir_located,
+                &color_located,
+                f.depth_people,
+                ground.as_ref(),
+                weights,
+                &self.spec.fusion,
+            )
+        };
         // Per person: boxes on both grids, ground position, appearance.
         let depth_from_color = c.color_from_depth.inverse();
         let mut people = Vec::with_capacity(fused.len());
@@ -260,37 +277,46 @@ impl People {
             let z_color = c.color_from_depth.apply(fp.depth_frame_m)[2];
             let ir = fp.ir.and_then(|i| ir_located.get(i));
             let co = fp.color.and_then(|i| color_located.get(i));
+            let dp = fp.depth.and_then(|i| f.depth_people.get(i));
             let color_cam = f
                 .color
                 .as_ref()
                 .map(|col| col.camera)
                 .or(self.color_camera.as_ref());
-            let ir_box = match (ir, co, color_cam) {
-                (Some(l), _, _) => Some(l.detection.person),
-                (None, Some(l), Some(cam)) => {
+            let ir_box = match (ir, dp, co, color_cam) {
+                (Some(l), _, _, _) => Some(l.detection.person),
+                (None, Some(d), _, _) => Some(d.depth_box),
+                (None, None, Some(l), Some(cam)) => {
                     depth_box_from_color(&l.detection.person, z_color, &c, cam)
                 }
                 _ => None,
             };
-            let color_box = match (co, ir, color_cam) {
-                (Some(l), _, _) => Some(l.detection.person),
-                (None, Some(l), Some(cam)) => {
+            let color_box = match (co, dp.and_then(|d| d.color_box), ir, color_cam) {
+                (Some(l), _, _, _) => Some(l.detection.person),
+                (None, Some(b), _, _) => Some(b),
+                (None, None, Some(l), Some(cam)) => {
                     color_box_from_depth(&l.detection.person, z_depth, &c, cam)
                 }
                 _ => None,
             };
+            // Clothes are told apart only in light: a dark frame's histogram is all black (and would fail the
+            // tracker's appearance gate against every track), one the weights switch off is useless.
             let appearance = match (f.color.as_ref(), color_box) {
-                (Some(col), Some(b)) => {
+                (Some(col), Some(b))
+                    if weights.color > 0.0 && condition != Some(LightingCondition::Dark) =>
+                {
                     // The image may be larger than the detection grid (1920x1080 vs 960x540).
                     let s = col.image.width() as f64 / col.camera.width() as f64;
                     ColorHistogram::from_torso(col.image, &b.scaled(s))
                 }
                 _ => None,
             };
-            // Covariance in the depth frame: the IR one, else the colour one rotated over.
-            let cov = match (ir, co) {
-                (Some(l), _) => Some(l.person.camera_cov),
-                (None, Some(l)) => Some(rotate_cov(
+            // Covariance in the depth frame: the depth person's (a cluster of many points), else the IR one, else
+            // the colour one rotated over.
+            let cov = match (dp, ir, co) {
+                (Some(d), _, _) => Some(d.person.camera_cov),
+                (None, Some(l), _) => Some(l.person.camera_cov),
+                (None, None, Some(l)) => Some(rotate_cov(
                     depth_from_color.rotation(),
                     &l.person.camera_cov,
                 )),
@@ -302,9 +328,11 @@ impl People {
                 Modality::Color => color_box,
             };
             if let (Some(g), Some(gm), Some(b)) = (ground, ground_m, bbox) {
+                // An SVM score; a person seen by depth alone gets the score whose logistic is its confidence.
                 let score = ir
                     .map(|l| l.detection.score)
                     .or(co.map(|l| l.detection.score))
+                    .or(dp.map(|d| logit(d.confidence)))
                     .unwrap_or(0.0);
                 obs.push(Observation {
                     ground_m: gm,
@@ -353,6 +381,12 @@ fn unusable(d: &Detection) -> FilterOutcome {
         torso_pixel: [0.0, 0.0],
         person: d.person,
     }
+}
+
+/// The score whose logistic is `p` (bounded to ±10).
+fn logit(p: f64) -> f64 {
+    let p = p.clamp(1e-5, 1.0 - 1e-5);
+    (p / (1.0 - p)).ln().clamp(-10.0, 10.0)
 }
 
 fn spec_err() -> PeopleError {

@@ -135,6 +135,7 @@ fn two_modalities_fuse_track_and_follow() {
             timestamp_ns: k * 100_000_000,
             depth: &depth,
             ir_detections: &ir,
+            depth_people: &[],
             color: Some(ColorInput {
                 lighting: None,
                 image: &image,
@@ -206,6 +207,7 @@ fn dark_colour_is_ignored_and_colour_only_people_get_ir_boxes() {
         timestamp_ns: 0,
         depth: &depth,
         ir_detections: &[],
+        depth_people: &[],
         color: Some(ColorInput {
             lighting: None,
             image: &day,
@@ -286,6 +288,7 @@ fn ground_estimated_from_depth() {
             timestamp_ns: 0,
             depth: &depth,
             ir_detections: &[det(b)],
+            depth_people: &[],
             color: None,
         })
         .unwrap();

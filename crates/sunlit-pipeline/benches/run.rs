@@ -1,25 +1,75 @@
-//! Throughput of the per-frame pipeline of `sunlit run` on Kinect-v2-sized frames (depth and IR 512x424, colour
-//! 1920x1080 detected at 960x540), IR-only and both modalities. PNG decoding runs on a second thread in
-//! `sunlit run`; its cost is measured separately (`decode_frame`).
+//! Throughput of the per-frame pipeline of `sunlit run` on Kinect v2 frames (depth and IR 512x424, colour 1920x1080
+//! detected at 960x540, colour on every frame), rendered from the demo scene across its segments: the whole
+//! pipeline with depth + IR + colour, today's image path (IR + colour, no depth detection), depth alone, and IR
+//! alone with and without depth, in one run. PNG decoding runs on a second thread in `sunlit run` and is not
+//! measured here.
+//!
+//! Before the timings, the mean stage times (`FrameResult::timings_ms`) of each configuration over the same frames
+//! are printed to stderr.
 //!
 //! cargo bench -p sunlit-pipeline --bench run
 
 use divan::Bencher;
+use std::fmt;
 use sunlit_core::Frame;
 use sunlit_hog::Model;
-use sunlit_pipeline::{demo, ModalityChoice, Pipeline, RunOptions};
+use sunlit_pipeline::{demo, DepthMode, ModalityChoice, Pipeline, RunOptions, StageTimes};
 
-fn main() {
-    divan::main();
+/// What a configuration runs.
+#[derive(Debug, Clone, Copy)]
+enum Config {
+    /// Sunlit's default: depth detection, HOG on IR and colour, fused.
+    DepthIrColor,
+    /// Today's image path: HOG on IR and colour, depth only filters.
+    IrColor,
+    /// The depth detector alone (no image detector).
+    Depth,
+    /// HOG on IR with depth detection (the ROS 2 node's default).
+    DepthIr,
+    /// HOG on IR alone.
+    Ir,
 }
 
+const CONFIGS: [Config; 5] = [
+    Config::DepthIrColor,
+    Config::IrColor,
+    Config::Depth,
+    Config::DepthIr,
+    Config::Ir,
+];
+
+impl fmt::Display for Config {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Config::DepthIrColor => "depth+ir+color",
+            Config::IrColor => "ir+color",
+            Config::Depth => "depth",
+            Config::DepthIr => "depth+ir",
+            Config::Ir => "ir",
+        })
+    }
+}
+
+impl Config {
+    fn options(self) -> (ModalityChoice, DepthMode) {
+        match self {
+            Config::DepthIrColor => (ModalityChoice::Both, DepthMode::Auto),
+            Config::IrColor => (ModalityChoice::Both, DepthMode::Off),
+            Config::Depth => (ModalityChoice::Depth, DepthMode::Auto),
+            Config::DepthIr => (ModalityChoice::Ir, DepthMode::Auto),
+            Config::Ir => (ModalityChoice::Ir, DepthMode::Off),
+        }
+    }
+}
+
+/// Eight frames spread over the demo's 13 s (aisle, approach, close following, dark), colour on every one.
 fn frames() -> &'static [Frame] {
     static FRAMES: std::sync::OnceLock<Vec<Frame>> = std::sync::OnceLock::new();
     FRAMES.get_or_init(|| {
         let calib = demo::calibration(1920, 1080);
-        (0..4)
+        (0..8)
             .map(|i| {
-                demo::render_frame(&calib, i, i as f64 * 1.5, true)
+                demo::render_frame(&calib, i, i as f64 * 1.6, true)
                     .expect("render")
                     .frame
             })
@@ -27,9 +77,11 @@ fn frames() -> &'static [Frame] {
     })
 }
 
-fn pipeline(modality: ModalityChoice) -> Pipeline {
+fn pipeline(config: Config) -> Pipeline {
+    let (modality, depth_detect) = config.options();
     let spec = RunOptions {
         modality,
+        depth_detect,
         camera_height_m: demo::CAMERA_HEIGHT_M,
         ..RunOptions::default()
     }
@@ -43,16 +95,75 @@ fn pipeline(modality: ModalityChoice) -> Pipeline {
     .expect("pipeline")
 }
 
-#[divan::bench(args = [ModalityChoice::Ir, ModalityChoice::Both], sample_count = 20)]
-fn process_frame(bencher: Bencher, modality: ModalityChoice) {
+/// Runs frame `i` (the frames repeat, as a recording at 20 Hz would go on).
+fn step(p: &mut Pipeline, i: usize) -> StageTimes {
     let frames = frames();
-    let mut p = pipeline(modality);
-    let mut i = 0usize;
+    let mut f = frames[i % frames.len()].clone();
+    f.index = i;
+    f.timestamp_ns = i as u64 * 50_000_000;
+    p.process(&f).expect("process").timings_ms
+}
+
+fn print_stage_times() {
+    eprintln!("mean stage times (ms/frame) over 48 frames after 8 of warm-up, Kinect v2 sizes, colour on every frame:");
+    eprintln!(
+        "{:<15} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+        "config",
+        "denoise",
+        "d-det",
+        "d-conf",
+        "light",
+        "ir-det",
+        "c-resz",
+        "c-reg",
+        "c-det",
+        "people",
+        "total"
+    );
+    for c in CONFIGS {
+        let mut p = pipeline(c);
+        let mut sum = StageTimes::default();
+        for i in 0..56 {
+            let t = step(&mut p, i);
+            if i >= 8 {
+                sum.add(&t);
+            }
+        }
+        let m = sum.mean(48);
+        eprintln!(
+            "{:<15} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2}",
+            c.to_string(),
+            m.denoise,
+            m.depth_detect,
+            m.depth_confirm,
+            m.lighting,
+            m.ir_detect,
+            m.color_resize,
+            m.color_register,
+            m.color_detect,
+            m.people,
+            m.total()
+        );
+    }
+}
+
+fn main() {
+    // `cargo test --benches` runs this once with `--test`-like arguments: the table only on a real bench run
+    if std::env::args().any(|a| a == "--bench") {
+        print_stage_times();
+    }
+    divan::main();
+}
+
+#[divan::bench(args = CONFIGS, sample_count = 24)]
+fn kinect2_frame(bencher: Bencher, config: Config) {
+    let mut p = pipeline(config);
+    for i in 0..8 {
+        step(&mut p, i);
+    }
+    let mut i = 8usize;
     bencher.bench_local(|| {
-        let mut f = frames[i % frames.len()].clone();
-        f.index = i;
-        f.timestamp_ns = i as u64 * 50_000_000;
+        divan::black_box(step(&mut p, i));
         i += 1;
-        divan::black_box(p.process(&f).expect("process"));
     });
 }

@@ -2,13 +2,15 @@
 //! and short labels.
 
 use crate::options::TrackGrid;
-use crate::pipeline::{downscale_rgb, FrameResult, Pipeline};
-use sunlit_core::{BBox, Frame, Image, Modality, Rgb8};
+use crate::pipeline::{downscale_rgb, DetectionModality, FrameResult, Pipeline};
+use sunlit_core::{BBox, Frame, Image, Rgb8};
 
 /// Kept detections.
 pub const GREEN: [u8; 3] = [40, 220, 60];
 /// Detections the depth filter rejected.
 pub const RED: [u8; 3] = [235, 50, 40];
+/// People found in depth.
+pub const MAGENTA: [u8; 3] = [230, 60, 230];
 /// Tracks.
 pub const YELLOW: [u8; 3] = [250, 220, 40];
 /// The follow target.
@@ -118,8 +120,8 @@ pub fn side_by_side(a: &Image<Rgb8>, b: &Image<Rgb8>) -> Image<Rgb8> {
 }
 
 /// A frame as `sunlit run` draws it: the IR image with IR detections, and the colour image at the detection size
-/// with colour detections, side by side; kept detections green, rejected red, tracks yellow, the follow target
-/// cyan. `None` when the frame has neither image.
+/// with colour detections, side by side; kept detections green, rejected red, people found in depth magenta (on
+/// both images), tracks yellow, the follow target cyan. `None` when the frame has neither image.
 pub fn annotate(frame: &Frame, r: &FrameResult, pipeline: &Pipeline) -> Option<Image<Rgb8>> {
     let spec = pipeline.spec();
     let color_scale = pipeline.color_scale();
@@ -129,8 +131,14 @@ pub fn annotate(frame: &Frame, r: &FrameResult, pipeline: &Pipeline) -> Option<I
     let mut panels = Vec::new();
     if let Some(ir) = &frame.ir {
         let mut img = sunlit_hog::ir_to_gray8(ir, &spec.ir_mapping).to_rgb();
-        for d in r.detections.iter().filter(|d| d.modality == Modality::Ir) {
-            rect(&mut img, &person(d), if d.kept { GREEN } else { RED }, 1);
+        for d in &r.detections {
+            match d.modality {
+                DetectionModality::Ir => {
+                    rect(&mut img, &person(d), if d.kept { GREEN } else { RED }, 1)
+                }
+                DetectionModality::Depth => rect(&mut img, &person(d), MAGENTA, 1),
+                DetectionModality::Color => {}
+            }
         }
         if pipeline.track_grid() == TrackGrid::Depth {
             draw_tracks(&mut img, r, 1.0);
@@ -139,13 +147,19 @@ pub fn annotate(frame: &Frame, r: &FrameResult, pipeline: &Pipeline) -> Option<I
     }
     if let (Some(c), true) = (&frame.color, spec.modality.uses_color()) {
         let mut img = downscale_rgb(c, pipeline.color_detect_size());
-        for d in r
-            .detections
-            .iter()
-            .filter(|d| d.modality == Modality::Color)
-        {
-            let b = person(d).scaled(1.0 / color_scale);
-            rect(&mut img, &b, if d.kept { GREEN } else { RED }, 2);
+        for d in &r.detections {
+            let on_color = match d.modality {
+                DetectionModality::Color => Some((person(d), if d.kept { GREEN } else { RED })),
+                DetectionModality::Depth => d
+                    .depth
+                    .as_ref()
+                    .and_then(|k| k.color_box)
+                    .map(|b| (BBox::new(b[0], b[1], b[2], b[3]), MAGENTA)),
+                DetectionModality::Ir => None,
+            };
+            if let Some((b, c)) = on_color {
+                rect(&mut img, &b.scaled(1.0 / color_scale), c, 2);
+            }
         }
         if pipeline.track_grid() == TrackGrid::Color {
             draw_tracks(&mut img, r, 1.0 / color_scale);

@@ -19,8 +19,8 @@
 //! ```
 //!
 //! Code map:
-//! - [`options`]: [`RunOptions`], the option enums ([`ModalityChoice`], [`LightingMode`], [`DepthRule`],
-//!   [`TrackGrid`]) and [`RunSpec`].
+//! - [`options`]: [`RunOptions`], the option enums ([`ModalityChoice`], [`DepthMode`], [`LightingMode`],
+//!   [`DepthRule`], [`TrackGrid`]) and [`RunSpec`].
 //! - [`pipeline`]: [`Pipeline`] (one frame in, one [`FrameResult`] out) and its [`PipelineSpec`].
 //! - [`runner`]: [`Source`], the [`Sink`] interface, [`run`] and [`Summary`].
 //! - [`outputs`]: the recording writers (`detections.jsonl`, `tracks.txt`, `follow.csv`, `lighting.csv`,
@@ -36,9 +36,15 @@ pub mod outputs;
 pub mod pipeline;
 pub mod runner;
 
-pub use options::{DepthRule, LightingMode, ModalityChoice, RunOptions, RunSpec, TrackGrid};
-pub use pipeline::{FrameResult, FrameWarning, Pipeline, PipelineSpec, StageTimes};
+pub use options::{
+    DepthMode, DepthRule, LightingMode, ModalityChoice, RunOptions, RunSpec, TrackGrid,
+};
+pub use pipeline::{
+    DepthStageSpec, DetectionModality, FrameResult, FrameWarning, Pipeline, PipelineSpec,
+    StageTimes, WarnOnce,
+};
 pub use runner::{run, RunStart, Sink, Skip, Source, Summary};
+pub use sunlit_depth::DepthStatus;
 pub use sunlit_io::stream::FrameStream;
 
 use std::path::PathBuf;
@@ -64,6 +70,9 @@ pub enum RunError {
     /// The people stage's configuration.
     #[error("people: {0}")]
     People(#[from] sunlit_people::PeopleError),
+    /// The depth people detector's configuration.
+    #[error("depth detector: {0}")]
+    Depth(#[from] sunlit_depth::DepthError),
     /// The calibration.
     #[error("camera: {0}")]
     Camera(#[from] sunlit_camera::CameraError),

@@ -4,12 +4,13 @@
 //! it, the ROS 2 node from [`RunOptions::live_node`], the benches and the Python binding from the same place.
 //! [`RunOptions::validate`] checks every value once; what comes out ([`RunSpec`]) cannot hold a bad one.
 
-use crate::pipeline::{ColorDetectSize, PipelineSpec};
+use crate::pipeline::{ColorDetectSize, DepthStageSpec, PipelineSpec};
 use crate::RunError;
 use serde::Serialize;
 use std::fmt;
 use std::str::FromStr;
-use sunlit_hog::{DetectorSpec, IrMapping};
+use sunlit_depth::{ConfirmSpec, DepthDetectorSpec};
+use sunlit_hog::{AroundSpec, DetectorSpec, IrMapping};
 use sunlit_people::{
     DepthFilterOptions, DepthFilterSpec, FollowMode, FollowOptions, FollowSpec, GroundFitSpec,
     GroundPlane, GroundSource, LightingOptions, LightingSpec, PeopleSpec, RuleName,
@@ -60,7 +61,7 @@ macro_rules! named_enum {
 }
 
 named_enum! {
-    /// Which image detectors run.
+    /// Which image detectors (full-image HOG) run. The depth detector is [`DepthMode`]'s, beside them.
     ModalityChoice {
         /// HOG on the ToF camera's infrared image only.
         Ir = "ir",
@@ -68,25 +69,39 @@ named_enum! {
         Color = "color",
         /// Both, fused into one person per physical person.
         Both = "both",
+        /// No image detector: people found in depth alone (needs [`DepthMode::Auto`]).
+        Depth = "depth",
     }
 }
 
 impl ModalityChoice {
-    /// Whether the IR detector runs.
+    /// Whether the IR detector runs (full image; IR also confirms depth candidates whenever it runs).
     pub fn uses_ir(self) -> bool {
-        self != ModalityChoice::Color
+        matches!(self, ModalityChoice::Ir | ModalityChoice::Both)
     }
     /// Whether the colour detector runs.
     pub fn uses_color(self) -> bool {
-        self != ModalityChoice::Ir
+        matches!(self, ModalityChoice::Color | ModalityChoice::Both)
     }
-    /// The grid track boxes live on: the depth grid when only IR runs, else the colour grid.
+    /// The grid track boxes live on: the depth grid when colour does not run, else the colour grid.
     pub fn track_grid(self) -> TrackGrid {
-        if self == ModalityChoice::Ir {
-            TrackGrid::Depth
-        } else {
+        if self.uses_color() {
             TrackGrid::Color
+        } else {
+            TrackGrid::Depth
         }
+    }
+}
+
+named_enum! {
+    /// People detection in the ToF depth image (`sunlit_depth`), orthogonal to the image detectors of
+    /// [`ModalityChoice`]: its candidates are confirmed by HOG around each one on the images that run, and fused
+    /// with the image detections.
+    DepthMode {
+        /// On for every frame that has a depth image.
+        Auto = "auto",
+        /// Off: depth only checks and locates the image detections.
+        Off = "off",
     }
 }
 
@@ -132,8 +147,10 @@ named_enum! {
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunOptions {
-    /// Which detectors run.
+    /// Which image detectors run.
     pub modality: ModalityChoice,
+    /// People detection in depth (on whenever a frame has depth, by default).
+    pub depth_detect: DepthMode,
     /// Detector model: a built-in name (`opencv-default`, `opencv-daimler`) or a model file.
     pub model: String,
     /// Size colour is detected at; `None`: half the colour resolution from 1920 pixels wide, else full.
@@ -164,6 +181,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             modality: ModalityChoice::Both,
+            depth_detect: DepthMode::Auto,
             model: "opencv-default".into(),
             color_detect_size: None,
             tolerance_ms: 30.0,
@@ -209,6 +227,12 @@ impl RunOptions {
         }
         if self.model.trim().is_empty() {
             return Err(bad("model", "empty model name".into()));
+        }
+        if self.modality == ModalityChoice::Depth && self.depth_detect == DepthMode::Off {
+            return Err(bad(
+                "depth_detect",
+                "modality `depth` runs the depth detector alone: it cannot be off".into(),
+            ));
         }
         let detector = DetectorSpec::builder()
             .hit_threshold(self.hit_threshold)
@@ -272,6 +296,15 @@ impl RunOptions {
                 denoise: DenoiseSpec::new(DenoiseOptions::default())?,
                 people,
                 adaptive_lighting: adaptive,
+                depth: match self.depth_detect {
+                    DepthMode::Auto => Some(DepthStageSpec {
+                        detector: DepthDetectorSpec::default(),
+                        // a HOG score that would be a detection confirms
+                        confirm: ConfirmSpec::new(self.hit_threshold)?,
+                        around: AroundSpec::default(),
+                    }),
+                    DepthMode::Off => None,
+                },
             },
             tolerance_ns,
             model: self.model.clone(),
@@ -313,8 +346,11 @@ mod tests {
         for r in DepthRule::ALL {
             assert_eq!(r.to_string().parse::<DepthRule>().unwrap(), *r);
         }
+        for d in DepthMode::ALL {
+            assert_eq!(d.as_str().parse::<DepthMode>().unwrap(), *d);
+        }
         let e = "rgb".parse::<ModalityChoice>().unwrap_err().to_string();
-        assert!(e.contains("ir, color, both"), "{e}");
+        assert!(e.contains("ir, color, both, depth"), "{e}");
         assert_eq!(
             serde_json::to_string(&TrackGrid::Depth).unwrap(),
             "\"depth\""
@@ -326,6 +362,30 @@ mod tests {
         let s = RunOptions::default().validate().unwrap();
         assert_eq!(s.model, "opencv-default");
         assert!(s.pipeline.adaptive_lighting);
+        assert!(
+            s.pipeline.depth.is_some(),
+            "depth detection is on by default"
+        );
+        let off = RunOptions {
+            depth_detect: DepthMode::Off,
+            ..Default::default()
+        };
+        assert!(off.validate().unwrap().pipeline.depth.is_none());
+        let e = RunOptions {
+            modality: ModalityChoice::Depth,
+            ..off
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("depth_detect"), "{e}");
+        // the detections' threshold is the confirmation's
+        let t = RunOptions {
+            hit_threshold: 0.4,
+            ..Default::default()
+        };
+        let d = t.validate().unwrap().pipeline.depth.unwrap();
+        assert_eq!(d.confirm.hog_threshold(), 0.4);
         for (o, name) in [
             (
                 RunOptions {

@@ -1,17 +1,25 @@
-//! The per-frame pipeline: detection on IR and/or colour, then the people stage (`sunlit_people::People`: depth
-//! filter, 3D, fusion, tracking, follow target). No IO: frames in, [`FrameResult`]s out.
+//! The per-frame pipeline: people found in depth and by HOG on IR and/or colour, then the people stage
+//! (`sunlit_people::People`: depth filter, 3D, fusion, tracking, follow target). No IO: frames in, [`FrameResult`]s
+//! out.
 //!
 //! Per frame:
 //! 1. depth is cleaned (range limits, flying pixels; `sunlit_register::denoise`);
 //! 2. colour is brought to the detection size and its lighting measured there, once: the measure decides the
 //!    colour weight (a modality the light makes useless is not even run), the adaptive detector's measures and the
 //!    people stage's fusion weights;
-//! 3. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG on the depth grid;
+//! 3. depth people ([`DepthStageSpec`], on by default): `sunlit_depth::DepthDetector` on the frame's depth as the
+//!    camera gave it (its own checks tell saturation and flying pixels), the ground plane carried from frame to
+//!    frame; each candidate scored by HOG only around its body box at its scale, on the IR image and/or the colour
+//!    image at the detection size (whichever run and the light allows: `score_around_*`), the scores combined by
+//!    `sunlit_depth::confirm` — a candidate no image confirms keeps its depth confidence (darkness, glare, cut by
+//!    the frame). A frame the detector cannot use is a [`FrameWarning::Depth`]; the image detectors carry on;
+//! 4. IR: 16-bit IR → 8-bit (`sunlit_hog::ir_to_gray8`) → HOG on the depth grid;
 //!    colour: HOG at the detection size (with `adaptive_lighting`, `sunlit_light::AdaptiveDetector`), with depth
 //!    registered onto that grid;
-//! 4. `People::process` judges every detection by depth, locates, fuses, tracks and follows.
+//! 5. `People::process` judges every image detection by depth, locates, fuses (IR + colour in 3D, then the depth
+//!    people by ground position: `sunlit_people::fuse_depth`), tracks and follows.
 //!
-//! Track boxes live on the depth grid for IR-only runs and on the full-resolution colour grid otherwise
+//! Track boxes live on the depth grid for runs without colour and on the full-resolution colour grid otherwise
 //! ([`ModalityChoice::track_grid`]).
 
 use crate::options::{ModalityChoice, TrackGrid};
@@ -20,12 +28,17 @@ use serde::Serialize;
 use std::borrow::Cow;
 use std::fmt;
 use sunlit_camera::{CameraModel, RgbdCalibration};
-use sunlit_core::{DepthMm, Detection, Frame, Image, Modality, Rgb8};
-use sunlit_hog::{ir_to_gray8, Detector, DetectorSpec, IrMapping, Model};
+use sunlit_core::{BBox, DepthMm, Detection, Frame, Image, Modality, Rgb8};
+use sunlit_depth::{
+    confirm, ConfirmSpec, DepthCandidate, DepthDetector, DepthDetectorSpec, DepthStatus,
+    ImageScores,
+};
+use sunlit_hog::{ir_to_gray8, AroundSpec, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_light::{AdaptiveDetector, AdaptiveOptions};
 use sunlit_people::{
-    ColorInput, FilterOutcome, FollowState, LightingCondition, LightingSpec, LightingStats,
-    ModalityWeights, People, PeopleFrame, PeopleSpec, RejectReason, TrackStatus,
+    ColorInput, DepthPerson, FilterOutcome, FollowState, GroundPlane, GroundSource,
+    LightingCondition, LightingSpec, LightingStats, ModalityWeights, People, PeopleFrame,
+    PeopleSpec, RejectReason, TrackStatus,
 };
 use sunlit_register::{denoise, DenoiseSpec, RegisterSpec, Registration, Upsample};
 
@@ -72,6 +85,19 @@ pub struct PipelineSpec {
     /// Lighting-adaptive colour detection and colour/IR weights from the measured lighting (off: the plain
     /// detector, and colour weighs 1 in every condition).
     pub adaptive_lighting: bool,
+    /// People found in depth, confirmed by the images; `None`: off.
+    pub depth: Option<DepthStageSpec>,
+}
+
+/// The depth detection stage's options, each validated.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthStageSpec {
+    /// The depth people detector.
+    pub detector: DepthDetectorSpec,
+    /// The HOG score from which an image confirms a candidate.
+    pub confirm: ConfirmSpec,
+    /// Where HOG looks around a candidate's body box, at how many pyramid levels.
+    pub around: AroundSpec,
 }
 
 /// A stream of a frame that was missing or unusable (the frame still ran on the rest).
@@ -101,6 +127,8 @@ pub enum FrameWarning {
     IrDepthSize,
     /// IR without depth: its detections cannot be checked, IR is skipped.
     IrWithoutDepth,
+    /// The depth detector could not (fully) use the frame's depth; the image detectors carried on.
+    Depth(DepthStatus),
 }
 
 impl fmt::Display for FrameWarning {
@@ -126,7 +154,36 @@ impl fmt::Display for FrameWarning {
                     "IR without depth: IR detections cannot be checked, skipped"
                 )
             }
+            FrameWarning::Depth(status) => f.write_str(status.message()),
         }
+    }
+}
+
+/// Remembers which warnings a run has had, so a front end can tell each kind once (the [`Summary`] counts
+/// them all).
+///
+/// [`Summary`]: crate::Summary
+#[derive(Debug, Clone, Default)]
+pub struct WarnOnce {
+    seen: std::collections::BTreeSet<FrameWarning>,
+}
+
+impl WarnOnce {
+    /// The depth detector's warnings of `r` not seen before in this run.
+    pub fn new_depth_warnings(&mut self, r: &FrameResult) -> Vec<FrameWarning> {
+        r.warnings
+            .iter()
+            .filter(|w| matches!(w, FrameWarning::Depth(_)))
+            .filter(|w| self.seen.insert(**w))
+            .copied()
+            .collect()
+    }
+}
+
+fn status_name<S: serde::Serializer>(s: &Option<DepthStatus>, ser: S) -> Result<S::Ok, S::Error> {
+    match s {
+        Some(s) => ser.serialize_str(s.name()),
+        None => ser.serialize_none(),
     }
 }
 
@@ -136,28 +193,93 @@ impl Serialize for FrameWarning {
     }
 }
 
-/// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full resolution).
+/// The detector a detection came from (`modality` in `detections.jsonl`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DetectionModality {
+    /// HOG on the IR image (boxes on the depth grid).
+    Ir,
+    /// HOG on the colour image (boxes on the full-resolution colour grid).
+    Color,
+    /// The depth people detector (boxes on the depth grid).
+    Depth,
+}
+
+impl DetectionModality {
+    /// The name in output files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DetectionModality::Ir => "ir",
+            DetectionModality::Color => "color",
+            DetectionModality::Depth => "depth",
+        }
+    }
+    /// The image grid its boxes are on (depth detections: the ToF camera's, IR's).
+    pub fn grid(self) -> Modality {
+        match self {
+            DetectionModality::Color => Modality::Color,
+            DetectionModality::Ir | DetectionModality::Depth => Modality::Ir,
+        }
+    }
+}
+
+impl fmt::Display for DetectionModality {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What the depth detector says of one of its detections, beside the common fields.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthRecord {
+    /// The depth shape's own confidence, before the images had their say (the record's `score` includes them).
+    pub depth_confidence: f64,
+    /// The images whose HOG score around the candidate confirmed it (`ir`, `color`); empty: depth alone.
+    pub confirmed_by: Vec<&'static str>,
+    /// HOG scores around the candidate (`None`: not looked at there, or no window fits).
+    pub hog_ir: Option<f64>,
+    /// HOG score around the candidate's box on the colour detection grid.
+    pub hog_color: Option<f64>,
+    /// Horizontal distance from the ToF camera (m).
+    pub range_m: f64,
+    /// Ground position `[x, z]` on the detector's plane (m).
+    pub ground_m: [f64; 2],
+    /// The head is cut by the image's top; the legs by its bottom.
+    pub head_out: bool,
+    /// The legs are cut by the image's bottom.
+    pub legs_out: bool,
+    /// The depth pixels the candidate covers `[x, y, w, h]` (the record's `box` is the whole body).
+    pub visible_box: [f64; 4],
+    /// The whole body on the full-resolution colour grid, when the colour camera sees it.
+    pub color_box: Option<[f64; 4]>,
+}
+
+/// One detection as written to `detections.jsonl`: coordinates on its own modality's grid (colour: full
+/// resolution; depth: the depth grid).
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectionRecord {
-    /// The image it was found in.
-    pub modality: Modality,
+    /// The detector it came from.
+    pub modality: DetectionModality,
     /// The detector window `[x, y, w, h]` (pixels).
     pub window: [f64; 4],
     /// The person box inside the window `[x, y, w, h]` (pixels).
     #[serde(rename = "box")]
     pub person: [f64; 4],
-    /// SVM score.
+    /// SVM score (depth: the confidence in 0..=1, the images' confirmation included).
     pub score: f64,
-    /// Whether the depth filter kept it.
+    /// Whether the depth filter kept it (depth detections: always).
     pub kept: bool,
     /// Why the depth filter rejected it.
     pub reject_reason: Option<RejectReason>,
-    /// Torso depth (m), where the torso patch had depth.
+    /// Torso depth (m), where the torso patch had depth (depth: the upper body's).
     pub torso_depth_m: Option<f64>,
-    /// Physical height implied by the torso depth (m).
+    /// Physical height implied by the torso depth (m) (depth: the top of what is seen, above the ground).
     pub height_m: Option<f64>,
     /// The confirmed track it updated.
     pub track_id: Option<u64>,
+    /// Depth detections only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<DepthRecord>,
 }
 
 /// One confirmed track in a frame.
@@ -199,6 +321,9 @@ pub struct FrameResult {
     pub modality: ModalityChoice,
     /// The colour image's lighting; present exactly when the frame had a usable colour image.
     pub lighting: Option<LightingRecord>,
+    /// What the depth detector could do with the frame (`None`: off, or the frame had no usable depth).
+    #[serde(serialize_with = "status_name")]
+    pub depth_status: Option<DepthStatus>,
     /// Every detection, kept or rejected.
     pub detections: Vec<DetectionRecord>,
     /// Confirmed tracks updated this frame.
@@ -216,6 +341,10 @@ pub struct FrameResult {
 pub struct StageTimes {
     /// Depth clean-up.
     pub denoise: f64,
+    /// The depth people detector.
+    pub depth_detect: f64,
+    /// HOG around the depth candidates (IR and colour) and their confirmation.
+    pub depth_confirm: f64,
     /// The colour image's lighting measure.
     pub lighting: f64,
     /// IR mapping and detection.
@@ -234,6 +363,8 @@ impl StageTimes {
     /// Adds `other` into `self`.
     pub fn add(&mut self, o: &StageTimes) {
         self.denoise += o.denoise;
+        self.depth_detect += o.depth_detect;
+        self.depth_confirm += o.depth_confirm;
         self.lighting += o.lighting;
         self.ir_detect += o.ir_detect;
         self.color_resize += o.color_resize;
@@ -241,11 +372,25 @@ impl StageTimes {
         self.color_detect += o.color_detect;
         self.people += o.people;
     }
+    /// The sum of the stages (ms).
+    pub fn total(&self) -> f64 {
+        self.denoise
+            + self.depth_detect
+            + self.depth_confirm
+            + self.lighting
+            + self.ir_detect
+            + self.color_resize
+            + self.color_register
+            + self.color_detect
+            + self.people
+    }
     /// Every stage divided by `n`.
     pub fn mean(&self, n: usize) -> StageTimes {
         let k = 1.0 / n.max(1) as f64;
         StageTimes {
             denoise: self.denoise * k,
+            depth_detect: self.depth_detect * k,
+            depth_confirm: self.depth_confirm * k,
             lighting: self.lighting * k,
             ir_detect: self.ir_detect * k,
             color_resize: self.color_resize * k,
@@ -291,7 +436,27 @@ pub struct Pipeline {
     /// Stands in for a missing or unusable depth frame: every detection is then rejected for lack of depth and
     /// the tracks coast.
     no_depth: Image<DepthMm>,
+    /// The depth detection stage, when on.
+    depth_stage: Option<DepthStage>,
     people: People,
+}
+
+/// The depth detector with what it carries from frame to frame.
+struct DepthStage {
+    detector: DepthDetector,
+    confirm: ConfirmSpec,
+    around: AroundSpec,
+    /// The plane the detector used last (it starts from the mounting's, when known).
+    ground: Option<GroundPlane>,
+}
+
+/// One depth candidate after the images had their say.
+struct Confirmed {
+    candidate: DepthCandidate,
+    /// On the colour detection grid.
+    color_box: Option<BBox>,
+    scores: ImageScores,
+    result: sunlit_depth::Confirmed,
 }
 
 impl Pipeline {
@@ -307,7 +472,7 @@ impl Pipeline {
         spec.color_detect_size = ColorDetectSize::Fixed((dw, dh));
         let k = calib.color.intrinsics.scaled_to(dw, dh)?;
         let color_detect_cam = CameraModel::new(k, calib.color.distortion);
-        let registration = if spec.modality != ModalityChoice::Ir {
+        let registration = if spec.modality.uses_color() {
             let rig = RgbdCalibration {
                 color: color_detect_cam,
                 ..calib
@@ -341,8 +506,21 @@ impl Pipeline {
         } else {
             None
         };
+        let depth_stage = match spec.depth {
+            Some(d) => Some(DepthStage {
+                detector: DepthDetector::new(d.detector, &calib.depth)?,
+                confirm: d.confirm,
+                around: d.around,
+                ground: match spec.people.ground {
+                    GroundSource::Fixed(g) => Some(g),
+                    GroundSource::Estimate { .. } => None,
+                },
+            }),
+            None => None,
+        };
         Ok(Self {
             color_adaptive,
+            depth_stage,
             ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
             color_detector: Detector::new(model, spec.color_detector.clone())?,
             registered: Image::new(dw, dh),
@@ -430,11 +608,8 @@ impl Pipeline {
         let dk = self.calib.depth.intrinsics;
 
         let t = std::time::Instant::now();
-        let depth = match &frame.depth_mm {
-            Some(d) if d.size() == (dk.width, dk.height) => {
-                let ir = frame.ir.as_ref().filter(|ir| ir.size() == d.size());
-                Some(denoise(d, ir, &self.spec.denoise)?.0)
-            }
+        let raw_depth = match &frame.depth_mm {
+            Some(d) if d.size() == (dk.width, dk.height) => Some(d),
             Some(d) => {
                 warnings.push(FrameWarning::DepthSize {
                     got: d.size(),
@@ -446,6 +621,13 @@ impl Pipeline {
                 warnings.push(FrameWarning::NoDepth);
                 None
             }
+        };
+        let depth = match raw_depth {
+            Some(d) => {
+                let ir = frame.ir.as_ref().filter(|ir| ir.size() == d.size());
+                Some(denoise(d, ir, &self.spec.denoise)?.0)
+            }
+            None => None,
         };
         tm.denoise = ms(t);
 
@@ -479,32 +661,106 @@ impl Pipeline {
             Some(s) => Some(LightingStats::measure(s)?),
             None => None,
         };
-        let color_weight = match &lighting_stats {
+        let weights = match &lighting_stats {
             Some(stats) => {
-                self.spec
-                    .people
-                    .lighting
-                    .weights(self.spec.people.lighting.classify(stats))
-                    .color
+                let l = &self.spec.people.lighting;
+                l.weights(l.classify(stats))
             }
-            None => 0.0,
+            None => ModalityWeights {
+                color: 0.0,
+                ir: 1.0,
+            },
         };
+        let color_weight = weights.color;
         tm.lighting = ms(t);
 
-        let mut ir_dets = Vec::new();
+        // IR as HOG sees it (8-bit), when IR runs and can be checked by depth.
+        let mut ir8 = None;
         if want_ir {
             match (&frame.ir, &depth) {
                 (Some(ir), Some(d)) if ir.size() == d.size() => {
-                    let t = std::time::Instant::now();
-                    ir_dets = self
-                        .ir_detector
-                        .detect_gray(&ir_to_gray8(ir, &self.spec.ir_mapping))?;
-                    tm.ir_detect = ms(t);
+                    ir8 = Some(ir_to_gray8(ir, &self.spec.ir_mapping));
                 }
                 (Some(_), Some(_)) => warnings.push(FrameWarning::IrDepthSize),
                 (None, _) => warnings.push(FrameWarning::NoIr),
                 (Some(_), None) => warnings.push(FrameWarning::IrWithoutDepth),
             }
+        }
+
+        let mut depth_status = None;
+        let mut confirmed = Vec::new();
+        if let (Some(stage), Some(d)) = (self.depth_stage.as_mut(), raw_depth) {
+            let t = std::time::Instant::now();
+            let out = stage.detector.detect(d, stage.ground.as_ref())?;
+            tm.depth_detect = ms(t);
+            if out.status != DepthStatus::Ok {
+                warnings.push(FrameWarning::Depth(out.status));
+            }
+            depth_status = Some(out.status);
+            stage.ground = out.ground.or(stage.ground);
+            let t = std::time::Instant::now();
+            let color_look = small.as_deref().filter(|_| color_weight > 0.0);
+            let ir_look = ir8.as_ref().filter(|_| weights.ir > 0.0);
+            for c in out.candidates {
+                let color_box =
+                    c.project_body(&self.color_detect_cam, &self.calib.color_from_depth);
+                let best = |r: Result<sunlit_hog::AroundScores, _>| {
+                    r.ok().and_then(|a| a.best).map(|h| h.score)
+                };
+                let scores = ImageScores {
+                    color: match (color_look, &color_box) {
+                        (Some(img), Some(b)) => {
+                            best(self.color_detector.score_around_rgb(img, b, &stage.around))
+                        }
+                        _ => None,
+                    },
+                    ir: match ir_look {
+                        Some(img) => best(self.ir_detector.score_around_gray(
+                            img,
+                            &c.body_box,
+                            &stage.around,
+                        )),
+                        None => None,
+                    },
+                };
+                let result = confirm(c.confidence, &scores, weights, &stage.confirm);
+                confirmed.push(Confirmed {
+                    candidate: c,
+                    color_box,
+                    scores,
+                    result,
+                });
+            }
+            tm.depth_confirm = ms(t);
+        }
+        let depth_people: Vec<DepthPerson> = match self.depth_stage.as_ref().and_then(|s| s.ground)
+        {
+            Some(plane) => {
+                let noise = self
+                    .depth_stage
+                    .as_ref()
+                    .map(|s| s.detector.spec().options().noise)
+                    .unwrap_or_default();
+                confirmed
+                    .iter()
+                    .map(|k| DepthPerson {
+                        person: k.candidate.person3d(&plane, &noise),
+                        depth_box: k.candidate.body_box,
+                        color_box: k.color_box,
+                        confidence: k.result.confidence,
+                        confirmed_by_color: k.result.by_color,
+                        confirmed_by_ir: k.result.by_ir,
+                    })
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+
+        let mut ir_dets = Vec::new();
+        if let Some(img) = &ir8 {
+            let t = std::time::Instant::now();
+            ir_dets = self.ir_detector.detect_gray(img)?;
+            tm.ir_detect = ms(t);
         }
 
         let color_scale = self.color_scale();
@@ -534,6 +790,7 @@ impl Pipeline {
             timestamp_ns: frame.timestamp_ns,
             depth: depth.as_ref().unwrap_or(&self.no_depth),
             ir_detections: &ir_dets,
+            depth_people: &depth_people,
             color: color.map(|image| ColorInput {
                 image,
                 lighting: lighting_stats.as_ref(),
@@ -545,17 +802,22 @@ impl Pipeline {
         let mut records: Vec<DetectionRecord> = ir_dets
             .iter()
             .zip(&r.ir_outcomes)
-            .map(|(d, o)| record(Modality::Ir, d, o, 1.0))
+            .map(|(d, o)| record(DetectionModality::Ir, d, o, 1.0))
             .chain(
                 color_dets
                     .iter()
                     .zip(&r.color_outcomes)
-                    .map(|(d, o)| record(Modality::Color, d, o, color_scale)),
+                    .map(|(d, o)| record(DetectionModality::Color, d, o, color_scale)),
             )
             .collect();
+        let first_depth = records.len();
+        if !depth_people.is_empty() {
+            records.extend(confirmed.iter().map(|k| depth_record(k, color_scale)));
+        }
         // Which detection each updated track took: its box is the fused person's box on the track grid, and the
-        // person's sources are the k-th kept detection of each modality (kept detections are located in order).
-        let kept_of = |m: Modality| -> Vec<usize> {
+        // person's sources are the k-th kept detection of each modality (kept detections are located in order;
+        // every depth detection is a depth person, in order).
+        let kept_of = |m: DetectionModality| -> Vec<usize> {
             records
                 .iter()
                 .enumerate()
@@ -563,7 +825,10 @@ impl Pipeline {
                 .map(|(i, _)| i)
                 .collect()
         };
-        let (kept_ir, kept_color) = (kept_of(Modality::Ir), kept_of(Modality::Color));
+        let (kept_ir, kept_color) = (
+            kept_of(DetectionModality::Ir),
+            kept_of(DetectionModality::Color),
+        );
         let box_grid = self.spec.people.box_grid;
         let mut track_records = Vec::new();
         for t in r
@@ -580,14 +845,20 @@ impl Pipeline {
                 b == Some(t.bbox)
             });
             if let Some(p) = person {
+                let depth_ri = p
+                    .fused
+                    .depth
+                    .map(|i| first_depth + i)
+                    .filter(|&i| i < records.len());
                 for ri in p
                     .fused
                     .ir
-                    .and_then(|i| kept_ir.get(i))
+                    .and_then(|i| kept_ir.get(i).copied())
                     .into_iter()
-                    .chain(p.fused.color.and_then(|i| kept_color.get(i)))
+                    .chain(p.fused.color.and_then(|i| kept_color.get(i).copied()))
+                    .chain(depth_ri)
                 {
-                    records[*ri].track_id = Some(t.id);
+                    records[ri].track_id = Some(t.id);
                 }
             }
             let s = if box_grid == Modality::Color {
@@ -619,6 +890,7 @@ impl Pipeline {
             timestamp_ns: frame.timestamp_ns,
             modality: self.spec.modality,
             lighting,
+            depth_status,
             detections: records,
             tracks: track_records,
             follow: r.follow,
@@ -628,7 +900,47 @@ impl Pipeline {
     }
 }
 
-fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) -> DetectionRecord {
+/// A depth candidate as a detection record: its body box on the depth grid; the colour box at full resolution.
+fn depth_record(k: &Confirmed, color_scale: f64) -> DetectionRecord {
+    let c = &k.candidate;
+    let mut by = Vec::new();
+    if k.result.by_ir {
+        by.push("ir");
+    }
+    if k.result.by_color {
+        by.push("color");
+    }
+    DetectionRecord {
+        modality: DetectionModality::Depth,
+        window: c.body_box.to_array(),
+        person: c.body_box.to_array(),
+        score: k.result.confidence,
+        kept: true,
+        reject_reason: None,
+        torso_depth_m: Some(c.camera_m[2]),
+        height_m: Some(c.top_m),
+        track_id: None,
+        depth: Some(DepthRecord {
+            depth_confidence: c.confidence,
+            confirmed_by: by,
+            hog_ir: k.scores.ir,
+            hog_color: k.scores.color,
+            range_m: c.range_m,
+            ground_m: c.ground_m,
+            head_out: c.head_out,
+            legs_out: c.legs_out,
+            visible_box: c.visible_box.to_array(),
+            color_box: k.color_box.map(|b| b.scaled(color_scale).to_array()),
+        }),
+    }
+}
+
+fn record(
+    modality: DetectionModality,
+    det: &Detection,
+    out: &FilterOutcome,
+    scale: f64,
+) -> DetectionRecord {
     DetectionRecord {
         modality,
         window: det.window.scaled(scale).to_array(),
@@ -639,6 +951,7 @@ fn record(modality: Modality, det: &Detection, out: &FilterOutcome, scale: f64) 
         torso_depth_m: out.torso_depth_m,
         height_m: out.height_m,
         track_id: None,
+        depth: None,
     }
 }
 

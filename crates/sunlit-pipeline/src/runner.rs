@@ -197,8 +197,11 @@ pub struct Summary {
     pub kept: usize,
     /// Rejected detections by reason.
     pub rejected: BTreeMap<String, usize>,
-    /// Kept detections by modality.
+    /// Kept detections by modality (`ir`, `color`, `depth`).
     pub kept_by_modality: BTreeMap<String, usize>,
+    /// Frames per depth detector status (`ok`, `no depth`, `saturated`, ...; empty when depth detection is off).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub depth_statuses: BTreeMap<String, usize>,
     /// Distinct confirmed tracks.
     pub tracks: usize,
     /// Frames per follow state.
@@ -241,6 +244,7 @@ impl Summary {
             kept: 0,
             rejected: BTreeMap::new(),
             kept_by_modality: BTreeMap::new(),
+            depth_statuses: BTreeMap::new(),
             tracks: 0,
             follow_states: BTreeMap::new(),
             lighting_conditions: BTreeMap::new(),
@@ -272,6 +276,9 @@ impl Summary {
                     .entry(d.reject_reason.map_or("rejected", |r| r.as_str()).into())
                     .or_default() += 1;
             }
+        }
+        if let Some(st) = r.depth_status {
+            *self.depth_statuses.entry(st.name().into()).or_default() += 1;
         }
         track_ids.extend(r.tracks.iter().map(|t| t.id));
         *self

@@ -8,7 +8,7 @@ mod score;
 
 pub use camera::SyntheticCamera;
 pub use scene::*;
-pub use score::{DemoScorer, DetectionScore, TrackingScore};
+pub use score::{DemoScorer, DetectionScore, SegmentScore, TrackingScore};
 
 use crate::RunError;
 use std::path::Path;
@@ -31,8 +31,8 @@ const CLOCK_START_NS: u64 = 1_000_000_000;
 /// Writes the demo recording into `dir` (created; it must not exist or be empty): depth and IR at `fps`, colour of
 /// `color_size` at half that rate, `calibration.toml`, and ground truth in MOTChallenge form numbered by ToF frame:
 /// `gt_ir.txt` / `gt_color.txt` (people on the depth / colour grid) and `posters_ir.txt` / `posters_color.txt` (the
-/// person-shaped figures of the wrong size, which the depth filter must reject). `progress` is called after each
-/// frame with (done, total).
+/// person-shaped figures of the wrong size, which the depth filter must reject), and `segments.csv` (the
+/// [`Segment`] of each ToF frame). `progress` is called after each frame with (done, total).
 pub fn generate(
     dir: &Path,
     fps: f64,
@@ -50,6 +50,7 @@ pub fn generate(
     let mut writer = RecordingWriter::create(dir)?;
     sunlit_io::calib::write_calibration_toml(&dir.join("calibration.toml"), &calib)?;
     let mut gt = [String::new(), String::new(), String::new(), String::new()];
+    let mut segments = String::from("frame,segment\n");
     let mut color_frames = 0;
     for i in 0..n {
         let t = i as f64 / fps;
@@ -66,6 +67,7 @@ pub fn generate(
         gt[1].push_str(&mot_gt_lines(i + 1, &f.gt_color, true));
         gt[2].push_str(&mot_gt_lines(i + 1, &f.gt_depth, false));
         gt[3].push_str(&mot_gt_lines(i + 1, &f.gt_color, false));
+        segments.push_str(&format!("{},{}\n", i + 1, Segment::at(t).as_str()));
         progress(i + 1, n);
     }
     for (name, text) in [
@@ -79,6 +81,7 @@ pub fn generate(
     {
         writer.write_file(name, text.as_bytes())?;
     }
+    writer.write_file("segments.csv", segments.as_bytes())?;
     Ok(GeneratedRecording {
         tof_frames: n,
         color_frames,

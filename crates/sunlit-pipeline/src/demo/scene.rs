@@ -5,6 +5,11 @@
 //! height). The scene has a worker to follow, a second person who crosses behind, a third who enters late, and two
 //! "posters": person figures at the wrong size for their depth (a 0.8 m cut-out near the camera and a 2.9 m figure
 //! on the back wall) that the depth filter must reject. Ground truth is written in MOTChallenge form for both grids.
+//!
+//! The recording runs through four [`Segment`]s: the aisle (the scene above, 0–6 s); the robot closing in on the
+//! worker (6–7.5 s); close following (7.5–10.5 s: the worker 1.0–1.5 m ahead, feet and shins below the image,
+//! the top of the head cut at the nearest, turning side-on and back); and the dark (10.5–13 s: no visible light,
+//! the colour image black, IR and depth as before, the worker 1.2–2 m ahead while the colleague crosses behind).
 
 use sunlit_camera::{CameraModel, Distortion, Intrinsics, RgbdCalibration, RigidTransform};
 use sunlit_core::{BBox, Frame};
@@ -77,6 +82,8 @@ pub struct Figure {
     pub path: fn(f64) -> Option<[f64; 2]>,
     /// Height of the feet above the ground (posters hang on the wall).
     pub lift_m: f64,
+    /// Heading at time t (s): 0 faces the camera's axis (front or back), ±π/2 is side-on (radians).
+    pub yaw: fn(f64) -> f64,
 }
 
 fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
@@ -85,7 +92,107 @@ fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
 }
 
 /// Duration of the demo recording in seconds.
-pub const DURATION_S: f64 = 6.0;
+pub const DURATION_S: f64 = 13.0;
+
+/// A part of the demo recording's timeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Segment {
+    /// The greenhouse aisle: people at 3–8 m, posters.
+    Aisle,
+    /// The robot closes in on the worker.
+    Approach,
+    /// The worker 1.0–1.5 m ahead, legs out of view, turning.
+    CloseFollow,
+    /// No visible light: colour black, IR and depth still there.
+    Dark,
+}
+
+impl Segment {
+    /// Every segment, in timeline order.
+    pub const ALL: [Segment; 4] = [
+        Segment::Aisle,
+        Segment::Approach,
+        Segment::CloseFollow,
+        Segment::Dark,
+    ];
+    /// The name in `segments.csv` and scores.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Segment::Aisle => "aisle",
+            Segment::Approach => "approach",
+            Segment::CloseFollow => "close_follow",
+            Segment::Dark => "dark",
+        }
+    }
+    /// The segment a name in `segments.csv` stands for.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|g| g.as_str() == s)
+    }
+    /// The segment at time `t_s`.
+    pub fn at(t_s: f64) -> Self {
+        if t_s < AISLE_END_S {
+            Segment::Aisle
+        } else if t_s < CLOSE_START_S {
+            Segment::Approach
+        } else if t_s < DARK_START_S {
+            Segment::CloseFollow
+        } else {
+            Segment::Dark
+        }
+    }
+}
+
+/// End of the aisle segment (s).
+const AISLE_END_S: f64 = 6.0;
+/// Start of close following (s).
+const CLOSE_START_S: f64 = 7.5;
+/// Start of the dark segment (s).
+const DARK_START_S: f64 = 10.5;
+
+/// The worker's feet at time `t` (s).
+fn worker_path(t: f64) -> Option<[f64; 2]> {
+    let close_at = |t: f64| {
+        // close following: 1.0–1.5 m ahead, drifting across the view as the aisle bends
+        let u = t - CLOSE_START_S;
+        [
+            0.35 * (u * 1.3).sin(),
+            1.25 + 0.25 * (u * 2.1 + std::f64::consts::FRAC_PI_2).sin(),
+        ]
+    };
+    Some(if t < AISLE_END_S {
+        lerp([-1.4, 4.2], [1.3, 3.6], t / AISLE_END_S)
+    } else if t < CLOSE_START_S {
+        lerp(
+            [1.3, 3.6],
+            close_at(CLOSE_START_S),
+            (t - AISLE_END_S) / (CLOSE_START_S - AISLE_END_S),
+        )
+    } else if t < DARK_START_S {
+        close_at(t)
+    } else {
+        // in the dark: from where close following ended, slowly opening the gap to 2 m
+        lerp(
+            close_at(DARK_START_S),
+            [-0.2, 2.0],
+            (t - DARK_START_S) / (DURATION_S - DARK_START_S),
+        )
+    })
+}
+
+/// The worker's heading: facing the camera's axis, turning side-on and back while followed closely.
+fn worker_yaw(t: f64) -> f64 {
+    if (CLOSE_START_S..DARK_START_S).contains(&t) {
+        let u = (t - CLOSE_START_S) / (DARK_START_S - CLOSE_START_S);
+        1.3 * (u * std::f64::consts::PI).sin()
+    } else {
+        0.0
+    }
+}
+
+/// Whether the scene has no visible light at time `t_s` (the colour camera sees black).
+pub fn dark_at(t_s: f64) -> bool {
+    Segment::at(t_s) == Segment::Dark
+}
 
 /// The figures of the demo scene.
 pub fn figures() -> Vec<Figure> {
@@ -97,8 +204,9 @@ pub fn figures() -> Vec<Figure> {
             height_m: 1.78,
             shirt: [40, 90, 170],
             trousers: [45, 45, 70],
-            path: |t| Some(lerp([-1.4, 4.2], [1.3, 3.6], t / DURATION_S)),
+            path: worker_path,
             lift_m: 0.0,
+            yaw: worker_yaw,
         },
         // a colleague crossing the other way, behind the worker
         Figure {
@@ -107,8 +215,20 @@ pub fn figures() -> Vec<Figure> {
             height_m: 1.65,
             shirt: [170, 60, 40],
             trousers: [60, 50, 40],
-            path: |t| Some(lerp([1.8, 5.6], [-1.8, 5.2], t / DURATION_S)),
+            path: |t| {
+                Some(if t < DARK_START_S {
+                    lerp([1.8, 5.6], [-1.8, 5.2], t / AISLE_END_S)
+                } else {
+                    // crosses back behind the worker in the dark
+                    lerp(
+                        [-1.8, 5.2],
+                        [1.6, 3.6],
+                        (t - DARK_START_S) / (DURATION_S - DARK_START_S),
+                    )
+                })
+            },
             lift_m: 0.0,
+            yaw: |_| 0.0,
         },
         // a child entering from the right half-way through
         Figure {
@@ -117,8 +237,15 @@ pub fn figures() -> Vec<Figure> {
             height_m: 1.30,
             shirt: [200, 170, 40],
             trousers: [40, 60, 90],
-            path: |t| (t >= 2.5).then(|| lerp([2.4, 3.4], [1.6, 3.2], (t - 2.5) / 3.5)),
+            path: |t| match t {
+                t if t < 2.5 => None,
+                t if t < AISLE_END_S => Some(lerp([2.4, 3.4], [1.6, 3.2], (t - 2.5) / 3.5)),
+                // leaves to the right while the robot closes in
+                t if t < 8.0 => Some(lerp([1.6, 3.2], [3.6, 3.0], (t - AISLE_END_S) / 2.0)),
+                _ => None,
+            },
             lift_m: 0.0,
+            yaw: |_| 0.0,
         },
         // a 0.8 m cardboard cut-out near the camera: a person shape, far too small for its depth
         Figure {
@@ -129,6 +256,7 @@ pub fn figures() -> Vec<Figure> {
             trousers: [50, 50, 50],
             path: |_| Some([-1.15, 2.6]),
             lift_m: 0.0,
+            yaw: |_| 0.0,
         },
         // a 2.9 m figure printed on the back wall: far too tall for its depth
         Figure {
@@ -139,20 +267,26 @@ pub fn figures() -> Vec<Figure> {
             trousers: [50, 40, 60],
             path: |_| Some([2.3, 7.6]),
             lift_m: 0.05,
+            yaw: |_| 0.0,
         },
     ]
 }
 
-/// The capsules of one figure standing with its feet at `(x, z)`, in the camera frame (y down, ground at
-/// y = CAMERA_HEIGHT_M). Proportions of a 1.75 m adult, scaled to `height_m`.
-fn add_figure(scene: &mut Scene, f: &Figure, at: [f64; 2]) {
+/// The capsules of one figure standing with its feet at `(x, z)` turned by `yaw`, in the camera frame (y down,
+/// ground at y = CAMERA_HEIGHT_M). Proportions of a 1.75 m adult, scaled to `height_m`.
+fn add_figure(scene: &mut Scene, f: &Figure, at: [f64; 2], yaw: f64) {
     let s = f.height_m / 1.75;
     let skin = [185, 150, 125];
     let ground_y = CAMERA_HEIGHT_M - f.lift_m;
+    let (sin, cos) = yaw.sin_cos();
     let mut capsule = |dx: f64, y0: f64, y1: f64, r: f64, color: [u8; 3], albedo: f64| {
         scene.objects.push((
             Shape::Capsule {
-                foot: [at[0] + dx * s, ground_y - y0 * s, at[1]],
+                foot: [
+                    at[0] + dx * s * cos,
+                    ground_y - y0 * s,
+                    at[1] + dx * s * sin,
+                ],
                 height: (y1 - y0) * s,
                 radius: r * s,
             },
@@ -209,7 +343,7 @@ pub fn scene_at(t_s: f64) -> (Scene, Vec<u64>) {
     let mut owner = vec![0u64; scene.objects.len()];
     for f in figures() {
         if let Some(at) = (f.path)(t_s) {
-            add_figure(&mut scene, &f, at);
+            add_figure(&mut scene, &f, at, (f.yaw)(t_s));
             owner.resize(scene.objects.len(), f.id);
         }
     }
@@ -291,7 +425,8 @@ pub struct DemoFrame {
     pub gt_color: Vec<GtBox>,
 }
 
-/// Renders the depth camera (depth + IR) at `t_s`; the colour image only when `with_color`.
+/// Renders the depth camera (depth + IR) at `t_s`; the colour image only when `with_color` (black in the dark
+/// segment, [`dark_at`]).
 pub fn render_frame(
     calib: &RgbdCalibration,
     index: usize,
@@ -319,7 +454,11 @@ pub fn render_frame(
             Some(&cv.object),
             &owner,
         );
-        (Some(cv.color), gt)
+        let mut image = cv.color;
+        if dark_at(t_s) {
+            image.as_mut_slice().fill(0);
+        }
+        (Some(image), gt)
     } else {
         // boxes by projection; visibility as the depth camera (5 cm away) saw it
         let mut gt = ground_truth(t_s, &calib.color, &world_from_color, None, &owner);

@@ -1,10 +1,13 @@
 //! Scoring a run on the demo recording against its generated ground truth, as a [`Sink`].
 
+use super::Segment;
 use crate::options::TrackGrid;
-use crate::pipeline::{FrameResult, Pipeline};
+use crate::pipeline::{DetectionModality, FrameResult, Pipeline};
 use crate::runner::Sink;
 use crate::RunError;
+use crate::RunSpec;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 use sunlit_core::{BBox, Frame, Modality};
 use sunlit_eval::annotations::{GroundTruth, GtFrame, PredBox};
@@ -60,6 +63,20 @@ pub struct TrackingScore {
     pub follow_on_worker: usize,
 }
 
+/// How the follow target did in one segment of the demo's timeline.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct SegmentScore {
+    /// Frames of the segment the run processed.
+    pub frames: usize,
+    /// Of those, frames in which a target was followed (seen this frame).
+    pub follow_frames: usize,
+    /// Of those, frames in which the followed track was on the worker: its box overlaps the worker's whole-body
+    /// box on the track grid with IoU ≥ 0.5 (the worker's box counts even where the image cuts it).
+    pub on_worker: usize,
+    /// `on_worker / frames`.
+    pub on_worker_share: f64,
+}
+
 #[derive(Default)]
 struct Counts {
     tp: usize,
@@ -96,19 +113,24 @@ impl Counts {
     }
 }
 
-/// People and posters of one grid.
+/// People and posters of one detector's grid.
 struct Grid {
-    modality: Modality,
+    modality: DetectionModality,
     people: GroundTruth,
     posters: GroundTruth,
     counts: Counts,
 }
 
-/// Scores one run on the demo recording as it goes: detections on each grid the run detects on, and tracks on
-/// the run's track grid. Colour is scored only on frames with a colour image.
+/// Scores one run on the demo recording as it goes: detections of each detector the run uses (depth detections
+/// on the depth grid), tracks on the run's track grid, and the follow target per [`Segment`] of the timeline.
+/// Colour is scored only on frames with a colour image.
 pub struct DemoScorer {
     grids: Vec<Grid>,
     track_gt: Vec<TrackBox>,
+    /// The worker's boxes on the track grid, in every frame (also where less than half is visible).
+    worker: Vec<TrackBox>,
+    /// The segment of each ToF frame (1-based), from `segments.csv`.
+    segments: BTreeMap<u64, Segment>,
     track_grid: Modality,
     hyp: Vec<TrackBox>,
     processed: Vec<u64>,
@@ -132,14 +154,20 @@ fn pred(d: &crate::pipeline::DetectionRecord) -> PredBox {
 }
 
 impl DemoScorer {
-    /// A scorer for a run of `modality` on the demo recording in `recording` (reads its `gt_*.txt` and
-    /// `posters_*.txt`).
-    pub fn new(recording: &Path, modality: crate::ModalityChoice) -> Result<Self, RunError> {
+    /// A scorer for a run of `spec` on the demo recording in `recording` (reads its `gt_*.txt`,
+    /// `posters_*.txt` and `segments.csv`).
+    pub fn new(recording: &Path, spec: &RunSpec) -> Result<Self, RunError> {
+        let modality = spec.pipeline.modality;
         let read = |name: &str| sunlit_io::annotations::read_ground_truth(&recording.join(name));
         let mut grids = Vec::new();
         for (m, used, name) in [
-            (Modality::Ir, modality.uses_ir(), "ir"),
-            (Modality::Color, modality.uses_color(), "color"),
+            (DetectionModality::Ir, modality.uses_ir(), "ir"),
+            (DetectionModality::Color, modality.uses_color(), "color"),
+            (
+                DetectionModality::Depth,
+                spec.pipeline.depth.is_some(),
+                "ir",
+            ),
         ] {
             if used {
                 grids.push(Grid {
@@ -159,6 +187,21 @@ impl DemoScorer {
             Modality::Color => "gt_color.txt",
         };
         let gt = read(track_gt_file)?;
+        let worker = gt
+            .frames
+            .iter()
+            .flat_map(|f| {
+                f.boxes
+                    .iter()
+                    .filter(|b| b.id == Some(WORKER_ID))
+                    .map(move |b| TrackBox {
+                        frame: f.frame.unwrap_or(0),
+                        id: WORKER_ID,
+                        bbox: b.bbox,
+                    })
+            })
+            .collect();
+        let segments = read_segments(&recording.join("segments.csv"))?;
         let track_gt = gt
             .frames
             .iter()
@@ -173,6 +216,8 @@ impl DemoScorer {
         Ok(Self {
             grids,
             track_gt,
+            worker,
+            segments,
             track_grid,
             hyp: Vec::new(),
             processed: Vec::new(),
@@ -182,8 +227,8 @@ impl DemoScorer {
         })
     }
 
-    /// Detection figures per grid the run detected on (`ir`, `color`).
-    pub fn detection_scores(&self) -> Vec<(Modality, DetectionScore)> {
+    /// Detection figures per detector the run used (`ir`, `color`, `depth`).
+    pub fn detection_scores(&self) -> Vec<(DetectionModality, DetectionScore)> {
         self.grids
             .iter()
             .map(|g| (g.modality, g.counts.score()))
@@ -209,7 +254,7 @@ impl DemoScorer {
             .iter()
             .filter(|&&(frame, id)| {
                 let t = self.hyp.iter().find(|h| h.frame == frame && h.id == id);
-                let w = gt.iter().find(|g| g.frame == frame && g.id == 1);
+                let w = gt.iter().find(|g| g.frame == frame && g.id == WORKER_ID);
                 matches!((t, w), (Some(t), Some(w)) if t.bbox.iou(&w.bbox) >= 0.5)
             })
             .count();
@@ -226,12 +271,68 @@ impl DemoScorer {
     }
 }
 
+impl DemoScorer {
+    /// The follow target per segment of the timeline (segments the run processed frames of), in timeline order.
+    pub fn segment_scores(&self) -> Vec<(Segment, SegmentScore)> {
+        let mut by: BTreeMap<Segment, SegmentScore> = BTreeMap::new();
+        for f in &self.processed {
+            if let Some(g) = self.segments.get(f) {
+                by.entry(*g).or_default().frames += 1;
+            }
+        }
+        for &(frame, id) in &self.following {
+            let Some(g) = self.segments.get(&frame) else {
+                continue;
+            };
+            let e = by.entry(*g).or_default();
+            e.follow_frames += 1;
+            let t = self.hyp.iter().find(|h| h.frame == frame && h.id == id);
+            let w = self.worker.iter().find(|w| w.frame == frame);
+            if matches!((t, w), (Some(t), Some(w)) if t.bbox.iou(&w.bbox) >= 0.5) {
+                e.on_worker += 1;
+            }
+        }
+        by.into_iter()
+            .map(|(g, mut s)| {
+                s.on_worker_share = s.on_worker as f64 / s.frames.max(1) as f64;
+                (g, s)
+            })
+            .collect()
+    }
+}
+
+/// The ground-truth id of the worker the robot follows.
+const WORKER_ID: u64 = 1;
+
+/// `segments.csv` (`frame,segment` per ToF frame, 1-based); a recording without one has no segments.
+fn read_segments(path: &Path) -> Result<BTreeMap<u64, Segment>, RunError> {
+    let mut out = BTreeMap::new();
+    if !path.exists() {
+        return Ok(out);
+    }
+    let text = sunlit_io::files::read_text(path)?;
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let bad = || RunError::Option {
+            option: "segments.csv",
+            reason: format!(
+                "{}: line {}: `{line}` is not FRAME,SEGMENT",
+                path.display(),
+                k + 1
+            ),
+        };
+        let (f, g) = line.split_once(',').ok_or_else(bad)?;
+        let frame = f.trim().parse::<u64>().map_err(|_| bad())?;
+        out.insert(frame, Segment::from_name(g.trim()).ok_or_else(bad)?);
+    }
+    Ok(out)
+}
+
 impl Sink for DemoScorer {
     fn frame(&mut self, _: &Frame, r: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
         let frame = r.frame as u64;
         for g in &mut self.grids {
             // colour runs only on frames with a colour image: the others are not scored for colour
-            if g.modality == Modality::Color && r.lighting.is_none() {
+            if g.modality == DetectionModality::Color && r.lighting.is_none() {
                 continue;
             }
             let dets: Vec<_> = r

@@ -1,5 +1,6 @@
 //! `sunlit demo`: generate the sample recording (`sunlit_pipeline::demo`) and run the whole pipeline on it with
-//! each modality, scored against the generated ground truth, then `sunlit eval` as a user runs it.
+//! each modality (and once without depth detection), scored against the generated ground truth, then `sunlit eval`
+//! as a user runs it.
 
 use super::opts::parse_size;
 use super::run::{print_summary, recording_source, run_to, OutputArgs};
@@ -7,8 +8,8 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use sunlit_core::Modality;
-use sunlit_pipeline::demo::{self, DemoScorer};
-use sunlit_pipeline::{ModalityChoice, RunOptions};
+use sunlit_pipeline::demo::{self, DemoScorer, Segment};
+use sunlit_pipeline::{DepthMode, ModalityChoice, RunOptions};
 
 /// Options of `sunlit demo`.
 #[derive(clap::Args, Debug)]
@@ -38,6 +39,7 @@ fn is_demo_recording(dir: &Path) -> anyhow::Result<bool> {
         "gt_color.txt",
         "posters_ir.txt",
         "posters_color.txt",
+        "segments.csv",
     ];
     let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
     for e in entries {
@@ -89,28 +91,40 @@ pub fn generate(dir: &Path, fps: f64, color_size: (usize, usize)) -> anyhow::Res
     Ok(())
 }
 
-/// Runs the three modalities on the demo recording and scores them against its ground truth.
+/// The demo's runs: each modality with depth detection (Sunlit's default), and both images without it (the
+/// image detectors alone), each with its output folder's name.
+fn runs() -> Vec<(String, ModalityChoice, DepthMode)> {
+    let mut v: Vec<_> = ModalityChoice::ALL
+        .iter()
+        .map(|&m| (m.as_str().to_string(), m, DepthMode::Auto))
+        .collect();
+    v.push(("both-no-depth".into(), ModalityChoice::Both, DepthMode::Off));
+    v
+}
+
+/// Runs every modality on the demo recording and scores them against its ground truth.
 fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
     let mut results = Vec::new();
-    for modality in ModalityChoice::ALL.iter().copied() {
+    for (name, modality, depth_detect) in runs() {
         let spec = RunOptions {
             modality,
+            depth_detect,
             camera_height_m: demo::CAMERA_HEIGHT_M,
             ..RunOptions::default()
         }
         .validate()?;
         let output = OutputArgs {
-            out: out.join(modality.as_str()),
-            draw_every: usize::from(modality == ModalityChoice::Both),
+            out: out.join(&name),
+            draw_every: usize::from(name == ModalityChoice::Both.as_str()),
             ..OutputArgs::default()
         };
-        let mut scorer = DemoScorer::new(recording, modality)?;
+        let mut scorer = DemoScorer::new(recording, &spec)?;
         let source = recording_source(recording, &Default::default(), None, &spec)?;
         let summary = run_to(source, &spec, &output, &mut [&mut scorer])?;
-        results.push((modality, output.out, summary, scorer));
+        results.push((name, output.out, summary, scorer));
     }
     for (m, dir, s, _) in &results {
-        println!("== modality {m} ==");
+        println!("== run {m} ==");
         print_summary(s, dir);
     }
     let mut scores = serde_json::Map::new();
@@ -127,7 +141,7 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         for (grid, d) in scorer.detection_scores() {
             println!(
                 "{:<8} {:<6} {:>6.3} {:>6.3} {:>6.3} {:>9} {:>9} {:>9} {:>8}",
-                m.as_str(),
+                m,
                 grid.as_str(),
                 d.precision,
                 d.recall,
@@ -148,7 +162,7 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         let t = scorer.tracking_score();
         println!(
             "{:<8} {:>6.3} {:>6.3} {:>6.3} {:>6} {:>4} {:>4} {:>10}",
-            m.as_str(),
+            m,
             t.mota,
             t.motp,
             t.idf1,
@@ -159,19 +173,59 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         );
         scores.insert(format!("{m}/tracking"), serde_json::to_value(t)?);
     }
+    println!(
+        "\nfollow target on the worker, per segment (frames followed on the worker / frames of the segment):"
+    );
+    print!("{:<14}", "run");
+    for g in Segment::ALL {
+        print!(" {:>16}", g.as_str());
+    }
+    println!();
+    for (m, _, _, scorer) in &results {
+        print!("{m:<14}");
+        let seg = scorer.segment_scores();
+        for g in Segment::ALL {
+            match seg.iter().find(|(s, _)| *s == g) {
+                Some((_, s)) => print!(
+                    " {:>16}",
+                    format!(
+                        "{}/{} {:.0}%",
+                        s.on_worker,
+                        s.frames,
+                        100.0 * s.on_worker_share
+                    )
+                ),
+                None => print!(" {:>16}", "-"),
+            }
+        }
+        println!();
+        let seg: serde_json::Map<_, _> = seg
+            .iter()
+            .map(|(g, s)| Ok((g.as_str().to_string(), serde_json::to_value(s)?)))
+            .collect::<Result<_, serde_json::Error>>()?;
+        scores.insert(format!("{m}/follow_by_segment"), seg.into());
+    }
     sunlit_io::image_io::write_atomic(
         &out.join("scores.json"),
         serde_json::to_string_pretty(&serde_json::Value::Object(scores))?.as_bytes(),
     )?;
-    // the evaluation stage as a user runs it: the paper's table, report.md / report.json and plots
-    println!("\n== sunlit eval --gt gt_ir.txt --pred ir/detections.jsonl ==");
+    // the evaluation stage as a user runs it: the paper's table, report.md / report.json and plots; the IR run's
+    // detections.jsonl holds its IR and depth detections, both on the depth grid of gt_ir.txt
+    println!(
+        "\n== sunlit eval --gt gt_ir.txt --pred ir/detections.jsonl --modality ir --pred ir/detections.jsonl --modality depth =="
+    );
+    let dets = out.join("ir").join("detections.jsonl");
     super::eval::run(&super::eval::Args::from_flags([
         "--gt".as_ref(),
         recording.join("gt_ir.txt").as_os_str(),
         "--pred".as_ref(),
-        out.join("ir").join("detections.jsonl").as_os_str(),
-        "--label".as_ref(),
+        dets.as_os_str(),
+        "--modality".as_ref(),
         Modality::Ir.as_str().as_ref(),
+        "--pred".as_ref(),
+        dets.as_os_str(),
+        "--modality".as_ref(),
+        "depth".as_ref(),
         "--out".as_ref(),
         out.join("eval-ir").as_os_str(),
     ])?)?;

@@ -17,9 +17,14 @@ pub struct Args {
     /// A prediction file (repeatable): `sunlit detect` / `sunlit run` JSON lines, MOT results or tracks.txt.
     #[arg(long)]
     pub pred: Vec<PathBuf>,
-    /// Label of each --pred, in order (default: the file's modality, else its file stem).
+    /// Label of each --pred, in order (default: its --modality, else the file's modality, else its file stem).
     #[arg(long)]
     pub label: Vec<String>,
+    /// Modality to keep from each --pred, in order (ir, color, depth): a `sunlit run` detections.jsonl holds every
+    /// detector's detections, each on its own grid (IR and depth: the depth grid, colour: the colour grid), so
+    /// score each against the ground truth of its grid. Default: every detection of the file.
+    #[arg(long)]
+    pub modality: Vec<String>,
     /// Colour predictions (shorthand for --pred FILE --label color; listed first).
     #[arg(long)]
     pub pred_color: Option<PathBuf>,
@@ -109,27 +114,32 @@ impl Args {
 
 /// The prediction sets of `--pred-color`, `--pred-ir` and `--pred` (with `--label`), in that order.
 fn load_sets(args: &Args, gt: &GroundTruth, spec: &EvalSpec) -> anyhow::Result<Vec<PredictionSet>> {
-    if args.label.len() > args.pred.len() {
-        bail!(
-            "{} --label given for {} --pred",
-            args.label.len(),
-            args.pred.len()
-        );
+    for (n, what) in [
+        (args.label.len(), "--label"),
+        (args.modality.len(), "--modality"),
+    ] {
+        if n > args.pred.len() {
+            bail!("{n} {what} given for {} --pred", args.pred.len());
+        }
     }
-    let mut files: Vec<(&Path, Option<&str>)> = Vec::new();
+    let mut files: Vec<(&Path, Option<&str>, Option<&str>)> = Vec::new();
     for (path, fixed) in [(&args.pred_color, "color"), (&args.pred_ir, "ir")] {
         if let Some(p) = path {
-            files.push((p, Some(fixed)));
+            files.push((p, Some(fixed), None));
         }
     }
     for (k, p) in args.pred.iter().enumerate() {
-        files.push((p, args.label.get(k).map(String::as_str)));
+        files.push((
+            p,
+            args.label.get(k).map(String::as_str),
+            args.modality.get(k).map(String::as_str),
+        ));
     }
     if files.is_empty() {
         bail!("no predictions: give --pred FILE (or --pred-color / --pred-ir)");
     }
-    let sets = sunlit_io::annotations::read_prediction_sets(&files, gt, spec)?;
-    for ((path, _), set) in files.iter().zip(&sets) {
+    let sets = sunlit_io::annotations::read_prediction_sets_of(&files, gt, spec)?;
+    for ((path, _, _), set) in files.iter().zip(&sets) {
         if set.predictions.frames.is_empty() {
             eprintln!(
                 "warning: {}: no predictions in the file (empty?): every frame is scored as nothing detected",

@@ -3,7 +3,7 @@
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use std::str::FromStr;
-use sunlit_pipeline::{DepthRule, LightingMode, ModalityChoice, RunOptions};
+use sunlit_pipeline::{DepthMode, DepthRule, LightingMode, ModalityChoice, RunOptions};
 
 fn defaults() -> RunOptions {
     RunOptions::default()
@@ -71,6 +71,10 @@ pub struct ToleranceArg {
 /// The pipeline's options (all but `--modality`, whose default differs between `run` and `node run`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct PipelineArgs {
+    /// People found in depth, beside the image detectors of --modality: auto (every frame with depth; each
+    /// candidate confirmed by HOG around it on the images that run, fused with their detections) or off.
+    #[arg(long, default_value_t = defaults().depth_detect, value_parser = named::<DepthMode>(DepthMode::names()))]
+    pub depth_detect: DepthMode,
     /// Detector model: a built-in name or a file.
     #[arg(long, default_value_t = defaults().model)]
     pub model: String,
@@ -115,6 +119,7 @@ impl PipelineArgs {
     pub fn options(&self, modality: ModalityChoice) -> RunOptions {
         RunOptions {
             modality,
+            depth_detect: self.depth_detect,
             model: self.model.clone(),
             color_detect_size: self.color_detect_size,
             tolerance_ms: self.tolerance.tolerance_ms,
@@ -131,7 +136,7 @@ impl PipelineArgs {
     }
 }
 
-/// `--modality` of `sunlit run` (default both).
+/// `--modality` of `sunlit run` (default both): the image detectors (`depth`: none, the depth detector alone).
 pub fn modality_parser() -> impl TypedValueParser<Value = ModalityChoice> {
     named::<ModalityChoice>(ModalityChoice::names())
 }

@@ -2,11 +2,13 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sunlit_core::Frame;
-use sunlit_pipeline::{FrameResult, Pipeline, RunError, RunStart, Sink, Skip, Summary};
+use sunlit_pipeline::{FrameResult, Pipeline, RunError, RunStart, Sink, Skip, Summary, WarnOnce};
 
-/// Frames done (of those planned, where known); skipped frames printed above the bar.
+/// Frames done (of those planned, where known); skipped frames and the first frame of each depth detector
+/// warning printed above the bar.
 pub struct Progress {
     bar: ProgressBar,
+    warned: WarnOnce,
 }
 
 impl Progress {
@@ -22,7 +24,10 @@ impl Progress {
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar.set_message(label.to_string());
-        Self { bar }
+        Self {
+            bar,
+            warned: WarnOnce::default(),
+        }
     }
 }
 
@@ -30,7 +35,13 @@ impl Sink for Progress {
     fn start(&mut self, _: &RunStart<'_>) -> Result<(), RunError> {
         Ok(())
     }
-    fn frame(&mut self, _: &Frame, _: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
+    fn frame(&mut self, _: &Frame, r: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
+        for w in self.warned.new_depth_warnings(r) {
+            self.bar.println(format!(
+                "warning: frame {}: {w} (frames counted in summary.json)",
+                r.frame
+            ));
+        }
         self.bar.inc(1);
         Ok(())
     }

@@ -40,7 +40,8 @@ pub struct Args {
     pub recording: PathBuf,
     #[command(flatten)]
     pub topics: TopicArgs,
-    /// Which detectors run: ir, color or both.
+    /// Which image detectors run: ir, color, both, or depth (none: people found in depth alone; see
+    /// --depth-detect).
     #[arg(long, default_value_t = RunOptions::default().modality, value_parser = modality_parser())]
     pub modality: ModalityChoice,
     #[command(flatten)]
@@ -153,9 +154,12 @@ pub fn print_summary(s: &Summary, out: &Path) {
     );
     let t = &s.mean_stage_ms;
     println!(
-        "stages (ms/frame): denoise {:.1} lighting {:.1} ir-detect {:.1} colour resize {:.1} register {:.1} detect {:.1} people {:.1}",
-        t.denoise, t.lighting, t.ir_detect, t.color_resize, t.color_register, t.color_detect, t.people
+        "stages (ms/frame): denoise {:.1} depth-detect {:.1} depth-confirm {:.1} lighting {:.1} ir-detect {:.1} colour resize {:.1} register {:.1} detect {:.1} people {:.1}",
+        t.denoise, t.depth_detect, t.depth_confirm, t.lighting, t.ir_detect, t.color_resize, t.color_register, t.color_detect, t.people
     );
+    if !s.depth_statuses.is_empty() {
+        println!("depth detector (frames): {:?}", s.depth_statuses);
+    }
     if !s.warnings.is_empty() {
         println!("warnings: {:?}", s.warnings);
     }

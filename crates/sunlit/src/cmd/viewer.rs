@@ -108,11 +108,11 @@ impl RunViewer {
                 v.log_cloud(&cloud.points, cloud.colors.as_deref())?;
             }
         }
-        for (modality, camera) in [(Modality::Ir, "tof"), (Modality::Color, "color")] {
+        for (grid, camera) in [(Modality::Ir, "tof"), (Modality::Color, "color")] {
             let marks: Vec<BoxMark> = r
                 .detections
                 .iter()
-                .filter(|d| d.modality == modality)
+                .filter(|d| d.modality.grid() == grid)
                 .map(|d| BoxMark {
                     bbox: BBox::new(d.person[0], d.person[1], d.person[2], d.person[3]),
                     label: match (d.track_id, d.reject_reason) {

@@ -6,13 +6,13 @@ use super::{publish_err, topic};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use sunlit_camera::{CameraModel, RgbdCalibration};
-use sunlit_core::{DepthMm, Frame, Image, Ir16, Modality, Rgb8};
+use sunlit_core::{DepthMm, Frame, Image, Ir16, Rgb8};
 use sunlit_hog::{ir_to_gray8, IrMapping};
 use sunlit_io::ros;
 use sunlit_io::ros2::camera::OpticalFrames;
 use sunlit_io::ros2::msg;
 use sunlit_io::ros2::{output_qos, PersonBox, Publisher, Ros2Node, TrackMark};
-use sunlit_pipeline::{FrameResult, Pipeline, RunError, RunStart, Sink};
+use sunlit_pipeline::{DetectionModality, FrameResult, Pipeline, RunError, RunStart, Sink};
 use sunlit_register::{ColorOnDepth, RegisterSpec, Registration, Upsample};
 
 fn sink_err(e: anyhow::Error) -> RunError {
@@ -79,7 +79,7 @@ impl Outputs {
             .iter()
             .filter(|d| d.kept)
             .map(|d| PersonBox {
-                frame_id: if d.modality == Modality::Color {
+                frame_id: if d.modality == DetectionModality::Color {
                     &frames.color
                 } else {
                     &frames.depth

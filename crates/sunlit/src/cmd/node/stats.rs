@@ -70,6 +70,8 @@ pub struct Stats {
     run: Arc<Mutex<RunCounts>>,
     /// Dropped when the sink is: the writer thread then ends.
     _stop: Sender<()>,
+    /// Depth detector warnings already told.
+    warned: sunlit_pipeline::WarnOnce,
 }
 
 impl Stats {
@@ -137,7 +139,11 @@ impl Stats {
                 }
             }
         });
-        Self { run, _stop: tx }
+        Self {
+            run,
+            _stop: tx,
+            warned: Default::default(),
+        }
     }
 
     fn count(&self, f: impl FnOnce(&mut RunCounts)) {
@@ -149,14 +155,10 @@ impl Stats {
 
 impl Sink for Stats {
     fn frame(&mut self, _: &Frame, r: &FrameResult, _: &mut Pipeline) -> Result<(), RunError> {
-        let t = &r.timings_ms;
-        let ms = t.denoise
-            + t.lighting
-            + t.ir_detect
-            + t.color_resize
-            + t.color_register
-            + t.color_detect
-            + t.people;
+        let ms = r.timings_ms.total();
+        for w in self.warned.new_depth_warnings(r) {
+            eprintln!("warning: frame {}: {w} (counted in --stats)", r.frame);
+        }
         self.count(|c| {
             c.frames_processed += 1;
             c.times_ms.push(ms);
