@@ -78,7 +78,7 @@ fn bags_round_trip_bit_exactly_and_give_the_same_people() {
         args.extend_from_slice(extra);
         let out = ok(sunlit(&args));
         assert!(
-            out.contains("30 images, 18 camera infos, 1 transforms"),
+            out.contains("65 images, 39 camera infos, 1 transforms"),
             "{out}"
         );
         // bag -> folder: every depth and IR frame bit-exact, same names (timestamps)
@@ -86,7 +86,7 @@ fn bags_round_trip_bit_exactly_and_give_the_same_people() {
         ok(sunlit(&["convert", s(&bag), s(&back), "--quiet"]));
         for stream in ["depth", "ir"] {
             let (a, b) = (files(&rec.join(stream)), files(&back.join(stream)));
-            assert_eq!(a.len(), 12);
+            assert_eq!(a.len(), 26);
             assert_eq!(
                 a.iter().map(|p| p.file_name()).collect::<Vec<_>>(),
                 b.iter().map(|p| p.file_name()).collect::<Vec<_>>()
@@ -99,7 +99,7 @@ fn bags_round_trip_bit_exactly_and_give_the_same_people() {
                 }
             }
         }
-        assert_eq!(files(&back.join("color")).len(), 6);
+        assert_eq!(files(&back.join("color")).len(), 13);
         // the calibration came back through CameraInfo + /tf_static
         let cal = std::fs::read_to_string(back.join("calibration.toml")).unwrap();
         assert!(
@@ -263,5 +263,5 @@ fn bad_bags_are_clear_errors_or_counted_skips() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("truncated"), "{e}");
     let n = files(&back.join("depth")).len();
-    assert!(n > 2 && n < 12, "{n}");
+    assert!(n > 2 && n < 26, "{n}");
 }

@@ -19,7 +19,7 @@ fn run_on_a_damaged_recording_skips_and_counts() {
         .map(|e| e.unwrap().path())
         .collect();
     depth.sort();
-    assert_eq!(depth.len(), 12);
+    assert_eq!(depth.len(), 26, "13 s at 2 fps");
     // one corrupt depth frame, one missing IR frame
     std::fs::write(&depth[3], b"\x89PNG\r\n\x1a\n truncated").unwrap();
     let ir_name = depth[5].file_name().unwrap().to_owned();
@@ -39,7 +39,7 @@ fn run_on_a_damaged_recording_skips_and_counts() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&run_dir);
-    assert_eq!(s["frames_planned"], 12);
+    assert_eq!(s["frames_planned"], 26);
     assert_eq!(s["frames_skipped"], 1, "{s}");
     assert!(
         s["skipped"][0]
@@ -48,15 +48,21 @@ fn run_on_a_damaged_recording_skips_and_counts() {
             .contains(depth[3].file_name().unwrap().to_str().unwrap()),
         "{s}"
     );
-    assert_eq!(s["frames_processed"], 11);
+    assert_eq!(s["frames_processed"], 25);
     assert_eq!(s["warnings"]["no IR frame"], 1, "{s}");
     // people are kept, posters are rejected as too small (the cut-out) and too tall (the wall figure)
-    assert!(s["kept"].as_u64().unwrap() >= 10, "{s}");
+    assert!(s["kept_by_modality"]["ir"].as_u64().unwrap() >= 10, "{s}");
+    // depth detection is on by default: it ran on every frame (the one without IR too) and found people in most
+    assert_eq!(s["depth_statuses"]["ok"], 25, "{s}");
+    assert!(
+        s["kept_by_modality"]["depth"].as_u64().unwrap() >= 25,
+        "{s}"
+    );
     assert!(s["rejected"]["too_small"].as_u64().unwrap() >= 5, "{s}");
     assert!(s["rejected"]["too_tall"].as_u64().unwrap() >= 5, "{s}");
     assert!(s["tracks"].as_u64().unwrap() >= 1, "{s}");
     let det_lines = std::fs::read_to_string(run_dir.join("detections.jsonl")).unwrap();
-    assert_eq!(det_lines.lines().count(), 11);
+    assert_eq!(det_lines.lines().count(), 25);
     let tracks = std::fs::read_to_string(run_dir.join("tracks.txt")).unwrap();
     let first: Vec<&str> = tracks.lines().next().unwrap().split(',').collect();
     assert_eq!(first.len(), 10, "frame,id,x,y,w,h,conf,X,Y,Z");
@@ -65,6 +71,154 @@ fn run_on_a_damaged_recording_skips_and_counts() {
         follow.lines().any(|l| l.contains(",following,")),
         "{follow}"
     );
+}
+
+/// Kept detections of `modality` in a `detections.jsonl`.
+fn kept_of(lines: &str, modality: &str) -> u64 {
+    lines
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .map(|r| {
+            r["detections"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|d| d["modality"] == modality && d["kept"] == true)
+                .count() as u64
+        })
+        .sum()
+}
+
+#[test]
+fn depth_detections_are_scored_apart_by_eval() {
+    let tmp = TempDir::new("cli-run-depth");
+    let rec = generate(tmp.path(), "2");
+    let run_dir = tmp.path().join("run");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let o = sunlit(&[
+        "run",
+        &s(&rec),
+        "--modality",
+        "ir",
+        "--out",
+        &s(&run_dir),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dets = run_dir.join("detections.jsonl");
+    let lines = std::fs::read_to_string(&dets).unwrap();
+    let first: serde_json::Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
+    assert_eq!(first["depth_status"], "ok", "{first}");
+    let d = first["detections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["modality"] == "depth")
+        .expect("a depth detection in the first frame");
+    assert!(
+        d["depth"]["confirmed_by"].is_array() && d["depth"]["range_m"].is_f64(),
+        "{d}"
+    );
+    let (ir, depth) = (kept_of(&lines, "ir"), kept_of(&lines, "depth"));
+    assert!(ir > 10 && depth > 25, "{ir} {depth}");
+
+    // IR and depth detections share the depth grid of gt_ir.txt; --modality scores each apart, exactly as a file
+    // holding only that modality's detections is scored
+    let only = |m: &str| {
+        let path = tmp.path().join(format!("only-{m}.jsonl"));
+        let text: String = lines
+            .lines()
+            .map(|l| {
+                let mut r: serde_json::Value = serde_json::from_str(l).unwrap();
+                r["detections"]
+                    .as_array_mut()
+                    .unwrap()
+                    .retain(|d| d["modality"] == m);
+                r.to_string() + "\n"
+            })
+            .collect();
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let (only_ir, only_depth) = (only("ir"), only("depth"));
+    let ev = tmp.path().join("eval");
+    let o = sunlit(&[
+        "eval",
+        "--gt",
+        &s(&rec.join("gt_ir.txt")),
+        "--pred",
+        &s(&dets),
+        "--modality",
+        "ir",
+        "--pred",
+        &s(&dets),
+        "--modality",
+        "depth",
+        "--pred",
+        &s(&dets),
+        "--pred",
+        &s(&only_ir),
+        "--pred",
+        &s(&only_depth),
+        "--out",
+        &s(&ev),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ev.join("report.json")).unwrap()).unwrap();
+    assert_eq!(j["labels"][0], "ir", "{}", j["labels"]);
+    assert_eq!(j["labels"][1], "depth", "{}", j["labels"]);
+    let scored = |k: usize| {
+        let o = &j["sets"][k]["overall"];
+        (o["tp"].as_u64().unwrap() + o["fp"].as_u64().unwrap(), o)
+    };
+    assert_eq!(scored(0).1, scored(3).1);
+    assert_eq!(scored(1).1, scored(4).1);
+    // the unfiltered file mixes both detectors' boxes: more predictions than either
+    assert!(scored(2).0 > scored(0).0.max(scored(1).0));
+    // depth finds the worker at 1.0-1.5 m, whom no HOG window fits
+    let recall = |k: usize| {
+        let o = scored(k).1;
+        o["tp"].as_f64().unwrap() / (o["tp"].as_f64().unwrap() + o["fn"].as_f64().unwrap())
+    };
+    assert!(recall(1) > recall(0) + 0.2, "{} {}", recall(1), recall(0));
+
+    // tracks.txt names no modality: asking for one is an error that says so
+    let o = sunlit(&[
+        "eval",
+        "--gt",
+        &s(&rec.join("gt_ir.txt")),
+        "--pred",
+        &s(&run_dir.join("tracks.txt")),
+        "--modality",
+        "depth",
+    ]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("modality") && e.contains("tracks.txt"), "{e}");
+
+    // --depth-detect off: today's path, no depth detection at all
+    let off = tmp.path().join("off");
+    let o = sunlit(&[
+        "run",
+        &s(&rec),
+        "--modality",
+        "ir",
+        "--depth-detect",
+        "off",
+        "--out",
+        &s(&off),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let off_lines = std::fs::read_to_string(off.join("detections.jsonl")).unwrap();
+    assert_eq!(kept_of(&off_lines, "depth"), 0);
+    assert_eq!(kept_of(&off_lines, "ir"), ir);
+    assert!(summary(&off).get("depth_statuses").is_none());
 }
 
 #[test]

@@ -162,11 +162,9 @@ fn worker_path(t: f64) -> Option<[f64; 2]> {
     Some(if t < AISLE_END_S {
         lerp([-1.4, 4.2], [1.3, 3.6], t / AISLE_END_S)
     } else if t < CLOSE_START_S {
-        lerp(
-            [1.3, 3.6],
-            close_at(CLOSE_START_S),
-            (t - AISLE_END_S) / (CLOSE_START_S - AISLE_END_S),
-        )
+        // eased: the gap closes smoothly, as a robot catching up would close it
+        let u = (t - AISLE_END_S) / (CLOSE_START_S - AISLE_END_S);
+        lerp([1.3, 3.6], close_at(CLOSE_START_S), u * u * (3.0 - 2.0 * u))
     } else if t < DARK_START_S {
         close_at(t)
     } else {
