@@ -226,6 +226,10 @@ impl DetectorSpec {
     pub fn builder() -> DetectorSpecBuilder {
         DetectorSpecBuilder::default()
     }
+    /// A builder holding these options, to change some of them.
+    pub fn to_builder(&self) -> DetectorSpecBuilder {
+        DetectorSpecBuilder(self.clone())
+    }
     pub fn scale(&self) -> f64 {
         self.scale
     }

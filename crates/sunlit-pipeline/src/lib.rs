@@ -19,8 +19,8 @@
 //! ```
 //!
 //! Code map:
-//! - [`options`]: [`RunOptions`], the option enums ([`ModalityChoice`], [`DepthMode`], [`LightingMode`],
-//!   [`DepthRule`], [`TrackGrid`]) and [`RunSpec`].
+//! - [`options`]: [`RunOptions`], the option enums ([`ModalityChoice`], [`DepthMode`], [`HogSearch`],
+//!   [`LightingMode`], [`DepthRule`], [`TrackGrid`]) and [`RunSpec`].
 //! - [`pipeline`]: [`Pipeline`] (one frame in, one [`FrameResult`] out) and its [`PipelineSpec`].
 //! - [`runner`]: [`Source`], the [`Sink`] interface, [`run`] and [`Summary`].
 //! - [`outputs`]: the recording writers (`detections.jsonl`, `tracks.txt`, `follow.csv`, `lighting.csv`,
@@ -37,11 +37,11 @@ pub mod pipeline;
 pub mod runner;
 
 pub use options::{
-    DepthMode, DepthRule, LightingMode, ModalityChoice, RunOptions, RunSpec, TrackGrid,
+    DepthMode, DepthRule, HogSearch, LightingMode, ModalityChoice, RunOptions, RunSpec, TrackGrid,
 };
 pub use pipeline::{
-    DepthStageSpec, DetectionModality, FrameResult, FrameWarning, Pipeline, PipelineSpec,
-    StageTimes, WarnOnce,
+    DepthStageSpec, DetectionModality, FrameResult, FrameWarning, FullImageSearch, Pipeline,
+    PipelineSpec, StageTimes, WarnOnce,
 };
 pub use runner::{run, RunStart, Sink, Skip, Source, Summary};
 pub use sunlit_depth::DepthStatus;

@@ -4,7 +4,7 @@
 //! it, the ROS 2 node from [`RunOptions::live_node`], the benches and the Python binding from the same place.
 //! [`RunOptions::validate`] checks every value once; what comes out ([`RunSpec`]) cannot hold a bad one.
 
-use crate::pipeline::{ColorDetectSize, DepthStageSpec, PipelineSpec};
+use crate::pipeline::{ColorDetectSize, DepthStageSpec, FullImageSearch, PipelineSpec};
 use crate::RunError;
 use serde::Serialize;
 use std::fmt;
@@ -106,6 +106,17 @@ named_enum! {
 }
 
 named_enum! {
+    /// The scales full-image HOG (IR, colour) searches while the depth detector runs.
+    HogSearch {
+        /// On frames the depth detector ran on, only the pyramid levels of people farther than its range (people
+        /// nearer are found in depth and scored by HOG around them); the whole pyramid on the others.
+        BeyondDepth = "beyond-depth",
+        /// The whole pyramid on every frame (slower; finds mid-range people the depth detector misses).
+        All = "all",
+    }
+}
+
+named_enum! {
     /// Lighting adaptation of the colour path.
     LightingMode {
         /// The plain detector; colour and IR always weigh 1.
@@ -151,6 +162,8 @@ pub struct RunOptions {
     pub modality: ModalityChoice,
     /// People detection in depth (on whenever a frame has depth, by default).
     pub depth_detect: DepthMode,
+    /// The scales full-image HOG searches while depth detection runs.
+    pub hog_search: HogSearch,
     /// Detector model: a built-in name (`opencv-default`, `opencv-daimler`) or a model file.
     pub model: String,
     /// Size colour is detected at; `None`: half the colour resolution from 1920 pixels wide, else full.
@@ -182,6 +195,7 @@ impl Default for RunOptions {
         Self {
             modality: ModalityChoice::Both,
             depth_detect: DepthMode::Auto,
+            hog_search: HogSearch::BeyondDepth,
             model: "opencv-default".into(),
             color_detect_size: None,
             tolerance_ms: 30.0,
@@ -302,6 +316,13 @@ impl RunOptions {
                         // a HOG score that would be a detection confirms
                         confirm: ConfirmSpec::new(self.hit_threshold)?,
                         around: AroundSpec::default(),
+                        full_image: match self.hog_search {
+                            // the tallest person the depth filter accepts sets the largest far scale
+                            HogSearch::BeyondDepth => FullImageSearch::BeyondDepth {
+                                tallest_m: self.max_height_m,
+                            },
+                            HogSearch::All => FullImageSearch::All,
+                        },
                     }),
                     DepthMode::Off => None,
                 },
@@ -348,6 +369,9 @@ mod tests {
         }
         for d in DepthMode::ALL {
             assert_eq!(d.as_str().parse::<DepthMode>().unwrap(), *d);
+        }
+        for h in HogSearch::ALL {
+            assert_eq!(h.as_str().parse::<HogSearch>().unwrap(), *h);
         }
         let e = "rgb".parse::<ModalityChoice>().unwrap_err().to_string();
         assert!(e.contains("ir, color, both, depth"), "{e}");

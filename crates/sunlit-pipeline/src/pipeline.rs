@@ -98,6 +98,24 @@ pub struct DepthStageSpec {
     pub confirm: ConfirmSpec,
     /// Where HOG looks around a candidate's body box, at how many pyramid levels.
     pub around: AroundSpec,
+    /// The scales full-image HOG searches on the frames the depth detector ran on.
+    pub full_image: FullImageSearch,
+}
+
+/// The scales full-image HOG searches on a frame the depth detector ran on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FullImageSearch {
+    /// The whole pyramid.
+    All,
+    /// Only the levels of people farther than the depth detector's range (`max_range_m`): a level is searched
+    /// when a person of `tallest_m` at that range looks at least as tall as the level's person box. On the Kinect
+    /// v2's IR grid (fy 365) no level is (a 2.1 m person at 8.5 m is 90 px, the smallest person box 96 px), so IR
+    /// HOG then runs only around the depth candidates; on the 960x540 colour grid the finest 7 of about 29 levels
+    /// are (about half the work of the whole pyramid).
+    BeyondDepth {
+        /// Height of the tallest person to find (m).
+        tallest_m: f64,
+    },
 }
 
 /// A stream of a frame that was missing or unusable (the frame still ran on the rest).
@@ -427,6 +445,9 @@ pub struct Pipeline {
     color_detector: Detector,
     /// The colour detector with lighting adaptation around it (when `adaptive_lighting`).
     color_adaptive: Option<AdaptiveDetector>,
+    /// The full-image detectors on frames the depth detector ran on (only the levels beyond its range; `None`
+    /// inside: no level is).
+    far: Option<FarDetectors>,
     registration: Option<Registration>,
     registered: Image<DepthMm>,
     /// `registered` holds the last frame's depth (the colour path registered it).
@@ -439,6 +460,30 @@ pub struct Pipeline {
     /// The depth detection stage, when on.
     depth_stage: Option<DepthStage>,
     people: People,
+}
+
+/// Full-image HOG restricted to people beyond the depth detector's range.
+struct FarDetectors {
+    ir: Option<Detector>,
+    color: Option<Detector>,
+    color_adaptive: Option<AdaptiveDetector>,
+}
+
+/// Pyramid levels whose person box is no taller than a `tallest_m` person at `range_m` on a grid of focal
+/// length `fy` (0: none).
+fn far_levels(spec: &DetectorSpec, model: &Model, fy: f64, tallest_m: f64, range_m: f64) -> usize {
+    let far_px = fy * tallest_m / range_m;
+    let pb = model.person_box().h / spec.upscale();
+    let mut n = 0;
+    let mut h = pb;
+    while h <= far_px && n < spec.max_levels() {
+        n += 1;
+        h *= spec.scale();
+        if spec.scale() <= 1.0 {
+            break;
+        }
+    }
+    n
 }
 
 /// The depth detector with what it carries from frame to frame.
@@ -506,6 +551,38 @@ impl Pipeline {
         } else {
             None
         };
+        let far = match spec.depth {
+            Some(DepthStageSpec {
+                full_image: FullImageSearch::BeyondDepth { tallest_m },
+                detector,
+                ..
+            }) => {
+                let range = detector.options().max_range_m;
+                let limited =
+                    |d: &DetectorSpec, fy: f64| -> Result<Option<DetectorSpec>, RunError> {
+                        match far_levels(d, &model, fy, tallest_m, range) {
+                            0 => Ok(None),
+                            n => Ok(Some(d.to_builder().max_levels(n).build()?)),
+                        }
+                    };
+                let ir = limited(&spec.ir_detector, calib.depth.intrinsics.fy)?;
+                let color = limited(&spec.color_detector, color_detect_cam.intrinsics.fy)?;
+                Some(FarDetectors {
+                    ir: ir.map(|d| Detector::new(model.clone(), d)).transpose()?,
+                    color_adaptive: match (&color, spec.adaptive_lighting) {
+                        (Some(d), true) => Some(AdaptiveDetector::new(
+                            model.clone(),
+                            d.clone(),
+                            spec.people.lighting,
+                            AdaptiveOptions::default(),
+                        )?),
+                        _ => None,
+                    },
+                    color: color.map(|d| Detector::new(model.clone(), d)).transpose()?,
+                })
+            }
+            _ => None,
+        };
         let depth_stage = match spec.depth {
             Some(d) => Some(DepthStage {
                 detector: DepthDetector::new(d.detector, &calib.depth)?,
@@ -520,6 +597,7 @@ impl Pipeline {
         };
         Ok(Self {
             color_adaptive,
+            far,
             depth_stage,
             ir_detector: Detector::new(model.clone(), spec.ir_detector.clone())?,
             color_detector: Detector::new(model, spec.color_detector.clone())?,
@@ -756,10 +834,19 @@ impl Pipeline {
             None => Vec::new(),
         };
 
+        // Full-image HOG: on a frame the depth detector ran on, only for people beyond its range (when so set).
+        let far = self
+            .far
+            .as_ref()
+            .filter(|_| depth_status.is_some_and(DepthStatus::ran));
         let mut ir_dets = Vec::new();
-        if let Some(img) = &ir8 {
+        let ir_full = match far {
+            Some(f) => f.ir.as_ref(),
+            None => Some(&self.ir_detector),
+        };
+        if let (Some(img), Some(det)) = (&ir8, ir_full) {
             let t = std::time::Instant::now();
-            ir_dets = self.ir_detector.detect_gray(img)?;
+            ir_dets = det.detect_gray(img)?;
             tm.ir_detect = ms(t);
         }
 
@@ -767,21 +854,32 @@ impl Pipeline {
         let mut color_dets = Vec::new();
         let mut registered = None;
         self.registered_fresh = false;
-        if let (Some(small), Some(stats), Some(d), Some(reg)) =
-            (&small, &lighting_stats, &depth, self.registration.as_mut())
-        {
+        let (color_full, color_full_adaptive) = match far {
+            Some(f) => (f.color.as_ref(), f.color_adaptive.as_ref()),
+            None => (Some(&self.color_detector), self.color_adaptive.as_ref()),
+        };
+        if let (Some(small), Some(stats), Some(d), Some(reg), Some(plain)) = (
+            &small,
+            &lighting_stats,
+            &depth,
+            self.registration.as_mut(),
+            color_full,
+        ) {
             if color_weight > 0.0 {
                 let t = std::time::Instant::now();
-                reg.depth_to_color_into(d, None, &mut self.registered)?;
-                self.registered_fresh = true;
-                tm.color_register = ms(t);
-                registered = Some(&self.registered);
-                let t = std::time::Instant::now();
-                color_dets = match &self.color_adaptive {
+                color_dets = match color_full_adaptive {
                     Some(a) => a.detect_rgb_measured(small, stats.clone())?.detections,
-                    None => self.color_detector.detect_rgb(small)?,
+                    None => plain.detect_rgb(small)?,
                 };
                 tm.color_detect = ms(t);
+                // depth on the colour grid is what judges colour detections: only when there are some
+                if !color_dets.is_empty() {
+                    let t = std::time::Instant::now();
+                    reg.depth_to_color_into(d, None, &mut self.registered)?;
+                    self.registered_fresh = true;
+                    tm.color_register = ms(t);
+                    registered = Some(&self.registered);
+                }
             }
         }
 

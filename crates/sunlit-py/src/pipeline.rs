@@ -10,16 +10,18 @@ use pyo3::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use sunlit_core::{DepthMm, Ir16, Rgb8};
-use sunlit_pipeline::{DepthRule, LightingMode, ModalityChoice, RunOptions};
+use sunlit_pipeline::{DepthMode, DepthRule, HogSearch, LightingMode, ModalityChoice, RunOptions};
 
 fn defaults() -> RunOptions {
     RunOptions::default()
 }
 
-/// Sunlit's pipeline for one rig: depth clean-up, HOG on IR and/or colour (lighting-adaptive with
-/// lighting="auto"), the depth filter, 3D people, colour/IR fusion, the tracker and the follow target.
+/// Sunlit's pipeline for one rig: depth clean-up, people found in depth (depth_detect="auto") and confirmed by
+/// HOG around them, HOG on IR and/or colour (lighting-adaptive with lighting="auto"), the depth filter, 3D people,
+/// fusion, the tracker and the follow target.
 ///
-/// Pipeline(calib, *, modality="both", model="opencv-default", color_detect_size=None, tolerance_ms=30.0,
+/// Pipeline(calib, *, modality="both", depth_detect="auto", hog_search="beyond-depth", model="opencv-default",
+///          color_detect_size=None, tolerance_ms=30.0,
 ///          camera_height_m=1.0, camera_tilt_deg=0.0, estimate_ground=False, depth_rule="band",
 ///          min_height_m=1.0, max_height_m=2.1, hit_threshold=0.0, lighting="auto", follow_id=None)
 ///
@@ -35,7 +37,9 @@ pub struct Pipeline {
 impl Pipeline {
     #[new]
     #[pyo3(signature = (
-        calib, *, modality = defaults().modality.as_str(), model = defaults().model,
+        calib, *, modality = defaults().modality.as_str(),
+        depth_detect = defaults().depth_detect.as_str(), hog_search = defaults().hog_search.as_str(),
+        model = defaults().model,
         color_detect_size = defaults().color_detect_size, tolerance_ms = defaults().tolerance_ms,
         camera_height_m = defaults().camera_height_m, camera_tilt_deg = defaults().camera_tilt_deg,
         estimate_ground = defaults().estimate_ground, depth_rule = defaults().depth_rule.as_str(),
@@ -48,6 +52,8 @@ impl Pipeline {
         py: Python<'_>,
         calib: &Calibration,
         modality: &str,
+        depth_detect: &str,
+        hog_search: &str,
         model: String,
         color_detect_size: Option<(usize, usize)>,
         tolerance_ms: f64,
@@ -63,6 +69,8 @@ impl Pipeline {
     ) -> PyResult<Self> {
         let options = RunOptions {
             modality: modality.parse::<ModalityChoice>().map_err(run)?,
+            depth_detect: depth_detect.parse::<DepthMode>().map_err(run)?,
+            hog_search: hog_search.parse::<HogSearch>().map_err(run)?,
             model,
             color_detect_size,
             tolerance_ms,

@@ -26,11 +26,14 @@ fn run_on_a_damaged_recording_skips_and_counts() {
     std::fs::remove_file(rec.join("ir").join(ir_name)).unwrap();
 
     let run_dir = tmp.path().join("run");
+    // the whole IR pyramid, so the posters are detected and the depth filter has something to reject
     let o = sunlit(&[
         "run",
         rec.to_str().unwrap(),
         "--modality",
         "ir",
+        "--hog-search",
+        "all",
         "--out",
         run_dir.to_str().unwrap(),
         "--quiet",
@@ -95,11 +98,14 @@ fn depth_detections_are_scored_apart_by_eval() {
     let rec = generate(tmp.path(), "2");
     let run_dir = tmp.path().join("run");
     let s = |p: &Path| p.to_str().unwrap().to_string();
+    // the whole IR pyramid beside depth detection, so the file holds both detectors' detections
     let o = sunlit(&[
         "run",
         &s(&rec),
         "--modality",
         "ir",
+        "--hog-search",
+        "all",
         "--out",
         &s(&run_dir),
         "--quiet",
@@ -198,6 +204,25 @@ fn depth_detections_are_scored_apart_by_eval() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("modality") && e.contains("tracks.txt"), "{e}");
+
+    // by default full-image IR HOG looks only for people beyond the depth range, which no IR level can see
+    // on this grid: the same people in depth, no full-image IR detection
+    let fast = tmp.path().join("fast");
+    let o = sunlit(&[
+        "run",
+        &s(&rec),
+        "--modality",
+        "ir",
+        "--out",
+        &s(&fast),
+        "--quiet",
+        "--draw-every",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fast_lines = std::fs::read_to_string(fast.join("detections.jsonl")).unwrap();
+    assert_eq!(kept_of(&fast_lines, "ir"), 0);
+    assert_eq!(kept_of(&fast_lines, "depth"), depth);
 
     // --depth-detect off: today's path, no depth detection at all
     let off = tmp.path().join("off");

@@ -32,6 +32,8 @@ pub struct DetectionScore {
     pub fn_: usize,
     /// Frames scored (colour: the frames with a colour image).
     pub frames: usize,
+    /// Detections of this detector in those frames, kept or not.
+    pub detections: usize,
     /// People found by any detection, kept or not.
     pub people_detected: usize,
     /// People found by a kept detection.
@@ -83,6 +85,7 @@ struct Counts {
     fp: usize,
     fn_: usize,
     frames: usize,
+    detections: usize,
     people_found: usize,
     people_kept: usize,
     posters_found: usize,
@@ -105,6 +108,7 @@ impl Counts {
             fp: self.fp,
             fn_: self.fn_,
             frames: self.frames,
+            detections: self.detections,
             people_detected: self.people_found,
             people_kept: self.people_kept,
             posters_detected: self.posters_found,
@@ -344,6 +348,7 @@ impl Sink for DemoScorer {
             let kept: Vec<PredBox> = dets.iter().filter(|d| d.kept).map(|d| pred(d)).collect();
             let c = &mut g.counts;
             c.frames += 1;
+            c.detections += dets.len();
             match frame_of(&g.people, frame) {
                 Some(gt) => {
                     let m = match_frame(gt, &kept, &self.spec);

@@ -147,6 +147,8 @@ class Pipeline:
         calib: Calibration,
         *,
         modality: str = "both",
+        depth_detect: str = "auto",
+        hog_search: str = "beyond-depth",
         model: str = "opencv-default",
         color_detect_size: Optional[_Size] = None,
         tolerance_ms: float = 30.0,
@@ -160,7 +162,10 @@ class Pipeline:
         lighting: str = "auto",
         follow_id: Optional[int] = None,
     ) -> None:
-        """modality: "ir", "color" or "both"; depth_rule: "band", "paper" or "off"; lighting: "off" or "auto"."""
+        """modality: "ir", "color", "both" or "depth" (no image detector); depth_detect: "auto" (people found in
+        depth whenever a frame has depth) or "off"; hog_search: "beyond-depth" (full-image HOG only for people
+        beyond the depth range while depth detection runs) or "all"; depth_rule: "band", "paper" or "off";
+        lighting: "off" or "auto"."""
     def process(
         self,
         depth: Optional[npt.NDArray[np.uint16]] = None,

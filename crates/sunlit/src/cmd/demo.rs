@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use sunlit_core::Modality;
 use sunlit_pipeline::demo::{self, DemoScorer, Segment};
-use sunlit_pipeline::{DepthMode, ModalityChoice, RunOptions};
+use sunlit_pipeline::{DepthMode, HogSearch, ModalityChoice, RunOptions};
 
 /// Options of `sunlit demo`.
 #[derive(clap::Args, Debug)]
@@ -91,24 +91,56 @@ pub fn generate(dir: &Path, fps: f64, color_size: (usize, usize)) -> anyhow::Res
     Ok(())
 }
 
-/// The demo's runs: each modality with depth detection (Sunlit's default), and both images without it (the
-/// image detectors alone), each with its output folder's name.
-fn runs() -> Vec<(String, ModalityChoice, DepthMode)> {
+/// One run of the demo: its output folder's name and what differs from Sunlit's defaults.
+struct DemoRun {
+    name: String,
+    modality: ModalityChoice,
+    depth_detect: DepthMode,
+    hog_search: HogSearch,
+}
+
+/// The demo's runs: each modality with Sunlit's defaults (depth detection, full-image HOG beyond its range),
+/// both images with the whole HOG pyramid beside depth, and both images without depth detection (the image
+/// detectors alone).
+fn runs() -> Vec<DemoRun> {
     let mut v: Vec<_> = ModalityChoice::ALL
         .iter()
-        .map(|&m| (m.as_str().to_string(), m, DepthMode::Auto))
+        .map(|&m| DemoRun {
+            name: m.as_str().to_string(),
+            modality: m,
+            depth_detect: DepthMode::Auto,
+            hog_search: HogSearch::BeyondDepth,
+        })
         .collect();
-    v.push(("both-no-depth".into(), ModalityChoice::Both, DepthMode::Off));
+    v.push(DemoRun {
+        name: "both-hog-all".into(),
+        modality: ModalityChoice::Both,
+        depth_detect: DepthMode::Auto,
+        hog_search: HogSearch::All,
+    });
+    v.push(DemoRun {
+        name: "both-no-depth".into(),
+        modality: ModalityChoice::Both,
+        depth_detect: DepthMode::Off,
+        hog_search: HogSearch::All,
+    });
     v
 }
 
 /// Runs every modality on the demo recording and scores them against its ground truth.
 fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
     let mut results = Vec::new();
-    for (name, modality, depth_detect) in runs() {
+    for DemoRun {
+        name,
+        modality,
+        depth_detect,
+        hog_search,
+    } in runs()
+    {
         let spec = RunOptions {
             modality,
             depth_detect,
+            hog_search,
             camera_height_m: demo::CAMERA_HEIGHT_M,
             ..RunOptions::default()
         }
@@ -130,17 +162,22 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
     let mut scores = serde_json::Map::new();
     println!("\n== scores against the generated ground truth (IoU >= 0.5 on the person box) ==");
     println!(
-        "{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
+        "{:<14} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
         "run", "grid", "P", "R", "F1", "people", "posters", "posters", "frames"
     );
     println!(
-        "{:<8} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
+        "{:<14} {:<6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8}",
         "", "", "", "", "", "kept", "detected", "rejected", ""
     );
     for (m, _, _, scorer) in &results {
         for (grid, d) in scorer.detection_scores() {
+            if d.detections == 0 {
+                // e.g. full-image IR HOG beyond the depth range: no IR level sees that far
+                println!("{:<14} {:<6} {:>6} (no detections)", m, grid.as_str(), "-");
+                continue;
+            }
             println!(
-                "{:<8} {:<6} {:>6.3} {:>6.3} {:>6.3} {:>9} {:>9} {:>9} {:>8}",
+                "{:<14} {:<6} {:>6.3} {:>6.3} {:>6.3} {:>9} {:>9} {:>9} {:>8}",
                 m,
                 grid.as_str(),
                 d.precision,
@@ -155,13 +192,13 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         }
     }
     println!(
-        "\n{:<8} {:>6} {:>6} {:>6} {:>6} {:>4} {:>4} {:>10}",
+        "\n{:<14} {:>6} {:>6} {:>6} {:>6} {:>4} {:>4} {:>10}",
         "run", "MOTA", "MOTP", "IDF1", "IDsw", "FP", "FN", "follow ok"
     );
     for (m, _, _, scorer) in &results {
         let t = scorer.tracking_score();
         println!(
-            "{:<8} {:>6.3} {:>6.3} {:>6.3} {:>6} {:>4} {:>4} {:>10}",
+            "{:<14} {:>6.3} {:>6.3} {:>6.3} {:>6} {:>4} {:>4} {:>10}",
             m,
             t.mota,
             t.motp,
@@ -209,12 +246,13 @@ fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
         &out.join("scores.json"),
         serde_json::to_string_pretty(&serde_json::Value::Object(scores))?.as_bytes(),
     )?;
-    // the evaluation stage as a user runs it: the paper's table, report.md / report.json and plots; the IR run's
-    // detections.jsonl holds its IR and depth detections, both on the depth grid of gt_ir.txt
+    // the evaluation stage as a user runs it: the paper's table, report.md / report.json and plots; the
+    // both-hog-all run's detections.jsonl holds whole-pyramid IR and depth detections, both on the depth grid of
+    // gt_ir.txt
     println!(
-        "\n== sunlit eval --gt gt_ir.txt --pred ir/detections.jsonl --modality ir --pred ir/detections.jsonl --modality depth =="
+        "\n== sunlit eval --gt gt_ir.txt --pred D --modality ir --pred D --modality depth (D = both-hog-all/detections.jsonl) =="
     );
-    let dets = out.join("ir").join("detections.jsonl");
+    let dets = out.join("both-hog-all").join("detections.jsonl");
     super::eval::run(&super::eval::Args::from_flags([
         "--gt".as_ref(),
         recording.join("gt_ir.txt").as_os_str(),

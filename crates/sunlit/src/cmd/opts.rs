@@ -3,7 +3,7 @@
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use std::str::FromStr;
-use sunlit_pipeline::{DepthMode, DepthRule, LightingMode, ModalityChoice, RunOptions};
+use sunlit_pipeline::{DepthMode, DepthRule, HogSearch, LightingMode, ModalityChoice, RunOptions};
 
 fn defaults() -> RunOptions {
     RunOptions::default()
@@ -75,6 +75,11 @@ pub struct PipelineArgs {
     /// candidate confirmed by HOG around it on the images that run, fused with their detections) or off.
     #[arg(long, default_value_t = defaults().depth_detect, value_parser = named::<DepthMode>(DepthMode::names()))]
     pub depth_detect: DepthMode,
+    /// Scales of full-image HOG (IR, colour) on frames the depth detector ran on: beyond-depth (only people
+    /// farther than its range; nearer people are found in depth and scored by HOG around them) or all (the whole
+    /// pyramid: slower, finds mid-range people depth misses).
+    #[arg(long, default_value_t = defaults().hog_search, value_parser = named::<HogSearch>(HogSearch::names()))]
+    pub hog_search: HogSearch,
     /// Detector model: a built-in name or a file.
     #[arg(long, default_value_t = defaults().model)]
     pub model: String,
@@ -120,6 +125,7 @@ impl PipelineArgs {
         RunOptions {
             modality,
             depth_detect: self.depth_detect,
+            hog_search: self.hog_search,
             model: self.model.clone(),
             color_detect_size: self.color_detect_size,
             tolerance_ms: self.tolerance.tolerance_ms,
