@@ -110,7 +110,7 @@ pub enum FullImageSearch {
     /// Only the levels of people farther than the depth detector's range (`max_range_m`): a level is searched
     /// when a person of `tallest_m` at that range looks at least as tall as the level's person box. On the Kinect
     /// v2's IR grid (fy 365) no level is (a 2.1 m person at 8.5 m is 90 px, the smallest person box 96 px), so IR
-    /// HOG then runs only around the depth candidates; on the 960x540 colour grid the finest 7 of about 29 levels
+    /// HOG then runs only around the depth candidates; on the 960x540 colour grid the finest 7 of about 30 levels
     /// are (about half the work of the whole pyramid).
     BeyondDepth {
         /// Height of the tallest person to find (m).
