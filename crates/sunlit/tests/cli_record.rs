@@ -69,7 +69,7 @@ fn a_re_recorded_recording_gives_the_same_people() {
     let out = tmp.path().join("again");
     let msg = ok(sunlit(&["record", "--from", s(&rec), s(&out), "--quiet"]));
     assert!(
-        msg.contains("12 frames") && msg.contains("color 6, depth 12, ir 12"),
+        msg.contains("26 frames") && msg.contains("color 13, depth 26, ir 26"),
         "{msg}"
     );
     assert!(out.join("calibration.toml").exists());

@@ -15,7 +15,8 @@ fn s(p: &Path) -> &str {
 #[test]
 fn convert_writes_a_rosbag2_folder() {
     let tmp = TempDir::new("cli-rosbag2");
-    let rec = generate(tmp.path(), "15");
+    // 7 fps: 91 ToF frames of the 13 s demo
+    let rec = generate(tmp.path(), "7");
     let bag = tmp.path().join("walk");
     let o = sunlit(&["convert", s(&rec), s(&bag), "--rosbag2", "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -26,8 +27,8 @@ fn convert_writes_a_rosbag2_folder() {
     names.sort();
     assert_eq!(names, ["metadata.yaml", "walk_0.mcap"]);
     let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
-    // 90 depth + 90 IR + 45 colour images, a CameraInfo with each, one transform
-    assert!(meta.contains("message_count: 361"), "{meta}");
+    // 91 depth + 91 IR + 46 colour images, a CameraInfo with each ToF pair and colour image, one transform
+    assert!(meta.contains("message_count: 366"), "{meta}");
     assert!(meta.contains("name: /kinect2/sd/image_depth"), "{meta}");
     assert!(meta.contains("storage_identifier: mcap"), "{meta}");
 
@@ -44,7 +45,7 @@ fn convert_writes_a_rosbag2_folder() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["frames_processed"], 90, "{summary}");
+    assert_eq!(summary["frames_processed"], 91, "{summary}");
 
     let o = sunlit(&["convert", s(&rec), s(&bag), "--rosbag2", "--quiet"]);
     assert!(!o.status.success());
