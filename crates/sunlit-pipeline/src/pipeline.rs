@@ -8,8 +8,8 @@
 //!    colour weight (a modality the light makes useless is not even run), the adaptive detector's measures and the
 //!    people stage's fusion weights;
 //! 3. depth people ([`DepthStageSpec`], on by default): `sunlit_depth::DepthDetector` on the frame's depth as the
-//!    camera gave it (its own checks tell saturation and flying pixels), the ground plane carried from frame to
-//!    frame; each candidate scored by HOG only around its body box at its scale, on the IR image and/or the colour
+//!    camera gave it (its own checks tell saturation and flying pixels), starting from the mounting's ground plane
+//!    while the depth agrees with it, else from the plane of the previous frame (carried); each candidate scored by HOG only around its body box at its scale, on the IR image and/or the colour
 //!    image at the detection size (whichever run and the light allows: `score_around_*`), the scores combined by
 //!    `sunlit_depth::confirm` — a candidate no image confirms keeps its depth confidence (darkness, glare, cut by
 //!    the frame). A frame the detector cannot use is a [`FrameWarning::Depth`]; the image detectors carry on;
@@ -487,12 +487,32 @@ fn far_levels(spec: &DetectorSpec, model: &Model, fy: f64, tallest_m: f64, range
 }
 
 /// The depth detector with what it carries from frame to frame.
+///
+/// Each frame starts from the mounting's plane while the depth agrees with it (the detector checks and refits
+/// it), so a frame's people depend on that frame alone: a node restarted mid-stream, or one that drops frames,
+/// finds what an offline run finds. Once the depth contradicts the mounting (the detector replaced it), or when
+/// none is known, the plane the detector used on the previous frame is carried instead, so the ground is
+/// estimated once and then only refitted.
 struct DepthStage {
     detector: DepthDetector,
     confirm: ConfirmSpec,
     around: AroundSpec,
-    /// The plane the detector used last (it starts from the mounting's, when known).
+    /// The mounting's plane (`None`: estimated from the depth).
+    mounting: Option<GroundPlane>,
+    /// The depth contradicted the mounting's plane.
+    mounting_rejected: bool,
+    /// The plane the detector used last.
     ground: Option<GroundPlane>,
+}
+
+impl DepthStage {
+    /// The plane to start this frame from.
+    fn start(&self) -> Option<&GroundPlane> {
+        match (&self.mounting, self.mounting_rejected) {
+            (Some(m), false) => Some(m),
+            _ => self.ground.as_ref().or(self.mounting.as_ref()),
+        }
+    }
 }
 
 /// One depth candidate after the images had their say.
@@ -588,10 +608,12 @@ impl Pipeline {
                 detector: DepthDetector::new(d.detector, &calib.depth)?,
                 confirm: d.confirm,
                 around: d.around,
-                ground: match spec.people.ground {
+                mounting: match spec.people.ground {
                     GroundSource::Fixed(g) => Some(g),
                     GroundSource::Estimate { .. } => None,
                 },
+                mounting_rejected: false,
+                ground: None,
             }),
             None => None,
         };
@@ -769,12 +791,16 @@ impl Pipeline {
         let mut confirmed = Vec::new();
         if let (Some(stage), Some(d)) = (self.depth_stage.as_mut(), raw_depth) {
             let t = std::time::Instant::now();
-            let out = stage.detector.detect(d, stage.ground.as_ref())?;
+            let from_mounting = stage.mounting.is_some() && !stage.mounting_rejected;
+            let out = stage.detector.detect(d, stage.start())?;
             tm.depth_detect = ms(t);
             if out.status != DepthStatus::Ok {
                 warnings.push(FrameWarning::Depth(out.status));
             }
             depth_status = Some(out.status);
+            if from_mounting && out.status == DepthStatus::GroundReplaced {
+                stage.mounting_rejected = true;
+            }
             stage.ground = out.ground.or(stage.ground);
             let t = std::time::Instant::now();
             let color_look = small.as_deref().filter(|_| color_weight > 0.0);

@@ -131,6 +131,47 @@ fn bad_depth_is_warned_once_and_the_image_detectors_carry_on() {
     assert_eq!(r.depth_status, Some(DepthStatus::Ok));
 }
 
+/// The depth detections of a frame: boxes and scores.
+fn depth_boxes(r: &sunlit_pipeline::FrameResult) -> Vec<([f64; 4], f64)> {
+    r.detections
+        .iter()
+        .filter(|d| d.modality == DetectionModality::Depth)
+        .map(|d| (d.person, d.score))
+        .collect()
+}
+
+#[test]
+fn a_frame_s_depth_people_do_not_depend_on_the_frames_before_it() {
+    let o = options(ModalityChoice::Ir, DepthMode::Auto, HogSearch::BeyondDepth);
+    let frames: Vec<Frame> = (0..10)
+        .map(|i| aisle_frame(i, 4.0 + 0.3 * i as f64))
+        .collect();
+    let mut whole = pipeline(o.clone());
+    let all: Vec<_> = frames.iter().map(|f| whole.process(f).unwrap()).collect();
+    // a pipeline started mid-stream (a restarted node) finds the same people, to the bit
+    let mut late = pipeline(o.clone());
+    for (k, f) in frames.iter().enumerate().skip(6) {
+        let r = late.process(f).unwrap();
+        assert!(!depth_boxes(&r).is_empty());
+        assert_eq!(depth_boxes(&r), depth_boxes(&all[k]), "frame {k}");
+    }
+    // a wrong mounting (0.7 m instead of 1.0 m: the floor lies below it) is replaced once, then the estimated
+    // plane is carried
+    let mut wrong = pipeline(RunOptions {
+        camera_height_m: 0.7,
+        ..o
+    });
+    let statuses: Vec<_> = frames
+        .iter()
+        .map(|f| wrong.process(f).unwrap().depth_status)
+        .collect();
+    assert_eq!(statuses[0], Some(DepthStatus::GroundReplaced));
+    assert!(
+        statuses[1..].iter().all(|s| *s == Some(DepthStatus::Ok)),
+        "{statuses:?}"
+    );
+}
+
 #[test]
 fn a_person_seen_by_ir_colour_and_depth_is_one_track() {
     let mut p = pipeline(options(
