@@ -248,6 +248,10 @@ impl DetectorSpec {
     pub fn builder() -> DetectorSpecBuilder {
         DetectorSpecBuilder::default()
     }
+    /// A builder holding these options, to change some of them.
+    pub fn to_builder(&self) -> DetectorSpecBuilder {
+        DetectorSpecBuilder(self.clone())
+    }
     /// Pyramid scale step.
     pub fn scale(&self) -> f64 {
         self.scale
