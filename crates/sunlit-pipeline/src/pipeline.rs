@@ -107,11 +107,13 @@ pub struct DepthStageSpec {
 pub enum FullImageSearch {
     /// The whole pyramid.
     All,
-    /// Only the levels of people farther than the depth detector's range (`max_range_m`): a level is searched
-    /// when a person of `tallest_m` at that range looks at least as tall as the level's person box. On the Kinect
-    /// v2's IR grid (fy 365) no level is (a 2.1 m person at 8.5 m is 90 px, the smallest person box 96 px), so IR
-    /// HOG then runs only around the depth candidates; on the 960x540 colour grid the finest 7 of about 30 levels
-    /// are (about half the work of the whole pyramid).
+    /// Only people farther than the depth detector's range (`max_range_m`): the pyramid levels where a person of
+    /// `tallest_m` at that range looks at least as tall as the level's person box, and the rows where someone
+    /// standing on the detector's ground plane (give or take 0.3 m) beyond that range can appear. On the Kinect
+    /// v2's IR grid (fy 365) no level is far (a 2.1 m person at 8.5 m is 90 px, the smallest person box 96 px),
+    /// so IR HOG then runs only around the depth candidates; on the 960x540 colour grid the finest 7 of about 30
+    /// levels are, over 272 of its 540 rows for a level camera 1 m up (about a third of the whole pyramid's
+    /// work).
     BeyondDepth {
         /// Height of the tallest person to find (m).
         tallest_m: f64,
@@ -462,11 +464,125 @@ pub struct Pipeline {
     people: People,
 }
 
-/// Full-image HOG restricted to people beyond the depth detector's range.
+/// Full-image HOG restricted to people beyond the depth detector's range: the pyramid levels of their size, and
+/// the image rows where someone standing on the ground beyond that range can appear (a band around the horizon,
+/// from the plane the depth detector used). Detectors are rebuilt when the band moves.
 struct FarDetectors {
-    ir: Option<Detector>,
-    color: Option<Detector>,
-    color_adaptive: Option<AdaptiveDetector>,
+    ir: Option<FarDetector>,
+    color: Option<FarDetector>,
+    adaptive: bool,
+    lighting: LightingSpec,
+    model: Model,
+    range_m: f64,
+    tallest_m: f64,
+}
+
+/// One image's far detector and the band it was built for.
+struct FarDetector {
+    /// The level-limited spec, without a region.
+    spec: DetectorSpec,
+    /// The camera of the image it runs on, and the ToF → camera transform.
+    camera: CameraModel,
+    camera_from_depth: sunlit_camera::RigidTransform,
+    /// Rows `[y0, y1)` searched and the detectors for them (`None`: not built yet).
+    built: Option<((usize, usize), Detector, Option<AdaptiveDetector>)>,
+}
+
+/// How far the ground under a person beyond the depth range may lie below or above the plane (slopes, kerbs, a
+/// plane a little off), in metres.
+const FAR_GROUND_SLACK_M: f64 = 0.3;
+
+impl FarDetectors {
+    /// The far detector of one image for this frame's `plane` (`None`: none runs, no level or no row is far).
+    fn for_frame<'a>(
+        d: &'a mut Option<FarDetector>,
+        plane: Option<&GroundPlane>,
+        model: &Model,
+        lighting: LightingSpec,
+        adaptive: bool,
+        (range_m, tallest_m): (f64, f64),
+    ) -> Result<Option<(&'a Detector, Option<&'a AdaptiveDetector>)>, RunError> {
+        let Some(fd) = d.as_mut() else {
+            return Ok(None);
+        };
+        let rows = match plane {
+            Some(g) => far_rows(g, fd, range_m, tallest_m, model),
+            None => Some((0, fd.camera.height())),
+        };
+        let Some(rows) = rows else {
+            return Ok(None);
+        };
+        if fd.built.as_ref().map(|b| b.0) != Some(rows) {
+            let spec = fd
+                .spec
+                .to_builder()
+                .roi(Some(sunlit_hog::Roi {
+                    x: 0,
+                    y: rows.0,
+                    w: fd.camera.width(),
+                    h: rows.1 - rows.0,
+                }))
+                .build()?;
+            let a = if adaptive {
+                Some(AdaptiveDetector::new(
+                    model.clone(),
+                    spec.clone(),
+                    lighting,
+                    AdaptiveOptions::default(),
+                )?)
+            } else {
+                None
+            };
+            fd.built = Some((rows, Detector::new(model.clone(), spec)?, a));
+        }
+        Ok(fd.built.as_ref().map(|(_, d, a)| (d, a.as_ref())))
+    }
+}
+
+/// The rows of `fd`'s image where a person standing beyond `range_m` can be seen whole by one of its windows: the
+/// head and foot points of people at `range_m` and far away (every bearing), the ground taken up to
+/// [`FAR_GROUND_SLACK_M`] off the plane, widened by the windows' margins above and below the person box, rounded
+/// out to the window stride. `None` when no window fits in them.
+fn far_rows(
+    g: &GroundPlane,
+    fd: &FarDetector,
+    range_m: f64,
+    tallest_m: f64,
+    model: &Model,
+) -> Option<(usize, usize)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for d in [range_m, 1000.0] {
+        for k in 0..=24 {
+            let bearing = (k as f64 / 12.0 - 1.0) * 1.4; // ±80°
+            let at = [d * bearing.sin(), d * bearing.cos()];
+            for h in [-FAR_GROUND_SLACK_M, tallest_m + FAR_GROUND_SLACK_M] {
+                let p = fd.camera_from_depth.apply(g.from_ground(at, h));
+                if p[2] <= 0.05 {
+                    continue;
+                }
+                if let Some(q) = fd.camera.project(p) {
+                    if q[0] >= 0.0 && q[0] < fd.camera.width() as f64 {
+                        lo = lo.min(q[1]);
+                        hi = hi.max(q[1]);
+                    }
+                }
+            }
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    // the largest far level's window margins around its person box
+    let s = fd.spec.scale().powi(fd.spec.max_levels() as i32 - 1) / fd.spec.upscale();
+    let pb = model.person_box();
+    let (_, win_h) = model.window();
+    let above = pb.y * s;
+    let below = (win_h as f64 - pb.y - pb.h) * s;
+    let step = fd.spec.win_stride().1 as f64;
+    let h = fd.camera.height() as f64;
+    let y0 = (((lo - above) / step).floor() * step).clamp(0.0, h);
+    let y1 = (((hi + below) / step).ceil() * step).clamp(0.0, h);
+    ((y1 - y0) >= win_h as f64 / fd.spec.upscale()).then_some((y0 as usize, y1 as usize))
 }
 
 /// Pyramid levels whose person box is no taller than a `tallest_m` person at `range_m` on a grid of focal
@@ -577,28 +693,37 @@ impl Pipeline {
                 detector,
                 ..
             }) => {
-                let range = detector.options().max_range_m;
-                let limited =
-                    |d: &DetectorSpec, fy: f64| -> Result<Option<DetectorSpec>, RunError> {
-                        match far_levels(d, &model, fy, tallest_m, range) {
-                            0 => Ok(None),
-                            n => Ok(Some(d.to_builder().max_levels(n).build()?)),
-                        }
-                    };
-                let ir = limited(&spec.ir_detector, calib.depth.intrinsics.fy)?;
-                let color = limited(&spec.color_detector, color_detect_cam.intrinsics.fy)?;
+                let range_m = detector.options().max_range_m;
+                let limited = |d: &DetectorSpec,
+                               camera: CameraModel,
+                               camera_from_depth: sunlit_camera::RigidTransform|
+                 -> Result<Option<FarDetector>, RunError> {
+                    match far_levels(d, &model, camera.intrinsics.fy, tallest_m, range_m) {
+                        0 => Ok(None),
+                        n => Ok(Some(FarDetector {
+                            spec: d.to_builder().max_levels(n).build()?,
+                            camera,
+                            camera_from_depth,
+                            built: None,
+                        })),
+                    }
+                };
                 Some(FarDetectors {
-                    ir: ir.map(|d| Detector::new(model.clone(), d)).transpose()?,
-                    color_adaptive: match (&color, spec.adaptive_lighting) {
-                        (Some(d), true) => Some(AdaptiveDetector::new(
-                            model.clone(),
-                            d.clone(),
-                            spec.people.lighting,
-                            AdaptiveOptions::default(),
-                        )?),
-                        _ => None,
-                    },
-                    color: color.map(|d| Detector::new(model.clone(), d)).transpose()?,
+                    ir: limited(
+                        &spec.ir_detector,
+                        calib.depth,
+                        sunlit_camera::RigidTransform::identity(),
+                    )?,
+                    color: limited(
+                        &spec.color_detector,
+                        color_detect_cam,
+                        calib.color_from_depth,
+                    )?,
+                    adaptive: spec.adaptive_lighting,
+                    lighting: spec.people.lighting,
+                    model: model.clone(),
+                    range_m,
+                    tallest_m,
                 })
             }
             _ => None,
@@ -860,14 +985,40 @@ impl Pipeline {
             None => Vec::new(),
         };
 
+        let color_scale = self.color_scale();
         // Full-image HOG: on a frame the depth detector ran on, only for people beyond its range (when so set).
+        let plane = self.depth_stage.as_ref().and_then(|s| s.ground);
         let far = self
             .far
-            .as_ref()
+            .as_mut()
             .filter(|_| depth_status.is_some_and(DepthStatus::ran));
+        let (ir_far, color_far) = match far {
+            Some(f) => {
+                let (m, l, a, r) = (&f.model, f.lighting, f.adaptive, (f.range_m, f.tallest_m));
+                (
+                    Some(FarDetectors::for_frame(
+                        &mut f.ir,
+                        plane.as_ref(),
+                        m,
+                        l,
+                        a,
+                        r,
+                    )?),
+                    Some(FarDetectors::for_frame(
+                        &mut f.color,
+                        plane.as_ref(),
+                        m,
+                        l,
+                        a,
+                        r,
+                    )?),
+                )
+            }
+            None => (None, None),
+        };
         let mut ir_dets = Vec::new();
-        let ir_full = match far {
-            Some(f) => f.ir.as_ref(),
+        let ir_full = match ir_far {
+            Some(f) => f.map(|(d, _)| d),
             None => Some(&self.ir_detector),
         };
         if let (Some(img), Some(det)) = (&ir8, ir_full) {
@@ -876,12 +1027,12 @@ impl Pipeline {
             tm.ir_detect = ms(t);
         }
 
-        let color_scale = self.color_scale();
         let mut color_dets = Vec::new();
         let mut registered = None;
         self.registered_fresh = false;
-        let (color_full, color_full_adaptive) = match far {
-            Some(f) => (f.color.as_ref(), f.color_adaptive.as_ref()),
+        let (color_full, color_full_adaptive) = match color_far {
+            Some(Some((d, a))) => (Some(d), a),
+            Some(None) => (None, None),
             None => (Some(&self.color_detector), self.color_adaptive.as_ref()),
         };
         if let (Some(small), Some(stats), Some(d), Some(reg), Some(plain)) = (
@@ -1109,4 +1260,47 @@ fn downscale_rgb_cow(img: &Image<Rgb8>, size: (usize, usize)) -> Cow<'_, Image<R
         }
     }
     Cow::Owned(Image::from_vec(tw, th, out).unwrap_or_else(|_| Image::new(tw, th)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn far_levels_and_rows_follow_the_optics() {
+        let calib = crate::demo::calibration(1920, 1080);
+        let model = Model::builtin("opencv-default").unwrap();
+        let spec = DetectorSpec::default();
+        // Kinect v2 IR (fy 365): a 2.1 m person at 8.5 m is 90 px, below the 96 px person box of level 0
+        assert_eq!(far_levels(&spec, &model, 365.0, 2.1, 8.5), 0);
+        // 960x540 colour (fy 530): 131 px, person boxes 96 * 1.05^k up to k = 6
+        assert_eq!(far_levels(&spec, &model, 530.0, 2.1, 8.5), 7);
+        assert_eq!(far_levels(&spec, &model, 530.0, 2.1, 4.0), 22);
+        let cam = CameraModel::new(
+            calib.color.intrinsics.scaled_to(960, 540).unwrap(),
+            calib.color.distortion,
+        );
+        let fd = FarDetector {
+            spec: spec.to_builder().max_levels(7).build().unwrap(),
+            camera: cam,
+            camera_from_depth: calib.color_from_depth,
+            built: None,
+        };
+        let level = GroundPlane::from_height_tilt(1.0, 0.0).unwrap();
+        let (y0, y1) = far_rows(&level, &fd, 8.5, 2.1, &model).unwrap();
+        // a 1.75 m person 9 m ahead, feet to head, lies inside; the top and the bottom of the image do not
+        let row = |p: [f64; 3]| cam.project(calib.color_from_depth.apply(p)).unwrap()[1];
+        let (head, feet) = (row([0.0, -0.75, 9.0]), row([0.0, 1.0, 9.0]));
+        assert!(
+            y0 as f64 <= head - 16.0 && feet + 16.0 <= y1 as f64,
+            "{y0}..{y1}: {head}..{feet}"
+        );
+        assert!(y0 > 100 && y1 < 440 && y1 - y0 >= 128, "{y0}..{y1}");
+        // looking down 30°, the horizon (and the band) moves up out of most of the image
+        let down = GroundPlane::from_height_tilt(1.0, 30f64.to_radians()).unwrap();
+        match far_rows(&down, &fd, 8.5, 2.1, &model) {
+            Some((a, b)) => assert!(b < y1 && a <= y0, "{a}..{b}"),
+            None => {}
+        }
+    }
 }
