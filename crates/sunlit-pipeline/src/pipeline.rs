@@ -1298,9 +1298,8 @@ mod tests {
         assert!(y0 > 100 && y1 < 440 && y1 - y0 >= 128, "{y0}..{y1}");
         // looking down 30°, the horizon (and the band) moves up out of most of the image
         let down = GroundPlane::from_height_tilt(1.0, 30f64.to_radians()).unwrap();
-        match far_rows(&down, &fd, 8.5, 2.1, &model) {
-            Some((a, b)) => assert!(b < y1 && a <= y0, "{a}..{b}"),
-            None => {}
+        if let Some((a, b)) = far_rows(&down, &fd, 8.5, 2.1, &model) {
+            assert!(b < y1 && a <= y0, "{a}..{b}");
         }
     }
 }
