@@ -95,13 +95,14 @@ fn pipeline(config: Config) -> Pipeline {
     .expect("pipeline")
 }
 
-/// Runs frame `i` (the frames repeat, as a recording at 20 Hz would go on).
-fn step(p: &mut Pipeline, i: usize) -> StageTimes {
-    let frames = frames();
-    let mut f = frames[i % frames.len()].clone();
+/// Runs frame `i` of `frames` (they repeat, as a recording at 20 Hz would go on; renumbered in place, so no
+/// image is copied in the timed loop).
+fn step(p: &mut Pipeline, frames: &mut [Frame], i: usize) -> StageTimes {
+    let n = frames.len();
+    let f = &mut frames[i % n];
     f.index = i;
     f.timestamp_ns = i as u64 * 50_000_000;
-    p.process(&f).expect("process").timings_ms
+    p.process(f).expect("process").timings_ms
 }
 
 fn print_stage_times() {
@@ -118,13 +119,14 @@ fn print_stage_times() {
         "c-reg",
         "c-det",
         "people",
-        "total"
+        "sum"
     );
     for c in CONFIGS {
         let mut p = pipeline(c);
+        let mut frames = frames().to_vec();
         let mut sum = StageTimes::default();
         for i in 0..56 {
-            let t = step(&mut p, i);
+            let t = step(&mut p, &mut frames, i);
             if i >= 8 {
                 sum.add(&t);
             }
@@ -158,12 +160,13 @@ fn main() {
 #[divan::bench(args = CONFIGS, sample_count = 24)]
 fn kinect2_frame(bencher: Bencher, config: Config) {
     let mut p = pipeline(config);
+    let mut frames = frames().to_vec();
     for i in 0..8 {
-        step(&mut p, i);
+        step(&mut p, &mut frames, i);
     }
     let mut i = 8usize;
     bencher.bench_local(|| {
-        divan::black_box(step(&mut p, i));
+        divan::black_box(step(&mut p, &mut frames, i));
         i += 1;
     });
 }

@@ -30,8 +30,8 @@ use std::fmt;
 use sunlit_camera::{CameraModel, RgbdCalibration};
 use sunlit_core::{BBox, DepthMm, Detection, Frame, Image, Modality, Rgb8};
 use sunlit_depth::{
-    confirm, ConfirmSpec, DepthCandidate, DepthDetector, DepthDetectorSpec, DepthStatus,
-    ImageScores,
+    confirm, ConfirmSpec, DepthCandidate, DepthDetections, DepthDetector, DepthDetectorSpec,
+    DepthStatus, ImageScores,
 };
 use sunlit_hog::{ir_to_gray8, AroundSpec, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_light::{AdaptiveDetector, AdaptiveOptions};
@@ -356,7 +356,8 @@ pub struct FrameResult {
     pub timings_ms: StageTimes,
 }
 
-/// Wall time of the pipeline's stages in one frame (milliseconds).
+/// Wall time of the pipeline's stages in one frame (milliseconds). The depth detector runs on one thread beside
+/// depth clean-up, colour resize and lighting on another, so the stages' sum can exceed the frame's time.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct StageTimes {
     /// Depth clean-up.
@@ -392,7 +393,7 @@ impl StageTimes {
         self.color_detect += o.color_detect;
         self.people += o.people;
     }
-    /// The sum of the stages (ms).
+    /// The sum of the stages (ms; overlapping stages counted each).
     pub fn total(&self) -> f64 {
         self.denoise
             + self.depth_detect
@@ -631,6 +632,19 @@ impl DepthStage {
     }
 }
 
+/// What a frame's preparation gives the detectors.
+struct Prepared<'a> {
+    /// Depth after clean-up.
+    depth: Option<Image<DepthMm>>,
+    /// Colour at the detection size.
+    small: Option<Cow<'a, Image<Rgb8>>>,
+    lighting: Option<LightingStats>,
+    /// IR mapped to 8 bits, when IR runs and the frame has depth of its size.
+    ir8: Option<Image<sunlit_core::Gray8>>,
+    /// Clean-up, resize and lighting (ms).
+    times: (f64, f64, f64),
+}
+
 /// One depth candidate after the images had their say.
 struct Confirmed {
     candidate: DepthCandidate,
@@ -832,7 +846,6 @@ impl Pipeline {
         let want_color = self.spec.modality.uses_color();
         let dk = self.calib.depth.intrinsics;
 
-        let t = std::time::Instant::now();
         let raw_depth = match &frame.depth_mm {
             Some(d) if d.size() == (dk.width, dk.height) => Some(d),
             Some(d) => {
@@ -847,15 +860,6 @@ impl Pipeline {
                 None
             }
         };
-        let depth = match raw_depth {
-            Some(d) => {
-                let ir = frame.ir.as_ref().filter(|ir| ir.size() == d.size());
-                Some(denoise(d, ir, &self.spec.denoise)?.0)
-            }
-            None => None,
-        };
-        tm.denoise = ms(t);
-
         let color = match &frame.color {
             Some(c) if want_color => {
                 let ck = &self.calib.color.intrinsics;
@@ -876,16 +880,70 @@ impl Pipeline {
             _ => None,
         };
 
-        // Lighting first, measured once on the image the colour detector sees: a colour image the light has
-        // ruined is not worth detecting on.
-        let t = std::time::Instant::now();
-        let small = color.map(|c| downscale_rgb_cow(c, self.color_detect_size()));
-        tm.color_resize = ms(t);
-        let t = std::time::Instant::now();
-        let lighting_stats = match &small {
-            Some(s) => Some(LightingStats::measure(s)?),
-            None => None,
-        };
+        // The depth detector (one thread) beside the rest of the frame's preparation (another): depth clean-up,
+        // colour at the detection size and its lighting, IR mapped to 8 bits.
+        let detect_size = self.color_detect_size();
+        let stage = self.depth_stage.as_ref();
+        let (spec, ir_frame) = (&self.spec, &frame.ir);
+        let (detected, prepared) = rayon::join(
+            || -> Option<(Result<DepthDetections, sunlit_depth::DepthError>, f64)> {
+                let (s, d) = (stage?, raw_depth?);
+                let t = std::time::Instant::now();
+                Some((s.detector.detect(d, s.start()), ms(t)))
+            },
+            || -> Result<Prepared<'_>, RunError> {
+                let t = std::time::Instant::now();
+                let depth = match raw_depth {
+                    Some(d) => {
+                        let ir = ir_frame.as_ref().filter(|ir| ir.size() == d.size());
+                        Some(denoise(d, ir, &spec.denoise)?.0)
+                    }
+                    None => None,
+                };
+                let t_denoise = ms(t);
+                // Lighting first, measured once on the image the colour detector sees: a colour image the light
+                // has ruined is not worth detecting on.
+                let t = std::time::Instant::now();
+                let small = color.map(|c| downscale_rgb_cow(c, detect_size));
+                let t_resize = ms(t);
+                let t = std::time::Instant::now();
+                let lighting = match &small {
+                    Some(s) => Some(LightingStats::measure(s)?),
+                    None => None,
+                };
+                let t_lighting = ms(t);
+                // IR as HOG sees it, when IR runs and can be checked by depth
+                let ir8 = match (want_ir, ir_frame, &depth) {
+                    (true, Some(ir), Some(d)) if ir.size() == d.size() => {
+                        Some(ir_to_gray8(ir, &spec.ir_mapping))
+                    }
+                    _ => None,
+                };
+                Ok(Prepared {
+                    depth,
+                    small,
+                    lighting,
+                    ir8,
+                    times: (t_denoise, t_resize, t_lighting),
+                })
+            },
+        );
+        let Prepared {
+            depth,
+            small,
+            lighting: lighting_stats,
+            ir8,
+            times,
+        } = prepared?;
+        (tm.denoise, tm.color_resize, tm.lighting) = times;
+        if want_ir {
+            match (&frame.ir, &depth) {
+                (Some(ir), Some(d)) if ir.size() == d.size() => {}
+                (Some(_), Some(_)) => warnings.push(FrameWarning::IrDepthSize),
+                (None, _) => warnings.push(FrameWarning::NoIr),
+                (Some(_), None) => warnings.push(FrameWarning::IrWithoutDepth),
+            }
+        }
         let weights = match &lighting_stats {
             Some(stats) => {
                 let l = &self.spec.people.lighting;
@@ -897,28 +955,13 @@ impl Pipeline {
             },
         };
         let color_weight = weights.color;
-        tm.lighting = ms(t);
-
-        // IR as HOG sees it (8-bit), when IR runs and can be checked by depth.
-        let mut ir8 = None;
-        if want_ir {
-            match (&frame.ir, &depth) {
-                (Some(ir), Some(d)) if ir.size() == d.size() => {
-                    ir8 = Some(ir_to_gray8(ir, &self.spec.ir_mapping));
-                }
-                (Some(_), Some(_)) => warnings.push(FrameWarning::IrDepthSize),
-                (None, _) => warnings.push(FrameWarning::NoIr),
-                (Some(_), None) => warnings.push(FrameWarning::IrWithoutDepth),
-            }
-        }
 
         let mut depth_status = None;
         let mut confirmed = Vec::new();
-        if let (Some(stage), Some(d)) = (self.depth_stage.as_mut(), raw_depth) {
-            let t = std::time::Instant::now();
+        if let (Some(stage), Some((out, t_detect))) = (self.depth_stage.as_mut(), detected) {
+            let out = out?;
+            tm.depth_detect = t_detect;
             let from_mounting = stage.mounting.is_some() && !stage.mounting_rejected;
-            let out = stage.detector.detect(d, stage.start())?;
-            tm.depth_detect = ms(t);
             if out.status != DepthStatus::Ok {
                 warnings.push(FrameWarning::Depth(out.status));
             }
