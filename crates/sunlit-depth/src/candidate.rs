@@ -75,7 +75,9 @@ pub enum GroundUse {
 /// Share of the frame's pixels in each state (a subsample), for diagnostics.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct FrameStats {
+    /// Share with a depth measurement.
     pub valid_share: f64,
+    /// Share saturated (too much light returned: very close or retro-reflective).
     pub saturated_share: f64,
     /// Valid but nearer than the minimum range.
     pub near_share: f64,
@@ -86,6 +88,7 @@ pub struct FrameStats {
 pub struct ShapeScores {
     /// Height above the ground of what is seen (a standing person's top, or at least the chest when cut).
     pub height: f64,
+    /// Width across the line of sight within a person's.
     pub width: f64,
     /// A head narrower than the shoulders under it (0.6 when the head is out of view).
     pub head_shoulders: f64,
@@ -102,11 +105,13 @@ pub struct ShapeScores {
 pub struct ShapeMeasures {
     /// Width of the head slice and of the shoulder slice under it (`None` when the head is out or too few points).
     pub head_width_m: Option<f64>,
+    /// Width of the shoulder slice under the head (see `head_width_m`).
     pub shoulder_width_m: Option<f64>,
     /// How far everything at shoulder distance beside the head lies below its top.
     pub head_drop_m: Option<f64>,
     /// RMS distance of the points from their best plane, and the depth noise measured on them.
     pub relief_m: f64,
+    /// The depth noise (standard deviation, metres) measured on the candidate's points.
     pub noise_m: f64,
     /// Share of image rows where other depth at the same range touches both sides.
     pub attached_share: f64,
@@ -128,12 +133,15 @@ pub struct DepthCandidate {
     pub range_m: f64,
     /// The foot point on the ground and the head top (seen, or assumed 1.7 m when the head is out), camera frame.
     pub foot_camera_m: Vec3,
+    /// The head top (see `foot_camera_m`), camera frame (metres).
     pub top_camera_m: Vec3,
     /// Height above the ground of the highest and the lowest point seen (metres).
     pub top_m: f64,
+    /// Height above the ground of the lowest point seen (metres).
     pub bottom_m: f64,
     /// Extent across and along the line of sight of what is seen (metres).
     pub width_m: f64,
+    /// Extent along the line of sight (metres).
     pub thickness_m: f64,
     /// Unit vector across the line of sight, on the ground (camera frame).
     pub across: Vec3,
@@ -143,12 +151,15 @@ pub struct DepthCandidate {
     pub body_box: BBox,
     /// The head is cut by the image's top; the legs by its bottom.
     pub head_out: bool,
+    /// The legs are cut by the image's bottom (a person close to the camera).
     pub legs_out: bool,
     /// Sampled points that make up the candidate.
     pub points: usize,
     /// In 0..=1: the product of [`DepthCandidate::scores`].
     pub confidence: f64,
+    /// The gate scores behind `confidence`.
     pub scores: ShapeScores,
+    /// What the gates measured.
     pub measures: ShapeMeasures,
 }
 
@@ -234,10 +245,13 @@ impl DepthCandidate {
 pub struct DepthDetections {
     /// Most confident first.
     pub candidates: Vec<DepthCandidate>,
+    /// What the detector could do with the frame ([`DepthStatus::Ok`], or what it could not).
     pub status: DepthStatus,
     /// The plane used (feed it back as the next frame's `ground` to skip the search).
     pub ground: Option<GroundPlane>,
+    /// How the plane was obtained (given, refitted, estimated).
     pub ground_use: Option<GroundUse>,
+    /// The frame's pixel states.
     pub stats: FrameStats,
 }
 

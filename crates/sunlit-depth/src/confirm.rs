@@ -31,6 +31,7 @@ impl ConfirmSpec {
         check_range("hog_threshold", hog_threshold, -10.0, 10.0)?;
         Ok(Self { hog_threshold })
     }
+    /// The HOG score from which an image confirms a candidate.
     pub fn hog_threshold(&self) -> f64 {
         self.hog_threshold
     }
@@ -39,15 +40,20 @@ impl ConfirmSpec {
 /// The best HOG scores the images gave around one candidate (`None`: not looked at, or no window fitted).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ImageScores {
+    /// Best score in the colour image.
     pub color: Option<f64>,
+    /// Best score in the IR image.
     pub ir: Option<f64>,
 }
 
 /// A candidate's confidence after the images had their say.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Confirmed {
+    /// In 0..=1: the depth confidence, raised by each image that confirmed the candidate.
     pub confidence: f64,
+    /// The colour image confirmed it.
     pub by_color: bool,
+    /// The IR image confirmed it.
     pub by_ir: bool,
 }
 

@@ -137,9 +137,11 @@ impl DepthDetector {
         })
     }
 
+    /// The options the detector runs with.
     pub fn spec(&self) -> &DepthDetectorSpec {
         &self.spec
     }
+    /// The ToF camera the detector was built for.
     pub fn camera(&self) -> &CameraModel {
         &self.camera
     }

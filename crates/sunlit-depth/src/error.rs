@@ -6,18 +6,30 @@ use thiserror::Error;
 pub enum DepthError {
     /// An option outside its allowed range (field name and why), caught when the spec is built.
     #[error("invalid {field}: {reason}")]
-    InvalidSpec { field: &'static str, reason: String },
+    InvalidSpec {
+        /// The option's name.
+        field: &'static str,
+        /// Why it was refused.
+        reason: String,
+    },
     /// The depth image disagrees with the camera the detector was built for.
     #[error("depth image is {actual_width}x{actual_height} but the camera is {expected_width}x{expected_height}")]
     ImageSize {
+        /// The camera's width, pixels.
         expected_width: usize,
+        /// The camera's height, pixels.
         expected_height: usize,
+        /// The image's width, pixels.
         actual_width: usize,
+        /// The image's height, pixels.
         actual_height: usize,
     },
     /// The camera cannot be used (its grid is too small for the sampling stride).
     #[error("camera: {reason}")]
-    Camera { reason: String },
+    Camera {
+        /// Why.
+        reason: String,
+    },
 }
 
 pub(crate) fn spec(field: &'static str, reason: impl Into<String>) -> DepthError {

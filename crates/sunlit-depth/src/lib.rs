@@ -41,7 +41,6 @@
 //! }
 //! # let _ = ground;
 //! ```
-#![allow(missing_docs)] // TODO(lead): documented after the depth merge
 
 mod candidate;
 mod confirm;

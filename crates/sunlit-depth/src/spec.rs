@@ -19,9 +19,11 @@ pub struct DepthDetectorOptions {
     pub max_range_m: f64,
     /// Standing height of the people to find (metres; children from 0.9).
     pub min_height_m: f64,
+    /// Tallest standing height accepted (metres).
     pub max_height_m: f64,
     /// Width across the line of sight of what is seen of a person (metres).
     pub min_width_m: f64,
+    /// Widest accepted (metres).
     pub max_width_m: f64,
     /// Points up to this high (plus twice the depth noise there) are ground (metres).
     pub ground_band_m: f64,
@@ -79,6 +81,7 @@ impl Default for DepthDetectorOptions {
 pub struct DepthDetectorSpec(DepthDetectorOptions);
 
 impl DepthDetectorSpec {
+    /// Validates `o`: every option finite and in its range, the ranges ordered; errors name the field.
     pub fn new(o: DepthDetectorOptions) -> Result<Self, DepthError> {
         if !(1..=8).contains(&o.stride) {
             return Err(spec("stride", format!("{} must be in 1..=8", o.stride)));
@@ -121,6 +124,7 @@ impl DepthDetectorSpec {
         }
         Ok(Self(o))
     }
+    /// The validated options.
     pub fn options(&self) -> &DepthDetectorOptions {
         &self.0
     }

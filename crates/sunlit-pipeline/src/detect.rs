@@ -134,9 +134,13 @@ impl ImageDetector {
 pub struct ImageRecord<'a> {
     /// The image's path or name (matched to ground truth by its file stem or trailing number).
     pub image: &'a str,
+    /// Image width, pixels.
     pub width: usize,
+    /// Image height, pixels.
     pub height: usize,
+    /// The lighting analysis of the image.
     pub lighting: LightingReport<'a>,
+    /// The people found, strongest first as the detector returns them.
     pub detections: Vec<BoxRecord>,
 }
 
@@ -144,18 +148,24 @@ pub struct ImageRecord<'a> {
 /// (none with [`LightingMode::Off`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct LightingReport<'a> {
+    /// The measures (written flat into the record).
     #[serde(flatten)]
     pub stats: &'a LightingStats,
+    /// The condition the measures were classified as.
     pub condition: LightingCondition,
+    /// The adaptive measures that ran (`denoise`, `tone`, `glare_mask`, …).
     pub applied: &'a [&'static str],
 }
 
 /// A detection in `sunlit detect`'s output: window, person box (`box`) and score.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct BoxRecord {
+    /// The detector window `[x, y, w, h]`, pixels.
     pub window: [f64; 4],
+    /// The person box inside the window `[x, y, w, h]`, pixels (written as `box`).
     #[serde(rename = "box")]
     pub person: [f64; 4],
+    /// The SVM score.
     pub score: f64,
 }
 

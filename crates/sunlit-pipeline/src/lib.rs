@@ -27,7 +27,6 @@
 //!   `frames/`, `summary.json`).
 //! - [`detect`]: people in single images ([`detect::ImageDetector`]: plain or lighting-adaptive, as `sunlit detect`).
 //! - [`draw`]: annotated frames; [`demo`]: the generated greenhouse recording and its scoring.
-#![allow(missing_docs)] // TODO(lead): documented after the depth merge
 
 pub mod demo;
 pub mod detect;

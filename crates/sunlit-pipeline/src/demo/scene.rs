@@ -73,10 +73,13 @@ pub fn calibration(color_width: usize, color_height: usize) -> RgbdCalibration {
 pub struct Figure {
     /// MOT id in the ground truth (posters get ids too, marked as non-persons).
     pub id: u64,
+    /// A person (`false`: a poster, which the depth filter must reject).
     pub is_person: bool,
     /// Height in metres.
     pub height_m: f64,
+    /// Shirt colour (sRGB).
     pub shirt: [u8; 3],
+    /// Trousers colour (sRGB).
     pub trousers: [u8; 3],
     /// Ground position (x right, z forward, metres) of the feet at time t (s); `None` = not in the scene.
     pub path: fn(f64) -> Option<[f64; 2]>,
@@ -351,7 +354,9 @@ pub fn scene_at(t_s: f64) -> (Scene, Vec<u64>) {
 /// A ground-truth box of one figure in one camera.
 #[derive(Debug, Clone, Copy)]
 pub struct GtBox {
+    /// The figure's MOT id.
     pub id: u64,
+    /// A person (`false`: a poster).
     pub is_person: bool,
     /// Tight person box: top of head to feet, width 0.41 of the height (the usual pedestrian aspect), centred.
     pub bbox: BBox,
@@ -418,8 +423,11 @@ pub fn ground_truth(
 
 /// One rendered frame of the demo with its ground truth on both grids.
 pub struct DemoFrame {
+    /// The camera frame (depth in mm, IR, colour on colour frames).
     pub frame: Frame,
+    /// Ground truth on the ToF (depth / IR) image grid.
     pub gt_depth: Vec<GtBox>,
+    /// Ground truth on the colour image grid.
     pub gt_color: Vec<GtBox>,
 }
 
