@@ -462,30 +462,29 @@ pub struct TofFrame {
     pub people: Vec<PersonTruth>,
 }
 
-/// Deterministic random numbers (SplitMix64) for scenes and sensor noise.
+/// The scenes' generator: Sunlit's one seeded generator (`sunlit_core::rng`), with the draws the scenes were
+/// made with (`normal`, `below` and `chance` as fixed here, so a seed keeps naming the same scene).
 #[derive(Debug, Clone)]
-pub struct Rng(u64);
+pub struct Rng(sunlit_core::rng::SplitMix64);
 
 impl Rng {
     /// A generator whose stream is fixed by `seed`.
     pub fn new(seed: u64) -> Self {
-        Self(seed ^ 0x9E37_79B9_7F4A_7C15)
+        Self(sunlit_core::rng::SplitMix64::new(
+            seed ^ 0x9E37_79B9_7F4A_7C15,
+        ))
     }
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in `[0, 1)`.
     pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.unit()
     }
     /// Uniform in `[lo, hi)`.
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
+        self.0.range(lo, hi)
     }
     /// True with probability `p`.
     pub fn chance(&mut self, p: f64) -> bool {
