@@ -1,7 +1,7 @@
 //! Throughput of the per-frame pipeline of `sunlit run` on Kinect v2 frames (depth and IR 512x424, colour 1920x1080
 //! detected at 960x540, colour on every frame), rendered from the demo scene across its segments: the whole
-//! pipeline with depth + IR + colour, today's image path (IR + colour, no depth detection), depth alone, and IR
-//! alone with and without depth, in one run. PNG decoding runs on a second thread in `sunlit run` and is not
+//! pipeline with depth + IR + colour (full-image HOG beyond the depth range, and the whole pyramid), today's image
+//! path (IR + colour, no depth detection), depth alone, and IR alone with and without depth, in one run. PNG decoding runs on a second thread in `sunlit run` and is not
 //! measured here.
 //!
 //! Before the timings, the mean stage times (`FrameResult::timings_ms`) of each configuration over the same frames
@@ -13,13 +13,17 @@ use divan::Bencher;
 use std::fmt;
 use sunlit_core::Frame;
 use sunlit_hog::Model;
-use sunlit_pipeline::{demo, DepthMode, ModalityChoice, Pipeline, RunOptions, StageTimes};
+use sunlit_pipeline::{
+    demo, DepthMode, HogSearch, ModalityChoice, Pipeline, RunOptions, StageTimes,
+};
 
 /// What a configuration runs.
 #[derive(Debug, Clone, Copy)]
 enum Config {
-    /// Sunlit's default: depth detection, HOG on IR and colour, fused.
+    /// Sunlit's default: depth detection, HOG on IR and colour (full-image HOG beyond the depth range), fused.
     DepthIrColor,
+    /// The same with the whole HOG pyramid on every frame (`--hog-search all`).
+    DepthIrColorHogAll,
     /// Today's image path: HOG on IR and colour, depth only filters.
     IrColor,
     /// The depth detector alone (no image detector).
@@ -30,8 +34,9 @@ enum Config {
     Ir,
 }
 
-const CONFIGS: [Config; 5] = [
+const CONFIGS: [Config; 6] = [
     Config::DepthIrColor,
+    Config::DepthIrColorHogAll,
     Config::IrColor,
     Config::Depth,
     Config::DepthIr,
@@ -42,6 +47,7 @@ impl fmt::Display for Config {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Config::DepthIrColor => "depth+ir+color",
+            Config::DepthIrColorHogAll => "d+ir+col hog-all",
             Config::IrColor => "ir+color",
             Config::Depth => "depth",
             Config::DepthIr => "depth+ir",
@@ -51,13 +57,15 @@ impl fmt::Display for Config {
 }
 
 impl Config {
-    fn options(self) -> (ModalityChoice, DepthMode) {
+    fn options(self) -> (ModalityChoice, DepthMode, HogSearch) {
+        let (b, a) = (HogSearch::BeyondDepth, HogSearch::All);
         match self {
-            Config::DepthIrColor => (ModalityChoice::Both, DepthMode::Auto),
-            Config::IrColor => (ModalityChoice::Both, DepthMode::Off),
-            Config::Depth => (ModalityChoice::Depth, DepthMode::Auto),
-            Config::DepthIr => (ModalityChoice::Ir, DepthMode::Auto),
-            Config::Ir => (ModalityChoice::Ir, DepthMode::Off),
+            Config::DepthIrColor => (ModalityChoice::Both, DepthMode::Auto, b),
+            Config::DepthIrColorHogAll => (ModalityChoice::Both, DepthMode::Auto, a),
+            Config::IrColor => (ModalityChoice::Both, DepthMode::Off, a),
+            Config::Depth => (ModalityChoice::Depth, DepthMode::Auto, b),
+            Config::DepthIr => (ModalityChoice::Ir, DepthMode::Auto, b),
+            Config::Ir => (ModalityChoice::Ir, DepthMode::Off, a),
         }
     }
 }
@@ -78,10 +86,11 @@ fn frames() -> &'static [Frame] {
 }
 
 fn pipeline(config: Config) -> Pipeline {
-    let (modality, depth_detect) = config.options();
+    let (modality, depth_detect, hog_search) = config.options();
     let spec = RunOptions {
         modality,
         depth_detect,
+        hog_search,
         camera_height_m: demo::CAMERA_HEIGHT_M,
         ..RunOptions::default()
     }
@@ -108,7 +117,7 @@ fn step(p: &mut Pipeline, frames: &mut [Frame], i: usize) -> StageTimes {
 fn print_stage_times() {
     eprintln!("mean stage times (ms/frame) over 48 frames after 8 of warm-up, Kinect v2 sizes, colour on every frame:");
     eprintln!(
-        "{:<15} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+        "{:<16} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
         "config",
         "denoise",
         "d-det",
@@ -133,7 +142,7 @@ fn print_stage_times() {
         }
         let m = sum.mean(48);
         eprintln!(
-            "{:<15} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2}",
+            "{:<16} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2}",
             c.to_string(),
             m.denoise,
             m.depth_detect,
