@@ -2,7 +2,7 @@
 //!
 //! | file | content |
 //! |---|---|
-//! | `detections.jsonl` | one [`FrameResult`] per line (every detection, kept or rejected, with the depth filter's verdict) |
+//! | `detections.jsonl` | one [`FrameResult`] per line (every detection, kept or rejected, with the depth filter's verdict; `modality` `ir`, `color` or `depth`) |
 //! | `tracks.txt` | MOTChallenge `frame,id,x,y,w,h,conf,X,Y,Z`: confirmed tracks on the run's track grid, `X,Y,Z` the torso point in the ToF camera (m; −1 when unknown) |
 //! | `follow.csv` | the follow target per frame |
 //! | `lighting.csv` | the colour image's lighting measure per frame with colour |

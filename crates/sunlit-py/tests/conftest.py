@@ -40,7 +40,7 @@ def sunlit_bin():
 
 @pytest.fixture(scope="session")
 def demo(tmp_path_factory, sunlit_bin):
-    """The demo recording at 6 fps (36 depth/IR frames, 18 colour) and `sunlit run`'s outputs on it."""
+    """The demo recording at 6 fps (78 depth/IR frames, 39 colour) and `sunlit run`'s outputs on it."""
     out = tmp_path_factory.mktemp("demo")
     subprocess.run(
         [sunlit_bin, "demo", "--generate-only", "--fps", "6", "--out", str(out)],
