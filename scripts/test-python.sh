@@ -2,14 +2,17 @@
 # The Python package (`crates/sunlit-py`): builds the `sunlit` wheel with maturin, installs it into .venv-peers
 # (beside OpenCV, from scripts/setup-peers.sh) and runs its pytest suite, which also runs the `sunlit` command.
 #   bash scripts/test-python.sh [--release] [pytest args]
-# The default profile is `test` (opt-level 2), the profile `cargo test` builds, so after scripts/test.sh only the
-# binding itself compiles; --release builds the wheel users get (and the benchmark's).
+# By default the `sunlit` binary is the test profile's (opt-level 2, already built by scripts/test.sh) and the wheel
+# is built with `pytest`, the test profile's settings under a name `cargo rustc` does not turn into a test harness;
+# --release builds the wheel users get (and the benchmark's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 profile=test
+wheel_profile=pytest
 dir=debug
 if [ "${1:-}" = "--release" ]; then
   profile=release
+  wheel_profile=release
   dir=release
   shift
 fi
@@ -18,7 +21,7 @@ py="$(bash scripts/setup-peers.sh | tail -n 1)"
 # the tests compare with `sunlit run`, `sunlit detect` and `sunlit eval`
 cargo build --profile "$profile" -p sunlit
 rm -f target/wheels/sunlit-*.whl
-"$py" -m maturin build --profile "$profile" -m crates/sunlit-py/Cargo.toml --out target/wheels
+"$py" -m maturin build --profile "$wheel_profile" -m crates/sunlit-py/Cargo.toml --out target/wheels
 "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/sunlit-*.whl
 SUNLIT_BIN="$PWD/target/$dir/sunlit" PYTHONDONTWRITEBYTECODE=1 \
   "$py" -m pytest -p no:cacheprovider crates/sunlit-py/tests "$@"
