@@ -56,11 +56,21 @@ fn kind_of(ft: std::fs::FileType) -> &'static str {
     }
 }
 
+/// A file-system error (a folder is `IsADirectory`, so callers such as the Python binding can tell it apart from bad
+/// content).
 fn not_regular(path: &Path, ft: std::fs::FileType) -> IoError {
-    IoError::Invalid {
-        path: path.to_path_buf(),
-        reason: format!("is {}; only regular files are read", kind_of(ft)),
-    }
+    let kind = if ft.is_dir() {
+        std::io::ErrorKind::IsADirectory
+    } else {
+        std::io::ErrorKind::InvalidInput
+    };
+    IoError::fs(
+        path,
+        std::io::Error::new(
+            kind,
+            format!("is {}; only regular files are read", kind_of(ft)),
+        ),
+    )
 }
 
 /// Opens `path` for reading if it is (or links to) a regular file, of any size (bags, which are mapped);

@@ -17,13 +17,19 @@ use sunlit_people::{
 };
 use sunlit_register::{DenoiseOptions, DenoiseSpec};
 
-/// Declares an option enum with its command-line names: `FromStr`, `Display`, `as_str` and `ALL`.
+/// Declares an option enum with its command-line names: `FromStr`, `Display`, `as_str`, `ALL`, and `Serialize` as
+/// the same name (so output files, `summary.json` and the Python binding's defaults spell it as the flag does).
 macro_rules! named_enum {
     ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $v:ident = $s:literal),+ $(,)? }) => {
         $(#[$m])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-        #[serde(rename_all = "lowercase")]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
         pub enum $name { $($(#[$vm])* $v),+ }
+
+        impl Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.as_str())
+            }
+        }
 
         impl $name {
             /// Every value, in the order the command line lists them.

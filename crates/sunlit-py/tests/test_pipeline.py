@@ -59,7 +59,8 @@ def test_ir_only_runs_follow_someone(demo):
     p = sunlit.Pipeline(rec.calibration, modality="ir", lighting="off")
     frames = [p.process_frame(f) for f in rec]
     assert {f["modality"] for f in frames} == {"ir"}
-    assert all(d["modality"] == "ir" for f in frames for d in f["detections"])
+    # the IR detector, and depth detection (on whenever a frame has depth)
+    assert all(d["modality"] in ("ir", "depth") for f in frames for d in f["detections"])
     follow = [f["follow"] for f in frames]
     assert {s["status"] for s in follow} <= {"following", "occluded", "lost", "searching"}
     assert any(s["status"] == "following" and s["track_id"] is not None for s in follow)
