@@ -53,14 +53,17 @@ fn peers() -> Option<PathBuf> {
 
 /// Sunlit is told `--interface lo` everywhere; in CI the whole test also runs in a namespace with only `lo`.
 fn check_loopback() {
-    let ifaces: Vec<String> = std::fs::read_dir("/sys/class/net")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
+    // /proc/self/net/dev lists this process's network namespace; /sys/class/net shows the namespace sysfs was
+    // mounted in, which `unshare --net` does not remount.
+    let ifaces: Vec<String> = std::fs::read_to_string("/proc/self/net/dev")
+        .map(|t| {
+            t.lines()
+                .skip(2)
+                .filter_map(|l| l.split_once(':').map(|(name, _)| name.trim().to_owned()))
                 .collect()
         })
         .unwrap_or_default();
-    let only_lo = ifaces.iter().all(|i| i == "lo");
+    let only_lo = !ifaces.is_empty() && ifaces.iter().all(|i| i == "lo");
     if std::env::var("CI").is_ok_and(|v| v == "true") {
         assert!(
             only_lo,
