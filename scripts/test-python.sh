@@ -18,8 +18,14 @@ if [ "${1:-}" = "--release" ]; then
 fi
 py="$(bash scripts/setup-peers.sh | tail -n 1)"
 "$py" -m pip install --quiet --disable-pip-version-check "maturin>=1.9.4,<2" "pytest>=7"
-# the tests compare with `sunlit run`, `sunlit detect` and `sunlit eval`
-cargo build --profile "$profile" -p sunlit
+# the tests compare with `sunlit run`, `sunlit detect` and `sunlit eval`: the test profile's binary is the one
+# `cargo test --workspace --all-targets` (scripts/test.sh) builds, so after it this is a no-op (`cargo build -p
+# sunlit` would unify other features and build the workspace again)
+if [ "$profile" = test ]; then
+  cargo test --workspace --all-targets --no-run
+else
+  cargo build --profile "$profile" -p sunlit
+fi
 rm -f target/wheels/sunlit-*.whl
 "$py" -m maturin build --profile "$wheel_profile" -m crates/sunlit-py/Cargo.toml --out target/wheels
 "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/sunlit-*.whl
