@@ -410,3 +410,29 @@ fn ctrl_c_ends_a_run_with_whole_lines_and_an_interrupted_summary() {
     assert!(follow.ends_with('\n'));
     assert_eq!(follow.lines().count() as u64, done + 1);
 }
+
+/// README's first command, whole: `sunlit demo` into a fresh folder (its `run/` does not exist yet) generates the
+/// recording, runs every configuration and writes the scores. Once failed on a fresh clone: the runs' outputs are
+/// staged beside their folder, whose parent the demo had not made.
+#[test]
+fn the_demo_runs_whole_into_a_fresh_folder() {
+    let tmp = TempDir::new("cli-demo-fresh");
+    let out = tmp.path().join("fresh").join("demo");
+    let o = sunlit(&[
+        "demo",
+        "--out",
+        out.to_str().unwrap(),
+        "--fps",
+        "5",
+        "--color-size",
+        "480x270",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scores: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run/scores.json")).unwrap()).unwrap();
+    assert!(
+        scores.as_object().is_some_and(|m| !m.is_empty()),
+        "{scores}"
+    );
+    assert!(out.join("run/both/tracks.txt").is_file());
+}

@@ -129,6 +129,8 @@ fn runs() -> Vec<DemoRun> {
 
 /// Runs every modality on the demo recording and scores them against its ground truth.
 fn run_demo(recording: &Path, out: &Path) -> anyhow::Result<()> {
+    // each run's folder is staged beside itself and moved into place, so their parent must exist
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut results = Vec::new();
     for DemoRun {
         name,
