@@ -115,6 +115,25 @@ pub struct AdaptiveResult {
     pub masked: usize,
 }
 
+impl AdaptiveResult {
+    /// The plain detector's `detections`, with the analysis (`stats`, classified by `lighting`) that nothing
+    /// acted on.
+    pub fn unadapted(
+        lighting: &LightingSpec,
+        stats: LightingStats,
+        detections: Vec<Detection>,
+    ) -> Self {
+        Self {
+            condition: lighting.classify(&stats),
+            confidence: lighting.confidence(&stats),
+            stats,
+            detections,
+            applied: Vec::new(),
+            masked: 0,
+        }
+    }
+}
+
 /// A HOG detector with lighting adaptation around it.
 ///
 /// ```
@@ -149,34 +168,41 @@ fn with_threshold(s: &DetectorSpec, t: f64) -> Result<DetectorSpec, LightError> 
         .build()?)
 }
 
-/// Clipped pixels (a channel ≥ 250) of a frame as a summed-area table, to count them in any box.
+/// Clipped pixels (a channel ≥ 250) of a frame, counted down each column: the count in a box is one subtraction
+/// per column of it. Built in one pass that vectorises (a summed-area table's running row sum does not, and cost
+/// model B's overexposed frames a tenth of the detection time); exact, as the table was.
 struct ClipMap {
     w: usize,
     h: usize,
-    sum: Vec<u32>,
+    /// `cols[y * w + x]`: clipped pixels of column `x` in rows `0..y` (`h + 1` rows).
+    cols: Vec<u32>,
 }
 
 impl ClipMap {
-    fn new(w: usize, h: usize, clipped: impl Fn(usize) -> bool) -> Self {
-        let mut sum = vec![0u32; (w + 1) * (h + 1)];
+    fn new(w: usize, h: usize, clipped_row: impl Fn(usize, &mut [u32], &[u32])) -> Self {
+        let mut cols = vec![0u32; w * (h + 1)];
         for y in 0..h {
-            let mut row = 0u32;
-            for x in 0..w {
-                row += u32::from(clipped(y * w + x));
-                sum[(y + 1) * (w + 1) + x + 1] = sum[y * (w + 1) + x + 1] + row;
-            }
+            let (above, below) = cols.split_at_mut((y + 1) * w);
+            clipped_row(y, &mut below[..w], &above[y * w..]);
         }
-        Self { w, h, sum }
+        Self { w, h, cols }
     }
     fn rgb(img: &Image<Rgb8>) -> Self {
-        let d = img.as_slice();
-        Self::new(img.width(), img.height(), |i| {
-            d[i * 3].max(d[i * 3 + 1]).max(d[i * 3 + 2]) >= CLIP
+        let (w, d) = (img.width(), img.as_slice());
+        Self::new(w, img.height(), |y, out, prev| {
+            let px = d[y * w * 3..(y + 1) * w * 3].chunks_exact(3);
+            for ((o, &p), c) in out.iter_mut().zip(prev).zip(px) {
+                *o = p + u32::from(c[0].max(c[1]).max(c[2]) >= CLIP);
+            }
         })
     }
     fn gray(img: &Image<Gray8>) -> Self {
-        let d = img.as_slice();
-        Self::new(img.width(), img.height(), |i| d[i] >= CLIP)
+        let (w, d) = (img.width(), img.as_slice());
+        Self::new(w, img.height(), |y, out, prev| {
+            for ((o, &p), &v) in out.iter_mut().zip(prev).zip(&d[y * w..(y + 1) * w]) {
+                *o = p + u32::from(v >= CLIP);
+            }
+        })
     }
     /// Share of the pixels of `b` (clipped to the frame) that are clipped; 0 for a box outside it.
     fn share(&self, b: &BBox) -> f64 {
@@ -186,8 +212,13 @@ impl ClipMap {
         if x1 <= x0 || y1 <= y0 {
             return 0.0;
         }
-        let at = |x: usize, y: usize| self.sum[y * (self.w + 1) + x] as i64;
-        let k = at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
+        let top = &self.cols[y0 * self.w + x0..y0 * self.w + x1];
+        let bottom = &self.cols[y1 * self.w + x0..y1 * self.w + x1];
+        let k: u64 = bottom
+            .iter()
+            .zip(top)
+            .map(|(&b, &t)| u64::from(b - t))
+            .sum();
         k as f64 / ((x1 - x0) * (y1 - y0)) as f64
     }
 }
@@ -329,14 +360,7 @@ impl AdaptiveDetector {
         let o = &self.o;
         if confidence < o.min_confidence {
             let detections = self.plain.detect_rgb(img)?;
-            return Ok(AdaptiveResult {
-                detections,
-                stats,
-                condition,
-                confidence,
-                applied,
-                masked: 0,
-            });
+            return Ok(AdaptiveResult::unadapted(&self.lighting, stats, detections));
         }
         let (detections, thr) = match condition {
             LightingCondition::Normal | LightingCondition::Glare => {
@@ -387,14 +411,7 @@ impl AdaptiveDetector {
         let o = &self.o;
         if confidence < o.min_confidence {
             let detections = self.plain.detect_gray(img)?;
-            return Ok(AdaptiveResult {
-                detections,
-                stats,
-                condition,
-                confidence,
-                applied,
-                masked: 0,
-            });
+            return Ok(AdaptiveResult::unadapted(&self.lighting, stats, detections));
         }
         let (radius, tone, degraded) = match condition {
             LightingCondition::Normal | LightingCondition::Glare => {
@@ -539,6 +556,36 @@ mod tests {
         assert_eq!(m.share(&BBox::new(30.0, 0.0, 100.0, 100.0)), 0.0);
         let g = ClipMap::gray(&img.to_gray());
         assert_eq!(g.share(&BBox::new(10.0, 10.0, 10.0, 10.0)), 1.0);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn clip_map_share_is_the_count_in_the_box(
+            w in 1usize..24, h in 1usize..24, seed in 0u64..1000,
+            bx in -8.0f64..30.0, by in -8.0f64..30.0, bw in 0.0f64..30.0, bh in 0.0f64..30.0,
+        ) {
+            let mut img = Image::<Rgb8>::filled(w, h, 0);
+            let mut r = sunlit_core::rng::SplitMix64::new(seed);
+            for v in img.as_mut_slice() {
+                *v = if r.unit() < 0.2 { 250 + r.below(6) as u8 } else { r.below(250) as u8 };
+            }
+            let b = BBox::new(bx, by, bw, bh);
+            let cl = |v: f64, n: usize| (v.round().max(0.0) as usize).min(n);
+            let (x0, x1, y0, y1) = (cl(b.x, w), cl(b.right(), w), cl(b.y, h), cl(b.bottom(), h));
+            let gray = img.to_gray();
+            let (mut k, mut kg) = (0usize, 0usize);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let i = y * w + x;
+                    k += usize::from(img.as_slice()[i * 3..i * 3 + 3].iter().any(|&c| c >= CLIP));
+                    kg += usize::from(gray.as_slice()[i] >= CLIP);
+                }
+            }
+            let n = (x1.saturating_sub(x0) * y1.saturating_sub(y0)) as f64;
+            let share = |k: usize| if n > 0.0 { k as f64 / n } else { 0.0 };
+            proptest::prop_assert_eq!(ClipMap::rgb(&img).share(&b), share(k));
+            proptest::prop_assert_eq!(ClipMap::gray(&gray).share(&b), share(kg));
+        }
     }
 
     #[test]

@@ -17,7 +17,7 @@
 use crate::options::LightingMode;
 use crate::RunError;
 use serde::Serialize;
-use sunlit_core::{Detection, Gray8, ImageView, Ir16, Rgb8};
+use sunlit_core::{Gray8, ImageView, Ir16, Rgb8};
 use sunlit_hog::{ir_to_gray8_view, Detector, DetectorSpec, IrMapping, Model};
 use sunlit_light::{
     AdaptiveDetector, AdaptiveOptions, AdaptiveResult, LightingCondition, LightingSpec,
@@ -89,7 +89,8 @@ impl ImageDetector {
     pub fn detect_rgb(&self, img: ImageView<'_, Rgb8>) -> Result<AdaptiveResult, RunError> {
         match &self.adaptive {
             Some(a) => Ok(a.detect_rgb(&img.to_image())?),
-            None => Ok(self.unadapted(
+            None => Ok(AdaptiveResult::unadapted(
+                &self.lighting,
                 LightingStats::measure_view(img)?,
                 self.plain.detect_rgb_view(img)?,
             )),
@@ -100,7 +101,8 @@ impl ImageDetector {
     pub fn detect_gray(&self, img: ImageView<'_, Gray8>) -> Result<AdaptiveResult, RunError> {
         match &self.adaptive {
             Some(a) => Ok(a.detect_gray(&img.to_image())?),
-            None => Ok(self.unadapted(
+            None => Ok(AdaptiveResult::unadapted(
+                &self.lighting,
                 LightingStats::measure_gray_view(img)?,
                 self.plain.detect_gray_view(img)?,
             )),
@@ -114,18 +116,6 @@ impl ImageDetector {
         mapping: &IrMapping,
     ) -> Result<AdaptiveResult, RunError> {
         self.detect_gray(ir_to_gray8_view(ir, mapping).view())
-    }
-
-    /// The plain detector's result, with the analysis it did not act on.
-    fn unadapted(&self, stats: LightingStats, detections: Vec<Detection>) -> AdaptiveResult {
-        AdaptiveResult {
-            condition: self.lighting.classify(&stats),
-            confidence: self.lighting.confidence(&stats),
-            stats,
-            detections,
-            applied: Vec::new(),
-            masked: 0,
-        }
     }
 }
 
@@ -204,7 +194,7 @@ impl<'a> ImageRecord<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sunlit_core::Image;
+    use sunlit_core::{Detection, Image};
 
     fn texture(w: usize, h: usize) -> Image<Rgb8> {
         let d = (0..w * h * 3)
