@@ -436,3 +436,51 @@ fn the_demo_runs_whole_into_a_fresh_folder() {
     );
     assert!(out.join("run/both/tracks.txt").is_file());
 }
+
+/// `sunlit demo` again over its own recording replaces it whole; over a folder holding the user's files it stops
+/// before writing anything, and their files stay.
+#[test]
+fn the_demo_replaces_its_own_recording_and_refuses_anyone_elses() {
+    let tmp = TempDir::new("cli-demo-again");
+    let out = tmp.path().join("demo");
+    let gen = |out: &std::path::Path| {
+        sunlit(&[
+            "demo",
+            "--out",
+            out.to_str().unwrap(),
+            "--fps",
+            "2",
+            "--color-size",
+            "320x180",
+            "--generate-only",
+        ])
+    };
+    let o = gen(&out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = out.join("recording");
+    let first = std::fs::read_dir(rec.join("depth")).unwrap().count();
+    assert!(first > 0 && rec.join("calibration.toml").is_file());
+    let o = gen(&out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_dir(rec.join("depth")).unwrap().count(), first);
+    // no staging folder is left beside it
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, ["recording"], "{left:?}");
+
+    std::fs::write(rec.join("notes.txt"), "mine").unwrap();
+    let o = gen(&out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("notes.txt") && err.contains("did not write"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(rec.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(std::fs::read_dir(rec.join("depth")).unwrap().count(), first);
+}

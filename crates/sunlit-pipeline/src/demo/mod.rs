@@ -12,6 +12,7 @@ pub use score::{DemoScorer, DetectionScore, SegmentScore, TrackingScore};
 
 use crate::RunError;
 use std::path::Path;
+use sunlit_io::output::OutputLayout;
 use sunlit_io::recording::{RecordingWriter, Stream};
 
 /// What [`generate`] wrote.
@@ -27,6 +28,20 @@ pub struct GeneratedRecording {
 const COLOR_DELAY_NS: u64 = 4_000_000;
 /// The recording's clock starts here (ns), so no timestamp is 0.
 const CLOCK_START_NS: u64 = 1_000_000_000;
+
+/// Everything [`generate`] writes: a folder holding nothing else is an earlier demo recording, which a new one
+/// may replace (`sunlit_io::output::OutputDir::create_replacing`).
+pub const RECORDING_LAYOUT: OutputLayout<'static> = OutputLayout {
+    files: &[
+        "calibration.toml",
+        "gt_ir.txt",
+        "gt_color.txt",
+        "posters_ir.txt",
+        "posters_color.txt",
+        "segments.csv",
+    ],
+    folders: &[("color", "png"), ("depth", "png"), ("ir", "png")],
+};
 
 /// Writes the demo recording into `dir` (created; it must not exist or be empty): depth and IR at `fps`, colour of
 /// `color_size` at half that rate, `calibration.toml`, and ground truth in MOTChallenge form numbered by ToF frame:

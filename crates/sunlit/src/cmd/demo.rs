@@ -8,6 +8,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use sunlit_core::Modality;
+use sunlit_io::output::OutputDir;
 use sunlit_pipeline::demo::{self, DemoScorer, Segment};
 use sunlit_pipeline::{DepthMode, HogSearch, ModalityChoice, RunOptions};
 
@@ -28,49 +29,34 @@ pub struct Args {
     pub generate_only: bool,
 }
 
-/// Files `demo::generate` writes: an earlier demo recording holds nothing else and may be replaced.
-fn is_demo_recording(dir: &Path) -> anyhow::Result<bool> {
-    const OURS: &[&str] = &[
-        "color",
-        "depth",
-        "ir",
-        "calibration.toml",
-        "gt_ir.txt",
-        "gt_color.txt",
-        "posters_ir.txt",
-        "posters_color.txt",
-        "segments.csv",
-    ];
-    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
-    for e in entries {
-        let name = e?.file_name();
-        if !OURS.iter().any(|o| name == *o) {
-            return Ok(false);
-        }
-    }
-    Ok(dir.join("calibration.toml").exists())
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    // the recording is staged beside its folder and moved into place when whole; an earlier demo recording there
+    // is replaced, a folder holding anything else refused
     let rec_dir = args.out.join("recording");
-    if rec_dir.exists() {
-        anyhow::ensure!(
-            is_demo_recording(&rec_dir)?,
-            "{} holds files the demo did not write: give another --out",
-            rec_dir.display()
-        );
-        std::fs::remove_dir_all(&rec_dir)
-            .with_context(|| format!("removing old {}", rec_dir.display()))?;
-    }
-    generate(&rec_dir, args.fps, args.color_size)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let staged = OutputDir::create_replacing(&rec_dir, &[], &demo::RECORDING_LAYOUT)?;
+    let g = generate(staged.path(), args.fps, args.color_size)?;
+    staged.commit()?;
+    eprintln!(
+        "demo recording: {} ({} depth/IR frames at {} fps, {} colour frames)",
+        rec_dir.display(),
+        g.tof_frames,
+        args.fps,
+        g.color_frames
+    );
     if args.generate_only {
         return Ok(());
     }
     run_demo(&rec_dir, &args.out.join("run"))
 }
 
-/// Writes the demo recording, with a progress bar.
-pub fn generate(dir: &Path, fps: f64, color_size: (usize, usize)) -> anyhow::Result<()> {
+/// Writes the demo recording into `dir`, with a progress bar.
+fn generate(
+    dir: &Path,
+    fps: f64,
+    color_size: (usize, usize),
+) -> anyhow::Result<demo::GeneratedRecording> {
     let bar = ProgressBar::hidden();
     bar.set_style(
         ProgressStyle::with_template("rendering {bar:30} {pos}/{len} frames {elapsed}")
@@ -82,13 +68,7 @@ pub fn generate(dir: &Path, fps: f64, color_size: (usize, usize)) -> anyhow::Res
         bar.set_position(done as u64);
     })?;
     bar.finish_and_clear();
-    eprintln!(
-        "demo recording: {} ({} depth/IR frames at {fps} fps, {} colour frames)",
-        dir.display(),
-        g.tof_frames,
-        g.color_frames
-    );
-    Ok(())
+    Ok(g)
 }
 
 /// One run of the demo: its output folder's name and what differs from Sunlit's defaults.
