@@ -166,6 +166,13 @@ impl LightingStats {
         Ok(measure(Src::Gray(image.as_slice()), w, h))
     }
 
+    /// Noise the camera smeared into blotches, relative to the frame's range: coarse-scale noise beyond the
+    /// whole frame's fine-scale activity, `max(noise_coarse − noise_sigma, 0) / (p99 − p01)`. Smoothing removes
+    /// white noise (which reads about equal at both scales, so ≈ 0 here) but not blotches a few pixels wide.
+    pub fn blotch_noise(&self) -> f64 {
+        (self.noise_coarse - self.noise_sigma).max(0.0) / (self.p99 - self.p01).max(1.0)
+    }
+
     /// Share of `b` (image pixels) that is glare: of the coarse cells whose centre lies in `b`, the share that
     /// is mostly clipped (0 for a box with no cell centre inside).
     pub fn glare_overlap(&self, b: &BBox) -> f64 {

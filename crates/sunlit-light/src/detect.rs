@@ -43,6 +43,14 @@ pub struct AdaptiveOptions {
     pub thresholds: bool,
     /// Threshold offset per condition, in [`LightingCondition::ALL`] order (each in −5..=5).
     pub hit_offset: [f64; 4],
+    /// Dark frames: the threshold drops further by `dark_blotch_slope` per unit of
+    /// [`LightingStats::blotch_noise`] above `dark_blotch_knee`, by at most `dark_blotch_max`. Blotches survive the
+    /// dark path's smoothing and lower people's scores; white noise does not, and leaves the threshold alone.
+    pub dark_blotch_knee: f64,
+    /// See `dark_blotch_knee` (threshold units per unit of blotch noise; 0: off).
+    pub dark_blotch_slope: f64,
+    /// See `dark_blotch_knee` (threshold units).
+    pub dark_blotch_max: f64,
     /// Frames the analysis is less sure of ([`LightingSpec::confidence`]) go to the plain detector unchanged.
     pub min_confidence: f64,
     /// Gamma of the dark stretch (< 1 lifts shadows).
@@ -73,6 +81,9 @@ impl Default for AdaptiveOptions {
             // Chosen on model A's training scenes (normal and glare where smoothed, dark); model B's agree for
             // dark within 0.003. Overexposed keeps OpenCV's threshold.
             hit_offset: [-0.2, -0.2, -0.3, 0.0],
+            dark_blotch_knee: 0.015,
+            dark_blotch_slope: 16.0,
+            dark_blotch_max: 0.4,
             // A tenth of a stop, 1.6 grey levels or 7 % of a share from a threshold: too close to call.
             min_confidence: 0.1,
             dark_gamma: 0.7,
@@ -109,7 +120,8 @@ pub struct AdaptiveResult {
     pub condition: LightingCondition,
     /// [`LightingSpec::confidence`] of the condition; below `min_confidence` nothing was changed.
     pub confidence: f64,
-    /// The measures that ran on this frame (`denoise`, `smooth`, `tone`, `veil`, `glare_mask`, `threshold`).
+    /// The measures that ran on this frame (`denoise`, `smooth`, `tone`, `veil`, `glare_mask`, `threshold`,
+    /// `blotch_threshold`).
     pub applied: Vec<&'static str>,
     /// Detections the clipped-pixel penalty took below the threshold.
     pub masked: usize,
@@ -244,6 +256,9 @@ impl AdaptiveDetector {
         check_range("over_gamma", o.over_gamma, 0.1, 10.0)?;
         check_range("veil_removal", o.veil_removal, 0.0, 1.0)?;
         check_range("smooth_noise", o.smooth_noise, 0.0, 255.0)?;
+        check_range("dark_blotch_knee", o.dark_blotch_knee, 0.0, 1.0)?;
+        check_range("dark_blotch_slope", o.dark_blotch_slope, 0.0, 1000.0)?;
+        check_range("dark_blotch_max", o.dark_blotch_max, 0.0, 5.0)?;
         let mut detectors = Vec::with_capacity(4);
         for c in LightingCondition::ALL {
             let off = if o.thresholds {
@@ -293,6 +308,27 @@ impl AdaptiveDetector {
             applied.push("threshold");
         }
         &self.detectors[c.index()]
+    }
+
+    /// The dark path's detector: the dark threshold, lowered further on blotchy frames (`dark_blotch_*`).
+    fn dark_detector(
+        &self,
+        s: &LightingStats,
+        applied: &mut Vec<&'static str>,
+    ) -> Result<std::borrow::Cow<'_, Detector>, LightError> {
+        let d = self.detector(LightingCondition::Dark, true, applied);
+        let o = &self.o;
+        let extra = (o.dark_blotch_slope * (s.blotch_noise() - o.dark_blotch_knee))
+            .clamp(0.0, o.dark_blotch_max);
+        if !o.thresholds || extra == 0.0 {
+            return Ok(std::borrow::Cow::Borrowed(d));
+        }
+        applied.push("blotch_threshold");
+        let spec = with_threshold(d.spec(), d.spec().hit_threshold() - extra)?;
+        Ok(std::borrow::Cow::Owned(Detector::new(
+            d.model().clone(),
+            spec,
+        )?))
     }
 
     /// The dark-frame stretch: 1st..99th percentile to the full range.
@@ -379,12 +415,12 @@ impl AdaptiveDetector {
             }
             LightingCondition::Dark if o.denoise || o.tone => {
                 let (radius, tone) = self.dark_plan(&stats, &mut applied);
-                let d = self.detector(condition, true, &mut applied);
+                let d = self.dark_detector(&stats, &mut applied)?;
                 let g = denoise_gray(img, radius, &tone);
                 (d.detect_gray(&g)?, d.spec().hit_threshold())
             }
             LightingCondition::Dark => {
-                let d = self.detector(condition, true, &mut applied);
+                let d = self.dark_detector(&stats, &mut applied)?;
                 (d.detect_rgb(img)?, d.spec().hit_threshold())
             }
             LightingCondition::Overexposed => {
@@ -431,7 +467,11 @@ impl AdaptiveDetector {
             }
             LightingCondition::Overexposed => (0, Tone::identity(), true),
         };
-        let d = self.detector(condition, degraded, &mut applied);
+        let d = if condition == LightingCondition::Dark {
+            self.dark_detector(&stats, &mut applied)?
+        } else {
+            std::borrow::Cow::Borrowed(self.detector(condition, degraded, &mut applied))
+        };
         let changed = radius > 0 || applied.contains(&"tone");
         let detections = if changed {
             d.detect_gray(&denoise_gray8(img, radius, &tone))?
@@ -485,6 +525,87 @@ impl AdaptiveDetector {
 mod tests {
     use super::*;
     use sunlit_core::BBox;
+
+    /// A grey ramp from `level` up by 60 across the frame, with uniform noise of ±`amp` box-blurred over `blur`
+    /// pixels each way (0: white noise).
+    fn noise_frame(level: f64, amp: f64, blur: usize, seed: u64) -> Image<Gray8> {
+        let (w, h) = (192, 192);
+        let mut r = sunlit_core::rng::SplitMix64::new(seed);
+        let white: Vec<f64> = (0..w * h).map(|_| r.range(-amp, amp)).collect();
+        let b = blur as isize;
+        let px = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as isize, (i / w) as isize);
+                let (mut sum, mut n) = (0.0, 0.0);
+                for dy in -b..=b {
+                    for dx in -b..=b {
+                        let (xx, yy) = (x + dx, y + dy);
+                        if (0..w as isize).contains(&xx) && (0..h as isize).contains(&yy) {
+                            sum += white[yy as usize * w + xx as usize];
+                            n += 1.0;
+                        }
+                    }
+                }
+                (level + 60.0 * x as f64 / w as f64 + sum / n * (2 * b + 1) as f64)
+                    .round()
+                    .clamp(0.0, 255.0) as u8
+            })
+            .collect();
+        Image::from_vec(w, h, px).unwrap()
+    }
+
+    #[test]
+    fn blotchy_dark_frames_get_a_lower_threshold_white_noise_does_not() {
+        let det = AdaptiveDetector::new(
+            Model::builtin("opencv-default").unwrap(),
+            DetectorSpec::default(),
+            LightingSpec::default(),
+            AdaptiveOptions::default(),
+        )
+        .unwrap();
+        let base = det.plain().spec().hit_threshold() + det.options().hit_offset[0];
+        let threshold = |img: &Image<Gray8>| {
+            let s = LightingStats::measure_gray(img).unwrap();
+            let mut applied = Vec::new();
+            let t = det
+                .dark_detector(&s, &mut applied)
+                .unwrap()
+                .spec()
+                .hit_threshold();
+            (s.blotch_noise(), t, applied)
+        };
+        let (white, t_white, a_white) = threshold(&noise_frame(40.0, 6.0, 0, 3));
+        assert!(white < det.options().dark_blotch_knee / 2.0, "{white}");
+        assert_eq!(t_white, base);
+        assert!(!a_white.contains(&"blotch_threshold"), "{a_white:?}");
+        let (blotchy, t_blotchy, a_blotchy) = threshold(&noise_frame(100.0, 20.0, 2, 3));
+        let o = det.options();
+        assert!(blotchy > o.dark_blotch_knee * 1.5, "{blotchy}");
+        assert!(a_blotchy.contains(&"blotch_threshold"), "{a_blotchy:?}");
+        let drop = (o.dark_blotch_slope * (blotchy - o.dark_blotch_knee)).min(o.dark_blotch_max);
+        assert!(
+            drop > 0.05 && (t_blotchy - (base - drop)).abs() < 1e-9,
+            "{t_blotchy} {drop}"
+        );
+        let off = AdaptiveDetector::new(
+            Model::builtin("opencv-default").unwrap(),
+            DetectorSpec::default(),
+            LightingSpec::default(),
+            AdaptiveOptions {
+                dark_blotch_slope: 0.0,
+                ..AdaptiveOptions::default()
+            },
+        )
+        .unwrap();
+        let s = LightingStats::measure_gray(&noise_frame(100.0, 20.0, 2, 3)).unwrap();
+        assert_eq!(
+            off.dark_detector(&s, &mut Vec::new())
+                .unwrap()
+                .spec()
+                .hit_threshold(),
+            base
+        );
+    }
 
     #[test]
     fn only_noisy_frames_are_smoothed() {

@@ -81,7 +81,8 @@ pub struct Args {
     pub without: Vec<String>,
     /// With --simulate: adaptive settings `KEY=VALUE` (dark_gamma, over_gamma, veil_removal, max_glare_overlap,
     /// min_source_share, smooth_noise, hit_dark, hit_normal, hit_glare, hit_overexposed: offsets added to the
-    /// hit threshold per condition).
+    /// hit threshold per condition; dark_blotch_knee, dark_blotch_slope, dark_blotch_max: the dark threshold's
+    /// further drop on blotchy frames).
     #[arg(long, value_delimiter = ',')]
     pub adapt: Vec<String>,
     /// With --simulate: seed of every degradation (image `i` uses `seed · 1000003 + i`).

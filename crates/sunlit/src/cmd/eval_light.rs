@@ -19,8 +19,8 @@ use sunlit_pipeline::LightingMode;
 
 /// `AdaptiveOptions` with the named measures switched off and `KEY=VALUE` settings applied (keys: dark_gamma,
 /// over_gamma, veil_removal, clip_penalty, min_confidence, dark_radius, smooth_noise, hit_dark, hit_normal, hit_glare,
-/// hit_overexposed), and the lighting spec with the colour weights among them (color_weight_dark,
-/// color_weight_glare, color_weight_overexposed). Any other key is an error.
+/// hit_overexposed, dark_blotch_knee, dark_blotch_slope, dark_blotch_max), and the lighting spec with the colour
+/// weights among them (color_weight_dark, color_weight_glare, color_weight_overexposed). Any other key is an error.
 pub fn adaptive_settings(
     without: &[String],
     set: &[String],
@@ -55,6 +55,9 @@ pub fn adaptive_settings(
             "hit_normal" => o.hit_offset[1] = v,
             "hit_glare" => o.hit_offset[2] = v,
             "hit_overexposed" => o.hit_offset[3] = v,
+            "dark_blotch_knee" => o.dark_blotch_knee = v,
+            "dark_blotch_slope" => o.dark_blotch_slope = v,
+            "dark_blotch_max" => o.dark_blotch_max = v,
             "overexposed_share" => lo.overexposed_share = v,
             "overexposed_median" => lo.overexposed_median = v,
             "dark_ev" => lo.dark_ev = v,
