@@ -81,9 +81,11 @@ impl Default for AdaptiveOptions {
             // Chosen on model A's training scenes (normal and glare where smoothed, dark); model B's agree for
             // dark within 0.003. Overexposed keeps OpenCV's threshold.
             hit_offset: [-0.2, -0.2, -0.3, 0.0],
+            // Model B's tuning split (dark F1: 0.772 without, 0.801 at slope 16 / at most 0.4, 0.812 here, 0.799 at
+            // 32 / 0.8); model A's frames read ≈ 0 and are unchanged.
             dark_blotch_knee: 0.015,
-            dark_blotch_slope: 16.0,
-            dark_blotch_max: 0.4,
+            dark_blotch_slope: 24.0,
+            dark_blotch_max: 0.6,
             // A tenth of a stop, 1.6 grey levels or 7 % of a share from a threshold: too close to call.
             min_confidence: 0.1,
             dark_gamma: 0.7,
