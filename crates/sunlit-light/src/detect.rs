@@ -528,6 +528,17 @@ mod tests {
     use super::*;
     use sunlit_core::BBox;
 
+    /// The adaptive detector around OpenCV's default model and search.
+    fn opencv_default(o: AdaptiveOptions) -> AdaptiveDetector {
+        AdaptiveDetector::new(
+            Model::builtin("opencv-default").unwrap(),
+            DetectorSpec::default(),
+            LightingSpec::default(),
+            o,
+        )
+        .unwrap()
+    }
+
     /// A grey ramp from `level` up by 60 across the frame, with uniform noise of ±`amp` box-blurred over `blur`
     /// pixels each way (0: white noise).
     fn noise_frame(level: f64, amp: f64, blur: usize, seed: u64) -> Image<Gray8> {
@@ -558,13 +569,7 @@ mod tests {
 
     #[test]
     fn blotchy_dark_frames_get_a_lower_threshold_white_noise_does_not() {
-        let det = AdaptiveDetector::new(
-            Model::builtin("opencv-default").unwrap(),
-            DetectorSpec::default(),
-            LightingSpec::default(),
-            AdaptiveOptions::default(),
-        )
-        .unwrap();
+        let det = opencv_default(AdaptiveOptions::default());
         let base = det.plain().spec().hit_threshold() + det.options().hit_offset[0];
         let threshold = |img: &Image<Gray8>| {
             let s = LightingStats::measure_gray(img).unwrap();
@@ -589,16 +594,10 @@ mod tests {
             drop > 0.05 && (t_blotchy - (base - drop)).abs() < 1e-9,
             "{t_blotchy} {drop}"
         );
-        let off = AdaptiveDetector::new(
-            Model::builtin("opencv-default").unwrap(),
-            DetectorSpec::default(),
-            LightingSpec::default(),
-            AdaptiveOptions {
-                dark_blotch_slope: 0.0,
-                ..AdaptiveOptions::default()
-            },
-        )
-        .unwrap();
+        let off = opencv_default(AdaptiveOptions {
+            dark_blotch_slope: 0.0,
+            ..AdaptiveOptions::default()
+        });
         let s = LightingStats::measure_gray(&noise_frame(100.0, 20.0, 2, 3)).unwrap();
         assert_eq!(
             off.dark_detector(&s, &mut Vec::new())
@@ -611,15 +610,7 @@ mod tests {
 
     #[test]
     fn only_noisy_frames_are_smoothed() {
-        let det = |o: AdaptiveOptions| {
-            AdaptiveDetector::new(
-                Model::builtin("opencv-default").unwrap(),
-                DetectorSpec::default(),
-                LightingSpec::default(),
-                o,
-            )
-            .unwrap()
-        };
+        let det = opencv_default;
         let mut s = 7u64;
         let noisy = Image::<Rgb8>::from_vec(
             160,
@@ -718,13 +709,7 @@ mod tests {
         for y in 100..200 {
             img.row_mut(y).unwrap()[300 * 3..400 * 3].fill(255);
         }
-        let det = AdaptiveDetector::new(
-            Model::builtin("opencv-default").unwrap(),
-            DetectorSpec::default(),
-            LightingSpec::default(),
-            AdaptiveOptions::default(),
-        )
-        .unwrap();
+        let det = opencv_default(AdaptiveOptions::default());
         let stats = LightingStats::measure(&img).unwrap();
         let d = |x: f64, y: f64, score: f64| {
             let b = BBox::new(x, y, 64.0, 128.0);
